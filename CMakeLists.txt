@@ -1,0 +1,111 @@
+cmake_minimum_required(VERSION 3.22)
+# LANGUAGES C CXX: Debian's PCL config otherwise drags VTK's full dependency chain into every link line.
+project(naograsp VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(NAOGRASP_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(NAOGRASP_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
+option(NAOGRASP_BUILD_APPS "Build the naograsp command" ON)
+option(NAOGRASP_WITH_PEERS "Use OMPL / urdfdom / orocos-kdl where installed (peer benchmarks, reference checks)" ON)
+option(NAOGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+# Never -march=native or AVX: Debian's PCL is built for baseline x86-64 and crashes in Eigen's aligned free
+# when our objects are compiled with a different alignment.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_program(NAOGRASP_LLD ld.lld)
+if(NAOGRASP_LLD)
+  add_link_options(-fuse-ld=lld)
+endif()
+
+if(NAOGRASP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+set(CMAKE_DISABLE_FIND_PACKAGE_VTK ON)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io filters sample_consensus segmentation search kdtree)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(octomap REQUIRED)
+find_package(fcl REQUIRED)
+find_package(Ceres REQUIRED)
+
+if(NAOGRASP_WITH_PEERS)
+  find_package(ompl QUIET)
+  find_package(urdfdom QUIET)
+  find_package(orocos_kdl QUIET)
+endif()
+set(NAOGRASP_HAVE_OMPL OFF)
+if(ompl_FOUND OR OMPL_FOUND)
+  set(NAOGRASP_HAVE_OMPL ON)
+endif()
+set(NAOGRASP_HAVE_URDF OFF)
+if(urdfdom_FOUND)
+  set(NAOGRASP_HAVE_URDF ON)
+endif()
+set(NAOGRASP_HAVE_KDL OFF)
+if(orocos_kdl_FOUND)
+  set(NAOGRASP_HAVE_KDL ON)
+endif()
+message(STATUS "naograsp peers: OMPL=${NAOGRASP_HAVE_OMPL} urdfdom=${NAOGRASP_HAVE_URDF} KDL=${NAOGRASP_HAVE_KDL}")
+
+# naograsp_peers: the optional peer libraries (none have imported targets we can rely on), for tests and
+# benchmarks only; the library itself never depends on them. Defines NAOGRASP_HAVE_OMPL/URDF/KDL (0 or 1).
+add_library(naograsp_peers INTERFACE)
+if(NAOGRASP_HAVE_OMPL)
+  target_include_directories(naograsp_peers SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
+  target_link_libraries(naograsp_peers INTERFACE ${OMPL_LIBRARIES})
+endif()
+if(NAOGRASP_HAVE_URDF)
+  target_link_libraries(naograsp_peers INTERFACE urdfdom::urdfdom_model)
+endif()
+if(NAOGRASP_HAVE_KDL)
+  target_include_directories(naograsp_peers SYSTEM INTERFACE ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(naograsp_peers INTERFACE ${orocos_kdl_LIBRARIES})
+endif()
+foreach(_p OMPL URDF KDL)
+  if(NAOGRASP_HAVE_${_p})
+    target_compile_definitions(naograsp_peers INTERFACE NAOGRASP_HAVE_${_p}=1)
+  else()
+    target_compile_definitions(naograsp_peers INTERFACE NAOGRASP_HAVE_${_p}=0)
+  endif()
+endforeach()
+
+# Where the shared reference material (../shared next to the checkout) and our own fixtures live.
+get_filename_component(NAOGRASP_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" ABSOLUTE)
+set(NAOGRASP_SOURCE_DIR "${CMAKE_SOURCE_DIR}")
+
+include(cmake/naograsp_module.cmake)
+
+# Modules in dependency order; each src/<module>/CMakeLists.txt declares its own dependencies.
+set(NAOGRASP_MODULES core kinematics calibration perception mapping planning grasp)
+foreach(m IN LISTS NAOGRASP_MODULES)
+  if(EXISTS "${CMAKE_SOURCE_DIR}/src/${m}/CMakeLists.txt")
+    add_subdirectory(src/${m})
+  endif()
+endforeach()
+
+if(NAOGRASP_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+
+if(NAOGRASP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(NAOGRASP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,115 @@
+#include "app_common.hpp"
+
+#include <unistd.h>
+
+#include <csignal>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "naograsp/core/error.hpp"
+
+namespace naograsp::app {
+
+std::atomic<bool> g_stop_requested{false};
+
+int guarded(const std::string& command, const std::function<int()>& body) {
+  const std::string who = "naograsp " + command + ": ";
+  try {
+    return body();
+  } catch (const CommandError& e) {
+    std::cerr << who << e.what() << "\n";
+    return e.code();
+  } catch (const ConfigError& e) {
+    std::cerr << who << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const IoError& e) {
+    std::cerr << who << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::bad_alloc&) {
+    std::cerr << who << "out of memory (input too large?)\n";
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    std::cerr << who << "internal error: " << e.what() << "\n";
+    return kExitFailure;
+  }
+}
+
+void setCommand(CLI::App* sub, const std::string& name, std::function<int()> body) {
+  sub->callback([name, body = std::move(body)]() {
+    const int rc = guarded(name, body);
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+void badOption(const std::string& option, const std::string& what) {
+  throw CommandError(kExitBadInput, "option " + option + ": " + what);
+}
+
+void requireFinite(const std::string& option, const std::vector<double>& values) {
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if (!std::isfinite(values[i]))
+      badOption(option, "value " + std::to_string(i + 1) + " is not a finite number");
+}
+
+nlohmann::json toJson(const Eigen::VectorXd& v) {
+  nlohmann::json j = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) j.push_back(v[i]);
+  return j;
+}
+
+nlohmann::json toJson(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+nlohmann::json toJsonRowMajor(const Mat3& m) {
+  nlohmann::json j = nlohmann::json::array();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) j.push_back(m(r, c));
+  return j;
+}
+
+void printJson(const nlohmann::json& j) { std::cout << j.dump(2) << std::endl; }
+
+CLI::App& benchGroup(CLI::App& root) {
+  for (CLI::App* sub : root.get_subcommands([](CLI::App*) { return true; }))
+    if (sub->get_name() == "bench") return *sub;
+  CLI::App* b = root.add_subcommand("bench", "Benchmarks: ours beside the peer libraries, in one run");
+  b->require_subcommand(1);
+  return *b;
+}
+
+namespace {
+void onSignal(int sig) {
+  if (g_stop_requested.exchange(true)) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+  }
+}
+}  // namespace
+
+void installStopHandlers() {
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+}
+
+Progress::Progress(std::string label, std::size_t total)
+    : label_(std::move(label)), total_(total), enabled_(::isatty(STDERR_FILENO) != 0) {}
+
+Progress::~Progress() { finish(); }
+
+void Progress::update(std::size_t done, const std::string& note) {
+  if (!enabled_ || finished_) return;
+  const int width = 30;
+  const double frac = total_ ? static_cast<double>(done) / static_cast<double>(total_) : 1.0;
+  const int fill = static_cast<int>(frac * width + 0.5);
+  std::fprintf(stderr, "\r%s [%s%s] %zu/%zu %s\x1b[K", label_.c_str(), std::string(fill, '#').c_str(),
+               std::string(width - fill, '.').c_str(), done, total_, note.c_str());
+  std::fflush(stderr);
+}
+
+void Progress::finish() {
+  if (!enabled_ || finished_) return;
+  finished_ = true;
+  std::fprintf(stderr, "\n");
+}
+
+}  // namespace naograsp::app

@@ -1,0 +1,81 @@
+#pragma once
+/// \file Shared pieces of the naograsp command: error handling and exit codes, option checks, JSON output,
+/// progress display, the `bench` group, and the SIGINT/SIGTERM flag for long runs.
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "naograsp/core/types.hpp"
+
+namespace naograsp::app {
+
+/// Exit codes of the naograsp command.
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitFailure = 1,     ///< Internal or unexpected failure.
+  kExitBadInput = 2,    ///< Bad option, file, field or value; expected failure (unreachable, not found, ...).
+  kExitNoPath = 3,      ///< Planning found no collision-free path within the budget.
+  kExitInterrupted = 130,
+};
+
+/// An expected failure with its exit code; thrown by command bodies, printed as one line by `guarded`.
+class CommandError : public std::runtime_error {
+ public:
+  CommandError(int code, const std::string& msg) : std::runtime_error(msg), code_(code) {}
+  int code() const { return code_; }
+
+ private:
+  int code_;
+};
+
+/// Runs a subcommand body: ConfigError/IoError/CommandError/CLI errors become "naograsp <cmd>: message" on
+/// stderr with their exit code (2 for bad input). Returns the exit code.
+int guarded(const std::string& command, const std::function<int()>& body);
+
+/// Sets `sub`'s callback to run `body` through `guarded`; a non-zero exit code ends the program with it.
+/// `name` is what error messages call the command ("ik", "bench kinematics").
+void setCommand(CLI::App* sub, const std::string& name, std::function<int()> body);
+
+/// Throws CommandError(2) "option <name>: <what>" .
+[[noreturn]] void badOption(const std::string& option, const std::string& what);
+/// Throws unless every value is finite, naming the option and the index of the offending value.
+void requireFinite(const std::string& option, const std::vector<double>& values);
+
+/// Converts a JSON-able Eigen vector.
+nlohmann::json toJson(const Eigen::VectorXd& v);
+nlohmann::json toJson(const Vec3& v);
+/// A 3x3 matrix as a row-major list of 9 numbers.
+nlohmann::json toJsonRowMajor(const Mat3& m);
+
+/// Prints `j` as one JSON document on stdout.
+void printJson(const nlohmann::json& j);
+
+/// The `bench` subcommand group (created on first use); modules add `naograsp bench <name>` beneath it.
+CLI::App& benchGroup(CLI::App& root);
+
+/// Set by SIGINT/SIGTERM once `installStopHandlers()` ran; long runs poll it and stop cleanly.
+extern std::atomic<bool> g_stop_requested;
+/// Installs SIGINT/SIGTERM handlers that set g_stop_requested (a second signal kills as usual).
+void installStopHandlers();
+
+/// A one-line progress bar on stderr (only when stderr is a terminal, or when forced).
+class Progress {
+ public:
+  Progress(std::string label, std::size_t total);
+  ~Progress();
+  void update(std::size_t done, const std::string& note = "");
+  void finish();
+
+ private:
+  std::string label_;
+  std::size_t total_;
+  bool enabled_;
+  bool finished_ = false;
+};
+
+}  // namespace naograsp::app

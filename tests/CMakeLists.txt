@@ -1,0 +1,20 @@
+# One GoogleTest program per tests/<name>_test.cpp, linked with every module library.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+naograsp_all_modules(_mods)
+file(GLOB _tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp")
+foreach(_t IN LISTS _tests)
+  get_filename_component(_n "${_t}" NAME_WE)
+  add_executable(${_n} ${_t} test_support.cpp)
+  target_include_directories(${_n} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_link_libraries(${_n} PRIVATE ${_mods} GTest::gtest GTest::gtest_main naograsp_peers
+                                      nlohmann_json::nlohmann_json)
+  target_compile_definitions(${_n} PRIVATE NAOGRASP_SHARED_DIR="${NAOGRASP_SHARED_DIR}"
+                                           NAOGRASP_SOURCE_DIR="${NAOGRASP_SOURCE_DIR}"
+                                           NAOGRASP_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  if(TARGET naograsp)
+    add_dependencies(${_n} naograsp)
+    target_compile_definitions(${_n} PRIVATE NAOGRASP_APP="$<TARGET_FILE:naograsp>")
+  endif()
+  gtest_discover_tests(${_n} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endforeach()

@@ -1,0 +1,124 @@
+// Tests of the core module: angle helpers, CSV and YAML strictness, atomic writes.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/csv.hpp"
+#include "naograsp/core/error.hpp"
+#include "naograsp/core/rng.hpp"
+#include "naograsp/core/types.hpp"
+#include "naograsp/core/yaml_util.hpp"
+#include "test_support.hpp"
+
+namespace naograsp {
+namespace {
+
+TEST(Types, RpyRoundTripOnRandomRotations) {
+  Rng rng(7);
+  for (int i = 0; i < 10000; ++i) {
+    const Vec3 rpy(rng.uniform(-kPi, kPi), rng.uniform(-kPi / 2 + 1e-6, kPi / 2 - 1e-6), rng.uniform(-kPi, kPi));
+    const Mat3 R = rotationFromRpy(rpy.x(), rpy.y(), rpy.z());
+    const Mat3 R2 = rotationFromRpy(rpyFromRotation(R).x(), rpyFromRotation(R).y(), rpyFromRotation(R).z());
+    ASSERT_LT((R - R2).norm(), 1e-9) << "rpy " << rpy.transpose();
+  }
+}
+
+TEST(Types, WrapAngleStaysInHalfOpenInterval) {
+  Rng rng(3);
+  for (int i = 0; i < 10000; ++i) {
+    const double a = rng.uniform(-50, 50);
+    const double w = wrapAngle(a);
+    ASSERT_GT(w, -kPi);
+    ASSERT_LE(w, kPi);
+    ASSERT_NEAR(std::remainder(a - w, 2 * kPi), 0.0, 1e-9);
+  }
+  EXPECT_DOUBLE_EQ(wrapAngle(-kPi), kPi);
+}
+
+TEST(Csv, ParsesRequiredAndOptionalColumns) {
+  const auto t = parseNumericCsv("a,b,w\n1,2,0.5\n# comment\n\n3,4e-3,1\n", "x.csv", {"a", "b"}, {"w"});
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_EQ(t.column("w"), 2);
+  EXPECT_DOUBLE_EQ(t.rows[1][1], 4e-3);
+  EXPECT_EQ(t.line_of_row[1], 5);
+}
+
+TEST(Csv, ErrorsNameFileLineAndColumn) {
+  auto msg = [](const std::string& text) {
+    try {
+      parseNumericCsv(text, "p.csv", {"a", "b"});
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(msg("a,b\n1,x\n").find("p.csv:2:2"), std::string::npos);
+  EXPECT_NE(msg("a,b\n1,nan\n").find("not a finite number"), std::string::npos);
+  EXPECT_NE(msg("a,b\n1\n").find("p.csv:2: 1 columns"), std::string::npos);
+  EXPECT_NE(msg("1,2\n").find("header column"), std::string::npos);
+  EXPECT_NE(msg("").find("empty file"), std::string::npos);
+  EXPECT_NE(msg("a,b\n1,1e999\n").find("finite"), std::string::npos);
+}
+
+TEST(Yaml, RejectsUnknownKeysWrongTypesAndNonFinite) {
+  auto load = [](const std::string& text) {
+    YamlMap m(parseYaml(text, "c.yaml"), "c.yaml");
+    double step = 1.0;
+    int n = 0;
+    m.get("step_m", step);
+    m.get("n", n);
+    if (m.has("sub")) {
+      YamlMap s = m.map("sub");
+      double r = 0;
+      s.require("r", r);
+      s.finish();
+    }
+    m.finish();
+    return step;
+  };
+  EXPECT_DOUBLE_EQ(load("step_m: 2.5"), 2.5);
+  EXPECT_DOUBLE_EQ(load("{}"), 1.0);
+  auto err = [&](const std::string& text) {
+    try {
+      load(text);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(err("stepp: 1"), "c.yaml: stepp is an unknown key");
+  EXPECT_NE(err("step_m: abc").find("c.yaml: step_m = 'abc' (must be a number)"), std::string::npos);
+  EXPECT_NE(err("step_m: .nan").find("must be finite"), std::string::npos);
+  EXPECT_NE(err("n: 1.5").find("must be an integer"), std::string::npos);
+  EXPECT_NE(err("sub: {q: 1}").find("c.yaml: sub.r is missing"), std::string::npos);
+  EXPECT_NE(err("sub: {r: 1, q: 2}").find("c.yaml: sub.q is an unknown key"), std::string::npos);
+  EXPECT_NE(err("[1, 2]").find("top level must be a mapping"), std::string::npos);
+  EXPECT_NE(err("a: [").find("c.yaml: line"), std::string::npos);
+}
+
+TEST(AtomicFile, WritesAndReplacesWithoutLeavingTemporaries) {
+  namespace fs = std::filesystem;
+  const std::string dir = test::makeTempDir("atomic");
+  const std::string p = dir + "/out.json";
+  writeFileAtomic(p, "first");
+  writeFileAtomic(p, "second");
+  EXPECT_EQ(readFile(p), "second");
+  // A failing writer leaves the previous file untouched and no temporary behind.
+  EXPECT_THROW(writeAtomicVia(p, [](const std::string& tmp) {
+                 std::ofstream(tmp) << "partial";
+                 return false;
+               }),
+               IoError);
+  EXPECT_EQ(readFile(p), "second");
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1);
+  EXPECT_THROW(readFile(dir + "/missing"), IoError);
+  EXPECT_THROW(writeFileAtomic(dir + "/no/such/dir/x", "x"), IoError);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace naograsp

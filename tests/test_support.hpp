@@ -1,0 +1,36 @@
+#pragma once
+// Helpers shared by the tests: where ../shared and our fixtures are, a skip for absent shared data, and a
+// runner for the naograsp command that captures its exit code, stdout and stderr.
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace naograsp::test {
+
+/// ../shared next to the checkout (may be absent).
+std::string sharedDir();
+/// The repository root.
+std::string sourceDir();
+/// True if ../shared/<rel> exists.
+bool haveShared(const std::string& rel);
+/// A fresh empty temporary folder for one test (removed at process exit is not guaranteed).
+std::string makeTempDir(const std::string& tag);
+
+/// Result of running the naograsp command.
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+/// Runs `naograsp <args>` (args is a shell-quoted string) and captures everything.
+RunResult runApp(const std::string& args);
+
+}  // namespace naograsp::test
+
+/// Skips the current test with a clear message when ../shared/<rel> is absent.
+#define NAOGRASP_REQUIRE_SHARED(rel)                                                                 \
+  do {                                                                                               \
+    if (!::naograsp::test::haveShared(rel))                                                          \
+      GTEST_SKIP() << "../shared/" << (rel) << " is absent: this test needs the shared reference data"; \
+  } while (0)
