@@ -15,7 +15,8 @@ file(GLOB _app_support CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/app_*.cpp"
 add_executable(naograsp main.cpp ${_app_support} ${_cmd_sources})
 target_include_directories(naograsp PRIVATE "${CMAKE_CURRENT_BINARY_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}")
 naograsp_all_modules(_mods)
-target_link_libraries(naograsp PRIVATE ${_mods} CLI11::CLI11 nlohmann_json::nlohmann_json naograsp_peers)
+target_link_libraries(naograsp PRIVATE ${_mods} CLI11::CLI11 nlohmann_json::nlohmann_json naograsp_peers
+                                       opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(naograsp PRIVATE NAOGRASP_VERSION="${PROJECT_VERSION}"
                                             NAOGRASP_SHARED_DIR="${NAOGRASP_SHARED_DIR}"
                                             NAOGRASP_SOURCE_DIR="${NAOGRASP_SOURCE_DIR}")

@@ -7,7 +7,7 @@ foreach(_t IN LISTS _tests)
   get_filename_component(_n "${_t}" NAME_WE)
   add_executable(${_n} ${_t} test_support.cpp)
   target_include_directories(${_n} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
-  target_link_libraries(${_n} PRIVATE ${_mods} GTest::gtest GTest::gtest_main naograsp_peers
+  target_link_libraries(${_n} PRIVATE ${_mods} GTest::gtest GTest::gtest_main naograsp_peers yaml-cpp
                                       nlohmann_json::nlohmann_json)
   target_compile_definitions(${_n} PRIVATE NAOGRASP_SHARED_DIR="${NAOGRASP_SHARED_DIR}"
                                            NAOGRASP_SOURCE_DIR="${NAOGRASP_SOURCE_DIR}"
