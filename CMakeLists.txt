@@ -89,7 +89,7 @@ set(NAOGRASP_SOURCE_DIR "${CMAKE_SOURCE_DIR}")
 include(cmake/naograsp_module.cmake)
 
 # Modules in dependency order; each src/<module>/CMakeLists.txt declares its own dependencies.
-set(NAOGRASP_MODULES core kinematics calibration perception mapping planning grasp)
+set(NAOGRASP_MODULES core kinematics calibration perception planning mapping grasp)
 foreach(m IN LISTS NAOGRASP_MODULES)
   if(EXISTS "${CMAKE_SOURCE_DIR}/src/${m}/CMakeLists.txt")
     add_subdirectory(src/${m})
