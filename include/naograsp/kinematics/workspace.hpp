@@ -1,0 +1,67 @@
+#pragma once
+/// \file Workspace analysis of the hand (paper section III): the reachable hand points by iterating over the
+/// joint space and by the geometric method (Cartesian grid points accepted by the analytical position IK),
+/// PCD/PLY export, and a reachability voxel map with O(1) queries.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "naograsp/kinematics/arm_model.hpp"
+
+namespace naograsp::kinematics {
+
+/// Joint-space iteration: the hand point for every configuration of a regular grid over the joint limits
+/// with about `step_rad` between samples (each joint includes both limits). Wrist yaw is held at 0 (it
+/// moves the hand point by at most 2 HandOffsetZ). Throws ConfigError if step_rad is not in (0, pi].
+std::vector<Vec3> sampleWorkspaceJointGrid(const ArmModel& model, double step_rad);
+
+/// Geometric method: the centres of a cubic grid with `spacing_m` around the shoulder (radius maxReach())
+/// that the analytical position IK reaches within the joint limits. Throws ConfigError if spacing_m <= 0 or
+/// the grid would exceed 2e7 cells.
+std::vector<Vec3> sampleWorkspaceGeometric(const ArmModel& model, double spacing_m);
+
+/// Writes points as a binary PCD (x y z float) atomically. Throws IoError naming the path.
+void writeWorkspacePcd(const std::string& path, const std::vector<Vec3>& points);
+/// Writes points as a binary little-endian PLY (vertex x y z float) atomically. Throws IoError.
+void writeWorkspacePly(const std::string& path, const std::vector<Vec3>& points);
+/// Chooses PCD or PLY by the extension of `path` (".pcd"/".ply"); throws ConfigError for any other.
+void writeWorkspaceCloud(const std::string& path, const std::vector<Vec3>& points);
+
+/// Voxel map of the reachable hand points in the torso frame. Voxel centres are labelled reachable by the
+/// analytical position IK (in limits), and a Euclidean distance transform is precomputed, so both queries
+/// are O(1) look-ups.
+class ReachabilityMap {
+ public:
+  /// Builds the map for `model` with cubic voxels of `voxel_m` (throws ConfigError if <= 0 or too many).
+  static ReachabilityMap build(const ArmModel& model, double voxel_m);
+
+  /// True if the voxel containing p (torso frame, m) is reachable.
+  bool isReachable(const Vec3& p) const;
+  /// Distance (m) from p to the nearest reachable voxel centre; 0 inside a reachable voxel. Outside the
+  /// grid: distance to the grid box plus the value at the nearest boundary voxel (an upper bound).
+  double distanceToReachable(const Vec3& p) const;
+
+  double voxelSize() const { return voxel_m_; }
+  /// Grid origin (minimum corner, torso frame) and size in voxels.
+  const Vec3& origin() const { return origin_; }
+  const Eigen::Vector3i& dims() const { return dims_; }
+  /// Number of reachable voxels.
+  std::size_t reachableCount() const { return reachable_count_; }
+  /// Centres of the reachable voxels (for export).
+  std::vector<Vec3> reachableCentres() const;
+
+ private:
+  ReachabilityMap() = default;
+  std::size_t index(int x, int y, int z) const {
+    return (static_cast<std::size_t>(z) * dims_.y() + y) * dims_.x() + x;
+  }
+  double voxel_m_ = 0.0;
+  Vec3 origin_ = Vec3::Zero();
+  Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
+  std::vector<std::uint8_t> reachable_;
+  std::vector<float> distance_m_;
+  std::size_t reachable_count_ = 0;
+};
+
+}  // namespace naograsp::kinematics

@@ -1,0 +1,1 @@
+naograsp_module(NAME kinematics PUBLIC_DEPS naograsp_core)
