@@ -1,0 +1,35 @@
+#pragma once
+/// \file Our own PCD reader and writer (PCD v0.7, as PCL writes it), with strict header checks: the file is
+/// untrusted input, so a truncated file, a lying header or an unknown encoding gives an IoError that names
+/// the file, never a crash or an allocation larger than the file can justify.
+
+#include <string>
+
+#include "naograsp/perception/cloud.hpp"
+
+namespace naograsp::perception {
+
+/// PCD data encodings.
+enum class PcdEncoding { kAscii, kBinary, kBinaryCompressed };
+
+/// Reads a PCD file with DATA ascii, binary or binary_compressed (LZF) and fields x y z (F4) plus optionally
+/// rgb (packed float or U4), rgba (U4) and label (U4/I4); any other field is read over and dropped.
+/// Organized clouds keep their width x height. Throws IoError "<path>: <what>" on any defect.
+Cloud loadPcd(const std::string& path);
+/// As loadPcd, from bytes already in memory; `source` names them in messages (used by the fuzzer).
+Cloud parsePcd(const std::string& bytes, const std::string& source);
+
+/// Writes `cloud` (fields x y z [rgba] [label]) atomically to `path`. Binary or binary_compressed (ascii
+/// is accepted too, for small fixtures). Throws IoError on failure; `path` is then untouched.
+void savePcd(const std::string& path, const Cloud& cloud, PcdEncoding encoding = PcdEncoding::kBinaryCompressed);
+/// The bytes savePcd would write.
+std::string encodePcd(const Cloud& cloud, PcdEncoding encoding);
+
+namespace detail {
+/// LZF (liblzf format, as PCL uses). Decompresses into exactly `out_size` bytes or returns false.
+bool lzfDecompress(const unsigned char* in, std::size_t in_size, unsigned char* out, std::size_t out_size);
+/// Compresses `in`; output is liblzf-compatible.
+std::string lzfCompress(const unsigned char* in, std::size_t in_size);
+}  // namespace detail
+
+}  // namespace naograsp::perception

@@ -1,0 +1,40 @@
+#pragma once
+/// \file PCL used as the reference peer (tests cross-check against it, the benchmark times it beside our
+/// pipeline). Our types only in this header; PCL stays inside src/perception/pcl_reference.cpp.
+
+#include <string>
+#include <vector>
+
+#include "naograsp/perception/cloud.hpp"
+
+namespace naograsp::perception {
+
+/// Loads `path` with pcl::io::loadPCDFile as PointXYZRGBA (labels as PointXYZRGBL when `with_label`).
+/// Throws IoError when PCL fails.
+Cloud loadPcdWithPcl(const std::string& path, bool with_label = false);
+
+/// Per-stage result of the stock PCL tutorial pipeline (removeNaNFromPointCloud, VoxelGrid, SACSegmentation
+/// plane, ExtractIndices, EuclideanClusterExtraction with a k-d tree).
+struct PclTutorialResult {
+  double plane[4] = {0, 0, 0, 0};        ///< ax + by + cz + d = 0 as PCL returns it (sign not normalised).
+  std::size_t filtered_points = 0;       ///< Points after the voxel grid.
+  std::size_t plane_inliers = 0;         ///< Inliers of the plane among the filtered points.
+  std::vector<std::size_t> cluster_sizes;  ///< Sizes of the Euclidean clusters, largest first.
+  double ms_remove_nan = 0, ms_voxel = 0, ms_plane = 0, ms_extract = 0, ms_cluster = 0;  ///< Stage times.
+};
+
+/// Parameters of the tutorial pipeline (defaults: the PCL cluster_extraction tutorial with a 1 cm leaf and
+/// 2 cm cluster tolerance).
+struct PclTutorialParams {
+  double leaf_size_m = 0.01;           ///< VoxelGrid leaf (<= 0: no voxel grid).
+  double plane_threshold_m = 0.01;     ///< SAC distance threshold.
+  int plane_iterations = 100;          ///< SAC max iterations.
+  double cluster_tolerance_m = 0.02;   ///< Euclidean cluster tolerance.
+  int min_cluster_size = 100;          ///< Smallest cluster kept.
+  int max_cluster_size = 25000;        ///< Largest cluster kept (tutorial value).
+};
+
+/// Runs the tutorial pipeline on a copy of `in` converted to PCL (conversion not timed).
+PclTutorialResult runPclTutorialPipeline(const Cloud& in, const PclTutorialParams& params = {});
+
+}  // namespace naograsp::perception

@@ -1,0 +1,222 @@
+#pragma once
+/// \file The perception pipeline of paper section II.E: Kinect cloud -> NaN removal -> crop -> voxel grid
+/// (unorganized clouds) -> RANSAC table plane -> objects above the plane -> statistical outlier removal ->
+/// HSV colour segmentation (explicit range, or chosen from the H-S histogram) -> median filter and
+/// morphology -> Euclidean clustering -> target selection -> visible centroid, oriented box, estimated true
+/// centre and grasp point. Each stage is a free function with its own parameter struct; all parameters
+/// load from one strict YAML file. Organized clouds are processed as images: neighbours are pixels, so
+/// outlier removal and clustering need no k-d tree. Unorganized clouds skip the image stages and segment
+/// colour on the points directly (a hash grid replaces the pixel neighbourhood).
+/// Coordinates are in the cloud's frame (the camera optical frame for Kinect captures).
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "naograsp/core/error.hpp"
+#include "naograsp/core/rng.hpp"
+#include "naograsp/core/types.hpp"
+#include "naograsp/perception/cloud.hpp"
+
+namespace YAML {
+class Node;
+}
+
+namespace naograsp::perception {
+
+/// An HSV box in OpenCV units (H 0..179, S and V 0..255). When h_lo > h_hi the hue range wraps through 0
+/// (red: 170:10).
+struct HsvRange {
+  int h_lo = 0, h_hi = 10, s_lo = 100, s_hi = 255, v_lo = 50, v_hi = 255;
+  /// True if (h, s, v) lies inside (hue wrap-around honoured).
+  bool contains(int h, int s, int v) const;
+  /// "H1:H2,S1:S2,V1:V2".
+  std::string toString() const;
+};
+/// Parses "H1:H2,S1:S2,V1:V2" (OpenCV units). Throws ConfigError "<what>: ..." naming the bad part.
+HsvRange parseHsvRange(const std::string& text, const std::string& what);
+
+/// Crop box / pass-through on x, y, z (cloud frame, m).
+struct CropParams {
+  bool enabled = false;
+  std::array<double, 3> min_m{-10, -10, -10};  ///< Lower corner.
+  std::array<double, 3> max_m{10, 10, 10};     ///< Upper corner.
+};
+/// Voxel grid, applied to unorganized clouds only (organized clouds keep every pixel: the plane stage
+/// samples pixels instead, and the image stages need the full image).
+struct VoxelParams {
+  bool enabled = true;
+  double leaf_size_m = 0.005;  ///< Cubic leaf edge.
+};
+/// Statistical outlier removal (after PCL's StatisticalOutlierRemoval): a point whose mean distance to its
+/// neighbours exceeds mean + std_mul * stddev over all candidates is dropped. Run on the above-plane points.
+struct OutlierParams {
+  bool enabled = true;
+  int window_px = 1;             ///< Organized: neighbours in the (2w+1)^2 pixel window.
+  int mean_k = 8;                ///< Unorganized: nearest neighbours used (within radius_m).
+  double radius_m = 0.02;        ///< Unorganized: neighbour search radius.
+  double std_mul = 3.0;          ///< Threshold in standard deviations.
+};
+/// RANSAC plane (Fischler & Bolles 1981) on a subsample, refined by least squares on all inliers.
+struct PlaneParams {
+  int iterations = 100;                  ///< RANSAC hypotheses.
+  double distance_threshold_m = 0.01;    ///< Inlier band half-width.
+  int max_samples = 3000;                ///< Points RANSAC scores hypotheses on.
+  double min_inlier_fraction = 0.05;     ///< Fewer inliers (of the candidates) than this: "no plane".
+  std::string normal_toward = "auto";    ///< "sensor" (origin), "objects" (side with more points), "auto".
+};
+/// The object band above the plane.
+struct AboveParams {
+  double min_height_m = 0.01;  ///< Points closer to the plane belong to it.
+  double max_height_m = 0.40;  ///< Higher points are ignored (walls, people).
+};
+/// HSV colour segmentation.
+struct ColorParams {
+  std::string mode = "auto";  ///< "auto" (H-S histogram peak), "range" (use `range`), "none" (no colour).
+  HsvRange range;             ///< Used in "range" mode.
+  int min_saturation = 90;    ///< Auto: only points at least this saturated vote ...
+  int min_value = 40;         ///< ... and at least this bright.
+  int hue_bin = 6;            ///< Auto: histogram bin width in hue (OpenCV units).
+  int sat_bin = 32;           ///< Auto: histogram bin width in saturation.
+  int hue_halfwidth = 10;     ///< Auto: chosen range is peak hue +- this.
+};
+/// Median filter and morphological opening then closing of the colour mask (organized only).
+struct MaskParams {
+  int median_ksize = 5;  ///< Odd; 1 disables.
+  int open_ksize = 3;    ///< Elliptic kernel; 1 disables.
+  int close_ksize = 7;   ///< Elliptic kernel; 1 disables.
+};
+/// Euclidean clustering (Rusu 2009): points closer than tolerance_m are connected.
+struct ClusterParams {
+  double tolerance_m = 0.02;
+  int window_px = 2;        ///< Organized: neighbour pixels within this Chebyshev distance.
+  int min_points = 30;
+  int max_points = 1000000;
+};
+/// Target selection among the colour clusters (or above-plane clusters when colour mode is "none").
+struct TargetParams {
+  bool use_hint = false;                 ///< Nearest cluster to hint_m instead of the largest.
+  std::array<double, 3> hint_m{0, 0, 1};  ///< Hint point (cloud frame).
+  double ambiguity_ratio = 0.9;          ///< Second-largest >= ratio * largest (no hint): ambiguous.
+  int min_points = 30;                   ///< Smallest acceptable target.
+};
+/// True-centre estimation and grasp point.
+struct CenterParams {
+  double edge_percentile = 0.02;  ///< Robust extents: this fraction is trimmed at each end.
+  double grasp_height_fraction = 0.5;  ///< Grasp point height as a fraction of the object height.
+};
+
+/// All parameters, loaded from one YAML file (one section per stage) by loadPerceptionConfig.
+struct PerceptionConfig {
+  CropParams crop;
+  VoxelParams voxel;
+  OutlierParams outliers;
+  PlaneParams plane;
+  AboveParams above;
+  ColorParams color;
+  MaskParams mask;
+  ClusterParams cluster;
+  TargetParams target;
+  CenterParams center;
+  std::uint64_t seed = 1;  ///< RANSAC's random generator.
+  /// Throws ConfigError "<source>: <section>.<key> = v (rule)" for the first invalid value.
+  void validate(const std::string& source) const;
+};
+/// Loads and validates a config file (unknown keys rejected). Missing keys keep the defaults.
+PerceptionConfig loadPerceptionConfig(const std::string& path);
+/// As loadPerceptionConfig, from a parsed node; `source` names it in messages.
+PerceptionConfig perceptionConfigFromYaml(const YAML::Node& node, const std::string& source);
+/// The config as YAML text (loadable again), for writing next to outputs.
+std::string toYaml(const PerceptionConfig& config);
+
+/// A fitted plane: n . p + d = 0 with |n| = 1.
+struct PlaneFit {
+  Vec3 normal = Vec3::UnitZ();     ///< Unit normal, oriented as PlaneParams::normal_toward says.
+  double d = 0;                     ///< Offset: for the sensor orientation, the distance sensor-plane.
+  std::vector<int> inliers;         ///< Indices of candidate points within the threshold.
+  double rms_m = 0;                 ///< RMS distance of the inliers.
+  /// Signed height of p above the plane (positive on the normal side).
+  double height(const Vec3& p) const { return normal.dot(p) + d; }
+};
+
+/// Plane-aligned oriented box of the target (estimated whole object, not only its visible surface).
+struct OrientedBox {
+  Vec3 center = Vec3::Zero();     ///< Box centre.
+  Mat3 axes = Mat3::Identity();   ///< Columns: box axes (third = plane normal).
+  Vec3 size_m = Vec3::Zero();     ///< Edge lengths along the axes.
+};
+
+/// What the pipeline knows about the target.
+struct TargetEstimate {
+  std::vector<int> indices;         ///< Target points (indices into the input cloud).
+  Vec3 centroid = Vec3::Zero();     ///< Centroid of the visible points.
+  Vec3 center = Vec3::Zero();       ///< Estimated centre of the whole object (hidden half included).
+  OrientedBox box;                  ///< Estimated object box.
+  Vec3 grasp_point = Vec3::Zero();  ///< Suggested grasp point.
+  double height_m = 0;              ///< Height of the top above the plane.
+};
+
+/// One stage's wall time.
+struct StageTime {
+  std::string stage;
+  double ms = 0;
+};
+
+/// Everything the pipeline produced, for reports and output files. Index sets refer to the input cloud.
+struct PerceptionResult {
+  std::vector<int> filtered;                  ///< After NaN removal, crop and voxel grid.
+  PlaneFit plane;                             ///< The table plane.
+  std::vector<int> above;                     ///< Above-plane points after outlier removal.
+  HsvRange hsv;                               ///< Range used (explicit or chosen).
+  bool used_color = false;                    ///< False in colour mode "none".
+  std::vector<std::uint8_t> mask;             ///< Organized: final colour mask image (255 = target colour).
+  std::vector<std::vector<int>> clusters;     ///< Euclidean clusters of the above-plane points, largest first.
+  std::vector<std::vector<int>> candidates;   ///< Colour clusters (target candidates), largest first.
+  TargetEstimate target;
+  std::vector<StageTime> timing;              ///< Per stage, in order.
+  double total_ms = 0;
+};
+
+/// Stage 1: indices of the finite points (the cloud itself stays organized).
+std::vector<int> removeNaN(const Cloud& cloud);
+/// Stage 2: the indices of `idx` inside the crop box (all of them when disabled).
+std::vector<int> cropBox(const Cloud& cloud, const std::vector<int>& idx, const CropParams& p);
+/// Stage 3: one representative index per occupied voxel (the point nearest the voxel centroid).
+std::vector<int> voxelGrid(const Cloud& cloud, const std::vector<int>& idx, const VoxelParams& p);
+/// Stage 4: RANSAC plane over `idx`. Fails (kNotFound) without enough inliers.
+Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const PlaneParams& p, Rng& rng);
+/// Stage 5: the indices of `idx` in the band above the plane.
+std::vector<int> abovePlane(const Cloud& cloud, const std::vector<int>& idx, const PlaneFit& plane,
+                            const AboveParams& p);
+/// Stage 6: statistical outlier removal over `idx` (pixel window when organized, hash grid otherwise).
+std::vector<int> removeOutliers(const Cloud& cloud, const std::vector<int>& idx, const OutlierParams& p);
+/// Stage 7a: the HSV range from the H-S histogram peak of the saturated points of `idx` (paper: the
+/// threshold is read off the histogram). Fails without colour or without saturated points.
+Result<HsvRange> chooseHsvRange(const Cloud& cloud, const std::vector<int>& idx, const ColorParams& p);
+/// Stage 7b: the points of `idx` whose colour lies in `range` (OpenCV's HSV conversion). For organized
+/// clouds `mask` (width x height, 0/255) is filled too.
+std::vector<int> segmentColor(const Cloud& cloud, const std::vector<int>& idx, const HsvRange& range,
+                              std::vector<std::uint8_t>* mask = nullptr);
+/// Stage 8: median filter, opening, closing of an organized mask; the result is ANDed with `allowed`
+/// (points that may belong to the target) and returned as indices.
+std::vector<int> filterMask(const Cloud& cloud, std::vector<std::uint8_t>& mask,
+                            const std::vector<int>& allowed, const MaskParams& p);
+/// Stage 9: Euclidean clusters of `idx`, largest first.
+std::vector<std::vector<int>> euclideanClusters(const Cloud& cloud, const std::vector<int>& idx,
+                                                const ClusterParams& p);
+/// Stage 10: index of the chosen cluster, or kNotFound (none big enough) / kInvalidInput (ambiguous).
+Result<int> selectTarget(const Cloud& cloud, const std::vector<std::vector<int>>& clusters, const TargetParams& p);
+/// Stage 11: centroid, estimated centre and box, grasp point of the target points standing on `plane`.
+/// The camera sees the front half only; the footprint's hidden extent along the viewing direction is
+/// taken as the observed extent, or the lateral width when the observed depth is shorter (round or
+/// square objects), and the centre height as half the top height above the plane.
+TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, const PlaneFit& plane,
+                              const CenterParams& p);
+
+/// Runs all stages. Expected failures come back as a status with "stage <name>: <why>".
+Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig& config);
+
+}  // namespace naograsp::perception

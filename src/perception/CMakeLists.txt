@@ -1,0 +1,6 @@
+# pcl_common is public because the named adapter header perception/pcl_convert.hpp includes PCL's point
+# types; every other PCL/OpenCV header stays inside src/perception/*.cpp.
+naograsp_module(NAME perception
+  PUBLIC_DEPS naograsp_core pcl_common
+  PRIVATE_DEPS pcl_io pcl_filters pcl_segmentation pcl_search pcl_kdtree pcl_sample_consensus
+               opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)

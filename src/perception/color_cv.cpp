@@ -1,0 +1,143 @@
+// The colour stages, on OpenCV: BGR(A) -> HSV conversion, the H-S histogram, median filter and morphology.
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+
+#include "naograsp/perception/pipeline.hpp"
+
+namespace naograsp::perception {
+
+namespace {
+
+struct Roi {
+  int x0, y0, x1, y1;  // inclusive-exclusive
+};
+
+Roi boundingRoi(const Cloud& c, const std::vector<int>& idx, int margin) {
+  const int W = int(c.width), H = int(c.height);
+  Roi r{W, H, 0, 0};
+  for (int i : idx) {
+    const int x = i % W, y = i / W;
+    r.x0 = std::min(r.x0, x), r.y0 = std::min(r.y0, y), r.x1 = std::max(r.x1, x + 1), r.y1 = std::max(r.y1, y + 1);
+  }
+  r.x0 = std::max(0, r.x0 - margin), r.y0 = std::max(0, r.y0 - margin);
+  r.x1 = std::min(W, r.x1 + margin), r.y1 = std::min(H, r.y1 + margin);
+  return r;
+}
+
+// HSV (OpenCV 8-bit units) of the points `idx`, in order. Organized clouds convert the bounding rectangle
+// of `idx` as an image (the packed colours are BGRA in memory), unorganized ones a 1 x n strip.
+std::vector<cv::Vec3b> hsvOf(const Cloud& c, const std::vector<int>& idx) {
+  std::vector<cv::Vec3b> out(idx.size());
+  if (idx.empty()) return out;
+  if (c.organized()) {
+    const Roi r = boundingRoi(c, idx, 0);
+    cv::Mat bgra(int(c.height), int(c.width), CV_8UC4, const_cast<std::uint32_t*>(c.rgba.data()));
+    cv::Mat hsv;
+    cv::cvtColor(bgra(cv::Rect(r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0)), hsv, cv::COLOR_BGR2HSV);
+    const int W = int(c.width);
+    for (std::size_t k = 0; k < idx.size(); ++k)
+      out[k] = hsv.at<cv::Vec3b>(idx[k] / W - r.y0, idx[k] % W - r.x0);
+  } else {
+    cv::Mat strip(1, int(idx.size()), CV_8UC4);
+    auto* px = strip.ptr<std::uint32_t>(0);
+    for (std::size_t k = 0; k < idx.size(); ++k) px[k] = c.rgba[std::size_t(idx[k])];
+    cv::Mat hsv;
+    cv::cvtColor(strip, hsv, cv::COLOR_BGR2HSV);
+    for (std::size_t k = 0; k < idx.size(); ++k) out[k] = hsv.at<cv::Vec3b>(0, int(k));
+  }
+  return out;
+}
+
+}  // namespace
+
+Result<HsvRange> chooseHsvRange(const Cloud& cloud, const std::vector<int>& idx, const ColorParams& p) {
+  if (!cloud.hasColor()) return Result<HsvRange>::failure(Status::kInvalidInput, "the cloud has no colour");
+  const std::vector<cv::Vec3b> hsv = hsvOf(cloud, idx);
+  const int nh = (180 + p.hue_bin - 1) / p.hue_bin, ns = (256 + p.sat_bin - 1) / p.sat_bin;
+  std::vector<double> hist(std::size_t(nh) * ns, 0.0);
+  std::size_t voters = 0;
+  for (const auto& v : hsv) {
+    if (v[1] < p.min_saturation || v[2] < p.min_value) continue;
+    hist[std::size_t(v[0] / p.hue_bin) * ns + v[1] / p.sat_bin] += 1;
+    ++voters;
+  }
+  if (voters == 0)
+    return Result<HsvRange>::failure(Status::kNotFound, "no above-plane point is saturated enough (S >= " +
+                                                            std::to_string(p.min_saturation) + ") to choose a colour");
+  // Peak of the H-S histogram, hue smoothed over the neighbouring bins (circular: red straddles 0).
+  int best_h = 0;
+  double best = -1;
+  for (int h = 0; h < nh; ++h)
+    for (int s = 0; s < ns; ++s) {
+      const double v = hist[std::size_t(h) * ns + s] + 0.5 * hist[std::size_t((h + 1) % nh) * ns + s] +
+                       0.5 * hist[std::size_t((h + nh - 1) % nh) * ns + s];
+      if (v > best) best = v, best_h = h;
+    }
+  // Circular mean hue of the saturated points in the peak's hue bins.
+  double sx = 0, sy = 0;
+  for (const auto& v : hsv) {
+    if (v[1] < p.min_saturation || v[2] < p.min_value) continue;
+    const int hb = v[0] / p.hue_bin;
+    const int dist = std::min((hb - best_h + nh) % nh, (best_h - hb + nh) % nh);
+    if (dist > 1) continue;
+    const double ang = double(v[0]) * 2.0 * kPi / 180.0;
+    sx += std::cos(ang), sy += std::sin(ang);
+  }
+  double mean = std::atan2(sy, sx) * 180.0 / (2.0 * kPi);
+  if (mean < 0) mean += 180.0;
+  const int c = int(std::lround(mean)) % 180;
+  HsvRange r;
+  r.h_lo = (c - p.hue_halfwidth + 180) % 180;
+  r.h_hi = (c + p.hue_halfwidth) % 180;
+  if (2 * p.hue_halfwidth >= 179) r.h_lo = 0, r.h_hi = 179;
+  r.s_lo = p.min_saturation;
+  r.s_hi = 255;
+  r.v_lo = p.min_value;
+  r.v_hi = 255;
+  return r;
+}
+
+std::vector<int> segmentColor(const Cloud& cloud, const std::vector<int>& idx, const HsvRange& range,
+                              std::vector<std::uint8_t>* mask) {
+  std::vector<int> out;
+  if (!cloud.hasColor()) return out;
+  const std::vector<cv::Vec3b> hsv = hsvOf(cloud, idx);
+  if (mask) mask->assign(cloud.size(), 0);
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    if (!range.contains(hsv[k][0], hsv[k][1], hsv[k][2])) continue;
+    out.push_back(idx[k]);
+    if (mask) (*mask)[std::size_t(idx[k])] = 255;
+  }
+  return out;
+}
+
+std::vector<int> filterMask(const Cloud& cloud, std::vector<std::uint8_t>& mask, const std::vector<int>& allowed,
+                            const MaskParams& p) {
+  std::vector<int> out;
+  if (!cloud.organized() || mask.size() != cloud.size() || allowed.empty()) return out;
+  const int margin = std::max({p.median_ksize, p.open_ksize, p.close_ksize});
+  const Roi r = boundingRoi(cloud, allowed, margin);
+  cv::Mat full(int(cloud.height), int(cloud.width), CV_8UC1, mask.data());
+  cv::Mat roi = full(cv::Rect(r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0));
+  cv::Mat a = roi.clone(), b;
+  if (p.median_ksize > 1) cv::medianBlur(a, b, p.median_ksize), std::swap(a, b);
+  if (p.open_ksize > 1)
+    cv::morphologyEx(a, b, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {p.open_ksize, p.open_ksize})),
+        std::swap(a, b);
+  if (p.close_ksize > 1)
+    cv::morphologyEx(a, b, cv::MORPH_CLOSE,
+                     cv::getStructuringElement(cv::MORPH_ELLIPSE, {p.close_ksize, p.close_ksize})),
+        std::swap(a, b);
+  std::fill(mask.begin(), mask.end(), 0);
+  const int W = int(cloud.width);
+  for (int i : allowed) {
+    if (a.at<std::uint8_t>(i / W - r.y0, i % W - r.x0) == 0) continue;
+    mask[std::size_t(i)] = 255;
+    out.push_back(i);
+  }
+  return out;
+}
+
+}  // namespace naograsp::perception

@@ -1,0 +1,438 @@
+// PCD v0.7 reader/writer. Format reference: PCL's pcd_io.cpp (header keys, the field-by-field layout of
+// binary_compressed data) and liblzf (Marc Lehmann) for the LZF stream format.
+#include "naograsp/perception/pcd_io.hpp"
+
+#include <cerrno>
+#include <charconv>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <sstream>
+
+#include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/error.hpp"
+
+namespace naograsp::perception {
+namespace detail {
+
+bool lzfDecompress(const unsigned char* in, std::size_t in_size, unsigned char* out, std::size_t out_size) {
+  const unsigned char* ip = in;
+  const unsigned char* const in_end = in + in_size;
+  unsigned char* op = out;
+  unsigned char* const out_end = out + out_size;
+  while (ip < in_end) {
+    unsigned int ctrl = *ip++;
+    if (ctrl < 32) {  // literal run of ctrl + 1 bytes
+      const std::size_t len = ctrl + 1;
+      if (std::size_t(out_end - op) < len || std::size_t(in_end - ip) < len) return false;
+      std::memcpy(op, ip, len);
+      op += len;
+      ip += len;
+    } else {  // back reference
+      std::size_t len = ctrl >> 5;
+      std::size_t back = std::size_t(ctrl & 0x1f) << 8;
+      if (len == 7) {
+        if (ip >= in_end) return false;
+        len += *ip++;
+      }
+      if (ip >= in_end) return false;
+      back += *ip++;
+      len += 2;
+      if (back + 1 > std::size_t(op - out)) return false;
+      if (std::size_t(out_end - op) < len) return false;
+      const unsigned char* ref = op - back - 1;
+      for (std::size_t k = 0; k < len; ++k) *op++ = *ref++;  // may overlap: byte by byte
+    }
+  }
+  return op == out_end;
+}
+
+std::string lzfCompress(const unsigned char* in, std::size_t n) {
+  constexpr std::size_t kMaxOff = 1 << 13;
+  constexpr std::size_t kMaxRef = (1 << 8) + (1 << 3);  // 264
+  constexpr int kHashBits = 16;
+  std::vector<std::int64_t> table(std::size_t(1) << kHashBits, -1);
+  std::string out;
+  out.reserve(n + n / 32 + 16);
+  std::size_t lit_start = 0;  // start of the pending literal run
+  auto flushLiterals = [&](std::size_t end) {
+    while (lit_start < end) {
+      const std::size_t len = std::min<std::size_t>(32, end - lit_start);
+      out.push_back(static_cast<char>(len - 1));
+      out.append(reinterpret_cast<const char*>(in + lit_start), len);
+      lit_start += len;
+    }
+  };
+  std::size_t i = 0;
+  while (i + 2 < n) {
+    const std::uint32_t v = (std::uint32_t(in[i]) << 16) | (std::uint32_t(in[i + 1]) << 8) | in[i + 2];
+    const std::uint32_t h = ((v * 2654435761u) >> (32 - kHashBits)) & ((1u << kHashBits) - 1);
+    const std::int64_t cand = table[h];
+    table[h] = static_cast<std::int64_t>(i);
+    if (cand >= 0 && i - std::size_t(cand) <= kMaxOff && in[cand] == in[i] && in[cand + 1] == in[i + 1] &&
+        in[cand + 2] == in[i + 2]) {
+      std::size_t len = 3;
+      const std::size_t max_len = std::min(kMaxRef, n - i);
+      while (len < max_len && in[cand + len] == in[i + len]) ++len;
+      flushLiterals(i);
+      const std::size_t off = i - std::size_t(cand) - 1;
+      const std::size_t l = len - 2;
+      if (l < 7) {
+        out.push_back(static_cast<char>((l << 5) | (off >> 8)));
+      } else {
+        out.push_back(static_cast<char>((7 << 5) | (off >> 8)));
+        out.push_back(static_cast<char>(l - 7));
+      }
+      out.push_back(static_cast<char>(off & 0xff));
+      i += len;
+      lit_start = i;
+    } else {
+      ++i;
+    }
+  }
+  flushLiterals(n);
+  return out;
+}
+
+}  // namespace detail
+
+namespace {
+
+struct Field {
+  std::string name;
+  int size = 0;
+  char type = 0;
+  int count = 1;
+  std::size_t offset = 0;  // byte offset within one point (binary) / first value index (ascii)
+};
+
+[[noreturn]] void fail(const std::string& src, const std::string& what) { throw IoError(src + ": " + what); }
+
+std::vector<std::string> splitWords(const std::string& line) {
+  std::vector<std::string> w;
+  std::istringstream ss(line);
+  std::string t;
+  while (ss >> t) w.push_back(t);
+  return w;
+}
+
+bool parseU64(const std::string& s, std::uint64_t& v) {
+  const char* b = s.data();
+  const char* e = s.data() + s.size();
+  auto r = std::from_chars(b, e, v);
+  return r.ec == std::errc() && r.ptr == e;
+}
+
+float readFloat(const unsigned char* p) {
+  float f;
+  std::memcpy(&f, p, 4);
+  return f;
+}
+std::uint32_t readU32(const unsigned char* p) {
+  std::uint32_t u;
+  std::memcpy(&u, p, 4);
+  return u;
+}
+
+// Parses one ascii number of the field's type into 4 raw bytes (floats keep their bit pattern, as PCL
+// stores packed rgb floats).
+bool asciiValue(const char*& p, const char* end, const Field& f, std::uint32_t& bits) {
+  while (p < end && (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n')) ++p;
+  if (p >= end) return false;
+  const char* tok = p;
+  while (p < end && !(*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n')) ++p;
+  std::string s(tok, p);
+  if (f.type == 'F') {
+    char* stop = nullptr;
+    errno = 0;
+    const double d = std::strtod(s.c_str(), &stop);
+    if (stop != s.c_str() + s.size()) return false;
+    const float fl = static_cast<float>(d);
+    std::memcpy(&bits, &fl, 4);
+    return true;
+  }
+  if (f.type == 'U') {
+    std::uint64_t v;
+    if (!parseU64(s, v)) return false;
+    bits = static_cast<std::uint32_t>(v);
+    return true;
+  }
+  long long v = 0;
+  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec != std::errc() || r.ptr != s.data() + s.size()) return false;
+  bits = static_cast<std::uint32_t>(v);
+  return true;
+}
+
+}  // namespace
+
+Cloud parsePcd(const std::string& bytes, const std::string& src) {
+  std::vector<Field> fields;
+  std::uint64_t width = 0, height = 0, points = 0;
+  bool have_width = false, have_height = false, have_points = false, have_size = false, have_type = false;
+  bool have_count = false;
+  double viewpoint[7] = {0, 0, 0, 1, 0, 0, 0};
+  std::string data_kind;
+  std::size_t pos = 0;
+  int line_no = 0;
+  while (data_kind.empty()) {
+    if (pos >= bytes.size()) fail(src, "not a PCD file or header incomplete (no DATA line)");
+    std::size_t eol = bytes.find('\n', pos);
+    if (eol == std::string::npos) eol = bytes.size();
+    if (eol - pos > 4096) fail(src, "header line " + std::to_string(line_no + 1) + " is too long (not a PCD file?)");
+    std::string line = bytes.substr(pos, eol - pos);
+    pos = std::min(eol + 1, bytes.size());
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    const auto w = splitWords(line);
+    if (w.empty()) continue;
+    const std::string& key = w[0];
+    const std::string where = "header line " + std::to_string(line_no) + " (" + key + ")";
+    if (key == "VERSION") {
+      continue;
+    } else if (key == "FIELDS" || key == "COLUMNS") {
+      if (!fields.empty()) fail(src, where + ": FIELDS given twice");
+      if (w.size() < 2) fail(src, where + ": no field names");
+      for (std::size_t i = 1; i < w.size(); ++i) {
+        for (const Field& f : fields)
+          if (f.name == w[i] && w[i] != "_") fail(src, where + ": field '" + w[i] + "' appears twice");
+        Field f;
+        f.name = w[i];
+        fields.push_back(f);
+      }
+    } else if (key == "SIZE" || key == "TYPE" || key == "COUNT") {
+      if (fields.empty()) fail(src, where + ": comes before FIELDS");
+      if (w.size() != fields.size() + 1)
+        fail(src, where + ": " + std::to_string(w.size() - 1) + " entries for " + std::to_string(fields.size()) +
+                      " fields");
+      for (std::size_t i = 0; i < fields.size(); ++i) {
+        const std::string& v = w[i + 1];
+        if (key == "TYPE") {
+          if (v.size() != 1 || (v[0] != 'F' && v[0] != 'U' && v[0] != 'I'))
+            fail(src, where + ": type '" + v + "' of field " + fields[i].name + " (must be F, U or I)");
+          fields[i].type = v[0];
+        } else {
+          std::uint64_t n = 0;
+          if (!parseU64(v, n)) fail(src, where + ": '" + v + "' is not a non-negative integer");
+          if (key == "SIZE") {
+            if (n != 1 && n != 2 && n != 4 && n != 8)
+              fail(src, where + ": size " + v + " of field " + fields[i].name + " (must be 1, 2, 4 or 8)");
+            fields[i].size = static_cast<int>(n);
+          } else {
+            if (n < 1 || n > 1 << 20) fail(src, where + ": count " + v + " of field " + fields[i].name + " (must be 1..2^20)");
+            fields[i].count = static_cast<int>(n);
+          }
+        }
+      }
+      (key == "SIZE" ? have_size : key == "TYPE" ? have_type : have_count) = true;
+    } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
+      std::uint64_t n = 0;
+      if (w.size() != 2 || !parseU64(w[1], n)) fail(src, where + ": expects one non-negative integer");
+      if (n > (std::uint64_t(1) << 31)) fail(src, where + ": " + w[1] + " is implausibly large");
+      if (key == "WIDTH") width = n, have_width = true;
+      if (key == "HEIGHT") height = n, have_height = true;
+      if (key == "POINTS") points = n, have_points = true;
+    } else if (key == "VIEWPOINT") {
+      if (w.size() != 8) fail(src, where + ": expects 7 numbers");
+      for (int k = 0; k < 7; ++k) {
+        char* stop = nullptr;
+        viewpoint[k] = std::strtod(w[k + 1].c_str(), &stop);
+        if (*stop != '\0' || !std::isfinite(viewpoint[k])) fail(src, where + ": '" + w[k + 1] + "' is not a number");
+      }
+    } else if (key == "DATA") {
+      if (w.size() != 2) fail(src, where + ": expects one encoding");
+      if (w[1] != "ascii" && w[1] != "binary" && w[1] != "binary_compressed")
+        fail(src, where + ": unknown encoding '" + w[1] + "' (ascii, binary or binary_compressed)");
+      data_kind = w[1];
+    } else {
+      fail(src, where + ": unknown header key (not a PCD file?)");
+    }
+  }
+  if (fields.empty()) fail(src, "header has no FIELDS");
+  if (!have_size || !have_type) fail(src, "header lacks SIZE or TYPE");
+  (void)have_count;
+  if (!have_width) fail(src, "header has no WIDTH");
+  if (!have_height) height = 1;
+  if (!have_points) points = width * height;
+  if (width * height != points)
+    fail(src, "WIDTH x HEIGHT = " + std::to_string(width) + " x " + std::to_string(height) + " != POINTS " +
+                  std::to_string(points));
+  std::size_t point_size = 0, value_count = 0;
+  for (Field& f : fields) {
+    if (f.type == 'F' && f.size != 4 && f.size != 8) fail(src, "field " + f.name + ": type F needs size 4 or 8");
+    f.offset = point_size;
+    point_size += std::size_t(f.size) * f.count;
+    value_count += f.count;
+  }
+  if (point_size > (1u << 24)) fail(src, "points of " + std::to_string(point_size) + " bytes are implausible");
+  auto find = [&](const std::string& n) -> const Field* {
+    for (const Field& f : fields)
+      if (f.name == n) return &f;
+    return nullptr;
+  };
+  const Field* fx = find("x");
+  const Field* fy = find("y");
+  const Field* fz = find("z");
+  for (const Field* f : {fx, fy, fz}) {
+    (void)f;
+  }
+  if (!fx || !fy || !fz) fail(src, "fields x, y and z are required (FIELDS lacks one)");
+  for (const Field* f : {fx, fy, fz})
+    if (f->type != 'F' || f->size != 4 || f->count != 1) fail(src, "field " + f->name + " must be F 4 x1");
+  const Field* fc = find("rgba");
+  if (!fc) fc = find("rgb");
+  if (fc && (fc->size != 4 || fc->count != 1 || fc->type == 'I'))
+    fail(src, "field " + fc->name + " must be a packed 4-byte F or U value");
+  const Field* fl = find("label");
+  if (fl && (fl->size != 4 || fl->count != 1 || fl->type == 'F')) fail(src, "field label must be U 4 or I 4");
+
+  const std::size_t n = static_cast<std::size_t>(points);
+  const std::size_t remaining = bytes.size() - pos;
+  const unsigned char* data = reinterpret_cast<const unsigned char*>(bytes.data()) + pos;
+  // What the points need, checked against what the file holds before anything big is allocated.
+  const std::size_t need = n * point_size;
+  std::string decompressed;
+  const unsigned char* block = nullptr;  // point data, binary layout
+  bool soa = false;                      // binary_compressed stores each field's values contiguously
+
+  Cloud cloud;
+  if (data_kind == "binary") {
+    if (remaining < need)
+      fail(src, "truncated: binary data has " + std::to_string(remaining) + " bytes, header promises " +
+                    std::to_string(need));
+    block = data;
+  } else if (data_kind == "binary_compressed") {
+    if (remaining < 8) fail(src, "truncated: binary_compressed data lacks its size words");
+    const std::uint32_t csize = readU32(data), usize = readU32(data + 4);
+    if (usize != need)
+      fail(src, "binary_compressed uncompressed size " + std::to_string(usize) + " != POINTS x point size " +
+                    std::to_string(need));
+    if (csize > remaining - 8)
+      fail(src, "truncated: compressed block of " + std::to_string(csize) + " bytes but only " +
+                    std::to_string(remaining - 8) + " in the file");
+    // LZF expands at most ~88x (a 3-byte back reference yields 264 bytes): anything claiming more lies.
+    if (need > std::size_t(csize) * 90 + 64)
+      fail(src, "binary_compressed sizes are inconsistent (" + std::to_string(csize) + " -> " +
+                    std::to_string(usize) + " bytes)");
+    decompressed.resize(need);
+    if (need > 0 && !detail::lzfDecompress(data + 8, csize, reinterpret_cast<unsigned char*>(decompressed.data()), need))
+      fail(src, "binary_compressed data is corrupt (LZF decompression failed)");
+    block = reinterpret_cast<const unsigned char*>(decompressed.data());
+    soa = true;
+  } else {
+    // ascii: every value needs at least one character and one separator.
+    if (n > 0 && remaining / 2 / value_count < n)
+      fail(src, "truncated: ascii data too short for " + std::to_string(n) + " points");
+  }
+
+  cloud.width = static_cast<std::uint32_t>(width);
+  cloud.height = static_cast<std::uint32_t>(height);
+  for (int k = 0; k < 7; ++k) cloud.viewpoint[k] = viewpoint[k];
+  cloud.xyz.resize(n);
+  if (fc) cloud.rgba.resize(n);
+  if (fl) cloud.label.resize(n);
+
+  if (block) {
+    auto at = [&](const Field* f, std::size_t i) -> const unsigned char* {
+      return soa ? block + f->offset * n + i * std::size_t(f->size) * f->count : block + i * point_size + f->offset;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      cloud.xyz[i] = Xyz{readFloat(at(fx, i)), readFloat(at(fy, i)), readFloat(at(fz, i))};
+    }
+    if (fc)
+      for (std::size_t i = 0; i < n; ++i) cloud.rgba[i] = readU32(at(fc, i));
+    if (fl)
+      for (std::size_t i = 0; i < n; ++i) cloud.label[i] = readU32(at(fl, i));
+  } else {
+    const char* p = bytes.data() + pos;
+    const char* end = bytes.data() + bytes.size();
+    std::vector<std::uint32_t> vals(value_count);
+    std::vector<std::size_t> first(fields.size());
+    std::size_t k = 0;
+    for (std::size_t j = 0; j < fields.size(); ++j) first[j] = k, k += fields[j].count;
+    auto idx = [&](const Field* f) { return first[std::size_t(f - fields.data())]; };
+    for (std::size_t i = 0; i < n; ++i) {
+      std::size_t v = 0;
+      for (const Field& f : fields)
+        for (int c = 0; c < f.count; ++c, ++v)
+          if (!asciiValue(p, end, f, vals[v]))
+            fail(src, "ascii point " + std::to_string(i + 1) + " field " + f.name + ": missing or not a number");
+      float xf, yf, zf;
+      std::memcpy(&xf, &vals[idx(fx)], 4);
+      std::memcpy(&yf, &vals[idx(fy)], 4);
+      std::memcpy(&zf, &vals[idx(fz)], 4);
+      cloud.xyz[i] = Xyz{xf, yf, zf};
+      if (fc) cloud.rgba[i] = vals[idx(fc)];
+      if (fl) cloud.label[i] = vals[idx(fl)];
+    }
+  }
+  return cloud;
+}
+
+Cloud loadPcd(const std::string& path) {
+  const std::string bytes = readFile(path);
+  return parsePcd(bytes, path);
+}
+
+std::string encodePcd(const Cloud& c, PcdEncoding enc) {
+  const std::size_t n = c.size();
+  if (std::size_t(c.width) * c.height != n) throw IoError("encodePcd: width x height != number of points");
+  if ((c.hasColor() && c.rgba.size() != n) || (c.hasLabel() && c.label.size() != n))
+    throw IoError("encodePcd: colour or label array size != number of points");
+  std::ostringstream h;
+  h << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z";
+  if (c.hasColor()) h << " rgba";
+  if (c.hasLabel()) h << " label";
+  const int nf = 3 + (c.hasColor() ? 1 : 0) + (c.hasLabel() ? 1 : 0);
+  h << "\nSIZE";
+  for (int i = 0; i < nf; ++i) h << " 4";
+  h << "\nTYPE F F F" << (c.hasColor() ? " U" : "") << (c.hasLabel() ? " U" : "") << "\nCOUNT";
+  for (int i = 0; i < nf; ++i) h << " 1";
+  h << "\nWIDTH " << c.width << "\nHEIGHT " << c.height << "\nVIEWPOINT";
+  h.precision(9);
+  for (double v : c.viewpoint) h << ' ' << v;
+  h << "\nPOINTS " << n << "\nDATA "
+    << (enc == PcdEncoding::kAscii ? "ascii" : enc == PcdEncoding::kBinary ? "binary" : "binary_compressed") << "\n";
+  std::string out = h.str();
+  if (enc == PcdEncoding::kAscii) {
+    std::ostringstream s;
+    s.precision(9);
+    for (std::size_t i = 0; i < n; ++i) {
+      s << c.xyz[i].x << ' ' << c.xyz[i].y << ' ' << c.xyz[i].z;
+      if (c.hasColor()) s << ' ' << c.rgba[i];
+      if (c.hasLabel()) s << ' ' << c.label[i];
+      s << '\n';
+    }
+    return out + s.str();
+  }
+  const std::size_t ps = std::size_t(nf) * 4;
+  std::string raw(n * ps, '\0');
+  auto put = [&](std::size_t off, const void* v) { std::memcpy(&raw[off], v, 4); };
+  for (std::size_t i = 0; i < n; ++i) {
+    if (enc == PcdEncoding::kBinary) {
+      std::size_t o = i * ps;
+      put(o, &c.xyz[i].x), put(o + 4, &c.xyz[i].y), put(o + 8, &c.xyz[i].z);
+      o += 12;
+      if (c.hasColor()) put(o, &c.rgba[i]), o += 4;
+      if (c.hasLabel()) put(o, &c.label[i]);
+    } else {  // field-major, as PCL's binary_compressed
+      put(i * 4, &c.xyz[i].x), put(n * 4 + i * 4, &c.xyz[i].y), put(n * 8 + i * 4, &c.xyz[i].z);
+      std::size_t f = 3;
+      if (c.hasColor()) put(n * 4 * f + i * 4, &c.rgba[i]), ++f;
+      if (c.hasLabel()) put(n * 4 * f + i * 4, &c.label[i]);
+    }
+  }
+  if (enc == PcdEncoding::kBinary) return out + raw;
+  const std::string comp = detail::lzfCompress(reinterpret_cast<const unsigned char*>(raw.data()), raw.size());
+  const std::uint32_t cs = static_cast<std::uint32_t>(comp.size()), us = static_cast<std::uint32_t>(raw.size());
+  out.append(reinterpret_cast<const char*>(&cs), 4);
+  out.append(reinterpret_cast<const char*>(&us), 4);
+  return out + comp;
+}
+
+void savePcd(const std::string& path, const Cloud& cloud, PcdEncoding encoding) {
+  writeFileAtomic(path, encodePcd(cloud, encoding));
+}
+
+}  // namespace naograsp::perception

@@ -1,0 +1,487 @@
+// The geometric stages of the perception pipeline and its driver. Organized clouds are handled as images
+// (neighbours are pixels); unorganized clouds use a sorted hash grid. See pipeline.hpp for the stage list.
+#include "naograsp/perception/pipeline.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "naograsp/core/timer.hpp"
+
+namespace naograsp::perception {
+
+namespace {
+
+// Cells of size `cell` over the points `idx`, sorted by key so that a cell's members are contiguous.
+class GridIndex {
+ public:
+  GridIndex(const Cloud& c, const std::vector<int>& idx, double cell) : cloud_(c), inv_(1.0 / cell) {
+    entries_.reserve(idx.size());
+    for (int i : idx) entries_.push_back({key(c.xyz[i].x, c.xyz[i].y, c.xyz[i].z), i});
+    std::sort(entries_.begin(), entries_.end());
+  }
+  // Calls f(j) for every point j in the 27 cells around p.
+  template <class F>
+  void forNeighbours(const Xyz& p, F&& f) const {
+    const std::int64_t cx = coord(p.x), cy = coord(p.y), cz = coord(p.z);
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+          const std::uint64_t k = pack(cx + dx, cy + dy, cz + dz);
+          auto it = std::lower_bound(entries_.begin(), entries_.end(), Entry{k, std::numeric_limits<int>::min()});
+          for (; it != entries_.end() && it->key == k; ++it) f(it->index);
+        }
+  }
+  struct Entry {
+    std::uint64_t key;
+    int index;
+    bool operator<(const Entry& o) const { return key < o.key || (key == o.key && index < o.index); }
+  };
+  const std::vector<Entry>& entries() const { return entries_; }
+
+ private:
+  std::int64_t coord(float v) const { return static_cast<std::int64_t>(std::floor(double(v) * inv_)); }
+  static std::uint64_t pack(std::int64_t x, std::int64_t y, std::int64_t z) {
+    const std::uint64_t m = (1u << 21) - 1;
+    return ((std::uint64_t(x) & m) << 42) | ((std::uint64_t(y) & m) << 21) | (std::uint64_t(z) & m);
+  }
+  std::uint64_t key(float x, float y, float z) const { return pack(coord(x), coord(y), coord(z)); }
+  const Cloud& cloud_;
+  double inv_;
+  std::vector<Entry> entries_;
+};
+
+double dist2(const Xyz& a, const Xyz& b) {
+  const double dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+  return dx * dx + dy * dy + dz * dz;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * double(v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+  return v[k];
+}
+
+// Least-squares plane through the points of `idx` within `thr` of (n, d); returns false if too few.
+bool refinePlane(const Cloud& c, const std::vector<int>& idx, double thr, Vec3& n, double& d) {
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  Vec3 sum = Vec3::Zero();
+  std::size_t count = 0;
+  // Accumulate around a reference point to keep the covariance numerically clean.
+  const Vec3 ref = -d * n;
+  for (int i : idx) {
+    const Vec3 p = c.xyz[i].vec();
+    if (std::abs(n.dot(p) + d) >= thr) continue;
+    const Vec3 q = p - ref;
+    sum += q;
+    S += q * q.transpose();
+    ++count;
+  }
+  if (count < 3) return false;
+  const Vec3 mean = sum / double(count);
+  const Eigen::Matrix3d cov = S / double(count) - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  Vec3 nn = es.eigenvectors().col(0).normalized();
+  if (nn.dot(n) < 0) nn = -nn;
+  n = nn;
+  d = -n.dot(mean + ref);
+  return true;
+}
+
+}  // namespace
+
+std::vector<int> removeNaN(const Cloud& cloud) {
+  std::vector<int> out;
+  out.reserve(cloud.size());
+  const Xyz* p = cloud.xyz.data();
+  for (int i = 0, n = int(cloud.size()); i < n; ++i)
+    if (p[i].finite()) out.push_back(i);
+  return out;
+}
+
+std::vector<int> cropBox(const Cloud& cloud, const std::vector<int>& idx, const CropParams& p) {
+  if (!p.enabled) return idx;
+  std::vector<int> out;
+  out.reserve(idx.size());
+  for (int i : idx) {
+    const Xyz& q = cloud.xyz[i];
+    if (q.x >= p.min_m[0] && q.x <= p.max_m[0] && q.y >= p.min_m[1] && q.y <= p.max_m[1] && q.z >= p.min_m[2] &&
+        q.z <= p.max_m[2])
+      out.push_back(i);
+  }
+  return out;
+}
+
+std::vector<int> voxelGrid(const Cloud& cloud, const std::vector<int>& idx, const VoxelParams& p) {
+  if (!p.enabled) return idx;
+  GridIndex grid(cloud, idx, p.leaf_size_m);
+  const auto& e = grid.entries();
+  std::vector<int> out;
+  for (std::size_t a = 0; a < e.size();) {
+    std::size_t b = a;
+    Vec3 mean = Vec3::Zero();
+    while (b < e.size() && e[b].key == e[a].key) mean += cloud.xyz[e[b].index].vec(), ++b;
+    mean /= double(b - a);
+    int best = e[a].index;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (std::size_t k = a; k < b; ++k) {
+      const double dd = (cloud.xyz[e[k].index].vec() - mean).squaredNorm();
+      if (dd < best_d) best_d = dd, best = e[k].index;
+    }
+    out.push_back(best);
+    a = b;
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const PlaneParams& p, Rng& rng) {
+  if (idx.size() < 3) return Result<PlaneFit>::failure(Status::kNotFound, "fewer than 3 points to fit a plane to");
+  // RANSAC scores hypotheses on a random subsample; the winner is refined on every candidate point.
+  std::vector<Vec3> sample;
+  const std::size_t ns = std::min<std::size_t>(idx.size(), std::size_t(p.max_samples));
+  sample.reserve(ns);
+  if (ns == idx.size()) {
+    for (int i : idx) sample.push_back(cloud.xyz[i].vec());
+  } else {
+    for (std::size_t k = 0; k < ns; ++k)
+      sample.push_back(cloud.xyz[idx[std::size_t(rng.uniformInt(0, std::int64_t(idx.size()) - 1))]].vec());
+  }
+  const double thr = p.distance_threshold_m;
+  std::size_t best_count = 0;
+  Vec3 best_n = Vec3::UnitZ();
+  double best_d = 0;
+  for (int it = 0; it < p.iterations; ++it) {
+    const Vec3& a = sample[std::size_t(rng.uniformInt(0, std::int64_t(ns) - 1))];
+    const Vec3& b = sample[std::size_t(rng.uniformInt(0, std::int64_t(ns) - 1))];
+    const Vec3& c = sample[std::size_t(rng.uniformInt(0, std::int64_t(ns) - 1))];
+    Vec3 n = (b - a).cross(c - a);
+    const double len = n.norm();
+    if (len < 1e-9) continue;
+    n /= len;
+    const double d = -n.dot(a);
+    std::size_t count = 0;
+    for (const Vec3& q : sample) count += std::abs(n.dot(q) + d) < thr ? 1 : 0;
+    if (count > best_count) best_count = count, best_n = n, best_d = d;
+  }
+  if (best_count < 3) return Result<PlaneFit>::failure(Status::kNotFound, "RANSAC found no plane hypothesis");
+  PlaneFit fit;
+  fit.normal = best_n;
+  fit.d = best_d;
+  for (int pass = 0; pass < 2; ++pass)
+    if (!refinePlane(cloud, idx, thr, fit.normal, fit.d)) break;
+  double ss = 0;
+  std::size_t above = 0, below = 0;
+  for (int i : idx) {
+    const double h = fit.height(cloud.xyz[i].vec());
+    if (std::abs(h) < thr) {
+      fit.inliers.push_back(i);
+      ss += h * h;
+    } else if (h > 0) {
+      ++above;
+    } else {
+      ++below;
+    }
+  }
+  const double need = p.min_inlier_fraction * double(idx.size());
+  if (double(fit.inliers.size()) < need || fit.inliers.size() < 3)
+    return Result<PlaneFit>::failure(Status::kNotFound, "no plane: best has " + std::to_string(fit.inliers.size()) +
+                                                            " inliers of " + std::to_string(idx.size()) +
+                                                            " points (need " + std::to_string(std::size_t(need)) + ")");
+  fit.rms_m = std::sqrt(ss / double(fit.inliers.size()));
+  const bool toward_sensor = p.normal_toward == "sensor" || (p.normal_toward == "auto" && cloud.organized());
+  const bool flip = toward_sensor ? fit.d < 0 : below > above;
+  if (flip) fit.normal = -fit.normal, fit.d = -fit.d;
+  return fit;
+}
+
+std::vector<int> abovePlane(const Cloud& cloud, const std::vector<int>& idx, const PlaneFit& plane,
+                            const AboveParams& p) {
+  std::vector<int> out;
+  for (int i : idx) {
+    const double h = plane.height(cloud.xyz[i].vec());
+    if (h > p.min_height_m && h < p.max_height_m) out.push_back(i);
+  }
+  return out;
+}
+
+std::vector<int> removeOutliers(const Cloud& cloud, const std::vector<int>& idx, const OutlierParams& p) {
+  if (!p.enabled || idx.size() < 2) return idx;
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> md(idx.size(), inf);
+  if (cloud.organized()) {
+    const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
+    std::vector<std::uint8_t> mark(cloud.size(), 0);
+    for (int i : idx) mark[std::size_t(i)] = 1;
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      const int i = idx[k], x = i % W, y = i / W;
+      double sum = 0;
+      int cnt = 0;
+      for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
+        for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) {
+          const int j = yy * W + xx;
+          if (j == i || !mark[std::size_t(j)]) continue;
+          sum += std::sqrt(dist2(cloud.xyz[i], cloud.xyz[j]));
+          ++cnt;
+        }
+      if (cnt) md[k] = sum / cnt;
+    }
+  } else {
+    GridIndex grid(cloud, idx, p.radius_m);
+    const double r2 = p.radius_m * p.radius_m;
+    std::vector<double> ds;
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      ds.clear();
+      const Xyz& q = cloud.xyz[idx[k]];
+      grid.forNeighbours(q, [&](int j) {
+        if (j == idx[k]) return;
+        const double dd = dist2(q, cloud.xyz[j]);
+        if (dd <= r2) ds.push_back(dd);
+      });
+      if (ds.empty()) continue;
+      const std::size_t kk = std::min<std::size_t>(ds.size(), std::size_t(p.mean_k));
+      std::partial_sort(ds.begin(), ds.begin() + std::ptrdiff_t(kk), ds.end());
+      double sum = 0;
+      for (std::size_t m = 0; m < kk; ++m) sum += std::sqrt(ds[m]);
+      md[k] = sum / double(kk);
+    }
+  }
+  double s = 0, s2 = 0;
+  std::size_t n = 0;
+  for (double v : md)
+    if (std::isfinite(v)) s += v, s2 += v * v, ++n;
+  if (n == 0) return {};
+  const double mean = s / double(n);
+  const double sd = std::sqrt(std::max(0.0, s2 / double(n) - mean * mean));
+  const double thr = mean + p.std_mul * sd;
+  std::vector<int> out;
+  out.reserve(idx.size());
+  for (std::size_t k = 0; k < idx.size(); ++k)
+    if (md[k] <= thr) out.push_back(idx[k]);
+  return out;
+}
+
+std::vector<std::vector<int>> euclideanClusters(const Cloud& cloud, const std::vector<int>& idx,
+                                                const ClusterParams& p) {
+  std::vector<std::vector<int>> out;
+  const double tol2 = p.tolerance_m * p.tolerance_m;
+  std::vector<int> stack;
+  if (cloud.organized()) {
+    const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
+    // 0: not a member, 1: member not yet visited, 2: visited.
+    std::vector<std::uint8_t> state(cloud.size(), 0);
+    for (int i : idx) state[std::size_t(i)] = 1;
+    for (int seed : idx) {
+      if (state[std::size_t(seed)] != 1) continue;
+      std::vector<int> cl;
+      stack.assign(1, seed);
+      state[std::size_t(seed)] = 2;
+      while (!stack.empty()) {
+        const int i = stack.back();
+        stack.pop_back();
+        cl.push_back(i);
+        const int x = i % W, y = i / W;
+        for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
+          for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) {
+            const int j = yy * W + xx;
+            if (state[std::size_t(j)] != 1 || dist2(cloud.xyz[i], cloud.xyz[j]) > tol2) continue;
+            state[std::size_t(j)] = 2;
+            stack.push_back(j);
+          }
+      }
+      if (int(cl.size()) >= p.min_points && int(cl.size()) <= p.max_points) out.push_back(std::move(cl));
+    }
+  } else {
+    GridIndex grid(cloud, idx, p.tolerance_m);
+    std::vector<std::uint8_t> state(cloud.size(), 0);
+    for (int i : idx) state[std::size_t(i)] = 1;
+    for (int seed : idx) {
+      if (state[std::size_t(seed)] != 1) continue;
+      std::vector<int> cl;
+      stack.assign(1, seed);
+      state[std::size_t(seed)] = 2;
+      while (!stack.empty()) {
+        const int i = stack.back();
+        stack.pop_back();
+        cl.push_back(i);
+        grid.forNeighbours(cloud.xyz[i], [&](int j) {
+          if (state[std::size_t(j)] != 1 || dist2(cloud.xyz[i], cloud.xyz[j]) > tol2) return;
+          state[std::size_t(j)] = 2;
+          stack.push_back(j);
+        });
+      }
+      if (int(cl.size()) >= p.min_points && int(cl.size()) <= p.max_points) out.push_back(std::move(cl));
+    }
+  }
+  for (auto& c : out) std::sort(c.begin(), c.end());
+  // Largest first; ties by first index, so the order never depends on anything but the data.
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  return out;
+}
+
+Result<int> selectTarget(const Cloud& cloud, const std::vector<std::vector<int>>& clusters, const TargetParams& p) {
+  std::vector<int> ok;
+  for (std::size_t k = 0; k < clusters.size(); ++k)
+    if (int(clusters[k].size()) >= p.min_points) ok.push_back(int(k));
+  if (ok.empty())
+    return Result<int>::failure(Status::kNotFound, "no target: no candidate cluster has >= " +
+                                                       std::to_string(p.min_points) + " points");
+  if (p.use_hint) {
+    const Vec3 hint(p.hint_m[0], p.hint_m[1], p.hint_m[2]);
+    int best = ok[0];
+    double best_d = std::numeric_limits<double>::infinity();
+    for (int k : ok) {
+      Vec3 c = Vec3::Zero();
+      for (int i : clusters[std::size_t(k)]) c += cloud.xyz[i].vec();
+      c /= double(clusters[std::size_t(k)].size());
+      const double d = (c - hint).norm();
+      if (d < best_d) best_d = d, best = k;
+    }
+    return best;
+  }
+  // `clusters` is sorted largest first.
+  if (ok.size() > 1 && double(clusters[std::size_t(ok[1])].size()) >= p.ambiguity_ratio * double(clusters[std::size_t(ok[0])].size()))
+    return Result<int>::failure(Status::kInvalidInput,
+                                "several equal candidates (" + std::to_string(clusters[std::size_t(ok[0])].size()) +
+                                    " and " + std::to_string(clusters[std::size_t(ok[1])].size()) +
+                                    " points); give a hint (target.hint_m) or a narrower colour range");
+  return ok[0];
+}
+
+TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, const PlaneFit& plane,
+                              const CenterParams& p) {
+  TargetEstimate t;
+  t.indices = idx;
+  if (idx.empty()) return t;
+  for (int i : idx) t.centroid += cloud.xyz[i].vec();
+  t.centroid /= double(idx.size());
+  // Plane frame: n up, dv the viewing direction along the plane, lat across it.
+  const Vec3 n = plane.normal;
+  Vec3 dv = t.centroid - n * n.dot(t.centroid);
+  if (dv.norm() < 1e-6) dv = n.unitOrthogonal();
+  dv.normalize();
+  const Vec3 lat = n.cross(dv).normalized();
+  std::vector<double> a, b, h;
+  a.reserve(idx.size()), b.reserve(idx.size()), h.reserve(idx.size());
+  for (int i : idx) {
+    const Vec3 q = cloud.xyz[i].vec();
+    a.push_back(dv.dot(q));
+    b.push_back(lat.dot(q));
+    h.push_back(plane.height(q));
+  }
+  const double q0 = p.edge_percentile, q1 = 1.0 - p.edge_percentile;
+  const double a_lo = percentile(a, q0), a_hi = percentile(a, q1);
+  const double b_lo = percentile(b, q0), b_hi = percentile(b, q1);
+  const double h_top = std::max(0.0, percentile(h, q1));
+  const double width = b_hi - b_lo;
+  const double a_c = (a_hi - a_lo) < width ? a_lo + 0.5 * width : 0.5 * (a_lo + a_hi);
+  const double b_c = 0.5 * (b_lo + b_hi);
+  t.height_m = h_top;
+  const double h_c = 0.5 * h_top;
+  // n.p + d = h  ->  component along n is h - d.
+  t.center = a_c * dv + b_c * lat + (h_c - plane.d) * n;
+  t.grasp_point = t.center + (p.grasp_height_fraction * h_top - h_c) * n;
+  // Oriented box: footprint principal axes in the plane, extents mirrored about the estimated centre.
+  Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
+  double ma = 0, mb = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) ma += a[k], mb += b[k];
+  ma /= double(a.size()), mb /= double(a.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const Eigen::Vector2d v(a[k] - ma, b[k] - mb);
+    C += v * v.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
+  const Eigen::Vector2d e1 = es.eigenvectors().col(1);
+  Vec3 ax1 = (e1.x() * dv + e1.y() * lat).normalized();
+  Vec3 ax2 = n.cross(ax1).normalized();
+  std::vector<double> u1, u2;
+  for (int i : idx) {
+    const Vec3 q = cloud.xyz[i].vec() - t.center;
+    u1.push_back(std::abs(ax1.dot(q)));
+    u2.push_back(std::abs(ax2.dot(q)));
+  }
+  t.box.center = t.center;
+  t.box.axes.col(0) = ax1;
+  t.box.axes.col(1) = ax2;
+  t.box.axes.col(2) = n;
+  t.box.size_m = Vec3(2 * percentile(u1, q1), 2 * percentile(u2, q1), h_top);
+  return t;
+}
+
+namespace {
+template <class T>
+Result<PerceptionResult> stageFail(const std::string& stage, const Result<T>& r) {
+  return Result<PerceptionResult>::failure(r.status(), "stage " + stage + ": " + r.message());
+}
+}  // namespace
+
+Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig& cfg) {
+  PerceptionResult res;
+  Stopwatch total, sw;
+  auto lap = [&](const char* name) {
+    res.timing.push_back({name, sw.elapsedMs()});
+    sw.restart();
+  };
+  auto fail = [](Status s, const std::string& stage, const std::string& why) {
+    return Result<PerceptionResult>::failure(s, "stage " + stage + ": " + why);
+  };
+  if (cloud.empty()) return fail(Status::kInvalidInput, "nan_removal", "the cloud has no points");
+  std::vector<int> idx = removeNaN(cloud);
+  lap("nan_removal");
+  if (idx.empty()) return fail(Status::kInvalidInput, "nan_removal", "every point is NaN");
+  idx = cropBox(cloud, idx, cfg.crop);
+  lap("crop");
+  if (idx.empty()) return fail(Status::kNotFound, "crop", "no point inside the crop box");
+  if (!cloud.organized()) idx = voxelGrid(cloud, idx, cfg.voxel);
+  lap("voxel");
+  res.filtered = idx;
+  Rng rng(cfg.seed);
+  auto plane = fitPlane(cloud, idx, cfg.plane, rng);
+  lap("plane");
+  if (!plane) return stageFail("plane", plane);
+  res.plane = std::move(plane.value());
+  std::vector<int> above = abovePlane(cloud, idx, res.plane, cfg.above);
+  lap("above_plane");
+  above = removeOutliers(cloud, above, cfg.outliers);
+  lap("outliers");
+  if (above.empty()) return fail(Status::kNotFound, "above_plane", "no point above the plane (no objects)");
+  res.above = above;
+  res.clusters = euclideanClusters(cloud, above, cfg.cluster);
+  lap("clusters");
+  res.used_color = cfg.color.mode != "none";
+  if (!res.used_color) {
+    res.candidates = res.clusters;
+  } else {
+    if (!cloud.hasColor())
+      return fail(Status::kInvalidInput, "color", "the cloud has no rgb/rgba field (colour segmentation asked; "
+                                                  "use color.mode: none)");
+    if (cfg.color.mode == "range") {
+      res.hsv = cfg.color.range;
+    } else {
+      auto r = chooseHsvRange(cloud, above, cfg.color);
+      if (!r) return stageFail("color", r);
+      res.hsv = r.value();
+    }
+    std::vector<int> sel = segmentColor(cloud, above, res.hsv, cloud.organized() ? &res.mask : nullptr);
+    lap("color");
+    if (cloud.organized()) {
+      sel = filterMask(cloud, res.mask, above, cfg.mask);
+      lap("mask_filter");
+    }
+    if (sel.empty()) return fail(Status::kNotFound, "color", "no above-plane point has a colour in " + res.hsv.toString());
+    res.candidates = euclideanClusters(cloud, sel, cfg.cluster);
+    lap("color_clusters");
+  }
+  auto pick = selectTarget(cloud, res.candidates, cfg.target);
+  if (!pick) return stageFail("target", pick);
+  res.target = estimateTarget(cloud, res.candidates[std::size_t(pick.value())], res.plane, cfg.center);
+  lap("target");
+  res.total_ms = total.elapsedMs();
+  return res;
+}
+
+}  // namespace naograsp::perception
