@@ -15,6 +15,7 @@ option(NAOGRASP_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 option(NAOGRASP_BUILD_APPS "Build the naograsp command" ON)
 option(NAOGRASP_WITH_PEERS "Use OMPL / urdfdom / orocos-kdl where installed (peer benchmarks, reference checks)" ON)
 option(NAOGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(NAOGRASP_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 
 # Never -march=native or AVX: Debian's PCL is built for baseline x86-64 and crashes in Eigen's aligned free
 # when our objects are compiled with a different alignment.
@@ -25,6 +26,14 @@ if(NAOGRASP_LLD)
   add_link_options(-fuse-ld=lld)
 endif()
 
+if(NAOGRASP_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "NAOGRASP_BUILD_FUZZ needs clang: configure with CC=clang CXX=clang++")
+  endif()
+  # Every library is instrumented for coverage; only the fuzz programs link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(NAOGRASP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -103,6 +112,10 @@ endif()
 if(NAOGRASP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(NAOGRASP_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(NAOGRASP_BUILD_BENCH)

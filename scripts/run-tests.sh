@@ -1,8 +1,25 @@
 #!/usr/bin/env bash
-# README command 2 (and .ci/run): install what is missing, build, run the whole test suite with ctest.
+# README command 2 (and .ci/run): install what is missing, build, run the whole test suite with ctest,
+# then build and run it again under AddressSanitizer + UndefinedBehaviorSanitizer (any report fails).
+# NAOGRASP_SKIP_SANITIZERS=1 skips the second pass (for quick local runs).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 bash "$here/scripts/install-deps.sh"
-bash "$here/scripts/build.sh"
-cd "${NAOGRASP_BUILD_DIR:-$here/build}"
+
+release=${NAOGRASP_BUILD_DIR:-$here/build}
+NAOGRASP_BUILD_DIR=$release bash "$here/scripts/build.sh"
+
+if [[ "${NAOGRASP_SKIP_SANITIZERS:-0}" != "1" ]]; then
+  # The sanitizer pass needs no benchmarks; it runs first so that the last line printed is the summary of
+  # the full Release suite below.
+  asan=${NAOGRASP_ASAN_DIR:-$here/build-asan}
+  NAOGRASP_BUILD_DIR=$asan bash "$here/scripts/build.sh" -DNAOGRASP_SANITIZE=ON -DNAOGRASP_BUILD_BENCH=OFF \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo
+  echo "== test suite under AddressSanitizer + UndefinedBehaviorSanitizer =="
+  (cd "$asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+     NAOGRASP_SANITIZED=1 ctest --output-on-failure --parallel "$(nproc)" --timeout 1800)
+fi
+
+echo "== test suite (Release) =="
+cd "$release"
 ctest --output-on-failure --parallel "$(nproc)" --timeout 1200
