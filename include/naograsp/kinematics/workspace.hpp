@@ -28,9 +28,10 @@ void writeWorkspacePly(const std::string& path, const std::vector<Vec3>& points)
 /// Chooses PCD or PLY by the extension of `path` (".pcd"/".ply"); throws ConfigError for any other.
 void writeWorkspaceCloud(const std::string& path, const std::vector<Vec3>& points);
 
-/// Voxel map of the reachable hand points in the torso frame. Voxel centres are labelled reachable by the
-/// analytical position IK (in limits), and a Euclidean distance transform is precomputed, so both queries
-/// are O(1) look-ups.
+/// Voxel map of the reachable hand points in the torso frame. A voxel is reachable when the analytical
+/// position IK (elbow yaw sampled over its range, wrist yaw 0) finds an in-limits solution for its centre;
+/// an exact Euclidean distance transform (Felzenszwalb-Huttenlocher) is precomputed, so both queries are
+/// O(1) look-ups.
 class ReachabilityMap {
  public:
   /// Builds the map for `model` with cubic voxels of `voxel_m` (throws ConfigError if <= 0 or too many).
@@ -38,8 +39,9 @@ class ReachabilityMap {
 
   /// True if the voxel containing p (torso frame, m) is reachable.
   bool isReachable(const Vec3& p) const;
-  /// Distance (m) from p to the nearest reachable voxel centre; 0 inside a reachable voxel. Outside the
-  /// grid: distance to the grid box plus the value at the nearest boundary voxel (an upper bound).
+  /// Distance (m) from the centre of the voxel holding p to the nearest reachable voxel centre (so within
+  /// half a voxel diagonal of the true distance to the reachable centres); 0 inside a reachable voxel.
+  /// Outside the grid: distance to the grid box plus the value at the nearest boundary voxel.
   double distanceToReachable(const Vec3& p) const;
 
   double voxelSize() const { return voxel_m_; }
