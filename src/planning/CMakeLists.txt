@@ -1,0 +1,1 @@
+naograsp_module(NAME planning PUBLIC_DEPS naograsp_core)

@@ -1,0 +1,198 @@
+// The paper's improved RRT* (Khadka 2019, sec. IV): grid neighbour search and two trees, one rooted at the
+// start and one at the goal centre, extended alternately; after each extension the other tree is grown
+// greedily towards the new node (RRT-Connect's connect step, with RRT* insertion so both trees rewire).
+// Anytime: it keeps improving until the stop condition. Options: informed sampling (Gammell et al. 2014),
+// lazy parent checks, random shortcutting of each improved path.
+#include <algorithm>
+#include <cmath>
+
+#include "naograsp/planning/planner.hpp"
+#include "planning/insert.hpp"
+#include "planning/tree.hpp"
+
+namespace naograsp::planning {
+
+namespace detail {
+namespace {
+
+/// Uniform samples inside the prolate hyperspheroid {x : |x - a| + |x - b| <= c} clipped to the bounds.
+class InformedSampler {
+ public:
+  InformedSampler(const PlanProblem& pb) : dim_(pb.dim()) {
+    a_ = pb.start;
+    const JointVector d = pb.goal - pb.start;
+    cmin_ = d.norm();
+    centre_ = 0.5 * (pb.start + pb.goal);
+    // Householder reflection H with H e1 = d / |d| (a reflection serves as well as a rotation: the
+    // ellipsoid is symmetric about its axis).
+    v_ = JointVector::Zero(dim_);
+    if (cmin_ > 0.0) {
+      v_ = -d / cmin_;
+      v_[0] += 1.0;
+    }
+    vv_ = v_.squaredNorm();
+  }
+
+  /// Returns false if no in-bounds sample was found in `tries` attempts.
+  bool sample(Context& ctx, double c, double* out, int tries = 64) {
+    c = std::max(c, cmin_ * (1.0 + 1e-9) + 1e-12);
+    const double r1 = 0.5 * c;
+    const double r2 = 0.5 * std::sqrt(c * c - cmin_ * cmin_);
+    JointVector y(dim_);
+    for (int t = 0; t < tries; ++t) {
+      double n2 = 0.0;
+      for (int i = 0; i < dim_; ++i) {
+        y[i] = ctx.rng.normal(0.0, 1.0);
+        n2 += y[i] * y[i];
+      }
+      if (n2 <= 0.0) continue;
+      const double scale = std::pow(ctx.rng.uniform01(), 1.0 / dim_) / std::sqrt(n2);
+      y *= scale;
+      y[0] *= r1;
+      for (int i = 1; i < dim_; ++i) y[i] *= r2;
+      if (vv_ > 1e-24) y -= (2.0 * v_.dot(y) / vv_) * v_;
+      bool inside = true;
+      for (int i = 0; i < dim_; ++i) {
+        out[i] = centre_[i] + y[i];
+        if (out[i] < ctx.pb.low[i] || out[i] > ctx.pb.high[i]) inside = false;
+      }
+      if (inside) return true;
+    }
+    return false;
+  }
+
+ private:
+  int dim_;
+  double cmin_;
+  JointVector a_, centre_, v_;
+  double vv_;
+};
+
+}  // namespace
+}  // namespace detail
+
+PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& checker,
+                               const ImprovedRrtStarSettings& settings, Rng& rng, const StopCondition& stop) {
+  using namespace detail;
+  settings.validate();
+  Context ctx(problem, checker, rng, stop);
+  PlanResult r;
+  if (!checkEndpoints(ctx, r)) return r;
+  const int dim = ctx.dim;
+  const double gamma = karamanFrazzoliGamma(problem);
+  const double rmax = settings.radius_mode == RadiusMode::kFixed ? settings.fixed_radius : settings.step;
+  const double cell = settings.grid_cell > 0.0 ? settings.grid_cell : std::max(rmax, settings.step);
+  Tree ts(dim, problem, settings.use_grid, cell);
+  Tree tg(dim, problem, settings.use_grid, cell);
+  ts.add(problem.start.data(), -1, 0.0);
+  tg.add(problem.goal.data(), -1, 0.0);
+  InformedSampler informed(problem);
+  StarScratch scratch;
+  std::vector<std::pair<int, int>> links;  // (start-tree node, goal-tree node) at the same state
+  std::vector<JointVector> path, tail;
+  double best_tree_cost = std::numeric_limits<double>::infinity();
+  bool dirty = false;  // some rewiring happened since the last scan of the links
+  std::uint64_t it = 0;
+  double x_rand[7], x_new[7], y[7];
+
+  auto offerLink = [&](int a, int b) {
+    const double c = ts.cost(a) + tg.cost(b);
+    if (!(c < best_tree_cost - 1e-12)) return;
+    best_tree_cost = c;
+    ts.branch(a, path);
+    tg.branch(b, tail);
+    path.insert(path.end(), tail.rbegin() + 1, tail.rend());  // the shared state once
+    std::vector<JointVector> p = truncateAtGoal(path, problem.goal, problem.goal_radius);
+    if (settings.shortcut) {
+      std::uint64_t mc = 0;
+      p = shortcutPath(p, checker, settings.shortcut_attempts, rng, &mc);
+      r.motion_checks += mc;
+    }
+    p = truncateAtGoal(p, problem.goal, problem.goal_radius);
+    const double pc = pathLength(p);
+    if (!(pc < r.cost)) return;
+    const double t = ctx.watch.elapsedS();
+    if (r.path.empty()) {
+      r.first_solution_time_s = t;
+      r.first_solution_iteration = it;
+      r.first_solution_cost = pc;
+    }
+    r.path = std::move(p);
+    r.cost = pc;
+    r.cost_history.push_back({t, it, pc});
+  };
+
+  if (problem.inGoal(problem.start)) {
+    r.path = {problem.start};
+    r.cost = 0.0;
+    r.first_solution_time_s = 0.0;
+    r.first_solution_cost = 0.0;
+    r.cost_history.push_back({0.0, 0, 0.0});
+  }
+  while (!ctx.done(it)) {
+    if (settings.stop_at_first && !r.path.empty()) break;
+    ++it;
+    const bool a_is_start = (it & 1u) != 0;
+    Tree& ta = a_is_start ? ts : tg;
+    Tree& tb = a_is_start ? tg : ts;
+    if (!(settings.informed && !r.path.empty() &&
+          informed.sample(ctx, r.cost + problem.goal_radius, x_rand)))
+      ctx.sampleUniform(x_rand);
+    const int n = ta.nearest(x_rand);
+    if (steer(ta.at(n), x_rand, settings.step, dim, x_new) <= 0.0) continue;
+    if (!ctx.valid(x_new) || !ctx.motion(ta.at(n), x_new)) continue;
+    bool rewired = false;
+    const int a_new = insertStar(ctx, ta, n, x_new, starRadius(settings, gamma, dim, ta.size()), settings.lazy,
+                                 scratch, rewired);
+    dirty = dirty || rewired;
+    // A path through a_new costs at least this much; skip the connect step when it cannot help.
+    const double lower = ta.cost(a_new) + dist(x_new, (a_is_start ? problem.goal : problem.start).data(), dim);
+    if (lower < best_tree_cost - 1e-12) {
+      int b = tb.nearest(x_new);
+      bool linked = false;
+      for (;;) {
+        const double full = dist(tb.at(b), x_new, dim);
+        if (full <= 0.0) {
+          linked = true;
+          break;
+        }
+        steer(tb.at(b), x_new, settings.step, dim, y);
+        if (full > settings.step && !ctx.valid(y)) break;
+        if (!ctx.motion(tb.at(b), y)) break;
+        bool rw = false;
+        b = insertStar(ctx, tb, b, full <= settings.step ? x_new : y, starRadius(settings, gamma, dim, tb.size()),
+                       settings.lazy, scratch, rw);
+        dirty = dirty || rw;
+        if (full <= settings.step) {
+          linked = true;
+          break;
+        }
+      }
+      if (linked) {
+        const std::pair<int, int> link = a_is_start ? std::make_pair(a_new, b) : std::make_pair(b, a_new);
+        links.push_back(link);
+        offerLink(link.first, link.second);
+      }
+    }
+    if (dirty && (it & 63u) == 0 && !links.empty()) {
+      dirty = false;
+      int ba = -1, bb = -1;
+      double bc = best_tree_cost - 1e-12;
+      for (const auto& [a, b] : links)
+        if (ts.cost(a) + tg.cost(b) < bc) {
+          bc = ts.cost(a) + tg.cost(b);
+          ba = a;
+          bb = b;
+        }
+      if (ba >= 0) offerLink(ba, bb);
+    }
+  }
+  if (settings.record_trees) {
+    r.trees.push_back(ts.snapshot());
+    r.trees.push_back(tg.snapshot());
+  }
+  finishResult(ctx, r, it, static_cast<std::uint64_t>(ts.size() + tg.size()));
+  return r;
+}
+
+}  // namespace naograsp::planning

@@ -1,0 +1,316 @@
+#include "naograsp/planning/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "planning/insert.hpp"
+#include "planning/tree.hpp"
+
+namespace naograsp::planning {
+
+namespace {
+[[noreturn]] void badSetting(const std::string& field, double value, const std::string& rule) {
+  std::ostringstream ss;
+  ss << "planner setting " << field << " = " << value << " (" << rule << ")";
+  throw ConfigError(ss.str());
+}
+}  // namespace
+
+void PlanProblem::validate() const {
+  const auto n = start.size();
+  if (n < 2 || n > 7) throw ConfigError("plan problem: dimension " + std::to_string(n) + " (must be 2..7)");
+  auto same = [&](const JointVector& v, const char* what) {
+    if (v.size() != n)
+      throw ConfigError(std::string("plan problem: ") + what + " has " + std::to_string(v.size()) +
+                        " values (expected " + std::to_string(n) + ")");
+    if (!v.allFinite()) throw ConfigError(std::string("plan problem: ") + what + " is not finite");
+  };
+  same(low, "low bounds");
+  same(high, "high bounds");
+  same(goal, "goal");
+  same(start, "start");
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (!(low[i] < high[i])) throw ConfigError("plan problem: bounds axis " + std::to_string(i) + " has low >= high");
+  if (!(goal_radius >= 0.0) || !std::isfinite(goal_radius)) badSetting("goal_radius", goal_radius, "must be >= 0");
+}
+
+StopCondition StopCondition::iterations(std::uint64_t n) {
+  StopCondition s;
+  s.max_iterations = n;
+  return s;
+}
+
+StopCondition StopCondition::seconds(double t) {
+  StopCondition s;
+  s.max_time_s = t;
+  return s;
+}
+
+void RrtSettings::validate() const {
+  if (!(step > 0.0) || !std::isfinite(step)) badSetting("step", step, "must be > 0");
+  if (!(goal_bias >= 0.0 && goal_bias < 1.0)) badSetting("goal_bias", goal_bias, "must be in [0, 1)");
+}
+
+void RrtStarSettings::validate() const {
+  if (!(step > 0.0) || !std::isfinite(step)) badSetting("step", step, "must be > 0");
+  if (!(goal_bias >= 0.0 && goal_bias < 1.0)) badSetting("goal_bias", goal_bias, "must be in [0, 1)");
+  if (!(fixed_radius > 0.0) || !std::isfinite(fixed_radius)) badSetting("fixed_radius", fixed_radius, "must be > 0");
+  if (!(grid_cell >= 0.0) || !std::isfinite(grid_cell)) badSetting("grid_cell", grid_cell, "must be >= 0");
+}
+
+void ImprovedRrtStarSettings::validate() const {
+  RrtStarSettings::validate();
+  if (shortcut_attempts < 0) badSetting("shortcut_attempts", shortcut_attempts, "must be >= 0");
+}
+
+double PlanResult::costAtTime(double t_s) const {
+  double c = std::numeric_limits<double>::infinity();
+  for (const auto& s : cost_history) {
+    if (s.time_s > t_s) break;
+    c = s.cost;
+  }
+  return c;
+}
+
+double PlanResult::timeToCost(double c) const {
+  for (const auto& s : cost_history)
+    if (s.cost <= c) return s.time_s;
+  return -1.0;
+}
+
+double pathLength(const std::vector<JointVector>& path) {
+  double l = 0.0;
+  for (std::size_t i = 1; i < path.size(); ++i) l += (path[i] - path[i - 1]).norm();
+  return l;
+}
+
+std::vector<JointVector> truncateAtGoal(const std::vector<JointVector>& path, const JointVector& goal,
+                                        double goal_radius) {
+  if (path.empty()) return path;
+  const double r2 = goal_radius * goal_radius;
+  if ((path[0] - goal).squaredNorm() <= r2) return {path[0]};
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    // Smallest t in [0, 1] with |a + t (b - a) - g| <= R: |f + t d|^2 = R^2.
+    const JointVector d = path[i] - path[i - 1];
+    const JointVector f = path[i - 1] - goal;
+    const double a = d.squaredNorm(), b = 2.0 * f.dot(d), c = f.squaredNorm() - r2;
+    if (a <= 0.0) continue;
+    const double disc = b * b - 4.0 * a * c;
+    if (disc < 0.0) continue;
+    const double t = (-b - std::sqrt(disc)) / (2.0 * a);
+    if (t > 1.0) continue;
+    if (t < 0.0 && (-b + std::sqrt(disc)) / (2.0 * a) < 0.0) continue;  // ball behind the segment
+    std::vector<JointVector> out(path.begin(), path.begin() + static_cast<std::ptrdiff_t>(i));
+    out.push_back(path[i - 1] + std::clamp(t, 0.0, 1.0) * d);
+    return out;
+  }
+  return path;
+}
+
+std::vector<JointVector> shortcutPath(const std::vector<JointVector>& path, const StateChecker& checker, int attempts,
+                                      Rng& rng, std::uint64_t* motion_checks) {
+  std::vector<JointVector> p = path;
+  if (p.size() < 3) return p;
+  std::vector<double> s;
+  auto arc = [&]() {
+    s.assign(p.size(), 0.0);
+    for (std::size_t i = 1; i < p.size(); ++i) s[i] = s[i - 1] + (p[i] - p[i - 1]).norm();
+  };
+  arc();
+  auto locate = [&](double u) {
+    const auto it = std::upper_bound(s.begin(), s.end(), u);
+    std::size_t i = static_cast<std::size_t>(it - s.begin());
+    return std::min(i == 0 ? 0 : i - 1, p.size() - 2);
+  };
+  auto pointAt = [&](std::size_t i, double u) -> JointVector {
+    const double len = s[i + 1] - s[i];
+    const double t = len > 0.0 ? std::clamp((u - s[i]) / len, 0.0, 1.0) : 0.0;
+    return p[i] + t * (p[i + 1] - p[i]);
+  };
+  std::vector<JointVector> next;
+  for (int a = 0; a < attempts && p.size() >= 3; ++a) {
+    double u1 = rng.uniform(0.0, s.back()), u2 = rng.uniform(0.0, s.back());
+    if (u1 > u2) std::swap(u1, u2);
+    const std::size_t i1 = locate(u1), i2 = locate(u2);
+    if (i1 == i2) continue;  // same segment: nothing to gain
+    const JointVector p1 = pointAt(i1, u1), p2 = pointAt(i2, u2);
+    if (motion_checks) ++*motion_checks;
+    if (!checker.isMotionValid(p1, p2)) continue;
+    const double old_len = u2 - u1, new_len = (p2 - p1).norm();
+    if (new_len >= old_len - 1e-12) continue;
+    next.clear();
+    next.insert(next.end(), p.begin(), p.begin() + static_cast<std::ptrdiff_t>(i1 + 1));
+    if ((p1 - next.back()).norm() > 1e-12) next.push_back(p1);
+    if ((p2 - p[i2 + 1]).norm() > 1e-12) next.push_back(p2);
+    next.insert(next.end(), p.begin() + static_cast<std::ptrdiff_t>(i2 + 1), p.end());
+    p.swap(next);
+    arc();
+  }
+  return p;
+}
+
+namespace detail {
+
+double karamanFrazzoliGamma(const PlanProblem& pb) {
+  const int d = pb.dim();
+  double mu = 1.0;
+  for (int i = 0; i < d; ++i) mu *= pb.high[i] - pb.low[i];
+  const double zeta = std::pow(kPi, d / 2.0) / std::tgamma(d / 2.0 + 1.0);
+  return 1.1 * std::pow(2.0 * (1.0 + 1.0 / d) * (mu / zeta), 1.0 / d);
+}
+
+bool checkEndpoints(Context& ctx, PlanResult& r) {
+  ctx.pb.validate();
+  auto inside = [&](const JointVector& q) {
+    for (int i = 0; i < ctx.dim; ++i)
+      if (q[i] < ctx.pb.low[i] || q[i] > ctx.pb.high[i]) return false;
+    return true;
+  };
+  std::string why;
+  if (!inside(ctx.pb.start)) why = "start is outside the bounds";
+  else if (!ctx.valid(ctx.pb.start.data())) why = "start is in collision";
+  else if (!inside(ctx.pb.goal)) why = "goal is outside the bounds";
+  else if (!ctx.valid(ctx.pb.goal.data())) why = "goal is in collision";
+  if (why.empty()) return true;
+  r.status = Status::kInvalidInput;
+  r.message = why + " (checked before planning)";
+  r.state_checks = ctx.state_checks;
+  return false;
+}
+
+void finishResult(Context& ctx, PlanResult& r, std::uint64_t iterations, std::uint64_t nodes) {
+  r.iterations = iterations;
+  r.nodes = nodes;
+  r.state_checks = ctx.state_checks;
+  r.motion_checks += ctx.motion_checks;
+  r.time_s = ctx.watch.elapsedS();
+  if (!r.path.empty()) {
+    r.status = Status::kOk;
+    if (ctx.cancelled) r.message = "cancelled; best path so far";
+  } else if (ctx.cancelled) {
+    r.status = Status::kCancelled;
+    r.message = "cancelled before a path was found";
+  } else {
+    r.status = Status::kTimeout;
+    std::ostringstream ss;
+    ss << "no path found within the budget (" << iterations << " iterations, " << r.time_s << " s)";
+    r.message = ss.str();
+  }
+}
+
+namespace {
+
+/// Records a new best path if it is cheaper than the current one.
+void offerPath(Context& ctx, PlanResult& r, std::vector<JointVector> path, std::uint64_t it) {
+  path = truncateAtGoal(path, ctx.pb.goal, ctx.pb.goal_radius);
+  const double c = pathLength(path);
+  if (!(c < r.cost)) return;
+  const double t = ctx.watch.elapsedS();
+  if (r.path.empty()) {
+    r.first_solution_time_s = t;
+    r.first_solution_iteration = it;
+    r.first_solution_cost = c;
+  }
+  r.path = std::move(path);
+  r.cost = c;
+  r.cost_history.push_back({t, it, c});
+}
+
+}  // namespace
+}  // namespace detail
+
+PlanResult planRrt(const PlanProblem& problem, const StateChecker& checker, const RrtSettings& settings, Rng& rng,
+                   const StopCondition& stop) {
+  using namespace detail;
+  settings.validate();
+  Context ctx(problem, checker, rng, stop);
+  PlanResult r;
+  if (!checkEndpoints(ctx, r)) return r;
+  const int dim = ctx.dim;
+  const double cell = settings.step;
+  Tree t(dim, problem, true, cell);
+  t.add(problem.start.data(), -1, 0.0);
+  std::vector<JointVector> branch;
+  std::uint64_t it = 0;
+  double x_rand[7], x_new[7];
+  if (problem.inGoal(problem.start)) offerPath(ctx, r, {problem.start}, 0);
+  while (r.path.empty() && !ctx.done(it)) {
+    ++it;
+    if (rng.uniform01() < settings.goal_bias)
+      std::copy(problem.goal.data(), problem.goal.data() + dim, x_rand);
+    else
+      ctx.sampleUniform(x_rand);
+    const int n = t.nearest(x_rand);
+    if (steer(t.at(n), x_rand, settings.step, dim, x_new) <= 0.0) continue;
+    if (!ctx.valid(x_new) || !ctx.motion(t.at(n), x_new)) continue;
+    const int id = t.add(x_new, n, t.cost(n) + dist(t.at(n), x_new, dim));
+    if (Eigen::Map<const Eigen::VectorXd>(x_new, dim).operator-(problem.goal).norm() <= problem.goal_radius) {
+      t.branch(id, branch);
+      offerPath(ctx, r, branch, it);
+    }
+  }
+  if (settings.record_trees) r.trees.push_back(t.snapshot());
+  finishResult(ctx, r, it, static_cast<std::uint64_t>(t.size()));
+  return r;
+}
+
+PlanResult planRrtStar(const PlanProblem& problem, const StateChecker& checker, const RrtStarSettings& settings,
+                       Rng& rng, const StopCondition& stop) {
+  using namespace detail;
+  settings.validate();
+  Context ctx(problem, checker, rng, stop);
+  PlanResult r;
+  if (!checkEndpoints(ctx, r)) return r;
+  const int dim = ctx.dim;
+  const double gamma = karamanFrazzoliGamma(problem);
+  const double rmax = settings.radius_mode == RadiusMode::kFixed ? settings.fixed_radius : settings.step;
+  const double cell = settings.grid_cell > 0.0 ? settings.grid_cell : std::max(rmax, settings.step);
+  Tree t(dim, problem, settings.use_grid, cell);
+  t.add(problem.start.data(), -1, 0.0);
+  StarScratch scratch;
+  std::vector<int> goal_nodes;
+  std::vector<JointVector> branch;
+  double best_tree_cost = std::numeric_limits<double>::infinity();
+  std::uint64_t it = 0;
+  double x_rand[7], x_new[7];
+  if (problem.inGoal(problem.start)) offerPath(ctx, r, {problem.start}, 0);
+  const double gr2 = problem.goal_radius * problem.goal_radius;
+  while (!ctx.done(it)) {
+    if (settings.stop_at_first && !r.path.empty()) break;
+    ++it;
+    if (rng.uniform01() < settings.goal_bias)
+      std::copy(problem.goal.data(), problem.goal.data() + dim, x_rand);
+    else
+      ctx.sampleUniform(x_rand);
+    const int n = t.nearest(x_rand);
+    if (steer(t.at(n), x_rand, settings.step, dim, x_new) <= 0.0) continue;
+    if (!ctx.valid(x_new) || !ctx.motion(t.at(n), x_new)) continue;
+    bool rewired = false;
+    const double rad = starRadius(settings, gamma, dim, t.size());
+    const int id = insertStar(ctx, t, n, x_new, rad, settings.lazy, scratch, rewired);
+    double g2 = 0.0;
+    for (int i = 0; i < dim; ++i) g2 += (x_new[i] - problem.goal[i]) * (x_new[i] - problem.goal[i]);
+    const bool new_goal = g2 <= gr2;
+    if (new_goal) goal_nodes.push_back(id);
+    if (!goal_nodes.empty() && (new_goal || rewired)) {
+      int best = -1;
+      double bc = best_tree_cost;
+      for (int g : goal_nodes)
+        if (t.cost(g) < bc - 1e-12) {
+          bc = t.cost(g);
+          best = g;
+        }
+      if (best >= 0) {
+        best_tree_cost = bc;
+        t.branch(best, branch);
+        offerPath(ctx, r, branch, it);
+      }
+    }
+  }
+  if (settings.record_trees) r.trees.push_back(t.snapshot());
+  finishResult(ctx, r, it, static_cast<std::uint64_t>(t.size()));
+  return r;
+}
+
+}  // namespace naograsp::planning
