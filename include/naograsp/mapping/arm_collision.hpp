@@ -1,0 +1,195 @@
+#pragma once
+/// \file The arm collision model and its checkers. The arm is three capsules (upper arm, forearm, hand)
+/// placed by forward kinematics; the robot's torso (box), head and other shoulder (spheres) give
+/// self-collision; a table may be a half-space and further known obstacles boxes; the scene is the
+/// occupancy map. Two checkers share the model:
+/// - FclArmChecker (exact): FCL capsules/boxes against an fcl::OcTree over the OctoMap (Pan, Chitta &
+///   Manocha, "FCL: a general purpose library for collision and proximity queries", ICRA 2012);
+/// - FastArmChecker (conservative): each capsule covered by spheres, each sphere tested in O(1) against
+///   a DistanceField and analytically against the self and table solids. It never calls a state free that
+///   the exact checker calls in collision; it may call a state in collision that is free within about one
+///   map voxel (measured by `mapping_bench`).
+/// ArmStateChecker puts them behind planning's StateChecker interface, and offers Cartesian queries.
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "naograsp/core/types.hpp"
+#include "naograsp/kinematics/arm_model.hpp"
+#include "naograsp/mapping/distance_field.hpp"
+#include "naograsp/mapping/geometry.hpp"
+#include "naograsp/planning/state_checker.hpp"
+
+namespace naograsp::mapping {
+
+class OccupancyMap;
+
+/// The arm's collision parts.
+enum class ArmPart : int { kUpperArm = 0, kForearm = 1, kHand = 2 };
+/// Number of arm parts.
+inline constexpr int kNumArmParts = 3;
+/// "upper_arm", "forearm", "hand".
+const char* toString(ArmPart part);
+
+/// What a state collides with (the first one found, cheapest test first).
+enum class CollisionKind { kNone, kJointLimits, kSelf, kTable, kStaticBox, kMap };
+/// "none", "joint_limits", "self", "table", "static_box", "map".
+const char* toString(CollisionKind kind);
+
+/// Geometry of the arm and of the robot's body, torso frame (m). Defaults are for the right arm; see
+/// defaultArmCollisionConfig() for either side.
+struct ArmCollisionConfig {
+  double upper_arm_radius_m = 0.025;   ///< Shoulder-to-elbow capsule.
+  double forearm_radius_m = 0.025;     ///< Elbow-to-wrist capsule.
+  double hand_radius_m = 0.028;        ///< Wrist-to-fingertip capsule.
+  double hand_extension_m = 0.03;      ///< Fingers beyond the hand point, along the hand's x axis.
+  double safety_margin_m = 0.01;       ///< Added to every arm radius, in both checkers.
+  double sphere_spacing_m = 0.02;      ///< Largest gap between sphere centres on a capsule axis (fast checker).
+  double motion_resolution_rad = 0.02; ///< Largest joint step (max-norm) between checked states of a motion.
+  bool self_collision = true;          ///< Check the arm against the torso, head and other shoulder.
+  Box torso;                           ///< The torso as a box.
+  Sphere head;                         ///< The head as a sphere.
+  Sphere other_shoulder;               ///< The other arm's shoulder as a sphere.
+  bool has_table = false;              ///< Whether `table` is used.
+  HalfSpace table;                     ///< Solid below the table top (normal up), when has_table.
+  std::vector<Box> static_boxes;       ///< Further known obstacles (e.g. the table as a box).
+  int field_subdivision = 2;           ///< Distance-field cells per map voxel edge (1..4).
+
+  /// Throws ConfigError "<source>: <field> = <value> (<rule>)" for the first bad field.
+  void validate(const std::string& source = "arm collision config") const;
+};
+
+/// NAO's body solids for one arm: torso box x [-0.06, 0.04], |y| <= 0.055, z [-0.085, 0.125]; head sphere
+/// r 0.06 at (0, 0, 0.18); the other shoulder a sphere r 0.035 at (0, +-0.098, 0.100).
+ArmCollisionConfig defaultArmCollisionConfig(kinematics::Side side);
+
+/// Loads an ArmCollisionConfig from YAML over the defaults for `side`: the scalar fields by name, and
+/// optionally `torso: {center: [x,y,z], half_extents: [..]}`, `head` / `other_shoulder: {center, radius}`,
+/// `table_height_m: h` (a half-space below z = h), `static_boxes: [{center, half_extents}, ...]`.
+/// Unknown keys are rejected. Throws IoError / ConfigError naming the file and key.
+ArmCollisionConfig loadArmCollisionConfig(const std::string& path, kinematics::Side side);
+
+/// The arm's capsules at `q` (radii include the safety margin), in ArmPart order. Uses `data` as the FK
+/// workspace (left holding the link frames of q).
+void armCapsules(const kinematics::ArmModel& arm, const ArmCollisionConfig& config, const JointVector& q,
+                 kinematics::ArmData& data, std::array<Capsule, kNumArmParts>& out);
+/// Convenience overload with its own workspace.
+std::array<Capsule, kNumArmParts> armCapsules(const kinematics::ArmModel& arm, const ArmCollisionConfig& config,
+                                              const JointVector& q);
+
+/// The distance-field region an arm checker needs: the reach sphere around the shoulder grown by the
+/// largest sphere radius and two voxels.
+DistanceFieldParams armFieldRegion(const kinematics::ArmModel& arm, const ArmCollisionConfig& config,
+                                   double map_resolution_m);
+
+/// Conservative O(1)-per-sphere checker. Thread-safe (const, no shared scratch), allocation-free per call.
+class FastArmChecker {
+ public:
+  /// `field` may be null (no map: self, table and boxes only).
+  FastArmChecker(const kinematics::ArmModel& arm, const ArmCollisionConfig& config,
+                 std::shared_ptr<const DistanceField> field);
+
+  /// First collision found at `q` (joint limits not checked), cheapest first: self, table, boxes, map.
+  CollisionKind check(const JointVector& q) const;
+  /// True when `check(q)` is kNone.
+  bool isFree(const JointVector& q) const { return check(q) == CollisionKind::kNone; }
+  /// Collision of an arbitrary sphere (torso frame) with the table, boxes and map (not the body solids).
+  bool sphereFree(const Vec3& center, double radius) const;
+  /// Spheres used per arm part, and their radius (m).
+  int spheresPerPart(ArmPart p) const { return n_spheres_[static_cast<int>(p)]; }
+  double sphereRadius(ArmPart p) const { return sphere_radius_[static_cast<int>(p)]; }
+
+  const kinematics::ArmModel& arm() const { return arm_; }
+  const ArmCollisionConfig& config() const { return config_; }
+  const DistanceField* field() const { return field_.get(); }
+
+ private:
+  bool sphereHitsBody(const Vec3& c, double r) const;
+  bool sphereHitsScene(const Vec3& c, double r, CollisionKind& kind) const;
+  kinematics::ArmModel arm_;
+  ArmCollisionConfig config_;
+  std::shared_ptr<const DistanceField> field_;
+  std::array<int, kNumArmParts> n_spheres_{};
+  std::array<double, kNumArmParts> sphere_radius_{};
+};
+
+/// Exact checker through FCL. Thread-safe; each check allocates a little inside FCL.
+class FclArmChecker {
+ public:
+  /// `map` may be null (no map). The map must outlive nothing: its octree is shared.
+  FclArmChecker(const kinematics::ArmModel& arm, const ArmCollisionConfig& config, const OccupancyMap* map);
+  ~FclArmChecker();
+  FclArmChecker(FclArmChecker&&) noexcept;
+  FclArmChecker& operator=(FclArmChecker&&) noexcept;
+
+  /// First collision found at `q` (joint limits not checked): self, table, boxes, map.
+  CollisionKind check(const JointVector& q) const;
+  bool isFree(const JointVector& q) const { return check(q) == CollisionKind::kNone; }
+  /// Collision of one capsule with the map only (one FCL collide call), for benchmarks and tests.
+  bool capsuleHitsMap(const Capsule& c) const;
+  /// Collision of a sphere / capsule (torso frame) with the table, boxes and map.
+  bool sphereFree(const Vec3& center, double radius) const;
+  bool capsuleFree(const Capsule& c) const;
+  /// Smallest distance (m) between the arm's capsules and the map's occupied voxels by fcl::distance
+  /// (about 1,000 calls per second; for diagnostics). Infinity without a map; <= 0 in collision.
+  double mapDistance(const JointVector& q) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// How ArmStateChecker decides.
+enum class CheckMode {
+  kFast,           ///< FastArmChecker only (conservative).
+  kExact,          ///< FclArmChecker only.
+  kFastThenExact,  ///< Fast first; FCL only where the fast checker reports a collision (= exact answers).
+};
+/// Parses "fast", "exact", "fast_then_exact". Throws ConfigError naming `what`.
+CheckMode parseCheckMode(const std::string& text, const std::string& what = "check mode");
+
+/// The planning interface over the arm model and the map (plus Cartesian helpers for the grasp run).
+/// Thread-safe.
+class ArmStateChecker final : public planning::StateChecker {
+ public:
+  /// Builds the distance field (for kFast, kFastThenExact) and FCL objects (for kExact, kFastThenExact)
+  /// over `map` (may be null: no scene obstacles). Calls config.validate().
+  ArmStateChecker(const kinematics::ArmModel& arm, const ArmCollisionConfig& config,
+                  std::shared_ptr<const OccupancyMap> map, CheckMode mode = CheckMode::kFastThenExact);
+  ~ArmStateChecker() override;
+
+  /// In joint limits (q.size() == arm dof) and collision-free.
+  bool isValid(const JointVector& q) const override;
+  /// Every state on the straight joint-space segment at config.motion_resolution_rad, both ends included,
+  /// is valid. States are visited ends first then by bisection; in kFastThenExact all fast tests run
+  /// before any FCL test.
+  bool isMotionValid(const JointVector& a, const JointVector& b) const override;
+  /// Why q is invalid (kNone when valid).
+  CollisionKind explain(const JointVector& q) const;
+
+  /// Cartesian helpers (torso frame): a sphere / a swept sphere (capsule from a to b) free of the
+  /// table, boxes and map (the robot's body solids are not included). Exact in kExact and
+  /// kFastThenExact, conservative in kFast.
+  bool isSphereFree(const Vec3& center, double radius) const;
+  bool isSegmentFree(const Vec3& a, const Vec3& b, double radius) const;
+  /// Lower bound on the distance from p to the map's occupied voxels (0 outside the field's region).
+  double clearanceLowerBound(const Vec3& p) const;
+
+  CheckMode mode() const { return mode_; }
+  const FastArmChecker* fast() const { return fast_.get(); }
+  const FclArmChecker* exact() const { return exact_.get(); }
+  const kinematics::ArmModel& arm() const { return arm_; }
+
+ private:
+  bool stateFree(const JointVector& q) const;
+  kinematics::ArmModel arm_;
+  ArmCollisionConfig config_;
+  CheckMode mode_;
+  std::shared_ptr<const OccupancyMap> map_;
+  std::unique_ptr<FastArmChecker> fast_;
+  std::unique_ptr<FclArmChecker> exact_;
+};
+
+}  // namespace naograsp::mapping

@@ -1,0 +1,83 @@
+#pragma once
+/// \file Simple solids used by the collision models (all in the torso frame, metres): spheres, capsules,
+/// oriented boxes and half-spaces, with the exact point/sphere tests the fast checker needs. Inline because
+/// they sit in the innermost loops of the state checks.
+
+#include <algorithm>
+#include <cmath>
+
+#include "naograsp/core/types.hpp"
+
+namespace naograsp::mapping {
+
+/// A sphere: centre (m, torso frame) and radius (m).
+struct Sphere {
+  Vec3 center = Vec3::Zero();
+  double radius = 0.0;
+};
+
+/// A capsule: the set of points within `radius` of the segment a-b (torso frame, m).
+struct Capsule {
+  Vec3 a = Vec3::Zero();
+  Vec3 b = Vec3::Zero();
+  double radius = 0.0;
+};
+
+/// An oriented box: `T_torso_box` places the box frame, whose origin is the box centre; `half_extents` are
+/// the half side lengths along the box axes (m).
+struct Box {
+  Pose T_torso_box = Pose::Identity();
+  Vec3 half_extents = Vec3::Zero();
+};
+
+/// A half-space {p : normal . p <= offset} (normal of unit length, pointing out of the solid), e.g. a table
+/// top at height h with everything below it solid: normal (0, 0, 1), offset h.
+struct HalfSpace {
+  Vec3 normal = Vec3::UnitZ();
+  double offset = 0.0;
+};
+
+/// Distance from `p` to the segment a-b (m).
+inline double distancePointSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a;
+  const double len2 = ab.squaredNorm();
+  double t = len2 > 0.0 ? (p - a).dot(ab) / len2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  return (p - (a + t * ab)).norm();
+}
+
+/// Distance from `p` to the box's solid (0 inside) (m).
+inline double distancePointBox(const Vec3& p, const Box& box) {
+  const Vec3 local = box.T_torso_box.inverse(Eigen::Isometry) * p;
+  const Vec3 excess = (local.cwiseAbs() - box.half_extents).cwiseMax(0.0);
+  return excess.norm();
+}
+
+/// True when the point lies inside (or on) the box.
+inline bool containsPoint(const Box& box, const Vec3& p) { return distancePointBox(p, box) <= 0.0; }
+
+/// True when the point lies within the capsule (or on its surface).
+inline bool containsPoint(const Capsule& c, const Vec3& p) { return distancePointSegment(p, c.a, c.b) <= c.radius; }
+
+/// Signed distance from `p` to the half-space's boundary: negative inside the solid.
+inline double signedDistance(const HalfSpace& h, const Vec3& p) { return h.normal.dot(p) - h.offset; }
+
+/// Covers a capsule by spheres whose centres are evenly spaced on its axis, at most `max_spacing_m` apart,
+/// with the radius enlarged to sqrt(r^2 + (s/2)^2) so that the union of the spheres contains the whole
+/// capsule (conservative). Writes at most `max_out` spheres to `out` and returns the count used.
+/// Precondition: max_spacing_m > 0, max_out >= 2.
+inline int coverCapsule(const Capsule& c, double max_spacing_m, Sphere* out, int max_out) {
+  const double len = (c.b - c.a).norm();
+  int n_gaps = std::max(1, static_cast<int>(std::ceil(len / max_spacing_m)));
+  n_gaps = std::min(n_gaps, max_out - 1);
+  const double s = len / n_gaps;
+  const double r = std::sqrt(c.radius * c.radius + 0.25 * s * s);
+  for (int i = 0; i <= n_gaps; ++i) {
+    const double t = static_cast<double>(i) / n_gaps;
+    out[i].center = c.a + t * (c.b - c.a);
+    out[i].radius = r;
+  }
+  return n_gaps + 1;
+}
+
+}  // namespace naograsp::mapping

@@ -1,0 +1,137 @@
+#pragma once
+/// \file The occupancy map: an OctoMap octree (Hornung et al., "OctoMap: an efficient probabilistic 3D
+/// mapping framework based on octrees", Autonomous Robots 2013) built from torso-frame point clouds with a
+/// sensor origin, so that the space between the sensor and each hit is ray-cast free. OctoMap types stay in
+/// the .cpp files; this header is plain Eigen/STL.
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "naograsp/core/types.hpp"
+#include "naograsp/mapping/geometry.hpp"
+
+namespace naograsp::mapping {
+
+/// How a scan is put into the octree. OctoMap's own defaults are in brackets.
+struct MapConfig {
+  double resolution_m = 0.01;        ///< Leaf size (m), > 0.
+  double max_range_m = 3.0;          ///< Rays longer than this are cut here and mark no hit; <= 0: no limit.
+  double prob_hit = 0.7;             ///< Occupancy probability of a hit, in (0.5, 1) [0.7].
+  double prob_miss = 0.4;            ///< Occupancy probability of a pass-through, in (0, 0.5) [0.4].
+  double clamp_min = 0.1192;         ///< Lower clamping probability, in (0, 1) [0.1192].
+  double clamp_max = 0.971;          ///< Upper clamping probability, in (clamp_min, 1) [0.971].
+  double occupancy_threshold = 0.5;  ///< A voxel is occupied at or above this probability, in (0, 1) [0.5].
+  double exclude_margin_m = 0.02;    ///< Margin added to exclusion regions (target box, own-arm capsules).
+
+  /// Throws ConfigError "<source>: <field> = <value> (<rule>)" for the first bad field.
+  void validate(const std::string& source = "map config") const;
+};
+
+/// Loads a MapConfig from YAML (keys as the field names; unknown keys rejected; missing keys keep defaults).
+/// Throws IoError if unreadable, ConfigError for a bad key or value.
+MapConfig loadMapConfig(const std::string& path);
+
+/// Ray-casting method for insertScan.
+enum class InsertMethod {
+  /// Ours: end points deduplicated per voxel, each ray cast once to its voxel centre through a dense
+  /// scratch grid that deduplicates free cells without hashing, then lazy node updates and one pass over
+  /// the inner nodes. Same cell sets as OctoMap's discretized insert.
+  kFast,
+  /// OctoMap's stock `insertPointCloud(cloud, origin, max_range, lazy = false, discretize = false)`.
+  kStock,
+};
+
+/// Statistics of one insertScan call.
+struct InsertStats {
+  std::size_t input_points = 0;      ///< Points passed in.
+  std::size_t finite_points = 0;     ///< Points with finite coordinates.
+  std::size_t endpoint_voxels = 0;   ///< Distinct hit voxels (kFast) or hits (kStock).
+  std::size_t free_updates = 0;      ///< Free-cell updates applied (kFast only; 0 for kStock).
+  double elapsed_ms = 0.0;           ///< Wall time of the call.
+};
+
+/// Occupied / free leaf counts and bounds of the known space.
+struct MapSummary {
+  double resolution_m = 0.0;
+  std::size_t occupied_leaves = 0;   ///< Leaves at or above the occupancy threshold (pruned leaves count once).
+  std::size_t free_leaves = 0;       ///< Leaves below it.
+  std::size_t occupied_voxels = 0;   ///< Occupied volume in voxels of resolution_m (pruned leaves expanded).
+  std::size_t free_voxels = 0;       ///< Free volume in voxels of resolution_m.
+  std::size_t nodes = 0;             ///< Octree nodes, inner included.
+  std::size_t memory_bytes = 0;      ///< OctoMap's memory estimate.
+  Vec3 min_m = Vec3::Zero();         ///< Bounds of all known (occupied or free) space, torso frame.
+  Vec3 max_m = Vec3::Zero();
+  Vec3 occupied_min_m = Vec3::Zero();  ///< Bounds of the occupied space (zero when none).
+  Vec3 occupied_max_m = Vec3::Zero();
+};
+
+/// An occupied leaf: centre (torso frame, m) and edge length (m; a multiple of the resolution when pruned).
+struct OccupiedLeaf {
+  Vec3 center;
+  double size_m;
+};
+
+/// The octree occupancy map (torso frame). Setup-then-use: insert scans, then query or hand it to the
+/// distance field / FCL checker. Not thread-safe for insertion; const queries may run concurrently.
+class OccupancyMap {
+ public:
+  /// An empty map. Calls config.validate().
+  explicit OccupancyMap(const MapConfig& config = MapConfig());
+  ~OccupancyMap();
+  OccupancyMap(OccupancyMap&&) noexcept;
+  OccupancyMap& operator=(OccupancyMap&&) noexcept;
+
+  /// Inserts one scan: `points_torso` are hit points in the torso frame (non-finite ones are skipped),
+  /// `sensor_origin_torso` the optical centre. Several scans fuse in the usual log-odds way.
+  InsertStats insertScan(const std::vector<Vec3>& points_torso, const Vec3& sensor_origin_torso,
+                         InsertMethod method = InsertMethod::kFast);
+
+  /// Marks the voxels of a solid box occupied (hits without rays): used for known geometry in tests and
+  /// for adding a known table.
+  void addOccupiedBox(const Vec3& min_m, const Vec3& max_m);
+
+  /// True when the voxel containing `p` is known and at or above the occupancy threshold.
+  bool isOccupied(const Vec3& p) const;
+  /// True when the voxel containing `p` is known (occupied or free).
+  bool isKnown(const Vec3& p) const;
+
+  /// Counts and bounds (walks the tree).
+  MapSummary summary() const;
+  /// All occupied leaves (pruned leaves as one entry of their size).
+  std::vector<OccupiedLeaf> occupiedLeaves() const;
+
+  /// Writes OctoMap's binary `.bt` format (what octovis and `binvox2bt` users open), atomically.
+  /// Throws IoError naming the path.
+  void writeBinary(const std::string& path) const;
+  /// Reads a `.bt` file. Throws IoError "<path>: ..." if missing or not a binary octree.
+  static OccupancyMap readBinary(const std::string& path, const MapConfig& config = MapConfig());
+
+  const MapConfig& config() const { return config_; }
+
+  /// Internal (opaque to users): the OctoMap tree, as `const octomap::OcTree*` behind a void pointer,
+  /// for the FCL adapter in src/mapping.
+  const void* octreeHandle() const;
+  /// Internal: a shared_ptr<const octomap::OcTree> behind a shared_ptr<const void> (aliasing) for FCL.
+  std::shared_ptr<const void> sharedOctree() const;
+
+ private:
+  struct Impl;
+  MapConfig config_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Points to leave out of the obstacle map: the grasp target and the robot's own arm. Each region is grown
+/// by `margin_m`.
+struct ExclusionRegions {
+  std::vector<Box> boxes;          ///< E.g. the target's box from perception.
+  std::vector<Capsule> capsules;   ///< E.g. the arm's capsules at the capture's joint state.
+  double margin_m = 0.0;
+};
+
+/// The points of `points` outside every region (order kept). `removed`, if given, receives the count.
+std::vector<Vec3> excludePoints(const std::vector<Vec3>& points, const ExclusionRegions& regions,
+                                std::size_t* removed = nullptr);
+
+}  // namespace naograsp::mapping

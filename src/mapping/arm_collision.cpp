@@ -1,0 +1,364 @@
+// The arm collision model, the fast (distance-field) checker and the planning adapter.
+#include "naograsp/mapping/arm_collision.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "naograsp/core/error.hpp"
+#include "naograsp/core/yaml_util.hpp"
+#include "naograsp/kinematics/forward.hpp"
+#include "naograsp/mapping/occupancy_map.hpp"
+
+namespace naograsp::mapping {
+
+namespace {
+
+// Sub-micrometre slack so that rounding in the field (float) and FCL's GJK tolerance can never turn a
+// touching sphere into a "free" answer.
+constexpr double kEps = 1e-6;
+
+std::string num(double v) {
+  std::ostringstream ss;
+  ss << v;
+  return ss.str();
+}
+
+void rule(const std::string& source, const std::string& field, double value, bool ok, const char* what) {
+  if (!ok) throw ConfigError(source + ": " + field + " = " + num(value) + " (" + what + ")");
+}
+
+
+Box readBox(YamlMap m) {
+  Box b;
+  std::array<double, 3> c{}, h{};
+  m.require("center", c);
+  m.require("half_extents", h);
+  m.finish();
+  b.T_torso_box = Pose::Identity();
+  b.T_torso_box.translation() = Vec3(c[0], c[1], c[2]);
+  b.half_extents = Vec3(h[0], h[1], h[2]);
+  for (int a = 0; a < 3; ++a) m.check("half_extents", h[a] > 0, h[a], "every half extent must be > 0");
+  return b;
+}
+
+Sphere readSphere(YamlMap m) {
+  Sphere s;
+  std::array<double, 3> c{};
+  m.require("center", c);
+  m.require("radius", s.radius);
+  m.finish();
+  s.center = Vec3(c[0], c[1], c[2]);
+  m.check("radius", s.radius > 0, s.radius, "must be > 0");
+  return s;
+}
+
+}  // namespace
+
+const char* toString(ArmPart part) {
+  switch (part) {
+    case ArmPart::kUpperArm: return "upper_arm";
+    case ArmPart::kForearm: return "forearm";
+    case ArmPart::kHand: return "hand";
+  }
+  return "?";
+}
+
+const char* toString(CollisionKind kind) {
+  switch (kind) {
+    case CollisionKind::kNone: return "none";
+    case CollisionKind::kJointLimits: return "joint_limits";
+    case CollisionKind::kSelf: return "self";
+    case CollisionKind::kTable: return "table";
+    case CollisionKind::kStaticBox: return "static_box";
+    case CollisionKind::kMap: return "map";
+  }
+  return "?";
+}
+
+CheckMode parseCheckMode(const std::string& text, const std::string& what) {
+  if (text == "fast") return CheckMode::kFast;
+  if (text == "exact") return CheckMode::kExact;
+  if (text == "fast_then_exact") return CheckMode::kFastThenExact;
+  throw ConfigError(what + " = '" + text + "' (must be fast, exact or fast_then_exact)");
+}
+
+void ArmCollisionConfig::validate(const std::string& source) const {
+  const std::pair<const char*, double> positive[] = {{"upper_arm_radius_m", upper_arm_radius_m},
+                                                     {"forearm_radius_m", forearm_radius_m},
+                                                     {"hand_radius_m", hand_radius_m},
+                                                     {"sphere_spacing_m", sphere_spacing_m},
+                                                     {"motion_resolution_rad", motion_resolution_rad}};
+  for (const auto& [name, v] : positive) rule(source, name, v, std::isfinite(v) && v > 0, "must be > 0");
+  rule(source, "sphere_spacing_m", sphere_spacing_m, sphere_spacing_m >= 0.002, "must be >= 0.002");
+  rule(source, "hand_extension_m", hand_extension_m, std::isfinite(hand_extension_m) && hand_extension_m >= 0,
+       "must be >= 0");
+  rule(source, "safety_margin_m", safety_margin_m, std::isfinite(safety_margin_m) && safety_margin_m >= 0,
+       "must be >= 0");
+  rule(source, "field_subdivision", field_subdivision, field_subdivision >= 1 && field_subdivision <= 4,
+       "must be 1..4");
+  rule(source, "torso.half_extents", torso.half_extents.minCoeff(), torso.half_extents.minCoeff() > 0, "must be > 0");
+  rule(source, "head.radius", head.radius, head.radius > 0, "must be > 0");
+  rule(source, "other_shoulder.radius", other_shoulder.radius, other_shoulder.radius > 0, "must be > 0");
+  if (has_table)
+    rule(source, "table normal length", table.normal.norm(), std::abs(table.normal.norm() - 1.0) < 1e-9,
+         "must be 1");
+  for (std::size_t i = 0; i < static_boxes.size(); ++i)
+    rule(source, "static_boxes[" + std::to_string(i) + "].half_extents", static_boxes[i].half_extents.minCoeff(),
+         static_boxes[i].half_extents.minCoeff() > 0, "must be > 0");
+}
+
+ArmCollisionConfig defaultArmCollisionConfig(kinematics::Side side) {
+  ArmCollisionConfig c;
+  c.torso.T_torso_box = Pose::Identity();
+  c.torso.T_torso_box.translation() = Vec3(-0.01, 0.0, 0.02);
+  c.torso.half_extents = Vec3(0.05, 0.055, 0.105);
+  c.head.center = Vec3(0.0, 0.0, 0.18);
+  c.head.radius = 0.06;
+  const double other_y = side == kinematics::Side::kRight ? 0.098 : -0.098;
+  c.other_shoulder.center = Vec3(0.0, other_y, 0.100);
+  c.other_shoulder.radius = 0.035;
+  return c;
+}
+
+ArmCollisionConfig loadArmCollisionConfig(const std::string& path, kinematics::Side side) {
+  const YAML::Node root = loadYamlFile(path);
+  YamlMap m(root, path);
+  ArmCollisionConfig c = defaultArmCollisionConfig(side);
+  m.get("upper_arm_radius_m", c.upper_arm_radius_m);
+  m.get("forearm_radius_m", c.forearm_radius_m);
+  m.get("hand_radius_m", c.hand_radius_m);
+  m.get("hand_extension_m", c.hand_extension_m);
+  m.get("safety_margin_m", c.safety_margin_m);
+  m.get("sphere_spacing_m", c.sphere_spacing_m);
+  m.get("motion_resolution_rad", c.motion_resolution_rad);
+  m.get("self_collision", c.self_collision);
+  m.get("field_subdivision", c.field_subdivision);
+  if (m.has("torso")) c.torso = readBox(m.map("torso"));
+  if (m.has("head")) c.head = readSphere(m.map("head"));
+  if (m.has("other_shoulder")) c.other_shoulder = readSphere(m.map("other_shoulder"));
+  double table_h = 0;
+  if (m.get("table_height_m", table_h)) {
+    c.has_table = true;
+    c.table.normal = Vec3::UnitZ();
+    c.table.offset = table_h;
+  }
+  if (m.has("static_boxes")) {
+    const YAML::Node list = m.node("static_boxes");
+    if (!list.IsSequence()) m.fail("static_boxes", "must be a list of {center, half_extents}");
+    for (std::size_t i = 0; i < list.size(); ++i)
+      c.static_boxes.push_back(readBox(YamlMap(list[i], path, m.prefix() + "static_boxes[" + std::to_string(i) + "].")));
+  }
+  m.finish();
+  c.validate(path);
+  return c;
+}
+
+void armCapsules(const kinematics::ArmModel& arm, const ArmCollisionConfig& config, const JointVector& q,
+                 kinematics::ArmData& data, std::array<Capsule, kNumArmParts>& out) {
+  using kinematics::ArmLink;
+  kinematics::forwardKinematics(arm, q, data);
+  const Pose& T_s = data.T_torso_link[static_cast<int>(ArmLink::kShoulder)];
+  const Pose& T_e = data.T_torso_link[static_cast<int>(ArmLink::kElbow)];
+  const Pose& T_w = data.T_torso_link[static_cast<int>(ArmLink::kWrist)];
+  const Pose& T_h = data.T_torso_link[static_cast<int>(ArmLink::kHand)];
+  const double m = config.safety_margin_m;
+  out[0] = {T_s.translation(), T_e.translation(), config.upper_arm_radius_m + m};
+  out[1] = {T_e.translation(), T_w.translation(), config.forearm_radius_m + m};
+  out[2] = {T_w.translation(), T_h.translation() + T_h.linear().col(0) * config.hand_extension_m,
+            config.hand_radius_m + m};
+}
+
+std::array<Capsule, kNumArmParts> armCapsules(const kinematics::ArmModel& arm, const ArmCollisionConfig& config,
+                                              const JointVector& q) {
+  kinematics::ArmData data(arm);
+  std::array<Capsule, kNumArmParts> out;
+  armCapsules(arm, config, q, data, out);
+  return out;
+}
+
+DistanceFieldParams armFieldRegion(const kinematics::ArmModel& arm, const ArmCollisionConfig& config,
+                                   double map_resolution_m) {
+  const double r_max = std::max({config.upper_arm_radius_m, config.forearm_radius_m, config.hand_radius_m}) +
+                       config.safety_margin_m + config.sphere_spacing_m;
+  const double reach = arm.maxReach() + config.hand_extension_m + r_max + 2 * map_resolution_m;
+  DistanceFieldParams p;
+  p.min_m = arm.shoulderPosition() - Vec3::Constant(reach);
+  p.max_m = arm.shoulderPosition() + Vec3::Constant(reach);
+  p.subdivision = config.field_subdivision;
+  return p;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// FastArmChecker
+
+FastArmChecker::FastArmChecker(const kinematics::ArmModel& arm, const ArmCollisionConfig& config,
+                               std::shared_ptr<const DistanceField> field)
+    : arm_(arm), config_(config), field_(std::move(field)) {
+  config_.validate();
+  // The capsules are rigid: their lengths at q = 0 hold everywhere, so the sphere cover is fixed.
+  JointVector q0 = JointVector::Zero(arm_.dof());
+  const auto caps = armCapsules(arm_, config_, q0);
+  for (int p = 0; p < kNumArmParts; ++p) {
+    const double len = (caps[p].b - caps[p].a).norm();
+    const int gaps = std::max(1, static_cast<int>(std::ceil(len / config_.sphere_spacing_m)));
+    const double s = len / gaps;
+    n_spheres_[p] = gaps + 1;
+    sphere_radius_[p] = std::sqrt(caps[p].radius * caps[p].radius + 0.25 * s * s);
+  }
+}
+
+bool FastArmChecker::sphereHitsBody(const Vec3& c, double r) const {
+  if (distancePointBox(c, config_.torso) <= r + kEps) return true;
+  if ((c - config_.head.center).norm() <= r + config_.head.radius + kEps) return true;
+  if ((c - config_.other_shoulder.center).norm() <= r + config_.other_shoulder.radius + kEps) return true;
+  return false;
+}
+
+bool FastArmChecker::sphereHitsScene(const Vec3& c, double r, CollisionKind& kind) const {
+  if (config_.has_table && signedDistance(config_.table, c) <= r + kEps) {
+    kind = CollisionKind::kTable;
+    return true;
+  }
+  for (const Box& b : config_.static_boxes)
+    if (distancePointBox(c, b) <= r + kEps) {
+      kind = CollisionKind::kStaticBox;
+      return true;
+    }
+  if (field_ && field_->lowerBound(c) <= r + kEps) {
+    kind = CollisionKind::kMap;
+    return true;
+  }
+  return false;
+}
+
+CollisionKind FastArmChecker::check(const JointVector& q) const {
+  kinematics::ArmData data(arm_);
+  std::array<Capsule, kNumArmParts> caps;
+  armCapsules(arm_, config_, q, data, caps);
+  // Cheapest first: the body solids (with a whole-capsule bounding-sphere rejection), then the table and
+  // boxes, then the map lookups; the hand first, as it is the part most often near obstacles.
+  if (config_.self_collision) {
+    for (int p = kNumArmParts - 1; p >= 0; --p) {
+      const Vec3 mid = 0.5 * (caps[p].a + caps[p].b);
+      const double bound = 0.5 * (caps[p].b - caps[p].a).norm() + sphere_radius_[p];
+      if (!sphereHitsBody(mid, bound)) continue;
+      const Vec3 step = (caps[p].b - caps[p].a) / (n_spheres_[p] - 1);
+      for (int i = 0; i < n_spheres_[p]; ++i)
+        if (sphereHitsBody(caps[p].a + step * i, sphere_radius_[p])) return CollisionKind::kSelf;
+    }
+  }
+  CollisionKind kind = CollisionKind::kNone;
+  for (int p = kNumArmParts - 1; p >= 0; --p) {
+    const Vec3 step = (caps[p].b - caps[p].a) / (n_spheres_[p] - 1);
+    for (int i = 0; i < n_spheres_[p]; ++i)
+      if (sphereHitsScene(caps[p].a + step * i, sphere_radius_[p], kind)) return kind;
+  }
+  return CollisionKind::kNone;
+}
+
+bool FastArmChecker::sphereFree(const Vec3& center, double radius) const {
+  CollisionKind kind;
+  return !sphereHitsScene(center, radius, kind);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// ArmStateChecker
+
+ArmStateChecker::ArmStateChecker(const kinematics::ArmModel& arm, const ArmCollisionConfig& config,
+                                 std::shared_ptr<const OccupancyMap> map, CheckMode mode)
+    : arm_(arm), config_(config), mode_(mode), map_(std::move(map)) {
+  config_.validate();
+  if (mode_ != CheckMode::kExact) {
+    std::shared_ptr<const DistanceField> field;
+    if (map_) field = std::make_shared<DistanceField>(*map_, armFieldRegion(arm_, config_, map_->config().resolution_m));
+    fast_ = std::make_unique<FastArmChecker>(arm_, config_, std::move(field));
+  }
+  if (mode_ != CheckMode::kFast) exact_ = std::make_unique<FclArmChecker>(arm_, config_, map_.get());
+}
+
+ArmStateChecker::~ArmStateChecker() = default;
+
+bool ArmStateChecker::stateFree(const JointVector& q) const {
+  switch (mode_) {
+    case CheckMode::kFast: return fast_->isFree(q);
+    case CheckMode::kExact: return exact_->isFree(q);
+    case CheckMode::kFastThenExact: return fast_->isFree(q) || exact_->isFree(q);
+  }
+  return false;
+}
+
+bool ArmStateChecker::isValid(const JointVector& q) const {
+  if (q.size() != arm_.dof() || !arm_.withinLimits(q)) return false;
+  return stateFree(q);
+}
+
+CollisionKind ArmStateChecker::explain(const JointVector& q) const {
+  if (q.size() != arm_.dof() || !arm_.withinLimits(q)) return CollisionKind::kJointLimits;
+  if (mode_ == CheckMode::kFast) return fast_->check(q);
+  return exact_->check(q);
+}
+
+bool ArmStateChecker::isMotionValid(const JointVector& a, const JointVector& b) const {
+  if (a.size() != arm_.dof() || b.size() != arm_.dof()) return false;
+  if (!arm_.withinLimits(a) || !arm_.withinLimits(b)) return false;  // limits are convex: the segment is inside
+  const double span = (b - a).cwiseAbs().maxCoeff();
+  const long n = std::max(1L, static_cast<long>(std::ceil(span / config_.motion_resolution_rad)));
+  long top = 1;
+  while (top * 2 < n) top *= 2;
+  // Visits t = i/n for i = 0, n, then odd multiples of top, top/2, ..., 1 (each index once): a collision
+  // in the middle of the edge is found after few states.
+  auto visit = [&](auto&& test) {
+    JointVector q(a.size());
+    auto at = [&](long i) {
+      q = a + (b - a) * (static_cast<double>(i) / n);
+      return test(q);
+    };
+    if (!at(0) || !at(n)) return false;
+    for (long s = top; s >= 1; s /= 2)
+      for (long i = s; i < n; i += 2 * s)
+        if ((i / s) % 2 == 1 && !at(i)) return false;
+    return true;
+  };
+  switch (mode_) {
+    case CheckMode::kFast: return visit([&](const JointVector& q) { return fast_->isFree(q); });
+    case CheckMode::kExact: return visit([&](const JointVector& q) { return exact_->isFree(q); });
+    case CheckMode::kFastThenExact:
+      // All the cheap tests first; FCL only for the states the fast checker could not clear.
+      if (visit([&](const JointVector& q) { return fast_->isFree(q); })) return true;
+      return visit([&](const JointVector& q) { return fast_->isFree(q) || exact_->isFree(q); });
+  }
+  return false;
+}
+
+bool ArmStateChecker::isSphereFree(const Vec3& center, double radius) const {
+  if (mode_ == CheckMode::kFast) return fast_->sphereFree(center, radius);
+  if (mode_ == CheckMode::kExact) return exact_->sphereFree(center, radius);
+  return fast_->sphereFree(center, radius) || exact_->sphereFree(center, radius);
+}
+
+bool ArmStateChecker::isSegmentFree(const Vec3& a, const Vec3& b, double radius) const {
+  const Capsule c{a, b, radius};
+  auto fastFree = [&] {
+    // Spheres along the segment, enlarged to cover the capsule, like the arm's own cover (conservative).
+    const double len = (b - a).norm();
+    const int gaps = std::max(1, static_cast<int>(std::ceil(len / config_.sphere_spacing_m)));
+    const double s = len / gaps;
+    const double r = std::sqrt(radius * radius + 0.25 * s * s);
+    for (int i = 0; i <= gaps; ++i)
+      if (!fast_->sphereFree(a + (b - a) * (static_cast<double>(i) / gaps), r)) return false;
+    return true;
+  };
+  if (mode_ == CheckMode::kFast) return fastFree();
+  if (mode_ == CheckMode::kExact) return exact_->capsuleFree(c);
+  return fastFree() || exact_->capsuleFree(c);
+}
+
+double ArmStateChecker::clearanceLowerBound(const Vec3& p) const {
+  if (fast_ && fast_->field()) return fast_->field()->lowerBound(p);
+  if (!map_) return std::numeric_limits<double>::infinity();
+  return 0.0;
+}
+
+}  // namespace naograsp::mapping

@@ -1,0 +1,171 @@
+// The exact arm checker through FCL: capsules against an fcl::OcTree over the OctoMap, and against boxes,
+// spheres and a half-space for the body and the table.
+#include <fcl/geometry/octree/octree.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/halfspace.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
+#include <octomap/OcTree.h>
+
+#include <limits>
+
+#include "naograsp/kinematics/forward.hpp"
+#include "naograsp/mapping/arm_collision.hpp"
+#include "naograsp/mapping/occupancy_map.hpp"
+
+namespace naograsp::mapping {
+
+namespace {
+
+using Geom = std::shared_ptr<fcl::CollisionGeometryd>;
+
+struct Placed {
+  Geom geom;
+  fcl::Transform3d tf;
+};
+
+fcl::Transform3d toFcl(const Pose& p) {
+  fcl::Transform3d t = fcl::Transform3d::Identity();
+  t.linear() = p.linear();
+  t.translation() = p.translation();
+  return t;
+}
+
+Placed placedBox(const Box& b) {
+  auto g = std::make_shared<fcl::Boxd>(2 * b.half_extents);
+  g->computeLocalAABB();
+  return {g, toFcl(b.T_torso_box)};
+}
+
+Placed placedSphere(const Sphere& s) {
+  auto g = std::make_shared<fcl::Sphered>(s.radius);
+  g->computeLocalAABB();
+  fcl::Transform3d t = fcl::Transform3d::Identity();
+  t.translation() = s.center;
+  return {g, t};
+}
+
+// FCL's capsule is centred at its origin with its axis along z.
+fcl::Transform3d capsuleTransform(const Capsule& c) {
+  fcl::Transform3d t = fcl::Transform3d::Identity();
+  const Vec3 d = c.b - c.a;
+  const double len = d.norm();
+  if (len > 0) t.linear() = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), d / len).toRotationMatrix();
+  t.translation() = 0.5 * (c.a + c.b);
+  return t;
+}
+
+bool collide(const fcl::CollisionGeometryd* a, const fcl::Transform3d& ta, const fcl::CollisionGeometryd* b,
+             const fcl::Transform3d& tb) {
+  fcl::CollisionRequestd req;  // one contact, no contact details: a yes/no query
+  fcl::CollisionResultd res;
+  return fcl::collide(a, ta, b, tb, req, res) > 0;
+}
+
+}  // namespace
+
+struct FclArmChecker::Impl {
+  kinematics::ArmModel arm;
+  ArmCollisionConfig config;
+  std::shared_ptr<fcl::OcTreed> tree;  // null without a map
+  std::array<std::shared_ptr<fcl::Capsuled>, kNumArmParts> capsules;
+  std::vector<Placed> body;    // torso, head, other shoulder
+  std::vector<Placed> scene;   // static boxes
+  std::shared_ptr<fcl::Halfspaced> table;
+  explicit Impl(const kinematics::ArmModel& a) : arm(a) {}
+
+  CollisionKind sceneHit(const fcl::CollisionGeometryd* g, const fcl::Transform3d& tf) const {
+    const fcl::Transform3d id = fcl::Transform3d::Identity();
+    if (table && collide(g, tf, table.get(), id)) return CollisionKind::kTable;
+    for (const Placed& p : scene)
+      if (collide(g, tf, p.geom.get(), p.tf)) return CollisionKind::kStaticBox;
+    if (tree && collide(g, tf, tree.get(), id)) return CollisionKind::kMap;
+    return CollisionKind::kNone;
+  }
+};
+
+FclArmChecker::FclArmChecker(const kinematics::ArmModel& arm, const ArmCollisionConfig& config,
+                             const OccupancyMap* map)
+    : impl_(std::make_unique<Impl>(arm)) {
+  config.validate();
+  impl_->config = config;
+  if (map) {
+    auto octree = std::static_pointer_cast<const octomap::OcTree>(map->sharedOctree());
+    impl_->tree = std::make_shared<fcl::OcTreed>(octree);
+    impl_->tree->computeLocalAABB();
+  }
+  const auto caps = armCapsules(arm, config, JointVector::Zero(arm.dof()));
+  for (int p = 0; p < kNumArmParts; ++p) {
+    impl_->capsules[p] = std::make_shared<fcl::Capsuled>(caps[p].radius, (caps[p].b - caps[p].a).norm());
+    impl_->capsules[p]->computeLocalAABB();
+  }
+  impl_->body = {placedBox(config.torso), placedSphere(config.head), placedSphere(config.other_shoulder)};
+  for (const Box& b : config.static_boxes) impl_->scene.push_back(placedBox(b));
+  if (config.has_table) {
+    impl_->table = std::make_shared<fcl::Halfspaced>(config.table.normal, config.table.offset);
+    impl_->table->computeLocalAABB();
+  }
+}
+
+FclArmChecker::~FclArmChecker() = default;
+FclArmChecker::FclArmChecker(FclArmChecker&&) noexcept = default;
+FclArmChecker& FclArmChecker::operator=(FclArmChecker&&) noexcept = default;
+
+CollisionKind FclArmChecker::check(const JointVector& q) const {
+  const Impl& m = *impl_;
+  kinematics::ArmData data(m.arm);
+  std::array<Capsule, kNumArmParts> caps;
+  armCapsules(m.arm, m.config, q, data, caps);
+  std::array<fcl::Transform3d, kNumArmParts> tf;
+  for (int p = 0; p < kNumArmParts; ++p) tf[p] = capsuleTransform(caps[p]);
+  if (m.config.self_collision)
+    for (int p = 0; p < kNumArmParts; ++p)
+      for (const Placed& b : m.body)
+        if (collide(m.capsules[p].get(), tf[p], b.geom.get(), b.tf)) return CollisionKind::kSelf;
+  for (int p = kNumArmParts - 1; p >= 0; --p) {
+    const CollisionKind k = m.sceneHit(m.capsules[p].get(), tf[p]);
+    if (k != CollisionKind::kNone) return k;
+  }
+  return CollisionKind::kNone;
+}
+
+bool FclArmChecker::capsuleHitsMap(const Capsule& c) const {
+  if (!impl_->tree) return false;
+  const fcl::Capsuled g(c.radius, (c.b - c.a).norm());
+  return collide(&g, capsuleTransform(c), impl_->tree.get(), fcl::Transform3d::Identity());
+}
+
+bool FclArmChecker::sphereFree(const Vec3& center, double radius) const {
+  fcl::Sphered g(radius);
+  g.computeLocalAABB();
+  fcl::Transform3d t = fcl::Transform3d::Identity();
+  t.translation() = center;
+  return impl_->sceneHit(&g, t) == CollisionKind::kNone;
+}
+
+bool FclArmChecker::capsuleFree(const Capsule& c) const {
+  fcl::Capsuled g(c.radius, (c.b - c.a).norm());
+  g.computeLocalAABB();
+  return impl_->sceneHit(&g, capsuleTransform(c)) == CollisionKind::kNone;
+}
+
+double FclArmChecker::mapDistance(const JointVector& q) const {
+  const Impl& m = *impl_;
+  if (!m.tree) return std::numeric_limits<double>::infinity();
+  kinematics::ArmData data(m.arm);
+  std::array<Capsule, kNumArmParts> caps;
+  armCapsules(m.arm, m.config, q, data, caps);
+  double best = std::numeric_limits<double>::infinity();
+  for (int p = 0; p < kNumArmParts; ++p) {
+    fcl::DistanceRequestd req;
+    fcl::DistanceResultd res;
+    const double d = fcl::distance(m.capsules[p].get(), capsuleTransform(caps[p]), m.tree.get(),
+                                   fcl::Transform3d::Identity(), req, res);
+    best = std::min(best, d);
+  }
+  return best;
+}
+
+}  // namespace naograsp::mapping

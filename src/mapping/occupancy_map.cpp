@@ -1,0 +1,396 @@
+// The occupancy map over octomap::OcTree, with our fast scan insertion beside OctoMap's stock one.
+#include "naograsp/mapping/occupancy_map.hpp"
+
+#include <octomap/OcTree.h>
+#include <octomap/octomap.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <unordered_set>
+
+#include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/error.hpp"
+#include "naograsp/core/timer.hpp"
+#include "naograsp/core/yaml_util.hpp"
+
+namespace naograsp::mapping {
+
+namespace {
+
+std::string num(double v) {
+  std::ostringstream ss;
+  ss << v;
+  return ss.str();
+}
+
+void rule(const std::string& source, const char* field, double value, bool ok, const char* what) {
+  if (!ok) throw ConfigError(source + ": " + field + " = " + num(value) + " (" + what + ")");
+}
+
+void applyConfig(octomap::OcTree& tree, const MapConfig& c) {
+  tree.setProbHit(c.prob_hit);
+  tree.setProbMiss(c.prob_miss);
+  tree.setClampingThresMin(c.clamp_min);
+  tree.setClampingThresMax(c.clamp_max);
+  tree.setOccupancyThres(c.occupancy_threshold);
+}
+
+// OctoMap's key of a coordinate along one axis (octomap::OcTreeKey uses 16 bits, centred at 2^15).
+constexpr int kTreeMaxVal = 32768;
+
+}  // namespace
+
+void MapConfig::validate(const std::string& source) const {
+  rule(source, "resolution_m", resolution_m, std::isfinite(resolution_m) && resolution_m > 0.0, "must be > 0");
+  rule(source, "resolution_m", resolution_m, resolution_m <= 1.0, "must be <= 1 m");
+  rule(source, "max_range_m", max_range_m, std::isfinite(max_range_m), "must be finite; <= 0 means no limit");
+  rule(source, "prob_hit", prob_hit, prob_hit > 0.5 && prob_hit < 1.0, "must be in (0.5, 1)");
+  rule(source, "prob_miss", prob_miss, prob_miss > 0.0 && prob_miss < 0.5, "must be in (0, 0.5)");
+  rule(source, "clamp_min", clamp_min, clamp_min > 0.0 && clamp_min < 1.0, "must be in (0, 1)");
+  rule(source, "clamp_max", clamp_max, clamp_max > clamp_min && clamp_max < 1.0, "must be in (clamp_min, 1)");
+  rule(source, "occupancy_threshold", occupancy_threshold, occupancy_threshold > 0.0 && occupancy_threshold < 1.0,
+       "must be in (0, 1)");
+  rule(source, "exclude_margin_m", exclude_margin_m, std::isfinite(exclude_margin_m) && exclude_margin_m >= 0.0,
+       "must be >= 0");
+}
+
+MapConfig loadMapConfig(const std::string& path) {
+  const YAML::Node root = loadYamlFile(path);
+  YamlMap m(root, path);
+  MapConfig c;
+  m.get("resolution_m", c.resolution_m);
+  m.get("max_range_m", c.max_range_m);
+  m.get("prob_hit", c.prob_hit);
+  m.get("prob_miss", c.prob_miss);
+  m.get("clamp_min", c.clamp_min);
+  m.get("clamp_max", c.clamp_max);
+  m.get("occupancy_threshold", c.occupancy_threshold);
+  m.get("exclude_margin_m", c.exclude_margin_m);
+  m.finish();
+  c.validate(path);
+  return c;
+}
+
+struct OccupancyMap::Impl {
+  std::shared_ptr<octomap::OcTree> tree;
+  std::vector<std::uint8_t> scratch;  // dense flags for kFast, reused between scans
+  std::vector<std::uint32_t> free_cells;
+  std::vector<std::uint32_t> hit_cells;
+};
+
+OccupancyMap::OccupancyMap(const MapConfig& config) : config_(config), impl_(std::make_unique<Impl>()) {
+  config_.validate();
+  impl_->tree = std::make_shared<octomap::OcTree>(config_.resolution_m);
+  applyConfig(*impl_->tree, config_);
+}
+
+OccupancyMap::~OccupancyMap() = default;
+OccupancyMap::OccupancyMap(OccupancyMap&&) noexcept = default;
+OccupancyMap& OccupancyMap::operator=(OccupancyMap&&) noexcept = default;
+
+const void* OccupancyMap::octreeHandle() const { return impl_->tree.get(); }
+
+std::shared_ptr<const void> OccupancyMap::sharedOctree() const {
+  return std::shared_ptr<const void>(impl_->tree, impl_->tree.get());
+}
+
+InsertStats OccupancyMap::insertScan(const std::vector<Vec3>& points_torso, const Vec3& sensor_origin_torso,
+                                     InsertMethod method) {
+  Stopwatch watch;
+  octomap::OcTree& tree = *impl_->tree;
+  InsertStats st;
+  st.input_points = points_torso.size();
+  const double max_range = config_.max_range_m;
+  const octomap::point3d origin(static_cast<float>(sensor_origin_torso.x()), static_cast<float>(sensor_origin_torso.y()),
+                                static_cast<float>(sensor_origin_torso.z()));
+
+  if (method == InsertMethod::kStock) {
+    octomap::Pointcloud cloud;
+    cloud.reserve(points_torso.size());
+    for (const Vec3& p : points_torso) {
+      if (!p.allFinite()) continue;
+      cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+    }
+    st.finite_points = cloud.size();
+    st.endpoint_voxels = cloud.size();
+    tree.insertPointCloud(cloud, origin, max_range > 0 ? max_range : -1.0, false, false);
+    st.elapsed_ms = watch.elapsedMs();
+    return st;
+  }
+
+  // kFast. Pass 1: the end point of every ray (cut at max range), as an integer voxel index, and the
+  // bounding box of all indices including the origin's.
+  const double res = config_.resolution_m;
+  const double inv_res = 1.0 / res;
+  octomap::OcTreeKey origin_key;
+  if (!tree.coordToKeyChecked(origin, origin_key))
+    throw ConfigError("insertScan: sensor origin outside the octree's addressable range");
+  struct End {
+    std::int32_t k[3];
+    bool hit;
+  };
+  std::vector<End> ends;
+  ends.reserve(points_torso.size());
+  std::int32_t lo[3] = {origin_key[0], origin_key[1], origin_key[2]};
+  std::int32_t hi[3] = {origin_key[0], origin_key[1], origin_key[2]};
+  const double limit = kTreeMaxVal - 1;
+  for (const Vec3& p : points_torso) {
+    if (!p.allFinite()) continue;
+    ++st.finite_points;
+    Vec3 e = p;
+    bool hit = true;
+    if (max_range > 0.0) {
+      const Vec3 d = p - sensor_origin_torso;
+      const double len = d.norm();
+      if (len > max_range) {
+        e = sensor_origin_torso + d * (max_range / len);
+        hit = false;
+      }
+    }
+    End end;
+    bool inside = true;
+    for (int a = 0; a < 3; ++a) {
+      const double u = std::floor(e[a] * inv_res);
+      if (!(std::abs(u) < limit)) inside = false;
+      end.k[a] = static_cast<std::int32_t>(u) + kTreeMaxVal;
+    }
+    if (!inside) continue;
+    end.hit = hit;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], end.k[a]);
+      hi[a] = std::max(hi[a], end.k[a]);
+    }
+    ends.push_back(end);
+  }
+
+  const std::int64_t nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
+  const std::int64_t n_cells = nx * ny * nz;
+  constexpr std::int64_t kMaxDenseCells = std::int64_t(1) << 27;  // 128 MiB of flags
+  if (n_cells > kMaxDenseCells) {
+    // A scan spanning more than the dense scratch grid allows: OctoMap's discretized insert computes the
+    // same cell sets with hash sets.
+    octomap::Pointcloud cloud;
+    for (const Vec3& p : points_torso)
+      if (p.allFinite()) cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+    tree.insertPointCloud(cloud, origin, max_range > 0 ? max_range : -1.0, true, true);
+    tree.updateInnerOccupancy();
+    st.endpoint_voxels = cloud.size();
+    st.elapsed_ms = watch.elapsedMs();
+    return st;
+  }
+
+  constexpr std::uint8_t kHit = 1, kFree = 2, kCast = 4;
+  auto& flags = impl_->scratch;
+  flags.assign(static_cast<std::size_t>(n_cells), 0);
+  auto index = [&](std::int64_t x, std::int64_t y, std::int64_t z) { return static_cast<std::uint32_t>((z * ny + y) * nx + x); };
+  auto& free_cells = impl_->free_cells;
+  auto& hit_cells = impl_->hit_cells;
+  free_cells.clear();
+  hit_cells.clear();
+
+  // Origin in local voxel units (cell i spans [i, i+1)).
+  double u0[3];
+  for (int a = 0; a < 3; ++a) u0[a] = sensor_origin_torso[a] * inv_res + kTreeMaxVal - lo[a];
+  const std::int64_t c0[3] = {origin_key[0] - lo[0], origin_key[1] - lo[1], origin_key[2] - lo[2]};
+
+  for (const End& e : ends) {
+    const std::int64_t c1[3] = {e.k[0] - lo[0], e.k[1] - lo[1], e.k[2] - lo[2]};
+    const std::uint32_t i1 = index(c1[0], c1[1], c1[2]);
+    // One ray per distinct end voxel: the first point of a voxel casts, the others only count.
+    if (e.hit && !(flags[i1] & kHit)) {
+      flags[i1] |= kHit;
+      hit_cells.push_back(i1);
+    }
+    if (flags[i1] & kCast) continue;
+    flags[i1] |= kCast;
+    // Amanatides & Woo, "A fast voxel traversal algorithm for ray tracing" (Eurographics 1987), from the
+    // origin to the end voxel's centre; every cell before the end voxel is free.
+    std::int64_t c[3] = {c0[0], c0[1], c0[2]};
+    double t_max[3], t_delta[3];
+    int step[3];
+    for (int a = 0; a < 3; ++a) {
+      const double d = (c1[a] + 0.5) - u0[a];
+      if (d > 0) {
+        step[a] = 1;
+        t_delta[a] = 1.0 / d;
+        t_max[a] = (c[a] + 1 - u0[a]) * t_delta[a];
+      } else if (d < 0) {
+        step[a] = -1;
+        t_delta[a] = -1.0 / d;
+        t_max[a] = (u0[a] - c[a]) * t_delta[a];
+      } else {
+        step[a] = 0;
+        t_delta[a] = std::numeric_limits<double>::infinity();
+        t_max[a] = std::numeric_limits<double>::infinity();
+      }
+    }
+    std::int64_t budget = std::abs(c1[0] - c[0]) + std::abs(c1[1] - c[1]) + std::abs(c1[2] - c[2]);
+    while (budget-- > 0 && (c[0] != c1[0] || c[1] != c1[1] || c[2] != c1[2])) {
+      const std::uint32_t i = index(c[0], c[1], c[2]);
+      if (!(flags[i] & kFree)) {
+        flags[i] |= kFree;
+        free_cells.push_back(i);
+      }
+      const int a = (t_max[0] < t_max[1]) ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+      c[a] += step[a];
+      t_max[a] += t_delta[a];
+    }
+  }
+  st.endpoint_voxels = hit_cells.size();
+
+  // Apply: free cells (unless also hit, as OctoMap's computeUpdate does), then hits, in index order for
+  // octree locality, lazily, then one bottom-up pass over the inner nodes.
+  std::sort(free_cells.begin(), free_cells.end());
+  auto keyOf = [&](std::uint32_t i) {
+    const std::int64_t x = i % nx, y = (i / nx) % ny, z = i / (nx * ny);
+    return octomap::OcTreeKey(static_cast<octomap::key_type>(x + lo[0]), static_cast<octomap::key_type>(y + lo[1]),
+                              static_cast<octomap::key_type>(z + lo[2]));
+  };
+  const float miss = tree.getProbMissLog(), hitv = tree.getProbHitLog();
+  for (std::uint32_t i : free_cells) {
+    if (flags[i] & kHit) continue;
+    tree.updateNode(keyOf(i), miss, true);
+    ++st.free_updates;
+  }
+  std::sort(hit_cells.begin(), hit_cells.end());
+  for (std::uint32_t i : hit_cells) tree.updateNode(keyOf(i), hitv, true);
+  tree.updateInnerOccupancy();
+  st.elapsed_ms = watch.elapsedMs();
+  return st;
+}
+
+void OccupancyMap::addOccupiedBox(const Vec3& min_m, const Vec3& max_m) {
+  octomap::OcTree& tree = *impl_->tree;
+  const double res = config_.resolution_m;
+  int lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    // Voxels whose centre ((i + 0.5) * res) lies in [min, max].
+    lo[a] = static_cast<int>(std::ceil(min_m[a] / res - 0.5 - 1e-9));
+    hi[a] = static_cast<int>(std::floor(max_m[a] / res - 0.5 + 1e-9));
+  }
+  const float occ = tree.getClampingThresMaxLog();
+  for (int z = lo[2]; z <= hi[2]; ++z)
+    for (int y = lo[1]; y <= hi[1]; ++y)
+      for (int x = lo[0]; x <= hi[0]; ++x) {
+        const octomap::OcTreeKey k(static_cast<octomap::key_type>(x + kTreeMaxVal),
+                                   static_cast<octomap::key_type>(y + kTreeMaxVal),
+                                   static_cast<octomap::key_type>(z + kTreeMaxVal));
+        tree.setNodeValue(k, occ, true);
+      }
+  tree.updateInnerOccupancy();
+}
+
+bool OccupancyMap::isOccupied(const Vec3& p) const {
+  const octomap::OcTreeNode* n = impl_->tree->search(p.x(), p.y(), p.z());
+  return n != nullptr && impl_->tree->isNodeOccupied(n);
+}
+
+bool OccupancyMap::isKnown(const Vec3& p) const { return impl_->tree->search(p.x(), p.y(), p.z()) != nullptr; }
+
+MapSummary OccupancyMap::summary() const {
+  const octomap::OcTree& tree = *impl_->tree;
+  MapSummary s;
+  s.resolution_m = tree.getResolution();
+  s.nodes = tree.size();
+  s.memory_bytes = tree.memoryUsage();
+  const double res = s.resolution_m;
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  Vec3 olo = lo, ohi = hi;
+  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
+    const double size = it.getSize();
+    const auto n_vox = static_cast<std::size_t>(std::llround(std::pow(size / res, 3)));
+    const Vec3 c(it.getX(), it.getY(), it.getZ());
+    const Vec3 h = Vec3::Constant(size / 2);
+    lo = lo.cwiseMin(c - h);
+    hi = hi.cwiseMax(c + h);
+    if (tree.isNodeOccupied(*it)) {
+      ++s.occupied_leaves;
+      s.occupied_voxels += n_vox;
+      olo = olo.cwiseMin(c - h);
+      ohi = ohi.cwiseMax(c + h);
+    } else {
+      ++s.free_leaves;
+      s.free_voxels += n_vox;
+    }
+  }
+  if (s.occupied_leaves + s.free_leaves > 0) {
+    s.min_m = lo;
+    s.max_m = hi;
+  }
+  if (s.occupied_leaves > 0) {
+    s.occupied_min_m = olo;
+    s.occupied_max_m = ohi;
+  }
+  return s;
+}
+
+std::vector<OccupiedLeaf> OccupancyMap::occupiedLeaves() const {
+  const octomap::OcTree& tree = *impl_->tree;
+  std::vector<OccupiedLeaf> out;
+  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it)
+    if (tree.isNodeOccupied(*it)) out.push_back({Vec3(it.getX(), it.getY(), it.getZ()), it.getSize()});
+  return out;
+}
+
+void OccupancyMap::writeBinary(const std::string& path) const {
+  writeAtomicVia(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) return false;
+    // writeBinaryConst: the tree is converted to maximum-likelihood on the fly, without pruning our copy.
+    if (!impl_->tree->writeBinaryConst(out)) return false;
+    out.flush();
+    return static_cast<bool>(out);
+  });
+}
+
+OccupancyMap OccupancyMap::readBinary(const std::string& path, const MapConfig& config) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path + ": cannot open");
+  std::string first;
+  std::getline(in, first);
+  if (first.rfind("# Octomap OcTree binary file", 0) != 0)
+    throw IoError(path + ": not an OctoMap binary tree (.bt): first line is not '# Octomap OcTree binary file'");
+  in.seekg(0);
+  auto tree = std::make_shared<octomap::OcTree>(config.resolution_m);
+  if (!tree->readBinary(in)) throw IoError(path + ": cannot read the OctoMap binary tree (corrupt or truncated)");
+  MapConfig c = config;
+  c.resolution_m = tree->getResolution();
+  OccupancyMap map(c);
+  applyConfig(*tree, c);
+  map.impl_->tree = std::move(tree);
+  return map;
+}
+
+std::vector<Vec3> excludePoints(const std::vector<Vec3>& points, const ExclusionRegions& regions,
+                                std::size_t* removed) {
+  std::vector<Vec3> out;
+  out.reserve(points.size());
+  std::size_t n_removed = 0;
+  const double m = regions.margin_m;
+  for (const Vec3& p : points) {
+    bool drop = false;
+    for (const Box& b : regions.boxes)
+      if (distancePointBox(p, b) <= m) {
+        drop = true;
+        break;
+      }
+    if (!drop)
+      for (const Capsule& c : regions.capsules)
+        if (distancePointSegment(p, c.a, c.b) <= c.radius + m) {
+          drop = true;
+          break;
+        }
+    if (drop)
+      ++n_removed;
+    else
+      out.push_back(p);
+  }
+  if (removed) *removed = n_removed;
+  return out;
+}
+
+}  // namespace naograsp::mapping

@@ -1,0 +1,512 @@
+// Tests of the mapping module: octree building (fast insert against OctoMap's stock insert), exclusion of
+// target and own-arm points, the distance field's bound, and the arm checkers on known geometry.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "naograsp/core/error.hpp"
+#include "naograsp/core/rng.hpp"
+#include "naograsp/core/atomic_file.hpp"
+#include "naograsp/kinematics/arm_model.hpp"
+#include "naograsp/kinematics/forward.hpp"
+#include "naograsp/mapping/arm_collision.hpp"
+#include "naograsp/mapping/distance_field.hpp"
+#include "naograsp/mapping/geometry.hpp"
+#include "naograsp/mapping/occupancy_map.hpp"
+#include "naograsp/perception/pcd_io.hpp"
+#include "test_support.hpp"
+
+namespace naograsp::mapping {
+namespace {
+
+using kinematics::ArmModel;
+using kinematics::Side;
+
+JointVector randomState(const ArmModel& arm, Rng& rng) {
+  JointVector q(arm.dof());
+  for (int i = 0; i < arm.dof(); ++i) q[i] = rng.uniform(arm.lowerLimits()[i], arm.upperLimits()[i]);
+  return q;
+}
+
+Box axisBox(const Vec3& lo, const Vec3& hi) {
+  Box b;
+  b.T_torso_box.translation() = 0.5 * (lo + hi);
+  b.half_extents = 0.5 * (hi - lo);
+  return b;
+}
+
+// Distance between a point and the solid cube of an occupied leaf.
+double distanceToLeaf(const Vec3& p, const OccupiedLeaf& l) {
+  return ((p - l.center).cwiseAbs() - Vec3::Constant(l.size_m / 2)).cwiseMax(0.0).norm();
+}
+
+// Ray/box intersection (slab method); returns the entry distance or infinity.
+double rayBox(const Vec3& o, const Vec3& d, const Vec3& lo, const Vec3& hi) {
+  double t0 = 0, t1 = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(d[a]) < 1e-12) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return std::numeric_limits<double>::infinity();
+      continue;
+    }
+    double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    if (t0 > t1) return std::numeric_limits<double>::infinity();
+  }
+  return t0;
+}
+
+// A simulated depth camera at `origin` looking along +x (tilted down), seeing a table top (z = table_z)
+// and axis-aligned boxes: the hit points of a w x h grid of rays.
+std::vector<Vec3> simulateScan(const Vec3& origin, const std::vector<std::pair<Vec3, Vec3>>& boxes, double table_z,
+                               int w = 160, int h = 120) {
+  std::vector<Vec3> pts;
+  const double pitch = 0.6;  // looking down
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const double ax = (u - w / 2.0) / w * 1.0, ay = (v - h / 2.0) / h * 0.75;
+      Vec3 d(1.0, -ax, -ay);
+      d = Eigen::AngleAxisd(pitch, Vec3::UnitY()) * d.normalized();
+      double t = std::numeric_limits<double>::infinity();
+      if (d.z() < -1e-9) t = (table_z - origin.z()) / d.z();
+      for (const auto& [lo, hi] : boxes) t = std::min(t, rayBox(origin, d, lo, hi));
+      if (std::isfinite(t) && t < 3.0) pts.push_back(origin + t * d);
+    }
+  return pts;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Geometry and distance transform
+
+TEST(Geometry, SphereCoverContainsEveryCapsulePoint) {
+  Rng rng(11);
+  Sphere s[64];
+  for (int trial = 0; trial < 200; ++trial) {
+    Capsule c{Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)),
+              Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)), rng.uniform(0.01, 0.1)};
+    const int n = coverCapsule(c, rng.uniform(0.01, 0.2), s, 64);
+    for (int k = 0; k < 200; ++k) {
+      // A random point of the capsule: a point on the axis plus an offset inside the radius.
+      const Vec3 axis = c.a + rng.uniform01() * (c.b - c.a);
+      Vec3 off(rng.normal(0, 1), rng.normal(0, 1), rng.normal(0, 1));
+      off = off.normalized() * c.radius * std::cbrt(rng.uniform01());
+      const Vec3 p = axis + off;
+      ASSERT_TRUE(containsPoint(c, p));
+      bool covered = false;
+      for (int i = 0; i < n && !covered; ++i) covered = (p - s[i].center).norm() <= s[i].radius + 1e-12;
+      ASSERT_TRUE(covered) << "trial " << trial;
+    }
+  }
+}
+
+TEST(DistanceTransform, OneDimensionalMatchesBruteForce) {
+  Rng rng(5);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = static_cast<int>(rng.uniformInt(1, 60));
+    std::vector<float> f(n), ref(n), d(n), z(n + 1);
+    std::vector<std::int64_t> v(n);
+    for (int i = 0; i < n; ++i) f[i] = rng.uniform01() < 0.15 ? static_cast<float>(rng.uniformInt(0, 20)) : kInf;
+    for (int q = 0; q < n; ++q) {
+      ref[q] = kInf;
+      for (int p = 0; p < n; ++p) ref[q] = std::min(ref[q], float((q - p) * (q - p)) + f[p]);
+    }
+    detail::squaredDistance1d(f.data(), n, 1, d.data(), v.data(), z.data());
+    for (int q = 0; q < n; ++q) ASSERT_EQ(f[q], ref[q]) << "trial " << trial << " q " << q;
+  }
+}
+
+TEST(DistanceField, IsALowerBoundAndTightWithinOneCellDiagonal) {
+  MapConfig cfg;
+  cfg.resolution_m = 0.02;
+  OccupancyMap map(cfg);
+  Rng rng(21);
+  for (int i = 0; i < 12; ++i) {
+    const Vec3 lo(rng.uniform(-0.3, 0.25), rng.uniform(-0.3, 0.25), rng.uniform(-0.3, 0.25));
+    map.addOccupiedBox(lo, lo + Vec3(rng.uniform(0.01, 0.08), rng.uniform(0.01, 0.08), rng.uniform(0.01, 0.08)));
+  }
+  const auto leaves = map.occupiedLeaves();
+  ASSERT_FALSE(leaves.empty());
+  for (int sub : {1, 2}) {
+    DistanceFieldParams p;
+    p.min_m = Vec3::Constant(-0.5);
+    p.max_m = Vec3::Constant(0.5);
+    p.subdivision = sub;
+    const DistanceField field(map, p);
+    for (int k = 0; k < 3000; ++k) {
+      const Vec3 q(rng.uniform(-0.45, 0.45), rng.uniform(-0.45, 0.45), rng.uniform(-0.45, 0.45));
+      double truth = std::numeric_limits<double>::infinity();
+      for (const auto& l : leaves) truth = std::min(truth, distanceToLeaf(q, l));
+      const double bound = field.lowerBound(q);
+      ASSERT_LE(bound, truth + 1e-6) << "sub " << sub << " at " << q.transpose();
+      ASSERT_GE(bound, truth - field.cellSize() * std::sqrt(3.0) - 1e-6) << "sub " << sub << " at " << q.transpose();
+    }
+    EXPECT_EQ(field.lowerBound(Vec3(5, 5, 5)), 0.0) << "outside the grid must be conservative";
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Map building
+
+TEST(OccupancyMap, ConfigRejectsBadValuesNamingTheField) {
+  MapConfig c;
+  c.resolution_m = 0;
+  try {
+    c.validate("m.yaml");
+    FAIL() << "resolution 0 accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("m.yaml: resolution_m = 0"), std::string::npos) << e.what();
+  }
+  c = MapConfig();
+  c.prob_hit = 0.4;
+  EXPECT_THROW(c.validate(), ConfigError);
+  const std::string dir = test::makeTempDir("mapcfg");
+  writeFileAtomic(dir + "/a.yaml", "resolution_m: 0.02\nbogus: 1\n");
+  try {
+    loadMapConfig(dir + "/a.yaml");
+    FAIL() << "unknown key accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("bogus"), std::string::npos) << e.what();
+  }
+  writeFileAtomic(dir + "/b.yaml", "resolution_m: 0.02\nmax_range_m: 2\n");
+  EXPECT_DOUBLE_EQ(loadMapConfig(dir + "/b.yaml").resolution_m, 0.02);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(OccupancyMap, FastInsertMarksHitsOccupiedAndRaysFreeLikeStock) {
+  const Vec3 origin(0.0, 0.0, 0.35);
+  const std::vector<std::pair<Vec3, Vec3>> boxes = {{Vec3(0.35, -0.15, 0.0), Vec3(0.45, -0.05, 0.12)},
+                                                    {Vec3(0.30, 0.05, 0.0), Vec3(0.36, 0.11, 0.20)}};
+  const auto pts = simulateScan(origin, boxes, 0.0);
+  ASSERT_GT(pts.size(), 5000u);
+  OccupancyMap fast, stock;
+  const auto sf = fast.insertScan(pts, origin, InsertMethod::kFast);
+  stock.insertScan(pts, origin, InsertMethod::kStock);
+  EXPECT_EQ(sf.finite_points, pts.size());
+  // Every hit is occupied in both.
+  for (const Vec3& p : pts) {
+    ASSERT_TRUE(fast.isOccupied(p)) << p.transpose();
+    // OctoMap rounds to float: a point on a voxel face may land in the neighbour there.
+    const Vec3 f = p / 0.01;
+    if (((f.array() - f.array().round()).abs() > 1e-4).all()) {
+      ASSERT_TRUE(stock.isOccupied(p)) << p.transpose();
+    }
+  }
+  // The middle of each ray is known free (not occupied) in ours.
+  for (std::size_t i = 0; i < pts.size(); i += 37) {
+    const Vec3 mid = origin + 0.5 * (pts[i] - origin);
+    ASSERT_TRUE(fast.isKnown(mid));
+    ASSERT_FALSE(fast.isOccupied(mid)) << mid.transpose();
+  }
+  // Nearly the same occupied set (OctoMap's float rounding moves points on voxel faces) and free volume
+  // (ours casts to voxel centres, stock to the points).
+  const auto a = fast.summary(), b = stock.summary();
+  EXPECT_NEAR(double(a.occupied_voxels), double(b.occupied_voxels), 0.01 * double(b.occupied_voxels));
+  EXPECT_NEAR(double(a.free_voxels), double(b.free_voxels), 0.05 * double(b.free_voxels));
+}
+
+TEST(OccupancyMap, TargetAndOwnArmPointsAreExcluded) {
+  const Vec3 origin(0.0, 0.0, 0.35);
+  const Vec3 obs_lo(0.35, -0.15, 0.0), obs_hi(0.45, -0.05, 0.12);
+  const Vec3 tgt_lo(0.30, 0.05, 0.0), tgt_hi(0.36, 0.11, 0.20);
+  const auto pts = simulateScan(origin, {{obs_lo, obs_hi}, {tgt_lo, tgt_hi}}, 0.0);
+  ExclusionRegions ex;
+  ex.boxes.push_back(axisBox(tgt_lo, tgt_hi));
+  ex.margin_m = 0.02;
+  std::size_t removed = 0;
+  const auto kept = excludePoints(pts, ex, &removed);
+  ASSERT_GT(removed, 100u);
+  OccupancyMap with_target, without_target;
+  with_target.insertScan(pts, origin);
+  without_target.insertScan(kept, origin);
+  const auto leaves = without_target.occupiedLeaves();
+  const Box grown = axisBox(tgt_lo - Vec3::Constant(0.01), tgt_hi + Vec3::Constant(0.01));
+  for (const auto& l : leaves) ASSERT_FALSE(containsPoint(grown, l.center)) << "target voxel at " << l.center.transpose();
+  std::size_t target_in_full = 0;
+  for (const auto& l : with_target.occupiedLeaves()) target_in_full += containsPoint(grown, l.center);
+  EXPECT_GT(target_in_full, 50u) << "the scan must see the target for this test to mean anything";
+  // The obstacle's visible surface is in the map.
+  std::size_t obstacle_hits = 0, obstacle_occ = 0;
+  const Box obs = axisBox(obs_lo - Vec3::Constant(1e-6), obs_hi + Vec3::Constant(1e-6));
+  for (const Vec3& p : kept)
+    if (containsPoint(obs, p)) {
+      ++obstacle_hits;
+      obstacle_occ += without_target.isOccupied(p);
+    }
+  ASSERT_GT(obstacle_hits, 100u);
+  EXPECT_EQ(obstacle_occ, obstacle_hits);
+
+  // Own arm: points on the arm's capsule surfaces at a joint state disappear, others stay.
+  const ArmModel arm = ArmModel::nao(Side::kRight, 5);
+  const ArmCollisionConfig acfg = defaultArmCollisionConfig(Side::kRight);
+  JointVector q(5);
+  q << 0.3, -0.2, 0.5, 0.6, 0.0;
+  const auto caps = armCapsules(arm, acfg, q);
+  std::vector<Vec3> arm_pts;
+  Rng rng(3);
+  for (const auto& c : caps)
+    for (int i = 0; i < 200; ++i) {
+      const Vec3 axis = c.a + rng.uniform01() * (c.b - c.a);
+      Vec3 off = Vec3(rng.normal(0, 1), rng.normal(0, 1), rng.normal(0, 1)).normalized() * c.radius;
+      arm_pts.push_back(axis + off);
+    }
+  const std::size_t n_arm = arm_pts.size();
+  arm_pts.push_back(Vec3(0.5, 0.5, 0.5));
+  ExclusionRegions own;
+  own.capsules.assign(caps.begin(), caps.end());
+  own.margin_m = 0.01;
+  const auto left = excludePoints(arm_pts, own, &removed);
+  EXPECT_EQ(removed, n_arm);
+  ASSERT_EQ(left.size(), 1u);
+}
+
+TEST(OccupancyMap, BinaryFileRoundTripKeepsCounts) {
+  OccupancyMap map;
+  map.addOccupiedBox(Vec3(0.1, 0.1, 0.1), Vec3(0.2, 0.15, 0.3));
+  const std::string dir = test::makeTempDir("mapbt");
+  map.writeBinary(dir + "/m.bt");
+  const OccupancyMap back = OccupancyMap::readBinary(dir + "/m.bt");
+  EXPECT_EQ(back.summary().occupied_voxels, map.summary().occupied_voxels);
+  EXPECT_EQ(map.summary().occupied_voxels, 10u * 5u * 20u);
+  EXPECT_TRUE(back.isOccupied(Vec3(0.15, 0.12, 0.2)));
+  writeFileAtomic(dir + "/bad.bt", "not a tree\n");
+  EXPECT_THROW(OccupancyMap::readBinary(dir + "/bad.bt"), IoError);
+  EXPECT_THROW(OccupancyMap::readBinary(dir + "/missing.bt"), IoError);
+  std::filesystem::remove_all(dir);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Arm checkers
+
+struct Checkers {
+  std::shared_ptr<OccupancyMap> map;
+  std::unique_ptr<ArmStateChecker> fast, exact, both;
+};
+
+Checkers makeCheckers(const ArmModel& arm, const ArmCollisionConfig& cfg, std::shared_ptr<OccupancyMap> map) {
+  Checkers c;
+  c.map = map;
+  c.fast = std::make_unique<ArmStateChecker>(arm, cfg, map, CheckMode::kFast);
+  c.exact = std::make_unique<ArmStateChecker>(arm, cfg, map, CheckMode::kExact);
+  c.both = std::make_unique<ArmStateChecker>(arm, cfg, map, CheckMode::kFastThenExact);
+  return c;
+}
+
+TEST(ArmChecker, KnownBoxCollidesWhenOverlappedAndIsFreeWhenClear) {
+  const ArmModel arm = ArmModel::nao(Side::kRight, 4);
+  ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
+  cfg.self_collision = false;  // the map alone
+  Rng rng(8);
+  int overlapped = 0, clear = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    // A 4 cm box of voxels centred on the hand point of a random state (kinematics' FK, not ours).
+    const JointVector q = randomState(arm, rng);
+    const Vec3 hand = kinematics::handPosition(arm, q);
+    auto map = std::make_shared<OccupancyMap>();
+    map->addOccupiedBox(hand - Vec3::Constant(0.02), hand + Vec3::Constant(0.02));
+    const Checkers c = makeCheckers(arm, cfg, map);
+    ASSERT_FALSE(c.fast->isValid(q)) << "trial " << trial;
+    ASSERT_FALSE(c.exact->isValid(q)) << "trial " << trial;
+    ASSERT_EQ(c.exact->explain(q), CollisionKind::kMap);
+    ++overlapped;
+    // Other states whose link points (shoulder, elbow, wrist, hand: FK) and capsule axes stay further
+    // than radius + margin + 2 cm (one voxel and the fast checker's slack) from the box are free in both.
+    for (int k = 0; k < 50; ++k) {
+      const JointVector q2 = randomState(arm, rng);
+      kinematics::ArmData data(arm);
+      kinematics::forwardKinematics(arm, q2, data);
+      const Vec3 s = data.T_torso_link[0].translation(), e = data.T_torso_link[1].translation(),
+                 w = data.T_torso_link[2].translation();
+      const Pose& H = data.T_torso_link[3];
+      const Vec3 tip = H.translation() + H.linear().col(0) * cfg.hand_extension_m;
+      const Box box = axisBox(hand - Vec3::Constant(0.02), hand + Vec3::Constant(0.02));
+      double clearance = std::numeric_limits<double>::infinity();
+      for (auto [a, b] : {std::pair{s, e}, std::pair{e, w}, std::pair{w, tip}})
+        for (int i = 0; i <= 100; ++i) clearance = std::min(clearance, distancePointBox(a + (b - a) * (i / 100.0), box));
+      const double needed = cfg.hand_radius_m + cfg.safety_margin_m + 0.02;
+      if (clearance <= needed) continue;
+      ++clear;
+      ASSERT_TRUE(c.fast->isValid(q2)) << "clearance " << clearance;
+      ASSERT_TRUE(c.exact->isValid(q2)) << "clearance " << clearance;
+    }
+  }
+  EXPECT_EQ(overlapped, 40);
+  EXPECT_GT(clear, 500);
+}
+
+TEST(ArmChecker, SelfCollisionWithTheTorsoIsFound) {
+  const ArmModel arm = ArmModel::nao(Side::kRight, 4);
+  const ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
+  const Checkers c = makeCheckers(arm, cfg, nullptr);
+  // Arm hanging down along the body and arm straight forward: free.
+  JointVector down(4), forward(4);
+  down << kPi / 2, -0.1, 0.0, 0.05;
+  forward << 0.0, -0.1, 0.0, 0.05;
+  EXPECT_TRUE(c.fast->isValid(down));
+  EXPECT_TRUE(c.exact->isValid(down));
+  EXPECT_TRUE(c.exact->isValid(forward));
+  EXPECT_TRUE(c.fast->isValid(forward));
+  // Every random state whose hand point (kinematics' FK) lies inside the torso box collides with it.
+  Rng rng(4);
+  int inside = 0;
+  for (int k = 0; k < 200000 && inside < 200; ++k) {
+    const JointVector q = randomState(arm, rng);
+    if (!containsPoint(cfg.torso, kinematics::handPosition(arm, q))) continue;
+    ++inside;
+    ASSERT_EQ(c.exact->explain(q), CollisionKind::kSelf) << q.transpose();
+    ASSERT_FALSE(c.fast->isValid(q)) << q.transpose();
+  }
+  EXPECT_GT(inside, 20) << "the hand must be able to reach into the torso box";
+  // Without self-collision the same states are free (no map): the torso was what they hit.
+  ArmCollisionConfig off = cfg;
+  off.self_collision = false;
+  const ArmStateChecker no_self(arm, off, nullptr, CheckMode::kExact);
+  rng = Rng(4);
+  for (int k = 0; k < 200000; ++k) {
+    const JointVector q = randomState(arm, rng);
+    if (!containsPoint(cfg.torso, kinematics::handPosition(arm, q))) continue;
+    ASSERT_TRUE(no_self.isValid(q));
+    break;
+  }
+}
+
+TEST(ArmChecker, TableHalfSpaceAndJointLimits) {
+  const ArmModel arm = ArmModel::nao(Side::kRight, 4);
+  ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
+  cfg.has_table = true;
+  cfg.table.normal = Vec3::UnitZ();
+  cfg.table.offset = 0.0;
+  const Checkers c = makeCheckers(arm, cfg, nullptr);
+  Rng rng(6);
+  for (int k = 0; k < 2000; ++k) {
+    const JointVector q = randomState(arm, rng);
+    if (kinematics::handPosition(arm, q).z() < -0.01) {
+      ASSERT_FALSE(c.fast->isValid(q));
+      ASSERT_FALSE(c.exact->isValid(q));
+    }
+  }
+  JointVector out(4);
+  out << 3.0, 0, 0, 0.1;
+  EXPECT_FALSE(c.fast->isValid(out));
+  EXPECT_EQ(c.exact->explain(out), CollisionKind::kJointLimits);
+  EXPECT_FALSE(c.fast->isValid(JointVector::Zero(5)));
+}
+
+// A cluttered map around the arm: random boxes within reach of the right shoulder.
+std::shared_ptr<OccupancyMap> clutter(Rng& rng, int n_boxes) {
+  auto map = std::make_shared<OccupancyMap>();
+  for (int i = 0; i < n_boxes; ++i) {
+    const Vec3 c(rng.uniform(-0.1, 0.35), rng.uniform(-0.4, 0.1), rng.uniform(-0.15, 0.35));
+    const Vec3 h(rng.uniform(0.005, 0.04), rng.uniform(0.005, 0.04), rng.uniform(0.005, 0.04));
+    map->addOccupiedBox(c - h, c + h);
+  }
+  return map;
+}
+
+TEST(ArmChecker, FastIsConservativeAgainstFclOnRandomStates) {
+  const ArmModel arm = ArmModel::nao(Side::kRight, 5);
+  const ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
+  Rng rng(12);
+  const Checkers c = makeCheckers(arm, cfg, clutter(rng, 25));
+  const int n = 100000;
+  int exact_hits = 0, disagreements = 0;
+  for (int k = 0; k < n; ++k) {
+    const JointVector q = randomState(arm, rng);
+    const bool fast_free = c.fast->isValid(q);
+    const bool exact_free = c.exact->isValid(q);
+    ASSERT_TRUE(!fast_free || exact_free) << "fast called a colliding state free: " << q.transpose();
+    exact_hits += !exact_free;
+    disagreements += (fast_free != exact_free);
+    if (k % 10 == 0) {
+      ASSERT_EQ(c.both->isValid(q), exact_free) << "fast-then-exact must equal FCL";
+    }
+  }
+  EXPECT_GT(exact_hits, n / 20) << "the clutter must matter";
+  EXPECT_GT(n - exact_hits, n / 5);
+  RecordProperty("disagreement_rate", std::to_string(double(disagreements) / n));
+  std::printf("[ info ] %d random states: FCL collisions %d, fast-only collisions %d (%.3f%%)\n", n, exact_hits,
+              disagreements, 100.0 * disagreements / n);
+}
+
+TEST(ArmChecker, MotionChecksFindAnObstacleBetweenFreeEnds) {
+  const ArmModel arm = ArmModel::nao(Side::kRight, 4);
+  ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
+  JointVector a(4), b(4), mid(4);
+  a << 0.0, -1.2, 0.0, 0.1;
+  b << 0.0, 0.2, 0.0, 0.1;
+  mid = 0.5 * (a + b);
+  const Vec3 hand_mid = kinematics::handPosition(arm, mid);
+  auto map = std::make_shared<OccupancyMap>();
+  map->addOccupiedBox(hand_mid - Vec3::Constant(0.015), hand_mid + Vec3::Constant(0.015));
+  const Checkers c = makeCheckers(arm, cfg, map);
+  for (const auto* ch : {c.fast.get(), c.exact.get(), c.both.get()}) {
+    ASSERT_TRUE(ch->isValid(a));
+    ASSERT_TRUE(ch->isValid(b));
+    EXPECT_FALSE(ch->isValid(mid));
+    EXPECT_FALSE(ch->isMotionValid(a, b));
+    EXPECT_FALSE(ch->isMotionValid(b, a));
+  }
+  // Edges the checker accepts re-validate at 4x finer resolution with the exact checker.
+  Rng rng(9);
+  const Checkers r = makeCheckers(arm, cfg, clutter(rng, 10));
+  int accepted = 0;
+  for (int k = 0; k < 300; ++k) {
+    const JointVector q0 = randomState(arm, rng);
+    const JointVector q1 = q0 + 0.3 * (randomState(arm, rng) - q0);
+    if (!r.both->isMotionValid(q0, q1)) continue;
+    ++accepted;
+    const int n = static_cast<int>(std::ceil((q1 - q0).cwiseAbs().maxCoeff() / (cfg.motion_resolution_rad / 4)));
+    for (int i = 0; i <= n; ++i) ASSERT_TRUE(r.exact->isValid(q0 + (q1 - q0) * (double(i) / std::max(n, 1))));
+  }
+  EXPECT_GT(accepted, 20);
+}
+
+TEST(ArmChecker, CartesianHelpers) {
+  const ArmModel arm = ArmModel::nao(Side::kRight, 4);
+  const ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
+  auto map = std::make_shared<OccupancyMap>();
+  map->addOccupiedBox(Vec3(0.15, -0.15, 0.05), Vec3(0.19, -0.11, 0.09));
+  const ArmStateChecker both(arm, cfg, map, CheckMode::kFastThenExact);
+  const ArmStateChecker fast(arm, cfg, map, CheckMode::kFast);
+  EXPECT_FALSE(both.isSphereFree(Vec3(0.17, -0.13, 0.07), 0.005));
+  EXPECT_TRUE(both.isSphereFree(Vec3(0.17, -0.13, 0.15), 0.02));
+  EXPECT_FALSE(both.isSegmentFree(Vec3(0.17, -0.3, 0.07), Vec3(0.17, 0.0, 0.07), 0.01));
+  EXPECT_TRUE(both.isSegmentFree(Vec3(0.17, -0.3, 0.2), Vec3(0.17, 0.0, 0.2), 0.01));
+  EXPECT_FALSE(fast.isSegmentFree(Vec3(0.17, -0.3, 0.07), Vec3(0.17, 0.0, 0.07), 0.01));
+  EXPECT_NEAR(both.clearanceLowerBound(Vec3(0.17, -0.13, 0.19)), 0.1, 0.01);
+}
+
+TEST(ArmChecker, ConservativeOnTheMapOfAShippedCapture) {
+  NAOGRASP_REQUIRE_SHARED("clouds/mosd_learn43.pcd");
+  const perception::Cloud cloud = perception::loadPcd(test::sharedDir() + "/clouds/mosd_learn43.pcd");
+  // Place the camera 0.45 m above the torso origin and 0.1 m behind it, looking forward and down (optical
+  // z forward), so the table lies in the arm's workspace.
+  const Mat3 R_torso_optical = (Mat3() << 0, 0, 1, -1, 0, 0, 0, -1, 0).finished();
+  const Mat3 R = Eigen::AngleAxisd(0.9, Vec3::UnitY()).toRotationMatrix() * R_torso_optical;
+  const Vec3 t(-0.15, -0.05, 0.55);
+  std::vector<Vec3> pts;
+  for (const auto& p : cloud.xyz)
+    if (p.finite()) pts.push_back(R * p.vec() + t);
+  auto map = std::make_shared<OccupancyMap>();
+  map->insertScan(pts, t);
+  const ArmModel arm = ArmModel::nao(Side::kRight, 5);
+  const Checkers c = makeCheckers(arm, defaultArmCollisionConfig(Side::kRight), map);
+  Rng rng(31);
+  int exact_hits = 0, fast_only = 0;
+  const int n = 20000;
+  for (int k = 0; k < n; ++k) {
+    const JointVector q = randomState(arm, rng);
+    const bool f = c.fast->isValid(q), e = c.exact->isValid(q);
+    ASSERT_TRUE(!f || e) << q.transpose();
+    exact_hits += !e;
+    fast_only += (f != e);
+  }
+  std::printf("[ info ] capture map, %d states: FCL collisions %d, fast-only collisions %d\n", n, exact_hits, fast_only);
+  EXPECT_GT(exact_hits, 0);
+}
+
+}  // namespace
+}  // namespace naograsp::mapping
