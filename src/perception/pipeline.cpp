@@ -172,8 +172,25 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
   PlaneFit fit;
   fit.normal = best_n;
   fit.d = best_d;
-  for (int pass = 0; pass < 2; ++pass)
-    if (!refinePlane(cloud, idx, thr, fit.normal, fit.d)) break;
+  // Least-squares refinement with a shrinking band: a wide band lets the rim of perpendicular faces (the
+  // table's front edge, object bottoms) pull the plane; the final band is 2 x the inlier RMS.
+  // Refinement runs on an evenly strided subset of ~20k points (accurate to far below the noise).
+  std::vector<int> sub;
+  const std::size_t stride = std::max<std::size_t>(1, idx.size() / 20000);
+  sub.reserve(idx.size() / stride + 1);
+  for (std::size_t k = 0; k < idx.size(); k += stride) sub.push_back(idx[k]);
+  double band = thr;
+  for (int pass = 0; pass < 4; ++pass) {
+    if (!refinePlane(cloud, sub, band, fit.normal, fit.d)) break;
+    double s2 = 0;
+    std::size_t m = 0;
+    for (int i : sub) {
+      const double h = fit.height(cloud.xyz[i].vec());
+      if (std::abs(h) < band) s2 += h * h, ++m;
+    }
+    const double rms = m ? std::sqrt(s2 / double(m)) : thr;
+    band = pass == 0 ? 0.5 * thr : std::min(band, std::max(2.0 * rms, 0.1 * thr));
+  }
   double ss = 0;
   std::size_t above = 0, below = 0;
   for (int i : idx) {
