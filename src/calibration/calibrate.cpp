@@ -1,0 +1,169 @@
+// The calibration pipeline (LTLS -> Ceres, Umeyama beside), the pairs CSV reader and the calibration file.
+#include "naograsp/calibration/calibrate.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <sstream>
+
+#include "naograsp/core/csv.hpp"
+
+namespace naograsp::calibration {
+
+void CalibrationSettings::validate() const {
+  ltls.validate();
+  refine.validate();
+  if (!(accept_rms_m > 0.0)) {
+    std::ostringstream ss;
+    ss << "accept_rms_m = " << accept_rms_m << " (must be > 0)";
+    throw ConfigError(ss.str());
+  }
+}
+
+Result<CalibrationReport> calibrate(const PointPairs& pairs, const CalibrationSettings& settings) {
+  settings.validate();
+  if (auto why = findDegeneracy(pairs)) return Result<CalibrationReport>::failure(Status::kInvalidInput, *why);
+  CalibrationReport rep;
+  Result<LtlsResult> ltls = solveLtls(pairs, settings.ltls);
+  if (!ltls) return Result<CalibrationReport>::failure(ltls.status(), ltls.message());
+  rep.ltls = ltls.value();
+  rep.method_chain.push_back("ltls");
+  rep.ltls_residuals = computeResiduals(pairs, rep.ltls.T_torso_camera);
+  Result<Similarity> um = solveUmeyama(pairs);
+  if (!um) return Result<CalibrationReport>::failure(um.status(), um.message());
+  rep.umeyama = um.value();
+  rep.umeyama_residuals = computeResiduals(pairs, rep.umeyama);
+  rep.T_torso_camera = rep.ltls.T_torso_camera;
+  if (settings.refine_with_ceres) {
+    RefineSettings rs = settings.refine;
+    rs.pre_rotation = settings.ltls.pre_rotation;
+    Result<RefineResult> ref = refineCeres(pairs, rep.ltls.T_torso_camera, rs);
+    if (!ref) return Result<CalibrationReport>::failure(ref.status(), ref.message());
+    rep.refine = ref.value();
+    rep.T_torso_camera = rep.refine->T_torso_camera;
+    rep.method_chain.push_back("ceres");
+    rep.residuals = computeResiduals(pairs, rep.T_torso_camera, &rep.refine->inlier);
+  } else {
+    rep.residuals = rep.ltls_residuals;
+  }
+  rep.accepted = rep.residuals.rms_m <= settings.accept_rms_m;
+  return rep;
+}
+
+PointPairs readPairsCsv(const std::string& path) {
+  const CsvTable t = readNumericCsv(path, {"kx", "ky", "kz", "rx", "ry", "rz"}, {"weight"});
+  PointPairs p;
+  p.source = path;
+  const int wcol = t.column("weight");
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    const auto& row = t.rows[r];
+    p.camera.emplace_back(row[0], row[1], row[2]);
+    p.torso.emplace_back(row[3], row[4], row[5]);
+    p.line.push_back(t.line_of_row[r]);
+    if (wcol >= 0) {
+      const double w = row[static_cast<std::size_t>(wcol)];
+      if (!(w > 0.0)) {
+        std::ostringstream ss;
+        ss << path << ":" << t.line_of_row[r] << ":" << wcol + 1 << ": weight = " << w << " (must be > 0)";
+        throw ConfigError(ss.str());
+      }
+      p.weight.push_back(w);
+    }
+  }
+  if (auto why = findDegeneracy(p)) throw ConfigError(path + ": " + *why);
+  return p;
+}
+
+namespace {
+
+void emitVec(YAML::Emitter& out, const char* key, const Vec3& v) {
+  out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << v.x() << v.y() << v.z() << YAML::EndSeq;
+}
+
+void emitResiduals(YAML::Emitter& out, const Residuals& r) {
+  out << YAML::Key << "rms_m" << YAML::Value << r.rms_m;
+  out << YAML::Key << "max_m" << YAML::Value << r.max_m;
+}
+
+}  // namespace
+
+std::string calibrationYaml(const CalibrationReport& rep, const PointPairs& pairs, const CalibrationSettings& s,
+                            const std::vector<std::string>& inputs) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  out << YAML::Key << "format" << YAML::Value << "naograsp-calibration/1";
+  out << YAML::Key << "frames" << YAML::Value
+      << "T_torso_camera maps camera coordinates (m) to NAO torso coordinates: p_torso = scale * R * p_camera + t";
+  out << YAML::Key << "T_torso_camera" << YAML::Value << YAML::BeginMap;
+  emitSimilarity(out, rep.T_torso_camera);
+  out << YAML::EndMap;
+  out << YAML::Key << "method_chain" << YAML::Value << YAML::Flow << rep.method_chain;
+  out << YAML::Key << "accepted" << YAML::Value << rep.accepted;
+  out << YAML::Key << "pre_rotation" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out << s.ltls.pre_rotation(r, c);
+  out << YAML::EndSeq;
+
+  out << YAML::Key << "residuals" << YAML::Value << YAML::BeginMap;
+  emitResiduals(out, rep.residuals);
+  out << YAML::Key << "inliers" << YAML::Value
+      << (rep.refine ? pairs.size() - rep.refine->rejected.size() : pairs.size());
+  out << YAML::Key << "per_point_m" << YAML::Value << YAML::Flow << rep.residuals.per_point_m;
+  out << YAML::EndMap;
+
+  out << YAML::Key << "rejected" << YAML::Value << YAML::BeginSeq;
+  if (rep.refine)
+    for (const Rejection& r : rep.refine->rejected) {
+      out << YAML::BeginMap;
+      out << YAML::Key << "index" << YAML::Value << r.index;
+      if (r.index < pairs.line.size()) out << YAML::Key << "line" << YAML::Value << pairs.line[r.index];
+      out << YAML::Key << "residual_m" << YAML::Value << r.residual_m;
+      out << YAML::Key << "threshold_m" << YAML::Value << r.threshold_m;
+      out << YAML::Key << "reason" << YAML::Value << r.reason;
+      out << YAML::EndMap;
+    }
+  out << YAML::EndSeq;
+
+  out << YAML::Key << "std_dev" << YAML::Value << YAML::BeginMap;
+  if (rep.refine && rep.refine->std_dev.available) {
+    const StdDevs& d = rep.refine->std_dev;
+    emitVec(out, "rotation_rad", d.rotation_rad);
+    emitVec(out, "translation_m", d.translation_m);
+    out << YAML::Key << "scale" << YAML::Value << d.scale;
+    out << YAML::Key << "sigma0" << YAML::Value << d.sigma0;
+  } else {
+    out << YAML::Key << "note" << YAML::Value
+        << (rep.refine ? rep.refine->std_dev.note : std::string("not computed (LTLS only)"));
+  }
+  out << YAML::EndMap;
+
+  out << YAML::Key << "ltls" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "T_torso_camera" << YAML::Value << YAML::BeginMap;
+  emitSimilarity(out, rep.ltls.T_torso_camera);
+  out << YAML::EndMap;
+  out << YAML::Key << "iterations" << YAML::Value << rep.ltls.iterations;
+  out << YAML::Key << "converged" << YAML::Value << rep.ltls.converged;
+  emitResiduals(out, rep.ltls_residuals);
+  out << YAML::EndMap;
+
+  out << YAML::Key << "umeyama" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "T_torso_camera" << YAML::Value << YAML::BeginMap;
+  emitSimilarity(out, rep.umeyama);
+  out << YAML::EndMap;
+  emitResiduals(out, rep.umeyama_residuals);
+  out << YAML::EndMap;
+
+  out << YAML::Key << "inputs" << YAML::Value << YAML::Flow << inputs;
+  out << YAML::Key << "settings" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "refine_with_ceres" << YAML::Value << s.refine_with_ceres;
+  out << YAML::Key << "loss" << YAML::Value << toString(s.refine.loss);
+  out << YAML::Key << "loss_scale" << YAML::Value << s.refine.loss_scale;
+  out << YAML::Key << "depth_weights" << YAML::Value << s.refine.depth_weights;
+  out << YAML::Key << "outlier_sigmas" << YAML::Value << s.refine.outlier_sigmas;
+  out << YAML::Key << "accept_rms_m" << YAML::Value << s.accept_rms_m;
+  out << YAML::EndMap;
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace naograsp::calibration
