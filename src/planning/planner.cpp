@@ -272,6 +272,7 @@ PlanResult planRrtStar(const PlanProblem& problem, const StateChecker& checker, 
   std::vector<int> goal_nodes;
   std::vector<JointVector> branch;
   double best_tree_cost = std::numeric_limits<double>::infinity();
+  bool dirty = false;
   std::uint64_t it = 0;
   double x_rand[7], x_new[7];
   if (problem.inGoal(problem.start)) offerPath(ctx, r, {problem.start}, 0);
@@ -293,19 +294,24 @@ PlanResult planRrtStar(const PlanProblem& problem, const StateChecker& checker, 
     for (int i = 0; i < dim; ++i) g2 += (x_new[i] - problem.goal[i]) * (x_new[i] - problem.goal[i]);
     const bool new_goal = g2 <= gr2;
     if (new_goal) goal_nodes.push_back(id);
-    if (!goal_nodes.empty() && (new_goal || rewired)) {
-      int best = -1;
-      double bc = best_tree_cost;
+    dirty = dirty || rewired;
+    // A new goal node is compared at once; rewiring can lower any goal node's cost, so every 64
+    // iterations all goal nodes are compared (a scan per iteration would cost O(goal nodes) each time).
+    int best = -1;
+    if (new_goal && t.cost(id) < best_tree_cost - 1e-12) best = id;
+    if (dirty && (it & 63u) == 0) {
+      dirty = false;
+      double bc = best >= 0 ? t.cost(best) : best_tree_cost;
       for (int g : goal_nodes)
         if (t.cost(g) < bc - 1e-12) {
           bc = t.cost(g);
           best = g;
         }
-      if (best >= 0) {
-        best_tree_cost = bc;
-        t.branch(best, branch);
-        offerPath(ctx, r, branch, it);
-      }
+    }
+    if (best >= 0) {
+      best_tree_cost = t.cost(best);
+      t.branch(best, branch);
+      offerPath(ctx, r, branch, it);
     }
   }
   if (settings.record_trees) r.trees.push_back(t.snapshot());

@@ -8,7 +8,7 @@
 namespace naograsp::planning {
 
 namespace {
-constexpr std::int64_t kDenseLimit = std::int64_t{1} << 22;  // cells; above this the table is hashed
+constexpr std::int64_t kDenseLimit = std::int64_t{1} << 22;  // cells; above this a level is hashed
 constexpr int kHashBits = 20;
 
 inline double sqDist(const double* a, const double* b, int dim) {
@@ -22,72 +22,81 @@ inline double sqDist(const double* a, const double* b, int dim) {
 }  // namespace
 
 SpatialGrid::SpatialGrid(int dim, const double* low, const double* high, double cell)
-    : dim_(dim), gdim_(std::min(dim, kMaxGridDims)), cell_(cell) {
+    : dim_(dim), gdim_(std::min(dim, kMaxGridDims)) {
   assert(dim >= 1 && dim <= 7 && cell > 0.0);
-  std::int64_t total = 1;
   for (int i = 0; i < dim_; ++i) {
     low_[i] = low[i];
     high_[i] = high[i];
   }
-  for (int i = 0; i < gdim_; ++i) {
-    const double n = std::ceil((high[i] - low[i]) / cell);
-    ncell_[i] = static_cast<int>(std::clamp(n, 1.0, 1.0e6));
-    total *= ncell_[i];
-  }
-  dense_ = total <= kDenseLimit;
-  if (dense_) {
-    head_.assign(static_cast<std::size_t>(total), -1);
-    mask_ = 0;
-  } else {
-    head_.assign(std::size_t{1} << kHashBits, -1);
-    mask_ = (1u << kHashBits) - 1u;
-  }
-}
-
-void SpatialGrid::cellOf(const double* x, int* c) const {
-  for (int i = 0; i < gdim_; ++i) {
-    const double f = std::floor((x[i] - low_[i]) / cell_);
-    c[i] = static_cast<int>(std::clamp(f, 0.0, static_cast<double>(ncell_[i] - 1)));
+  // Levels double the cell until every axis has at most two cells.
+  for (double c = cell;; c *= 2.0) {
+    Level lv;
+    lv.cell = c;
+    std::int64_t total = 1;
+    int widest = 1;
+    for (int i = 0; i < gdim_; ++i) {
+      const double n = std::ceil((high[i] - low[i]) / c);
+      lv.ncell[i] = static_cast<int>(std::clamp(n, 1.0, 1.0e9));
+      widest = std::max(widest, lv.ncell[i]);
+      total = std::min<std::int64_t>(total * lv.ncell[i], std::int64_t{1} << 62);
+    }
+    lv.dense = total <= kDenseLimit;
+    lv.head.assign(lv.dense ? static_cast<std::size_t>(total) : (std::size_t{1} << kHashBits), -1);
+    levels_.push_back(std::move(lv));
+    if (widest <= 2) break;
   }
 }
 
-std::int64_t SpatialGrid::cellKey(const int* c) const {
+void SpatialGrid::cellOf(const Level& lv, const double* x, int* c) const {
+  for (int i = 0; i < gdim_; ++i) {
+    const double f = std::floor((x[i] - low_[i]) / lv.cell);
+    c[i] = static_cast<int>(std::clamp(f, 0.0, static_cast<double>(lv.ncell[i] - 1)));
+  }
+}
+
+std::int64_t SpatialGrid::cellKey(const Level& lv, const int* c) const {
   std::int64_t k = 0;
-  for (int i = gdim_ - 1; i >= 0; --i) k = k * ncell_[i] + c[i];
+  for (int i = gdim_ - 1; i >= 0; --i) k = k * lv.ncell[i] + c[i];
   return k;
 }
 
-std::uint32_t SpatialGrid::bucketOf(std::int64_t key) const {
-  if (dense_) return static_cast<std::uint32_t>(key);
-  std::uint64_t h = static_cast<std::uint64_t>(key) * 0x9E3779B97F4A7C15ull;  // Fibonacci hashing
-  return static_cast<std::uint32_t>(h >> (64 - kHashBits)) & mask_;
+std::uint32_t SpatialGrid::bucketOf(const Level& lv, std::int64_t key) const {
+  if (lv.dense) return static_cast<std::uint32_t>(key);
+  const std::uint64_t h = static_cast<std::uint64_t>(key) * 0x9E3779B97F4A7C15ull;  // Fibonacci hashing
+  return static_cast<std::uint32_t>(h >> (64 - kHashBits));
 }
 
 void SpatialGrid::insert(int id, const double* x) {
-  assert(id == size());
+  assert(id == size_);
+  (void)id;
   int c[kMaxGridDims];
-  cellOf(x, c);
-  const std::int64_t key = cellKey(c);
-  const std::uint32_t b = bucketOf(key);
-  next_.push_back(head_[b]);
-  key_.push_back(key);
-  head_[b] = id;
+  for (Level& lv : levels_) {
+    cellOf(lv, x, c);
+    const std::int64_t key = cellKey(lv, c);
+    const std::uint32_t b = bucketOf(lv, key);
+    lv.next.push_back(lv.head[b]);
+    lv.key.push_back(key);
+    lv.head[b] = size_;
+  }
+  ++size_;
 }
 
 void SpatialGrid::near(const double* points, const double* x, double r, std::vector<int>& out) const {
   out.clear();
-  if (next_.empty()) return;
+  if (size_ == 0) return;
+  const Level& lv = levels_.front();
   int lo[kMaxGridDims], hi[kMaxGridDims], c[kMaxGridDims];
   for (int i = 0; i < gdim_; ++i) {
-    lo[i] = static_cast<int>(std::clamp(std::floor((x[i] - r - low_[i]) / cell_), 0.0, double(ncell_[i] - 1)));
-    hi[i] = static_cast<int>(std::clamp(std::floor((x[i] + r - low_[i]) / cell_), 0.0, double(ncell_[i] - 1)));
+    const double top = static_cast<double>(lv.ncell[i] - 1);
+    lo[i] = static_cast<int>(std::clamp(std::floor((x[i] - r - low_[i]) / lv.cell), 0.0, top));
+    hi[i] = static_cast<int>(std::clamp(std::floor((x[i] + r - low_[i]) / lv.cell), 0.0, top));
     c[i] = lo[i];
   }
   const double r2 = r * r;
   for (;;) {
-    const std::int64_t key = cellKey(c);
-    for (int id = head_[bucketOf(key)]; id >= 0; id = next_[id]) {
-      if (key_[id] != key) continue;  // another cell hashed into this bucket
+    const std::int64_t key = cellKey(lv, c);
+    for (int id = lv.head[bucketOf(lv, key)]; id >= 0; id = lv.next[id]) {
+      if (lv.key[id] != key) continue;  // another cell hashed into this bucket
       if (sqDist(points + static_cast<std::size_t>(id) * dim_, x, dim_) <= r2) out.push_back(id);
     }
     int i = 0;
@@ -100,70 +109,43 @@ void SpatialGrid::near(const double* points, const double* x, double r, std::vec
 }
 
 int SpatialGrid::nearest(const double* points, const double* x) const {
-  if (next_.empty()) return -1;
-  int c0[kMaxGridDims];
-  cellOf(x, c0);
+  if (size_ == 0) return -1;
   int best = -1;
   double best_d2 = std::numeric_limits<double>::infinity();
-  auto scanCell = [&](const int* c) {
-    const std::int64_t key = cellKey(c);
-    for (int id = head_[bucketOf(key)]; id >= 0; id = next_[id]) {
-      if (key_[id] != key) continue;
-      const double d2 = sqDist(points + static_cast<std::size_t>(id) * dim_, x, dim_);
-      if (d2 < best_d2 || (d2 == best_d2 && id < best)) {
-        best_d2 = d2;
-        best = id;
-      }
-    }
-  };
-  // Visits the cells at Chebyshev distance exactly k from c0 (clamped to the grid): an odometer over the
-  // leading axes within c0 +- k; the last axis runs over its whole range when a leading axis is at +-k,
-  // otherwise only over its two ends.
-  int c[kMaxGridDims];
-  auto visitShell = [&](int k) {
-    const int last = gdim_ - 1;
-    int lo[kMaxGridDims], hi[kMaxGridDims];
+  for (const Level& lv : levels_) {
+    int c0[kMaxGridDims], lo[kMaxGridDims], hi[kMaxGridDims], c[kMaxGridDims];
+    cellOf(lv, x, c0);
+    // The query's cell and the ring around it: the block c0 +- 1, clamped to the grid.
     for (int i = 0; i < gdim_; ++i) {
-      lo[i] = std::max(c0[i] - k, 0);
-      hi[i] = std::min(c0[i] + k, ncell_[i] - 1);
+      lo[i] = std::max(c0[i] - 1, 0);
+      hi[i] = std::min(c0[i] + 1, lv.ncell[i] - 1);
       c[i] = lo[i];
     }
     for (;;) {
-      bool on_shell = false;
-      for (int i = 0; i < last; ++i) on_shell = on_shell || c[i] == c0[i] - k || c[i] == c0[i] + k;
-      if (on_shell || k == 0) {
-        for (int v = lo[last]; v <= hi[last]; ++v) {
-          c[last] = v;
-          scanCell(c);
-        }
-      } else {
-        if (c0[last] - k >= 0) {
-          c[last] = c0[last] - k;
-          scanCell(c);
-        }
-        if (c0[last] + k < ncell_[last]) {
-          c[last] = c0[last] + k;
-          scanCell(c);
+      const std::int64_t key = cellKey(lv, c);
+      for (int id = lv.head[bucketOf(lv, key)]; id >= 0; id = lv.next[id]) {
+        if (lv.key[id] != key) continue;
+        const double d2 = sqDist(points + static_cast<std::size_t>(id) * dim_, x, dim_);
+        if (d2 < best_d2 || (d2 == best_d2 && id < best)) {
+          best_d2 = d2;
+          best = id;
         }
       }
       int i = 0;
-      while (i < last && ++c[i] > hi[i]) {
+      while (i < gdim_ && ++c[i] > hi[i]) {
         c[i] = lo[i];
         ++i;
       }
-      if (i >= last) break;
+      if (i == gdim_) break;
     }
-  };
-  for (int k = 0;; ++k) {
-    visitShell(k);
-    // Any unvisited point lies beyond the block of cells c0 +- k along some grid axis.
+    // Any unvisited point lies beyond the block along some grid axis: at least `lb` away.
     double lb = std::numeric_limits<double>::infinity();
     for (int i = 0; i < gdim_; ++i) {
-      if (c0[i] - k > 0) lb = std::min(lb, x[i] - (low_[i] + (c0[i] - k) * cell_));
-      if (c0[i] + k < ncell_[i] - 1) lb = std::min(lb, low_[i] + (c0[i] + k + 1) * cell_ - x[i]);
+      if (lo[i] > 0) lb = std::min(lb, x[i] - (low_[i] + lo[i] * lv.cell));
+      if (hi[i] < lv.ncell[i] - 1) lb = std::min(lb, low_[i] + (hi[i] + 1) * lv.cell - x[i]);
     }
-    if (std::isinf(lb)) break;  // the block covers the whole grid
-    if (best >= 0 && lb > 0.0 && best_d2 <= lb * lb) break;
+    if (std::isinf(lb)) return best;  // the block covers the whole grid
+    if (best >= 0 && lb > 0.0 && best_d2 <= lb * lb) return best;
   }
   return best;
 }

@@ -1,0 +1,302 @@
+#include "app_plan_common.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "app_common.hpp"
+#include "app_plan_arm.hpp"
+#include "naograsp/core/atomic_file.hpp"
+
+namespace naograsp::app {
+
+using planning::Obstacle;
+using planning::PlanResult;
+using planning::Scenario;
+
+OurPlanner parseOurPlanner(const std::string& name, const std::string& option) {
+  if (name == "rrt") return OurPlanner::kRrt;
+  if (name == "rrtstar") return OurPlanner::kRrtStar;
+  if (name == "irrtstar") return OurPlanner::kImprovedRrtStar;
+  badOption(option, "unknown planner '" + name + "' (must be rrt, rrtstar or irrtstar)");
+}
+
+const char* plannerLabel(OurPlanner p) {
+  switch (p) {
+    case OurPlanner::kRrt: return "RRT";
+    case OurPlanner::kRrtStar: return "RRT*";
+    case OurPlanner::kImprovedRrtStar: return "improved RRT*";
+  }
+  return "?";
+}
+
+PlanResult runOurPlanner(OurPlanner p, const Scenario& s, const planning::StateChecker& checker, std::uint64_t seed,
+                         const planning::StopCondition& stop, const PlanOptions& o) {
+  Rng rng(seed);
+  if (p == OurPlanner::kRrt) {
+    planning::RrtSettings st;
+    st.step = s.step;
+    st.record_trees = o.record_trees;
+    return planning::planRrt(s.problem, checker, st, rng, stop);
+  }
+  planning::ImprovedRrtStarSettings st;
+  st.step = s.step;
+  st.use_grid = o.grid;
+  st.lazy = o.lazy;
+  st.record_trees = o.record_trees;
+  if (o.fixed_radius) {
+    st.radius_mode = planning::RadiusMode::kFixed;
+    st.fixed_radius = s.neighbor_radius;
+  }
+  if (p == OurPlanner::kRrtStar) return planning::planRrtStar(s.problem, checker, st, rng, stop);
+  st.informed = o.informed;
+  st.shortcut = o.shortcut;
+  return planning::planImprovedRrtStar(s.problem, checker, st, rng, stop);
+}
+
+std::unique_ptr<planning::StateChecker> makeChecker(const Scenario& s) {
+  if (s.robot.empty()) return std::make_unique<planning::ScenarioChecker>(s);
+  return std::make_unique<ArmScenarioChecker>(s);
+}
+
+nlohmann::json resultJson(const PlanResult& r) {
+  nlohmann::json j;
+  j["status"] = toString(r.status);
+  if (!r.message.empty()) j["message"] = r.message;
+  j["solved"] = r.solved();
+  j["cost"] = r.solved() ? nlohmann::json(r.cost) : nlohmann::json(nullptr);
+  j["path_points"] = r.path.size();
+  j["iterations"] = r.iterations;
+  j["nodes"] = r.nodes;
+  j["state_checks"] = r.state_checks;
+  j["motion_checks"] = r.motion_checks;
+  j["time_s"] = r.time_s;
+  j["first_solution_time_s"] = r.solved() ? nlohmann::json(r.first_solution_time_s) : nlohmann::json(nullptr);
+  j["first_solution_cost"] = r.solved() ? nlohmann::json(r.first_solution_cost) : nlohmann::json(nullptr);
+  j["first_solution_iteration"] = r.first_solution_iteration;
+  nlohmann::json h = nlohmann::json::array();
+  for (const auto& c : r.cost_history) h.push_back({{"time_s", c.time_s}, {"iteration", c.iteration}, {"cost", c.cost}});
+  j["cost_history"] = h;
+  nlohmann::json p = nlohmann::json::array();
+  for (const auto& q : r.path) p.push_back(toJson(Eigen::VectorXd(q)));
+  j["path"] = p;
+  return j;
+}
+
+std::string pathCsv(const Scenario& s, const PlanResult& r) {
+  std::ostringstream ss;
+  ss.precision(10);
+  for (int i = 0; i < s.dim(); ++i) ss << (i ? "," : "") << "q" << i;
+  std::unique_ptr<ArmScenarioChecker> arm;
+  if (!s.robot.empty()) {
+    arm = std::make_unique<ArmScenarioChecker>(s);
+    ss << ",hand_x_m,hand_y_m,hand_z_m";
+  }
+  ss << "\n";
+  for (const auto& q : r.path) {
+    for (int i = 0; i < s.dim(); ++i) ss << (i ? "," : "") << q[i];
+    if (arm) {
+      const Vec3 h = arm->linkPoints(q)[3];
+      ss << "," << h.x() << "," << h.y() << "," << h.z();
+    }
+    ss << "\n";
+  }
+  return ss.str();
+}
+
+namespace {
+
+/// A plotting panel: maps the rectangle [x0,x1]x[y0,y1] of two coordinates into a square image region.
+struct Panel {
+  cv::Mat img;
+  double x0, x1, y0, y1;
+  int ax, ay;  // coordinate indices shown
+  cv::Point px(double x, double y) const {
+    const int w = img.cols, h = img.rows, m = 30;
+    return {m + static_cast<int>((x - x0) / (x1 - x0) * (w - 2 * m)),
+            h - m - static_cast<int>((y - y0) / (y1 - y0) * (h - 2 * m))};
+  }
+  double scale() const { return (img.cols - 60) / (x1 - x0); }
+};
+
+Panel makePanel(int size, double x0, double x1, double y0, double y1, int ax, int ay, const std::string& title) {
+  Panel p{cv::Mat(size, size, CV_8UC3, cv::Scalar(255, 255, 255)), x0, x1, y0, y1, ax, ay};
+  cv::rectangle(p.img, p.px(x0, y1), p.px(x1, y0), cv::Scalar(0, 0, 0), 1);
+  cv::putText(p.img, title, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  return p;
+}
+
+void drawObstacle(Panel& p, const Obstacle& o) {
+  const cv::Scalar fill(150, 150, 150);
+  if (o.kind == Obstacle::Kind::kPolygon) {
+    std::vector<cv::Point> pts;
+    for (const auto& v : o.polygon) pts.push_back(p.px(v.x(), v.y()));
+    cv::fillConvexPoly(p.img, pts, fill, cv::LINE_AA);
+  } else if (o.kind == Obstacle::Kind::kSphere) {
+    cv::circle(p.img, p.px(o.center[p.ax], o.center[p.ay]), static_cast<int>(o.radius * p.scale()), fill, -1,
+               cv::LINE_AA);
+  } else {
+    cv::rectangle(p.img, p.px(o.min[p.ax], o.max[p.ay]), p.px(o.max[p.ax], o.min[p.ay]), fill, -1);
+  }
+}
+
+void drawTreesAndPath(Panel& p, const PlanResult& r, const std::vector<Vec3>* hand_path) {
+  const cv::Scalar colours[2] = {cv::Scalar(200, 120, 40), cv::Scalar(60, 170, 60)};  // BGR: blue, green
+  for (std::size_t t = 0; t < r.trees.size(); ++t) {
+    const auto& tr = r.trees[t];
+    for (std::size_t i = 0; i < tr.parent.size(); ++i) {
+      const int par = tr.parent[i];
+      if (par < 0) continue;
+      const double* a = &tr.states[i * tr.dim];
+      const double* b = &tr.states[static_cast<std::size_t>(par) * tr.dim];
+      cv::line(p.img, p.px(a[p.ax], a[p.ay]), p.px(b[p.ax], b[p.ay]), colours[t % 2], 1, cv::LINE_AA);
+    }
+  }
+  (void)hand_path;
+  for (std::size_t i = 1; i < r.path.size(); ++i)
+    cv::line(p.img, p.px(r.path[i - 1][p.ax], r.path[i - 1][p.ay]), p.px(r.path[i][p.ax], r.path[i][p.ay]),
+             cv::Scalar(0, 0, 230), 3, cv::LINE_AA);
+}
+
+void writePng(const std::string& path, const cv::Mat& img) {
+  writeAtomicVia(path, [&](const std::string& tmp) { return cv::imwrite(tmp, img); });
+}
+
+}  // namespace
+
+void drawPlanPng(const std::string& path, const Scenario& s, const PlanResult& r) {
+  const int size = 600;
+  std::vector<cv::Mat> panels;
+  const auto& lo = s.problem.low;
+  const auto& hi = s.problem.high;
+  auto endpoints = [&](Panel& p) {
+    cv::circle(p.img, p.px(s.problem.start[p.ax], s.problem.start[p.ay]), 6, cv::Scalar(0, 0, 0), -1, cv::LINE_AA);
+    cv::circle(p.img, p.px(s.problem.goal[p.ax], s.problem.goal[p.ay]),
+               std::max(6, static_cast<int>(s.problem.goal_radius * p.scale())), cv::Scalar(0, 140, 255), 2,
+               cv::LINE_AA);
+  };
+  std::vector<std::pair<int, int>> axes;
+  if (s.robot.empty()) {
+    if (s.dim() == 2) axes = {{0, 1}};
+    else axes = {{0, 1}, {0, 2}, {1, 2}};
+  } else {
+    axes = {{0, 1}, {2, 3}};
+  }
+  const char* names = "xyzabcd";
+  for (const auto& [ax, ay] : axes) {
+    std::string title;
+    if (s.robot.empty()) title = s.name + "  " + names[ax] + "-" + names[ay];
+    else title = "joint space q" + std::to_string(ax) + "-q" + std::to_string(ay) + " (rad)";
+    Panel p = makePanel(size, lo[ax], hi[ax], lo[ay], hi[ay], ax, ay, title);
+    if (s.robot.empty())
+      for (const auto& o : s.obstacles) drawObstacle(p, o);
+    drawTreesAndPath(p, r, nullptr);
+    endpoints(p);
+    panels.push_back(p.img);
+  }
+  if (!s.robot.empty()) {
+    // The hand's path through the workspace among the torso and the boxes (torso frame, m).
+    ArmScenarioChecker arm(s);
+    std::vector<std::array<Vec3, 4>> links;
+    for (const auto& q : r.path) links.push_back(arm.linkPoints(q));
+    for (const auto& [ax, ay] : std::vector<std::pair<int, int>>{{0, 2}, {0, 1}}) {
+      Panel p = makePanel(size, -0.25, 0.35, ax == 0 && ay == 2 ? -0.25 : -0.45, ax == 0 && ay == 2 ? 0.35 : 0.15,
+                          ax, ay, std::string("hand path, torso frame ") + names[ax] + "-" + names[ay] + " (m)");
+      Obstacle torso;
+      torso.kind = Obstacle::Kind::kBox;
+      torso.min = s.torso_min;
+      torso.max = s.torso_max;
+      drawObstacle(p, torso);
+      for (const auto& o : s.obstacles) drawObstacle(p, o);
+      for (std::size_t i = 0; i < links.size(); i += std::max<std::size_t>(1, links.size() / 12))
+        for (int l = 0; l < 3; ++l)
+          cv::line(p.img, p.px(links[i][l][ax], links[i][l][ay]), p.px(links[i][l + 1][ax], links[i][l + 1][ay]),
+                   cv::Scalar(180, 180, 60), 1, cv::LINE_AA);
+      for (std::size_t i = 1; i < links.size(); ++i)
+        cv::line(p.img, p.px(links[i - 1][3][ax], links[i - 1][3][ay]), p.px(links[i][3][ax], links[i][3][ay]),
+                 cv::Scalar(0, 0, 230), 2, cv::LINE_AA);
+      panels.push_back(p.img);
+    }
+  }
+  cv::Mat out;
+  cv::hconcat(panels, out);
+  char buf[200];
+  if (r.solved())
+    std::snprintf(buf, sizeof buf, "cost %.3f  points %zu  nodes %llu  iterations %llu  %.1f ms", r.cost,
+                  r.path.size(), static_cast<unsigned long long>(r.nodes),
+                  static_cast<unsigned long long>(r.iterations), r.time_s * 1e3);
+  else
+    std::snprintf(buf, sizeof buf, "no path (%s)", toString(r.status));
+  cv::putText(out, buf, {8, out.rows - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  writePng(path, out);
+}
+
+void drawCostPng(const std::string& path, const std::string& title, const std::vector<CostCurve>& curves,
+                 double reference_cost) {
+  const int w = 900, h = 560, ml = 70, mr = 200, mt = 30, mb = 50;
+  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+  double t0 = 1e9, t1 = 0, c0 = 1e18, c1 = 0;
+  for (const auto& c : curves)
+    for (std::size_t i = 0; i < c.time_s.size(); ++i)
+      if (std::isfinite(c.cost[i]) && c.time_s[i] > 0) {
+        t0 = std::min(t0, c.time_s[i]);
+        t1 = std::max(t1, c.time_s[i]);
+        c0 = std::min(c0, c.cost[i]);
+        c1 = std::max(c1, c.cost[i]);
+      }
+  if (std::isfinite(reference_cost)) c0 = std::min(c0, reference_cost);
+  if (!(t1 > t0)) {
+    t0 = 1e-4;
+    t1 = 1.0;
+  }
+  if (!(c1 > c0)) c1 = c0 + 1.0;
+  const double lt0 = std::log10(t0), lt1 = std::log10(t1), pad = 0.05 * (c1 - c0);
+  c0 -= pad;
+  c1 += pad;
+  auto px = [&](double t, double c) {
+    return cv::Point(ml + static_cast<int>((std::log10(t) - lt0) / (lt1 - lt0) * (w - ml - mr)),
+                     h - mb - static_cast<int>((c - c0) / (c1 - c0) * (h - mt - mb)));
+  };
+  cv::rectangle(img, {ml, mt}, {w - mr, h - mb}, cv::Scalar(0, 0, 0), 1);
+  for (int e = static_cast<int>(std::floor(lt0)); e <= static_cast<int>(std::ceil(lt1)); ++e) {
+    const double t = std::pow(10.0, e);
+    if (t < t0 || t > t1) continue;
+    const cv::Point a = px(t, c0);
+    cv::line(img, a, {a.x, mt}, cv::Scalar(220, 220, 220), 1);
+    char b[32];
+    std::snprintf(b, sizeof b, "%g s", t);
+    cv::putText(img, b, {a.x - 15, h - mb + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  for (int k = 0; k <= 4; ++k) {
+    const double c = c0 + (c1 - c0) * k / 4.0;
+    char b[32];
+    std::snprintf(b, sizeof b, "%.2f", c);
+    cv::putText(img, b, {5, px(t0, c).y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  if (std::isfinite(reference_cost))
+    cv::line(img, px(t0, reference_cost), px(t1, reference_cost), cv::Scalar(120, 120, 120), 1, cv::LINE_AA);
+  const cv::Scalar pal[] = {{0, 0, 220}, {200, 100, 0}, {0, 160, 0}, {160, 0, 160}, {0, 140, 220},
+                            {120, 120, 0}, {60, 60, 60}, {0, 80, 160}, {200, 0, 80}};
+  for (std::size_t k = 0; k < curves.size(); ++k) {
+    const auto& c = curves[k];
+    const cv::Scalar col = pal[k % 9];
+    for (std::size_t i = 1; i < c.time_s.size(); ++i) {
+      if (!std::isfinite(c.cost[i - 1]) || !std::isfinite(c.cost[i]) || c.time_s[i - 1] <= 0) continue;
+      cv::line(img, px(c.time_s[i - 1], c.cost[i - 1]), px(c.time_s[i], c.cost[i]), col, 2, cv::LINE_AA);
+    }
+    cv::line(img, {w - mr + 10, mt + 20 + 22 * static_cast<int>(k)}, {w - mr + 35, mt + 20 + 22 * static_cast<int>(k)},
+             col, 2);
+    cv::putText(img, c.label, {w - mr + 40, mt + 25 + 22 * static_cast<int>(k)}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  cv::putText(img, title, {ml, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(img, "median best cost vs time (log)", {ml, h - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  writePng(path, img);
+}
+
+}  // namespace naograsp::app

@@ -1,0 +1,62 @@
+#pragma once
+/// \file App-side helpers for `naograsp plan` and `naograsp bench planners`: choosing a planner, building
+/// the scenario's checker, result JSON/CSV, and the drawings (scene with trees and path like the paper's
+/// Fig. 4.1/4.3; cost-vs-time curves like Fig. 4.2/4.4).
+
+#include <nlohmann/json.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "naograsp/planning/planner.hpp"
+#include "naograsp/planning/scenario.hpp"
+
+namespace naograsp::app {
+
+/// Our three planners.
+enum class OurPlanner { kRrt, kRrtStar, kImprovedRrtStar };
+
+/// Parses rrt | rrtstar | irrtstar; throws CommandError(2) naming `option` otherwise.
+OurPlanner parseOurPlanner(const std::string& name, const std::string& option);
+/// Report label: "RRT", "RRT*", "improved RRT*".
+const char* plannerLabel(OurPlanner p);
+
+/// Knobs exposed on the command line (the improved RRT*'s options are measured by switching them).
+struct PlanOptions {
+  bool fixed_radius = false;  ///< Use the scenario's neighbor_radius instead of the Karaman-Frazzoli rule.
+  bool informed = true;
+  bool lazy = true;
+  bool shortcut = true;
+  bool grid = true;
+  bool record_trees = false;
+};
+
+/// Runs one of our planners on `scenario` with its step, a seeded Rng and `stop`.
+planning::PlanResult runOurPlanner(OurPlanner p, const planning::Scenario& scenario,
+                                   const planning::StateChecker& checker, std::uint64_t seed,
+                                   const planning::StopCondition& stop, const PlanOptions& options);
+
+/// The checker for a scenario: exact point-robot checker, or the arm checker for robot scenarios.
+std::unique_ptr<planning::StateChecker> makeChecker(const planning::Scenario& scenario);
+
+/// Result as JSON (status, cost, path, statistics, cost history).
+nlohmann::json resultJson(const planning::PlanResult& r);
+/// The path as CSV text: header q0..q{n-1}, one state a line (and hand x,y,z for arm scenarios).
+std::string pathCsv(const planning::Scenario& scenario, const planning::PlanResult& r);
+
+/// Draws obstacles, the tree(s) and the path: 2-D directly; 3-D as XY, XZ and YZ projections; arm
+/// scenarios as joint-plane projections plus the hand path among the boxes (XZ and XY). Written atomically.
+void drawPlanPng(const std::string& path, const planning::Scenario& scenario, const planning::PlanResult& r);
+
+/// One curve of the cost-vs-time plot.
+struct CostCurve {
+  std::string label;
+  std::vector<double> time_s;  ///< Increasing.
+  std::vector<double> cost;    ///< Same length; infinity where no path yet.
+};
+/// Cost against log time, one coloured curve per planner, with an optional reference line. Atomic write.
+void drawCostPng(const std::string& path, const std::string& title, const std::vector<CostCurve>& curves,
+                 double reference_cost);
+
+}  // namespace naograsp::app

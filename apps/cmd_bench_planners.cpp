@@ -1,0 +1,273 @@
+// naograsp bench planners: Tables 4.1-4.3 of the paper on a scenario, with OMPL's planners on the same
+// problem and checker in the same run; median time to first solution, cost at time checkpoints, time to a
+// target cost, a cost-vs-time plot (Fig. 4.2 / 4.4), and the goals as measured ratios.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+
+#include "app_common.hpp"
+#include "app_plan_common.hpp"
+#include "app_plan_ompl.hpp"
+#include "naograsp/core/atomic_file.hpp"
+
+namespace naograsp::app {
+
+namespace {
+
+struct BenchArgs {
+  std::string scenario;
+  int runs = 50;
+  double time_s = 1.0;
+  long long iterations = -1;
+  std::uint64_t seed = 1;
+  std::string out;
+  bool json = false;
+  bool no_ompl = false;
+  bool ablations = false;
+  bool fixed_radius = false;
+};
+
+struct Entry {
+  std::string label;
+  bool ours = true;
+  OurPlanner planner = OurPlanner::kRrt;
+  PlanOptions options;
+  std::vector<planning::PlanResult> runs;
+};
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double median(std::vector<double> v) {
+  if (v.empty()) return kInf;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+std::string fmt(double v, const char* f = "%.3f") {
+  if (!std::isfinite(v)) return "-";
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+}  // namespace
+
+void register_bench_planners(CLI::App& root) {
+  auto a = std::make_shared<BenchArgs>();
+  CLI::App* sub = benchGroup(root).add_subcommand(
+      "planners", "RRT, RRT*, improved RRT* and OMPL's planners on one scenario (paper Tables 4.1-4.3)");
+  sub->add_option("--scenario", a->scenario, "scenario YAML")->required();
+  sub->add_option("--runs", a->runs, "runs per planner (seeds seed, seed+1, ...)")->capture_default_str();
+  sub->add_option("--time-s", a->time_s, "time budget per run (s)")->capture_default_str();
+  sub->add_option("--iterations", a->iterations,
+                  "iteration budget per run instead (OMPL: termination-condition polls); time stays a cap");
+  sub->add_option("--seed", a->seed, "first seed")->capture_default_str();
+  sub->add_option("--out", a->out, "folder for bench.json and cost_vs_time.png (default bench-<scenario name>)");
+  sub->add_flag("--json", a->json, "print the summary as JSON on stdout");
+  sub->add_flag("--no-ompl", a->no_ompl, "only our planners");
+  sub->add_flag("--ablations", a->ablations,
+                "also improved RRT* without informed sampling / shortcutting / lazy checks, and RRT* without grid");
+  sub->add_flag("--fixed-radius", a->fixed_radius, "our RRT*s use the scenario's fixed neighbor_radius");
+  setCommand(sub, "bench planners", [a]() {
+    if (a->runs <= 0) badOption("--runs", "must be > 0");
+    if (!(a->time_s > 0.0 && std::isfinite(a->time_s))) badOption("--time-s", "must be > 0");
+    if (a->iterations != -1 && a->iterations <= 0) badOption("--iterations", "must be > 0");
+    const planning::Scenario s = planning::loadScenario(a->scenario);
+    const auto checker = makeChecker(s);
+    const std::string out = a->out.empty() ? "bench-" + s.name : a->out;
+    installStopHandlers();
+
+    std::vector<Entry> entries;
+    PlanOptions base;
+    base.fixed_radius = a->fixed_radius;
+    entries.push_back({"RRT", true, OurPlanner::kRrt, base, {}});
+    entries.push_back({"RRT*", true, OurPlanner::kRrtStar, base, {}});
+    entries.push_back({"improved RRT*", true, OurPlanner::kImprovedRrtStar, base, {}});
+    if (a->ablations) {
+      PlanOptions o = base;
+      o.grid = false;
+      entries.push_back({"RRT* (no grid)", true, OurPlanner::kRrtStar, o, {}});
+      o = base;
+      o.informed = false;
+      entries.push_back({"improved RRT* -informed", true, OurPlanner::kImprovedRrtStar, o, {}});
+      o = base;
+      o.shortcut = false;
+      entries.push_back({"improved RRT* -shortcut", true, OurPlanner::kImprovedRrtStar, o, {}});
+      o = base;
+      o.lazy = false;
+      entries.push_back({"improved RRT* -lazy", true, OurPlanner::kImprovedRrtStar, o, {}});
+      o = base;
+      o.informed = o.shortcut = false;
+      entries.push_back({"improved RRT* plain", true, OurPlanner::kImprovedRrtStar, o, {}});
+    }
+    if (!a->no_ompl) {
+      seedOmpl(a->seed);
+      for (const auto& l : omplPlannerLabels()) entries.push_back({l, false, OurPlanner::kRrt, base, {}});
+    }
+
+    planning::StopCondition stop;
+    stop.max_time_s = a->time_s;
+    if (a->iterations > 0) stop.max_iterations = static_cast<std::uint64_t>(a->iterations);
+    stop.cancel = []() { return g_stop_requested.load(); };
+
+    // Runs interleave the planners, so machine load drifts affect all of them alike.
+    Progress progress("bench planners", static_cast<std::size_t>(a->runs) * entries.size());
+    std::size_t done = 0;
+    for (int run = 0; run < a->runs && !g_stop_requested; ++run)
+      for (auto& e : entries) {
+        planning::PlanResult r = e.ours ? runOurPlanner(e.planner, s, *checker, a->seed + run, stop, e.options)
+                                        : runOmplPlanner(e.label, s, *checker, stop);
+        if (r.status == Status::kInvalidInput) throw CommandError(kExitBadInput, a->scenario + ": " + r.message);
+        r.path.shrink_to_fit();
+        e.runs.push_back(std::move(r));
+        progress.update(++done, e.label);
+      }
+    progress.finish();
+    if (g_stop_requested) throw CommandError(kExitInterrupted, "interrupted; nothing written");
+
+    // Target cost: 1.01 x the known optimum, else 1.02 x the best cost any planner found.
+    double best_any = kInf;
+    for (const auto& e : entries)
+      for (const auto& r : e.runs)
+        if (r.solved()) best_any = std::min(best_any, r.cost);
+    const bool have_opt = std::isfinite(s.optimum_cost);
+    const double target = have_opt ? 1.01 * s.optimum_cost : 1.02 * best_any;
+
+    double t_max = 0.0;
+    for (const auto& e : entries)
+      for (const auto& r : e.runs) t_max = std::max(t_max, r.time_s);
+    std::vector<double> checkpoints;
+    for (double t : {0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0})
+      if (t <= t_max * 1.0001) checkpoints.push_back(t);
+
+    nlohmann::json jp = nlohmann::json::array();
+    std::vector<CostCurve> curves;
+    struct Summary {
+      double success, points, cost, time, first, to_target, iters;
+    };
+    std::vector<Summary> sums;
+    for (const auto& e : entries) {
+      Summary sm{0, 0, 0, 0, 0, 0, 0};
+      std::vector<double> firsts, targets, ts;
+      int ok = 0;
+      for (const auto& r : e.runs) {
+        firsts.push_back(r.solved() ? r.first_solution_time_s : kInf);
+        const double tt = r.timeToCost(target);
+        targets.push_back(tt >= 0 ? tt : kInf);
+        sm.time += r.time_s;
+        sm.iters += static_cast<double>(r.iterations);
+        if (!r.solved()) continue;
+        ++ok;
+        sm.points += static_cast<double>(r.path.size());
+        sm.cost += r.cost;
+      }
+      const double n = static_cast<double>(e.runs.size());
+      sm.success = ok / n;
+      sm.points = ok ? sm.points / ok : kInf;
+      sm.cost = ok ? sm.cost / ok : kInf;
+      sm.time /= n;
+      sm.iters /= n;
+      sm.first = median(firsts);
+      sm.to_target = median(targets);
+      sums.push_back(sm);
+      nlohmann::json cp = nlohmann::json::object();
+      for (double t : checkpoints) {
+        std::vector<double> c;
+        for (const auto& r : e.runs) c.push_back(r.costAtTime(t));
+        cp[fmt(t, "%g")] = num(median(c));
+      }
+      CostCurve curve;
+      curve.label = e.label;
+      const double lt0 = std::log10(1e-4), lt1 = std::log10(std::max(t_max, 2e-4));
+      for (int k = 0; k <= 80; ++k) {
+        const double t = std::pow(10.0, lt0 + (lt1 - lt0) * k / 80.0);
+        std::vector<double> c;
+        for (const auto& r : e.runs) c.push_back(r.costAtTime(t));
+        curve.time_s.push_back(t);
+        curve.cost.push_back(median(c));
+      }
+      curves.push_back(std::move(curve));
+      jp.push_back({{"name", e.label}, {"library", e.ours ? "naograsp" : "ompl"}, {"runs", e.runs.size()},
+                    {"success_rate", sm.success}, {"mean_path_points", num(sm.points)}, {"mean_cost", num(sm.cost)},
+                    {"mean_time_s", sm.time}, {"mean_iterations", sm.iters},
+                    {"median_first_solution_s", num(sm.first)}, {"median_time_to_target_s", num(sm.to_target)},
+                    {"median_cost_at_s", cp}});
+    }
+
+    auto find = [&](const std::string& l) -> const Summary* {
+      for (std::size_t i = 0; i < entries.size(); ++i)
+        if (entries[i].label == l) return &sums[i];
+      return nullptr;
+    };
+    nlohmann::json ratios = nlohmann::json::object();
+    const Summary* imp = find("improved RRT*");
+    const Summary* star = find("RRT*");
+    const Summary* rrt = find("RRT");
+    if (const Summary* rc = find("OMPL RRTConnect"))
+      ratios["first_solution_improved_over_ompl_rrtconnect"] = num(imp->first / rc->first);
+    if (const Summary* bit = find("OMPL BITstar"))
+      ratios["time_to_target_improved_over_ompl_bitstar"] = num(imp->to_target / bit->to_target);
+    if (a->iterations > 0) {
+      if (const Summary* o = find("OMPL RRTstar(radius)")) {
+        ratios["time_per_iteration_ompl_rrtstar_radius_over_ours_rrtstar"] =
+            num((o->time / o->iters) / (star->time / star->iters));
+      }
+      if (const Summary* o = find("OMPL RRTstar"))
+        ratios["time_per_iteration_ompl_rrtstar_knearest_over_ours_rrtstar"] =
+            num((o->time / o->iters) / (star->time / star->iters));
+    }
+    ratios["paper_ordering_cost_improved_le_rrtstar_lt_rrt"] = imp->cost <= star->cost && star->cost < rrt->cost;
+
+    nlohmann::json j = {{"scenario", s.name}, {"file", a->scenario}, {"runs", a->runs}, {"seed", a->seed},
+                        {"time_budget_s", a->time_s}, {"ompl", haveOmpl() && !a->no_ompl},
+                        {"target_cost", num(target)},
+                        {"target_rule", have_opt ? "1.01 x reference.optimum_cost" : "1.02 x best cost found"},
+                        {"best_cost_found", num(best_any)}, {"planners", jp}, {"ratios", ratios}};
+    if (a->iterations > 0) j["iteration_budget"] = a->iterations;
+    if (have_opt) j["optimum_cost"] = s.optimum_cost;
+
+    ensureDirectory(out);
+    writeFileAtomic(out + "/bench.json", j.dump(2) + "\n");
+    drawCostPng(out + "/cost_vs_time.png",
+                s.name + ": median best cost over " + std::to_string(a->runs) + " runs",
+                curves, have_opt ? s.optimum_cost : best_any);
+
+    if (a->json) {
+      printJson(j);
+      return 0;
+    }
+    std::printf("%s, %d runs, budget %s; target cost %.3f (%s)\n", s.name.c_str(), a->runs,
+                a->iterations > 0 ? (std::to_string(a->iterations) + " iterations").c_str()
+                                  : (fmt(a->time_s, "%g") + " s").c_str(),
+                target, have_opt ? "1.01 x optimum" : "1.02 x best found");
+    std::printf("%-26s %7s %7s %9s %10s %11s %12s %10s\n", "planner", "success", "points", "cost", "time_s",
+                "first_ms", "to_target_ms", "iters");
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      const Summary& m = sums[i];
+      std::printf("%-26s %7.2f %7s %9s %10s %11s %12s %10.0f\n", entries[i].label.c_str(), m.success,
+                  fmt(m.points, "%.1f").c_str(), fmt(m.cost).c_str(), fmt(m.time, "%.4f").c_str(),
+                  fmt(m.first * 1e3, "%.3f").c_str(), fmt(m.to_target * 1e3, "%.2f").c_str(), m.iters);
+    }
+    std::printf("median cost at t (s):");
+    for (double t : checkpoints) std::printf(" %8s", fmt(t, "%g").c_str());
+    std::printf("\n");
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      std::printf("  %-26s", entries[i].label.c_str());
+      for (double t : checkpoints) {
+        const auto& v = jp[i]["median_cost_at_s"][fmt(t, "%g")];
+        std::printf(" %8s", v.is_null() ? "-" : fmt(v.get<double>(), "%.2f").c_str());
+      }
+      std::printf("\n");
+    }
+    std::printf("ratios: %s\n", ratios.dump().c_str());
+    std::printf("wrote %s/bench.json, %s/cost_vs_time.png\n", out.c_str(), out.c_str());
+    return 0;
+  });
+}
+
+}  // namespace naograsp::app

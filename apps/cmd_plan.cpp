@@ -1,0 +1,100 @@
+// naograsp plan: one planning run on a scenario; writes the path (CSV), the result (JSON) and a drawing.
+#include <cmath>
+#include <iostream>
+
+#include "app_common.hpp"
+#include "app_plan_common.hpp"
+#include "naograsp/core/atomic_file.hpp"
+
+namespace naograsp::app {
+
+namespace {
+
+struct PlanArgs {
+  std::string scenario;
+  std::string planner = "irrtstar";
+  std::uint64_t seed = 1;
+  long long iterations = -1;
+  double time_s = -1.0;
+  std::string out;
+  bool json = false;
+  bool fixed_radius = false;
+  bool no_informed = false;
+  bool no_lazy = false;
+  bool no_shortcut = false;
+  bool no_grid = false;
+};
+
+}  // namespace
+
+void register_plan(CLI::App& root) {
+  auto a = std::make_shared<PlanArgs>();
+  CLI::App* sub = root.add_subcommand("plan", "Plan a path on a scenario with RRT, RRT* or the improved RRT*");
+  sub->add_option("--scenario", a->scenario, "scenario YAML (see tests/data/scenarios)")->required();
+  sub->add_option("--planner", a->planner, "rrt | rrtstar | irrtstar")->capture_default_str();
+  sub->add_option("--seed", a->seed, "random seed")->capture_default_str();
+  sub->add_option("--iterations", a->iterations, "iteration budget (default: the scenario's)");
+  sub->add_option("--time-s", a->time_s, "time budget in seconds (instead of iterations)");
+  sub->add_option("--out", a->out, "output folder: path.csv, result.json, plan.png, config.json")->required();
+  sub->add_flag("--json", a->json, "print the result as JSON on stdout");
+  sub->add_flag("--fixed-radius", a->fixed_radius, "RRT*: the scenario's neighbor_radius instead of Karaman-Frazzoli");
+  sub->add_flag("--no-informed", a->no_informed, "improved RRT*: uniform sampling after the first path");
+  sub->add_flag("--no-lazy", a->no_lazy, "RRT*: check every neighbour edge (no lazy parent choice)");
+  sub->add_flag("--no-shortcut", a->no_shortcut, "improved RRT*: no path shortcutting");
+  sub->add_flag("--no-grid", a->no_grid, "RRT*: brute-force neighbour search (for comparison)");
+  setCommand(sub, "plan", [a]() {
+    const OurPlanner p = parseOurPlanner(a->planner, "--planner");
+    if (a->iterations != -1 && a->iterations <= 0) badOption("--iterations", "must be > 0");
+    if (a->time_s != -1.0 && !(a->time_s > 0.0 && std::isfinite(a->time_s))) badOption("--time-s", "must be > 0");
+    if (a->iterations > 0 && a->time_s > 0) badOption("--time-s", "give either --iterations or --time-s, not both");
+    const planning::Scenario s = planning::loadScenario(a->scenario);
+    const auto checker = makeChecker(s);
+    planning::StopCondition stop;
+    if (a->time_s > 0) stop.max_time_s = a->time_s;
+    else stop.max_iterations = a->iterations > 0 ? static_cast<std::uint64_t>(a->iterations) : s.iterations;
+    installStopHandlers();
+    stop.cancel = []() { return g_stop_requested.load(); };
+    PlanOptions o;
+    o.fixed_radius = a->fixed_radius;
+    o.informed = !a->no_informed;
+    o.lazy = !a->no_lazy;
+    o.shortcut = !a->no_shortcut;
+    o.grid = !a->no_grid;
+    o.record_trees = true;
+    const planning::PlanResult r = runOurPlanner(p, s, *checker, a->seed, stop, o);
+    if (r.status == Status::kInvalidInput) throw CommandError(kExitBadInput, a->scenario + ": " + r.message);
+
+    ensureDirectory(a->out);
+    nlohmann::json cfg = {{"scenario", a->scenario}, {"planner", a->planner}, {"seed", a->seed},
+                          {"step", s.step}, {"radius", a->fixed_radius ? "fixed" : "karaman_frazzoli"},
+                          {"neighbor_radius", s.neighbor_radius}, {"informed", o.informed}, {"lazy", o.lazy},
+                          {"shortcut", o.shortcut}, {"grid", o.grid}};
+    if (a->time_s > 0) cfg["time_s"] = a->time_s;
+    else cfg["iterations"] = stop.max_iterations;
+    nlohmann::json j = resultJson(r);
+    j["scenario"] = s.name;
+    j["planner"] = plannerLabel(p);
+    j["seed"] = a->seed;
+    if (std::isfinite(s.optimum_cost)) j["optimum_cost"] = s.optimum_cost;
+    writeFileAtomic(a->out + "/config.json", cfg.dump(2) + "\n");
+    writeFileAtomic(a->out + "/result.json", j.dump(2) + "\n");
+    if (r.solved()) writeFileAtomic(a->out + "/path.csv", pathCsv(s, r));
+    drawPlanPng(a->out + "/plan.png", s, r);
+    if (a->json) {
+      printJson(j);
+    } else {
+      if (r.solved())
+        std::cout << plannerLabel(p) << " on " << s.name << ": cost " << r.cost << ", " << r.path.size()
+                  << " points, " << r.iterations << " iterations, " << r.nodes << " nodes, first path after "
+                  << r.first_solution_time_s * 1e3 << " ms, total " << r.time_s * 1e3 << " ms\n";
+      else
+        std::cout << plannerLabel(p) << " on " << s.name << ": " << r.message << "\n";
+      std::cout << "wrote " << a->out << "/{result.json,config.json,plan.png" << (r.solved() ? ",path.csv" : "")
+                << "}\n";
+    }
+    if (r.status == Status::kCancelled) return static_cast<int>(kExitInterrupted);
+    return r.solved() ? static_cast<int>(kExitOk) : static_cast<int>(kExitNoPath);
+  });
+}
+
+}  // namespace naograsp::app
