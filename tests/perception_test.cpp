@@ -6,13 +6,16 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "naograsp/core/csv.hpp"
 #include "naograsp/core/error.hpp"
 #include "naograsp/core/rng.hpp"
+#include "naograsp/core/yaml_util.hpp"
 #include "naograsp/perception/cloud.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/perception/pcl_reference.hpp"
+#include "naograsp/perception/pipeline.hpp"
 #include "test_support.hpp"
 
 namespace naograsp::perception {
@@ -196,6 +199,203 @@ TEST(PcdShared, MatchesPclOnEverySharedCloud) {
   EXPECT_EQ(m.height, 480u);
   EXPECT_EQ(m.countFinite(), 206423u);  // from the shared README
   EXPECT_EQ(loadPcd(shared("clouds/industrial_training_table.pcd")).height, 1u);
+}
+
+
+
+// The shared truth CSVs mix a file-name column with numbers (core's readNumericCsv takes numbers only):
+// every cell is kept as a number (NaN when not numeric) and the first cell as the file name.
+struct TruthCsv {
+  std::vector<std::string> header, path_of_row;
+  std::vector<std::vector<double>> rows;
+  int column(const std::string& n) const {
+    for (std::size_t k = 0; k < header.size(); ++k)
+      if (header[k] == n) return int(k);
+    ADD_FAILURE() << "no column " << n;
+    return 0;
+  }
+};
+
+TruthCsv readNumericCsvWithFileColumn(const std::string& path) {
+  std::ifstream in(path);
+  TruthCsv t;
+  std::string line;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> out;
+    std::string cell;
+    std::istringstream ss(l);
+    while (std::getline(ss, cell, ',')) out.push_back(cell);
+    return out;
+  };
+  if (!std::getline(in, line)) return t;
+  t.header = split(line);
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const auto cells = split(line);
+    t.path_of_row.push_back(cells[0]);
+    std::vector<double> row;
+    for (const auto& c : cells) {
+      char* end = nullptr;
+      const double v = std::strtod(c.c_str(), &end);
+      row.push_back(end && *end == '\0' && !c.empty() ? v : std::nan(""));
+    }
+    t.rows.push_back(row);
+  }
+  return t;
+}
+
+// --- Pipeline on the real mOSD captures, against the label-derived truth in mosd_tables/objects.csv ---
+
+struct MosdCase {
+  const char* file;
+  int object;       // object number in mosd_objects.csv (labels object*10+10 .. +19)
+};
+
+class MosdAccuracy : public ::testing::TestWithParam<MosdCase> {};
+
+TEST_P(MosdAccuracy, PlaneCentroidAndSegmentationMatchTheLabels) {
+  NAOGRASP_REQUIRE_SHARED("clouds/mosd_objects.csv");
+  const MosdCase mc = GetParam();
+  const TruthCsv tables = readNumericCsvWithFileColumn(shared("clouds/mosd_tables.csv"));
+  const TruthCsv objects = readNumericCsvWithFileColumn(shared("clouds/mosd_objects.csv"));
+  const Cloud cloud = loadPcd(shared(std::string("clouds/") + mc.file));
+  // The colour range comes from the CSV's median hue of the object (+- 12, wrapping), not from our code.
+  const std::vector<double>* obj = nullptr;
+  for (std::size_t r = 0; r < objects.rows.size(); ++r)
+    if (objects.path_of_row[r] == mc.file && int(objects.rows[r][std::size_t(objects.column("object"))]) == mc.object) obj = &objects.rows[r];
+  ASSERT_NE(obj, nullptr);
+  const int hue = int((*obj)[std::size_t(objects.column("median_hue_cv"))]);
+  PerceptionConfig cfg;
+  cfg.color.mode = "range";
+  cfg.color.range = HsvRange{(hue - 12 + 180) % 180, (hue + 12) % 180, 70, 255, 40, 255};
+  const auto r = runPipeline(cloud, cfg);
+  ASSERT_TRUE(r.ok()) << r.message();
+  // Plane within 2 degrees and 1 cm.
+  const std::vector<double>* tab = nullptr;
+  for (std::size_t k = 0; k < tables.rows.size(); ++k)
+    if (tables.path_of_row[k] == mc.file) tab = &tables.rows[k];
+  ASSERT_NE(tab, nullptr);
+  const Vec3 n_truth((*tab)[std::size_t(tables.column("a"))], (*tab)[std::size_t(tables.column("b"))], (*tab)[std::size_t(tables.column("c"))]);
+  const double d_truth = (*tab)[std::size_t(tables.column("d"))];
+  const double ang = radToDeg(std::acos(std::clamp(r->plane.normal.dot(n_truth.normalized()), -1.0, 1.0)));
+  EXPECT_LT(ang, 2.0);
+  EXPECT_NEAR(r->plane.d, d_truth, 0.01);
+  // Visible centroid within 2 cm.
+  const Vec3 c_truth((*obj)[std::size_t(objects.column("cx"))], (*obj)[std::size_t(objects.column("cy"))], (*obj)[std::size_t(objects.column("cz"))]);
+  EXPECT_LT((r->target.centroid - c_truth).norm(), 0.02) << r->target.centroid.transpose() << " vs " << c_truth.transpose();
+  // Segmentation IoU against the labels.
+  std::size_t inter = 0, labelled = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) labelled += int(cloud.label[i] / 10) == mc.object + 1 ? 1 : 0;
+  for (int i : r->target.indices) inter += int(cloud.label[std::size_t(i)] / 10) == mc.object + 1 ? 1 : 0;
+  const double iou = double(inter) / double(labelled + r->target.indices.size() - inter);
+  EXPECT_GE(iou, 0.8) << "inter " << inter << " labelled " << labelled << " ours " << r->target.indices.size();
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, MosdAccuracy,
+                         ::testing::Values(MosdCase{"mosd_learn2.pcd", 2}, MosdCase{"mosd_learn43.pcd", 1}),
+                         [](const auto& info) { return std::string(info.param.file).substr(0, 11); });
+
+TEST(PipelineShared, AutomaticHsvPicksTheOrangeTubeInLearn43) {
+  NAOGRASP_REQUIRE_SHARED("clouds/mosd_learn43.pcd");
+  const Cloud cloud = loadPcd(shared("clouds/mosd_learn43.pcd"));
+  const auto r = runPipeline(cloud, PerceptionConfig{});
+  ASSERT_TRUE(r.ok()) << r.message();
+  // mosd_objects.csv: object 1 (the tube) centroid.
+  EXPECT_LT((r->target.centroid - Vec3(-0.1519, 0.1711, 0.6891)).norm(), 0.03);
+}
+
+TEST(PipelineShared, UnorganizedIndustrialTableWorks) {
+  NAOGRASP_REQUIRE_SHARED("clouds/industrial_training_table.pcd");
+  const Cloud cloud = loadPcd(shared("clouds/industrial_training_table.pcd"));
+  ASSERT_FALSE(cloud.organized());
+  PerceptionConfig cfg;
+  cfg.color.mode = "none";  // the tutorial's goal: the largest object on the table
+  const auto r = runPipeline(cloud, cfg);
+  ASSERT_TRUE(r.ok()) << r.message();
+  // The shared README: plane about (-0.010, 0.025, 1.000, -0.034) in the table frame (z up).
+  const Vec3 n_ref = Vec3(-0.010, 0.025, 1.000).normalized();
+  EXPECT_LT(radToDeg(std::acos(std::clamp(r->plane.normal.dot(n_ref), -1.0, 1.0))), 2.0);
+  EXPECT_NEAR(r->plane.d, -0.034, 0.01);
+  EXPECT_GT(r->target.indices.size(), 50u);
+  EXPECT_GT(r->target.height_m, 0.01);
+  for (int i : r->target.indices) ASSERT_GT(r->plane.height(cloud.xyz[std::size_t(i)].vec()), 0.0);
+  // Colour segmentation directly on points works too (auto range).
+  const auto rc = runPipeline(cloud, PerceptionConfig{});
+  EXPECT_TRUE(rc.ok()) << rc.message();
+}
+
+TEST(Pipeline, ExpectedFailuresNameTheStage) {
+  Cloud all_nan;
+  all_nan.resize(64, 48, true);
+  auto r = runPipeline(all_nan, PerceptionConfig{});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("stage nan_removal"), std::string::npos) << r.message();
+  // A cloud without colour when colour segmentation is asked.
+  Cloud flat;
+  flat.resize(64, 48, false);
+  Rng rng(2);
+  for (std::size_t i = 0; i < flat.size(); ++i)
+    flat.xyz[i] = Xyz{float(i % 64) * 0.01f, float(i / 64) * 0.01f, float(1.0 + rng.normal(0, 0.001))};
+  for (int y = 10; y < 20; ++y)
+    for (int x = 10; x < 20; ++x) flat.xyz[std::size_t(y * 64 + x)].z = 0.95f;
+  r = runPipeline(flat, PerceptionConfig{});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("stage color"), std::string::npos) << r.message();
+  // Without colour segmentation the block in front of the plane is the target.
+  PerceptionConfig none;
+  none.color.mode = "none";
+  r = runPipeline(flat, none);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r->target.indices.size(), 100u);
+  // Two equal blocks: ambiguous.
+  for (int y = 30; y < 40; ++y)
+    for (int x = 40; x < 50; ++x) flat.xyz[std::size_t(y * 64 + x)].z = 0.95f;
+  r = runPipeline(flat, none);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("several equal candidates"), std::string::npos) << r.message();
+  // ... and a hint resolves it.
+  none.target.use_hint = true;
+  none.target.hint_m = {0.45, 0.35, 0.95};
+  r = runPipeline(flat, none);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_NEAR(r->target.centroid.x(), 0.445, 0.01);
+}
+
+TEST(Pipeline, HsvRangeParsingAndWrapAround) {
+  const HsvRange red = parseHsvRange("170:10,100:255,50:255", "opt");
+  EXPECT_TRUE(red.contains(175, 200, 200));
+  EXPECT_TRUE(red.contains(5, 200, 200));
+  EXPECT_FALSE(red.contains(90, 200, 200));
+  EXPECT_FALSE(red.contains(5, 50, 200));
+  for (const char* bad : {"", "1:2,3:4", "1:2,3:4,5:x", "0:200,0:255,0:255", "0:10,200:100,0:255", "0:10;0:255,0:255"})
+    EXPECT_THROW(parseHsvRange(bad, "opt"), ConfigError) << bad;
+}
+
+TEST(Pipeline, ConfigIsStrictAndRoundTrips) {
+  PerceptionConfig c;
+  c.plane.iterations = 77;
+  c.color.mode = "range";
+  c.color.range = HsvRange{160, 20, 90, 250, 30, 240};
+  c.target.use_hint = true;
+  c.target.hint_m = {0.1, 0.2, 0.7};
+  const PerceptionConfig d = perceptionConfigFromYaml(parseYaml(toYaml(c), "rt.yaml"), "rt.yaml");
+  EXPECT_EQ(d.plane.iterations, 77);
+  EXPECT_EQ(d.color.range.toString(), "160:20,90:250,30:240");
+  EXPECT_TRUE(d.target.use_hint);
+  EXPECT_DOUBLE_EQ(d.target.hint_m[2], 0.7);
+  auto msg = [](const std::string& y) {
+    try {
+      perceptionConfigFromYaml(parseYaml(y, "p.yaml"), "p.yaml");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(msg("plane: {iterationz: 3}\n").find("plane.iterationz"), std::string::npos);
+  EXPECT_NE(msg("plane: {distance_threshold_m: -1}\n").find("p.yaml: plane.distance_threshold_m = -1"), std::string::npos);
+  EXPECT_NE(msg("mask: {median_ksize: 4}\n").find("mask.median_ksize"), std::string::npos);
+  EXPECT_NE(msg("color: {mode: rainbow}\n").find("color.mode"), std::string::npos);
+  EXPECT_NE(msg("color: {range: \"1:2\"}\n").find("color.range"), std::string::npos);
 }
 
 }  // namespace

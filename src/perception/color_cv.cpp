@@ -140,4 +140,46 @@ std::vector<int> filterMask(const Cloud& cloud, std::vector<std::uint8_t>& mask,
   return out;
 }
 
+std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, const std::vector<int>& allowed,
+                            const HsvRange& range, const GrowParams& p) {
+  if (!p.enabled || !cloud.organized() || !cloud.hasColor() || seed.empty()) return seed;
+  const std::vector<cv::Vec3b> hsv = hsvOf(cloud, allowed);
+  // 0: not allowed (or conflicting colour), 1: may join, 2: in the target.
+  std::vector<std::uint8_t> state(cloud.size(), 0);
+  for (std::size_t k = 0; k < allowed.size(); ++k) {
+    const cv::Vec3b& v = hsv[k];
+    const bool hue_in = range.h_lo <= range.h_hi ? (v[0] >= range.h_lo && v[0] <= range.h_hi)
+                                                 : (v[0] >= range.h_lo || v[0] <= range.h_hi);
+    const bool conflict = v[1] >= p.conflict_saturation && v[2] >= range.v_lo && !hue_in;
+    if (!conflict) state[std::size_t(allowed[k])] = 1;
+  }
+  const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
+  const double tol2 = p.tolerance_m * p.tolerance_m;
+  std::vector<int> out, stack;
+  for (int i : seed) {
+    if (state[std::size_t(i)] == 2) continue;
+    state[std::size_t(i)] = 2;
+    stack.push_back(i);
+  }
+  while (!stack.empty()) {
+    const int i = stack.back();
+    stack.pop_back();
+    out.push_back(i);
+    const int x = i % W, y = i / W;
+    const Xyz& a = cloud.xyz[std::size_t(i)];
+    for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
+      for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) {
+        const int j = yy * W + xx;
+        if (state[std::size_t(j)] != 1) continue;
+        const Xyz& b = cloud.xyz[std::size_t(j)];
+        const double dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+        if (dx * dx + dy * dy + dz * dz > tol2) continue;
+        state[std::size_t(j)] = 2;
+        stack.push_back(j);
+      }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 }  // namespace naograsp::perception

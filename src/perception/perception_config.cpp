@@ -81,6 +81,10 @@ void PerceptionConfig::validate(const std::string& src) const {
   if (!(target.ambiguity_ratio > 0 && target.ambiguity_ratio <= 1))
     failAt(src, "target.ambiguity_ratio", target.ambiguity_ratio, "must be in (0, 1]");
   if (target.min_points < 1) failAt(src, "target.min_points", target.min_points, "must be >= 1");
+  if (!(grow.tolerance_m > 0)) failAt(src, "grow.tolerance_m", grow.tolerance_m, "must be > 0");
+  if (grow.window_px < 1 || grow.window_px > 5) failAt(src, "grow.window_px", grow.window_px, "must be 1..5");
+  if (grow.conflict_saturation < 0 || grow.conflict_saturation > 255)
+    failAt(src, "grow.conflict_saturation", grow.conflict_saturation, "must be 0..255");
   if (!(center.edge_percentile >= 0 && center.edge_percentile < 0.5))
     failAt(src, "center.edge_percentile", center.edge_percentile, "must be in [0, 0.5)");
   if (!(center.grasp_height_fraction >= 0 && center.grasp_height_fraction <= 1))
@@ -167,6 +171,14 @@ PerceptionConfig perceptionConfigFromYaml(const YAML::Node& node, const std::str
     m.get("min_points", c.target.min_points);
     m.finish();
   }
+  if (top.has("grow")) {
+    YamlMap m = top.map("grow");
+    m.get("enabled", c.grow.enabled);
+    m.get("tolerance_m", c.grow.tolerance_m);
+    m.get("window_px", c.grow.window_px);
+    m.get("conflict_saturation", c.grow.conflict_saturation);
+    m.finish();
+  }
   if (top.has("center")) {
     YamlMap m = top.map("center");
     m.get("edge_percentile", c.center.edge_percentile);
@@ -211,6 +223,8 @@ std::string toYaml(const PerceptionConfig& c) {
   s << "target: {";
   if (c.target.use_hint) s << "hint_m: " << arr(c.target.hint_m) << ", ";
   s << "ambiguity_ratio: " << c.target.ambiguity_ratio << ", min_points: " << c.target.min_points << "}\n";
+  s << "grow: {enabled: " << b(c.grow.enabled) << ", tolerance_m: " << c.grow.tolerance_m << ", window_px: "
+    << c.grow.window_px << ", conflict_saturation: " << c.grow.conflict_saturation << "}\n";
   s << "center: {edge_percentile: " << c.center.edge_percentile << ", grasp_height_fraction: "
     << c.center.grasp_height_fraction << "}\n";
   return s.str();

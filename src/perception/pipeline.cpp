@@ -495,7 +495,9 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
   }
   auto pick = selectTarget(cloud, res.candidates, cfg.target);
   if (!pick) return stageFail("target", pick);
-  res.target = estimateTarget(cloud, res.candidates[std::size_t(pick.value())], res.plane, cfg.center);
+  std::vector<int> chosen = res.candidates[std::size_t(pick.value())];
+  if (res.used_color) chosen = growTarget(cloud, chosen, above, res.hsv, cfg.grow);
+  res.target = estimateTarget(cloud, chosen, res.plane, cfg.center);
   lap("target");
   res.total_ms = total.elapsedMs();
   return res;

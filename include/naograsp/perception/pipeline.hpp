@@ -103,6 +103,15 @@ struct TargetParams {
   double ambiguity_ratio = 0.9;          ///< Second-largest >= ratio * largest (no hint): ambiguous.
   int min_points = 30;                   ///< Smallest acceptable target.
 };
+/// Growing the chosen colour cluster over the above-plane points it touches (organized clouds only), so
+/// that the target's unsaturated parts (print, highlights, shadows) join it; pixels of a clearly different
+/// saturated colour stop the growth (a neighbouring object of another colour).
+struct GrowParams {
+  bool enabled = true;
+  double tolerance_m = 0.01;     ///< 3-D distance between neighbouring pixels that connects them.
+  int window_px = 1;             ///< Neighbour pixels within this Chebyshev distance.
+  int conflict_saturation = 100; ///< A pixel at least this saturated with a hue outside the range blocks.
+};
 /// True-centre estimation and grasp point.
 struct CenterParams {
   double edge_percentile = 0.02;  ///< Robust extents: this fraction is trimmed at each end.
@@ -120,6 +129,7 @@ struct PerceptionConfig {
   MaskParams mask;
   ClusterParams cluster;
   TargetParams target;
+  GrowParams grow;
   CenterParams center;
   std::uint64_t seed = 1;  ///< RANSAC's random generator.
   /// Throws ConfigError "<source>: <section>.<key> = v (rule)" for the first invalid value.
@@ -209,6 +219,10 @@ std::vector<std::vector<int>> euclideanClusters(const Cloud& cloud, const std::v
                                                 const ClusterParams& p);
 /// Stage 10: index of the chosen cluster, or kNotFound (none big enough) / kInvalidInput (ambiguous).
 Result<int> selectTarget(const Cloud& cloud, const std::vector<std::vector<int>>& clusters, const TargetParams& p);
+/// Stage 10b: grows `seed` over the connected pixels of `allowed` that do not conflict with `range` (see
+/// GrowParams). Returns sorted indices; unorganized clouds (or disabled) return `seed`.
+std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, const std::vector<int>& allowed,
+                            const HsvRange& range, const GrowParams& p);
 /// Stage 11: centroid, estimated centre and box, grasp point of the target points standing on `plane`.
 /// The camera sees the front half only; the footprint's hidden extent along the viewing direction is
 /// taken as the observed extent, or the lateral width when the observed depth is shorter (round or

@@ -1,0 +1,249 @@
+// naograsp cloud FILE_OR_DIR... [--config perception.yaml] [--target-hsv H1:H2,S1:S2,V1:V2] [--hint X,Y,Z]
+//                 [--out DIR] [--json]
+// Runs the perception pipeline on PCD captures, one file or every *.pcd of a folder, and writes for each
+// capture DIR/<stem>/: filtered.pcd, plane_inliers.pcd, cluster_NN.pcd, target.pcd, mask.png,
+// annotated.png (organized clouds only) and report.json; DIR/perception_config.yaml holds the config used.
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <set>
+
+#include "app_common.hpp"
+#include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/timer.hpp"
+#include "naograsp/perception/pcd_io.hpp"
+#include "naograsp/perception/pipeline.hpp"
+
+namespace naograsp::app {
+namespace {
+namespace fs = std::filesystem;
+using namespace naograsp::perception;
+
+nlohmann::json reportJson(const std::string& file, const Cloud& cloud, const PerceptionResult& r, double load_ms) {
+  nlohmann::json j;
+  j["file"] = file;
+  j["status"] = "ok";
+  // Coordinates are in the capture's frame (camera optical frame for Kinect captures). The torso-frame
+  // output (`--calib`, T_torso_camera from calibration) will add *_torso_m keys beside these.
+  j["frame"] = "camera";
+  j["cloud"] = {{"width", cloud.width}, {"height", cloud.height}, {"organized", cloud.organized()},
+                {"finite_points", cloud.countFinite()}, {"has_color", cloud.hasColor()}};
+  const Vec3& n = r.plane.normal;
+  j["plane"] = {{"coefficients", {n.x(), n.y(), n.z(), r.plane.d}}, {"normal", toJson(n)},
+                {"inliers", r.plane.inliers.size()}, {"rms_m", r.plane.rms_m}};
+  j["color"] = {{"used", r.used_color}, {"hsv", r.used_color ? nlohmann::json(r.hsv.toString()) : nlohmann::json(nullptr)}};
+  nlohmann::json cl = nlohmann::json::array();
+  for (const auto& c : r.clusters) {
+    Vec3 m = Vec3::Zero();
+    for (int i : c) m += cloud.xyz[std::size_t(i)].vec();
+    cl.push_back({{"points", c.size()}, {"centroid_camera_m", toJson(Vec3(m / double(c.size())))}});
+  }
+  j["clusters"] = cl;
+  const TargetEstimate& t = r.target;
+  j["target"] = {{"points", t.indices.size()},
+                 {"centroid_camera_m", toJson(t.centroid)},
+                 {"center_camera_m", toJson(t.center)},
+                 {"grasp_point_camera_m", toJson(t.grasp_point)},
+                 {"height_m", t.height_m},
+                 {"bbox", {{"center_m", toJson(t.box.center)}, {"size_m", toJson(t.box.size_m)},
+                           {"axes_row_major", toJsonRowMajor(t.box.axes)}}}};
+  nlohmann::json tm;
+  tm["load"] = load_ms;
+  for (const auto& s : r.timing) tm[s.stage] = s.ms;
+  tm["pipeline_total"] = r.total_ms;
+  j["timing_ms"] = tm;
+  return j;
+}
+
+void writePng(const std::string& path, const cv::Mat& img) {
+  writeAtomicVia(path, [&](const std::string& tmp) { return cv::imwrite(tmp, img); });
+}
+
+cv::Rect pixelRect(const Cloud& c, const std::vector<int>& idx) {
+  int x0 = int(c.width), y0 = int(c.height), x1 = 0, y1 = 0;
+  for (int i : idx) {
+    const int x = i % int(c.width), y = i / int(c.width);
+    x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
+  }
+  return cv::Rect(x0, y0, std::max(1, x1 - x0 + 1), std::max(1, y1 - y0 + 1));
+}
+
+void writeOutputs(const std::string& dir, const Cloud& cloud, const PerceptionResult& r, const nlohmann::json& report) {
+  ensureDirectory(dir);
+  savePcd(dir + "/filtered.pcd", extractIndices(cloud, r.filtered));
+  savePcd(dir + "/plane_inliers.pcd", extractIndices(cloud, r.plane.inliers));
+  for (std::size_t k = 0; k < r.clusters.size(); ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/cluster_%02zu.pcd", k);
+    savePcd(dir + name, extractIndices(cloud, r.clusters[k]));
+  }
+  savePcd(dir + "/target.pcd", extractIndices(cloud, r.target.indices));
+  if (cloud.organized() && cloud.hasColor()) {
+    const int W = int(cloud.width), H = int(cloud.height);
+    cv::Mat mask(H, W, CV_8UC1, cv::Scalar(0));
+    if (r.mask.size() == cloud.size()) std::copy(r.mask.begin(), r.mask.end(), mask.data);
+    else
+      for (int i : r.target.indices) mask.data[i] = 255;
+    writePng(dir + "/mask.png", mask);
+    cv::Mat bgra(H, W, CV_8UC4, const_cast<std::uint32_t*>(cloud.rgba.data()));
+    cv::Mat img;
+    cv::cvtColor(bgra, img, cv::COLOR_BGRA2BGR);
+    for (int i = 0; i < W * H; ++i)
+      if (!cloud.xyz[std::size_t(i)].finite()) img.at<cv::Vec3b>(i / W, i % W) = cv::Vec3b(0, 0, 0);
+    for (int i : r.target.indices) {
+      cv::Vec3b& p = img.at<cv::Vec3b>(i / W, i % W);
+      p = cv::Vec3b(p[0] / 2, std::uint8_t(std::min(255, p[1] / 2 + 128)), p[2] / 2);
+    }
+    for (const auto& c : r.clusters) cv::rectangle(img, pixelRect(cloud, c), cv::Scalar(0, 220, 255), 1);
+    const cv::Rect tr = pixelRect(cloud, r.target.indices);
+    cv::rectangle(img, tr, cv::Scalar(0, 255, 0), 2);
+    // Mark the target pixel nearest the visible centroid.
+    int best = r.target.indices.empty() ? 0 : r.target.indices[0];
+    double bd = 1e30;
+    for (int i : r.target.indices) {
+      const double d = (cloud.xyz[std::size_t(i)].vec() - r.target.centroid).squaredNorm();
+      if (d < bd) bd = d, best = i;
+    }
+    cv::drawMarker(img, cv::Point(best % W, best / W), cv::Scalar(255, 0, 255), cv::MARKER_CROSS, 14, 2);
+    const Vec3& c = r.target.center;
+    char label[96];
+    std::snprintf(label, sizeof label, "centre %.3f %.3f %.3f m", c.x(), c.y(), c.z());
+    cv::putText(img, label, cv::Point(std::max(0, tr.x), std::max(12, tr.y - 6)), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(0, 255, 0), 1);
+    writePng(dir + "/annotated.png", img);
+  }
+  writeFileAtomic(dir + "/report.json", report.dump(2) + "\n");
+}
+
+}  // namespace
+
+void register_cloud(CLI::App& root) {
+  struct Opts {
+    std::vector<std::string> inputs;
+    std::string config, hsv, out = "naograsp_cloud_out";
+    std::vector<double> hint;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* sub = root.add_subcommand("cloud", "Find the table plane and the coloured target's centre in PCD "
+                                               "captures (one file or folders of *.pcd)");
+  sub->add_option("inputs", o->inputs, "PCD files or folders")->required();
+  sub->add_option("--config", o->config, "Perception parameters (YAML; unknown keys rejected)");
+  sub->add_option("--target-hsv", o->hsv, "Explicit HSV range H1:H2,S1:S2,V1:V2 (OpenCV units; H1 > H2 wraps, "
+                                          "e.g. 170:10 for red); default: chosen from the H-S histogram");
+  sub->add_option("--hint", o->hint, "Pick the candidate nearest this point (x y z, cloud frame, m)")->expected(3);
+  sub->add_option("--out", o->out, "Output folder")->capture_default_str();
+  sub->add_flag("--json", o->json, "Print the report(s) as JSON on stdout");
+  setCommand(sub, "cloud", [o]() {
+    PerceptionConfig cfg = o->config.empty() ? PerceptionConfig{} : loadPerceptionConfig(o->config);
+    if (!o->hsv.empty()) {
+      try {
+        cfg.color.range = parseHsvRange(o->hsv, "option --target-hsv");
+      } catch (const ConfigError& e) {
+        throw CommandError(kExitBadInput, e.what());
+      }
+      cfg.color.mode = "range";
+    }
+    if (!o->hint.empty()) {
+      requireFinite("--hint", o->hint);
+      cfg.target.use_hint = true;
+      cfg.target.hint_m = {o->hint[0], o->hint[1], o->hint[2]};
+    }
+    // Gather the files: folders contribute their *.pcd, sorted.
+    std::vector<std::string> files;
+    bool folder_mode = o->inputs.size() > 1;
+    for (const auto& in : o->inputs) {
+      std::error_code ec;
+      if (fs::is_directory(in, ec)) {
+        folder_mode = true;
+        std::vector<std::string> here;
+        for (const auto& e : fs::directory_iterator(in, ec))
+          if (e.is_regular_file() && e.path().extension() == ".pcd") here.push_back(e.path().string());
+        if (ec) throw IoError(in + ": cannot list folder (" + ec.message() + ")");
+        std::sort(here.begin(), here.end());
+        files.insert(files.end(), here.begin(), here.end());
+      } else if (fs::exists(in, ec)) {
+        files.push_back(in);
+      } else {
+        throw IoError(in + ": no such file or folder");
+      }
+    }
+    if (files.empty()) throw IoError(o->inputs[0] + ": no .pcd files found");
+    ensureDirectory(o->out);
+    writeFileAtomic(o->out + "/perception_config.yaml", toYaml(cfg));
+    installStopHandlers();
+    struct Row {
+      std::string file, status, message;
+      std::size_t points = 0;
+      Vec3 center = Vec3::Zero();
+      double ms = 0;
+    };
+    std::vector<Row> rows;
+    nlohmann::json reports = nlohmann::json::array();
+    std::set<std::string> used;
+    Progress progress("cloud", files.size());
+    for (std::size_t k = 0; k < files.size(); ++k) {
+      if (g_stop_requested) break;
+      progress.update(k, fs::path(files[k]).filename().string());
+      Row row;
+      row.file = files[k];
+      std::string stem = fs::path(files[k]).stem().string();
+      for (int n = 2; used.count(stem); ++n) stem = fs::path(files[k]).stem().string() + "_" + std::to_string(n);
+      used.insert(stem);
+      try {
+        Stopwatch sw;
+        const Cloud cloud = loadPcd(files[k]);
+        const double load_ms = sw.elapsedMs();
+        auto res = runPipeline(cloud, cfg);
+        if (!res) throw CommandError(kExitBadInput, files[k] + ": " + res.message());
+        const nlohmann::json rep = reportJson(files[k], cloud, res.value(), load_ms);
+        writeOutputs(o->out + "/" + stem, cloud, res.value(), rep);
+        row.status = "ok";
+        row.points = res->target.indices.size();
+        row.center = res->target.center;
+        row.ms = res->total_ms;
+        reports.push_back(rep);
+      } catch (const std::exception& e) {
+        if (!folder_mode) throw;
+        row.status = "failed";
+        row.message = e.what();
+        reports.push_back({{"file", files[k]}, {"status", "failed"}, {"error", row.message}});
+      }
+      rows.push_back(row);
+    }
+    progress.update(rows.size());
+    progress.finish();
+    std::size_t failed = 0;
+    for (const auto& r : rows) failed += r.status == "ok" ? 0 : 1;
+    if (o->json) {
+      printJson(folder_mode ? nlohmann::json{{"files", reports}, {"failed", failed}} : reports[0]);
+    } else if (!folder_mode) {
+      const Row& r = rows[0];
+      std::printf("%s: target %zu points, centre (%.4f, %.4f, %.4f) m camera frame, %.2f ms; outputs in %s\n",
+                  r.file.c_str(), r.points, r.center.x(), r.center.y(), r.center.z(), r.ms, o->out.c_str());
+    }
+    if (folder_mode) {
+      // Summary table (stdout unless --json, where it goes to stderr to keep stdout machine-readable).
+      FILE* s = o->json ? stderr : stdout;
+      std::fprintf(s, "%-40s %-7s %7s %27s %8s\n", "file", "status", "points", "centre_camera_m", "ms");
+      for (const auto& r : rows) {
+        if (r.status == "ok")
+          std::fprintf(s, "%-40s %-7s %7zu %8.4f %8.4f %8.4f %8.2f\n", fs::path(r.file).filename().c_str(), "ok",
+                       r.points, r.center.x(), r.center.y(), r.center.z(), r.ms);
+        else
+          std::fprintf(s, "%-40s %-7s %s\n", fs::path(r.file).filename().c_str(), "failed", r.message.c_str());
+      }
+      std::fprintf(s, "%zu files, %zu ok, %zu failed%s\n", rows.size(), rows.size() - failed, failed,
+                   rows.size() < files.size() ? " (interrupted)" : "");
+    }
+    if (rows.size() < files.size()) return int(kExitInterrupted);
+    return failed ? int(kExitBadInput) : 0;
+  });
+}
+
+}  // namespace naograsp::app

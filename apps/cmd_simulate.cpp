@@ -1,0 +1,38 @@
+// naograsp simulate SCENE.yaml --out FILE.pcd [--truth FILE.json] [--seed N] [--compressed]
+#include <iostream>
+
+#include "app_common.hpp"
+#include "naograsp/core/atomic_file.hpp"
+#include "naograsp/perception/pcd_io.hpp"
+#include "naograsp/perception/simulate.hpp"
+
+namespace naograsp::app {
+
+void register_simulate(CLI::App& root) {
+  struct Opts {
+    std::string scene, out, truth;
+    std::uint64_t seed = 1;
+    bool compressed = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* sub = root.add_subcommand("simulate", "Render a scene YAML with the simulated Kinect v1 into a PCD "
+                                                   "(organized 640x480 XYZRGBA, camera optical frame) and its truth");
+  sub->add_option("scene", o->scene, "Scene file (YAML, see clouds/README.md)")->required();
+  sub->add_option("--out", o->out, "Output PCD")->required();
+  sub->add_option("--truth", o->truth, "Output truth JSON (object centres and boxes, camera pose, seed)");
+  sub->add_option("--seed", o->seed, "Noise seed")->capture_default_str();
+  sub->add_flag("--compressed", o->compressed, "Write DATA binary_compressed (LZF) instead of binary");
+  setCommand(sub, "simulate", [o]() {
+    const perception::Scene scene = perception::loadScene(o->scene);
+    Rng rng(o->seed);
+    const perception::Capture cap = perception::renderScene(scene, rng);
+    perception::savePcd(o->out, cap.cloud,
+                        o->compressed ? perception::PcdEncoding::kBinaryCompressed : perception::PcdEncoding::kBinary);
+    if (!o->truth.empty()) writeFileAtomic(o->truth, perception::truthToJson(cap.truth));
+    std::cout << o->out << ": scene " << scene.name << ", seed " << o->seed << ", " << cap.cloud.countFinite()
+              << " of " << cap.cloud.size() << " pixels valid\n";
+    return 0;
+  });
+}
+
+}  // namespace naograsp::app

@@ -1,0 +1,94 @@
+// Perception speed: our organized-image pipeline beside the stock PCL tutorial pipeline (removeNaN,
+// VoxelGrid 1 cm, SACSegmentation, ExtractIndices, EuclideanClusterExtraction 2 cm), on the same frames in
+// the same run; plus PCD loading (ours vs pcl::io::loadPCDFile). Per-stage times are reported as counters
+// (ms, mean over the iterations). Frames: the shared mOSD captures and the PCL tutorial scene.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <map>
+
+#include "naograsp/perception/pcd_io.hpp"
+#include "naograsp/perception/pcl_reference.hpp"
+#include "naograsp/perception/pipeline.hpp"
+
+namespace {
+using namespace naograsp::perception;
+
+const char* kFrames[] = {"mosd_learn2.pcd", "mosd_learn43.pcd", "milk_cartoon_all_small_clorox.pcd"};
+
+std::string framePath(int k) { return std::string(NAOGRASP_SHARED_DIR) + "/clouds/" + kFrames[k]; }
+
+const Cloud& frame(int k) {
+  static std::map<int, Cloud> cache;
+  auto it = cache.find(k);
+  if (it == cache.end()) it = cache.emplace(k, loadPcd(framePath(k))).first;
+  return it->second;
+}
+
+bool haveFrames(benchmark::State& state) {
+  if (std::filesystem::exists(framePath(int(state.range(0))))) return true;
+  state.SkipWithError("../shared/clouds is absent");
+  return false;
+}
+
+void BM_OursPipeline(benchmark::State& state) {
+  if (!haveFrames(state)) return;
+  const Cloud& c = frame(int(state.range(0)));
+  const PerceptionConfig cfg;
+  std::map<std::string, double> stage;
+  double n = 0;
+  for (auto _ : state) {
+    auto r = runPipeline(c, cfg);
+    if (!r) {
+      state.SkipWithError(r.message().c_str());
+      return;
+    }
+    for (const auto& s : r->timing) stage[s.stage] += s.ms;
+    n += 1;
+    benchmark::DoNotOptimize(r->target.center);
+  }
+  for (const auto& [k, v] : stage) state.counters["ms_" + k] = v / n;
+  state.SetLabel(kFrames[state.range(0)]);
+}
+
+void BM_PclTutorialPipeline(benchmark::State& state) {
+  if (!haveFrames(state)) return;
+  const Cloud& c = frame(int(state.range(0)));
+  double nan = 0, vox = 0, plane = 0, ex = 0, cl = 0, n = 0;
+  for (auto _ : state) {
+    // Includes the copy into PCL's type (~1 ms); the per-stage counters exclude it.
+    const PclTutorialResult r = runPclTutorialPipeline(c);
+    nan += r.ms_remove_nan, vox += r.ms_voxel, plane += r.ms_plane, ex += r.ms_extract, cl += r.ms_cluster, n += 1;
+    benchmark::DoNotOptimize(r.plane_inliers);
+  }
+  state.counters["ms_remove_nan"] = nan / n;
+  state.counters["ms_voxel"] = vox / n;
+  state.counters["ms_plane"] = plane / n;
+  state.counters["ms_extract"] = ex / n;
+  state.counters["ms_cluster"] = cl / n;
+  state.counters["ms_stages_sum"] = (nan + vox + plane + ex + cl) / n;
+  state.SetLabel(kFrames[state.range(0)]);
+}
+
+void BM_LoadOurs(benchmark::State& state) {
+  if (!haveFrames(state)) return;
+  const std::string p = framePath(int(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(loadPcd(p).xyz.data());
+  state.SetLabel(kFrames[state.range(0)]);
+}
+
+void BM_LoadPcl(benchmark::State& state) {
+  if (!haveFrames(state)) return;
+  const std::string p = framePath(int(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(loadPcdWithPcl(p).xyz.data());
+  state.SetLabel(kFrames[state.range(0)]);
+}
+
+BENCHMARK(BM_OursPipeline)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_PclTutorialPipeline)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_LoadOurs)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadPcl)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
