@@ -42,6 +42,87 @@ void applyConfig(octomap::OcTree& tree, const MapConfig& c) {
 // OctoMap's key of a coordinate along one axis (octomap::OcTreeKey uses 16 bits, centred at 2^15).
 constexpr int kTreeMaxVal = 32768;
 
+// Morton code of an octree key, in OctoMap's child order: at tree level b (bit b of each coordinate, 15 at
+// the root), child index = x_b | y_b << 1 | z_b << 2.
+std::uint64_t spread3(std::uint64_t v) {
+  v &= 0xffff;
+  v = (v | (v << 16)) & 0x0000ff0000ffULL;
+  v = (v | (v << 8)) & 0x00f00f00f00fULL;
+  v = (v | (v << 4)) & 0x0c30c30c30c3ULL;
+  v = (v | (v << 2)) & 0x249249249249ULL;
+  return v;
+}
+std::uint64_t morton(const octomap::OcTreeKey& k) { return spread3(k[0]) | (spread3(k[1]) << 1) | (spread3(k[2]) << 2); }
+std::uint16_t compact3(std::uint64_t v) {
+  v &= 0x249249249249ULL;
+  v = (v | (v >> 2)) & 0x0c30c30c30c3ULL;
+  v = (v | (v >> 4)) & 0x00f00f00f00fULL;
+  v = (v | (v >> 8)) & 0x0000ff0000ffULL;
+  v = (v | (v >> 16)) & 0xffff;
+  return static_cast<std::uint16_t>(v);
+}
+octomap::OcTreeKey unmorton(std::uint64_t m) {
+  return octomap::OcTreeKey(compact3(m), compact3(m >> 1), compact3(m >> 2));
+}
+
+// LSD radix sort on 16-bit digits, skipping the digits above the highest bit that differs.
+void radixSort(std::vector<std::uint64_t>& a, std::vector<std::uint64_t>& tmp) {
+  if (a.size() < 2) return;
+  std::uint64_t diff = 0;
+  for (std::uint64_t v : a) diff |= v ^ a[0];
+  int passes = 0;
+  while (diff) {
+    ++passes;
+    diff >>= 16;
+  }
+  tmp.resize(a.size());
+  std::vector<std::uint32_t> count(1 << 16);
+  for (int pass = 0; pass < passes; ++pass) {
+    const int shift = 16 * pass;
+    std::fill(count.begin(), count.end(), 0);
+    for (std::uint64_t v : a) ++count[(v >> shift) & 0xffff];
+    std::uint32_t sum = 0;
+    for (auto& c : count) {
+      const std::uint32_t n = c;
+      c = sum;
+      sum += n;
+    }
+    for (std::uint64_t v : a) tmp[count[(v >> shift) & 0xffff]++] = v;
+    a.swap(tmp);
+  }
+}
+
+// Applies sorted updates (code = morton << 1 | hit) below `node` at `depth` (0 = root) in one descent:
+// every node on the touched paths is visited once (instead of once per key), and the inner occupancy of
+// exactly those nodes is refreshed on the way up. Node creation and expansion of pruned leaves follow
+// OccupancyOcTreeBase::updateNodeRecurs.
+void applySorted(octomap::OcTree& tree, octomap::OcTreeNode* node, bool just_created, int depth,
+                 const std::uint64_t* b, const std::uint64_t* e, float miss, float hit) {
+  const int tree_depth = static_cast<int>(tree.getTreeDepth());
+  if (depth == tree_depth) {
+    for (const std::uint64_t* p = b; p != e; ++p) tree.updateNodeLogOdds(node, (*p & 1) ? hit : miss);
+    return;
+  }
+  const int shift = 1 + 3 * (tree_depth - 1 - depth);
+  for (const std::uint64_t* p = b; p != e;) {
+    const unsigned idx = static_cast<unsigned>((*p >> shift) & 7);
+    const std::uint64_t* q = p + 1;
+    while (q != e && ((*q >> shift) & 7) == idx) ++q;
+    bool created = false;
+    if (!tree.nodeChildExists(node, idx)) {
+      if (!tree.nodeHasChildren(node) && !just_created) {
+        tree.expandNode(node);
+      } else {
+        tree.createNodeChild(node, idx);
+        created = true;
+      }
+    }
+    applySorted(tree, tree.getNodeChild(node, idx), created, depth + 1, p, q, miss, hit);
+    p = q;
+  }
+  node->updateOccupancyChildren();
+}
+
 }  // namespace
 
 void MapConfig::validate(const std::string& source) const {
@@ -80,6 +161,7 @@ struct OccupancyMap::Impl {
   std::vector<std::uint8_t> scratch;  // dense flags for kFast, reused between scans
   std::vector<std::uint32_t> free_cells;
   std::vector<std::uint32_t> hit_cells;
+  std::vector<std::uint64_t> codes, codes_tmp;
 };
 
 OccupancyMap::OccupancyMap(const MapConfig& config) : config_(config), impl_(std::make_unique<Impl>()) {
@@ -169,6 +251,7 @@ InsertStats OccupancyMap::insertScan(const std::vector<Vec3>& points_torso, cons
 
   const std::int64_t nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
   const std::int64_t n_cells = nx * ny * nz;
+  st.scratch_cells = static_cast<std::size_t>(n_cells);
   constexpr std::int64_t kMaxDenseCells = std::int64_t(1) << 27;  // 128 MiB of flags
   if (n_cells > kMaxDenseCells) {
     // A scan spanning more than the dense scratch grid allows: OctoMap's discretized insert computes the
@@ -242,23 +325,31 @@ InsertStats OccupancyMap::insertScan(const std::vector<Vec3>& points_torso, cons
   }
   st.endpoint_voxels = hit_cells.size();
 
-  // Apply: free cells (unless also hit, as OctoMap's computeUpdate does), then hits, in index order for
-  // octree locality, lazily, then one bottom-up pass over the inner nodes.
-  std::sort(free_cells.begin(), free_cells.end());
+  // Apply: free cells (unless also hit, as OctoMap's computeUpdate does) and hits, sorted in octree
+  // (Morton) order and applied in one descent of the tree.
   auto keyOf = [&](std::uint32_t i) {
     const std::int64_t x = i % nx, y = (i / nx) % ny, z = i / (nx * ny);
     return octomap::OcTreeKey(static_cast<octomap::key_type>(x + lo[0]), static_cast<octomap::key_type>(y + lo[1]),
                               static_cast<octomap::key_type>(z + lo[2]));
   };
+  auto& codes = impl_->codes;
+  codes.clear();
+  codes.reserve(free_cells.size() + hit_cells.size());
+  for (std::uint32_t i : free_cells)
+    if (!(flags[i] & kHit)) codes.push_back(morton(keyOf(i)) << 1);
+  st.free_updates = codes.size();
+  for (std::uint32_t i : hit_cells) codes.push_back((morton(keyOf(i)) << 1) | 1);
+  radixSort(codes, impl_->codes_tmp);
   const float miss = tree.getProbMissLog(), hitv = tree.getProbHitLog();
-  for (std::uint32_t i : free_cells) {
-    if (flags[i] & kHit) continue;
-    tree.updateNode(keyOf(i), miss, true);
-    ++st.free_updates;
+  if (!codes.empty()) {
+    std::size_t first = 0;
+    if (tree.getRoot() == nullptr) {
+      // The root can only be created through updateNode: apply the first update that way.
+      tree.updateNode(unmorton(codes[0] >> 1), (codes[0] & 1) ? hitv : miss, true);
+      first = 1;
+    }
+    applySorted(tree, tree.getRoot(), false, 0, codes.data() + first, codes.data() + codes.size(), miss, hitv);
   }
-  std::sort(hit_cells.begin(), hit_cells.end());
-  for (std::uint32_t i : hit_cells) tree.updateNode(keyOf(i), hitv, true);
-  tree.updateInnerOccupancy();
   st.elapsed_ms = watch.elapsedMs();
   return st;
 }

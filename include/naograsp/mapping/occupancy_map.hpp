@@ -49,6 +49,7 @@ struct InsertStats {
   std::size_t finite_points = 0;     ///< Points with finite coordinates.
   std::size_t endpoint_voxels = 0;   ///< Distinct hit voxels (kFast) or hits (kStock).
   std::size_t free_updates = 0;      ///< Free-cell updates applied (kFast only; 0 for kStock).
+  std::size_t scratch_cells = 0;     ///< Cells of the dense scratch grid (kFast only).
   double elapsed_ms = 0.0;           ///< Wall time of the call.
 };
 
