@@ -41,9 +41,12 @@ ArmModel ArmModel::nao(Side side, int dof) {
   const double s = side == Side::kRight ? 1.0 : -1.0;  // right: -y offsets, roll/yaw limits as documented
   const char p = side == Side::kRight ? 'R' : 'L';
   const std::array<const char*, 5> names = {"ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll", "WristYaw"};
-  // Right-arm limits (rad) from the NAO documentation / URDF; the left arm mirrors roll and yaw joints.
-  const std::array<double, 5> lo_r = {-2.0857, -1.3265, -2.0857, 0.0349, -1.8238};
-  const std::array<double, 5> hi_r = {2.0857, 0.3142, 2.0857, 1.5446, 1.8238};
+  // Right-arm limits from the NAO documentation (deg; the URDF has the same values in rad); the left arm
+  // mirrors roll and yaw joints.
+  const std::array<double, 5> lo_r = {degToRad(-119.5), degToRad(-76.0), degToRad(-119.5), degToRad(2.0),
+                                      degToRad(-104.5)};
+  const std::array<double, 5> hi_r = {degToRad(119.5), degToRad(18.0), degToRad(119.5), degToRad(88.5),
+                                      degToRad(104.5)};
   const std::array<double, 5> vel = {8.268, 7.194, 8.268, 7.194, 24.62};
   const std::array<bool, 5> mirrored = {false, true, true, true, true};
   m.lower_.resize(dof);

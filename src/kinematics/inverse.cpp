@@ -27,6 +27,13 @@ inline Mat3 rotZ(double a) {
   return R;
 }
 
+// Wraps to (-pi, pi] for angles within a few turns (cheaper than std::remainder, which dominated profiles).
+inline double wrapPi(double a) {
+  while (a > kPi) a -= 2.0 * kPi;
+  while (a <= -kPi) a += 2.0 * kPi;
+  return a;
+}
+
 // asin/acos of values that may exceed [-1, 1] by rounding; returns false if clearly outside.
 inline bool clampUnit(double& x, double slack = 1e-12) {
   if (x > 1.0 + slack || x < -1.0 - slack) return false;
@@ -79,7 +86,7 @@ int solveShoulder(const Vec3& v, const Vec3& d, double q1[2], double q2[2]) {
 double jointDistance2(const JointVector& a, const JointVector& b, const JointVector& w) {
   double s = 0.0;
   for (int i = 0; i < a.size(); ++i) {
-    const double d = wrapAngle(a[i] - b[i]);
+    const double d = a[i] - b[i];  // not wrapped: a joint moves through its range, never across +-pi
     s += (w.size() == a.size() ? w[i] : 1.0) * d * d;
   }
   return s;
@@ -158,7 +165,7 @@ PoseIkResult solvePoseIk(const ArmModel& model, const Pose& T_torso_hand, const 
     }
     for (int c = 0; c < nc; ++c) {
       JointVector& q = cands[c];
-      for (int i = 0; i < n; ++i) q[i] = wrapAngle(q[i]);
+      for (int i = 0; i < n; ++i) q[i] = wrapPi(q[i]);
       forwardKinematics(model, q, data);
       const Pose& H = data.T_torso_link[static_cast<int>(ArmLink::kHand)];
       IkSolution sol;
@@ -236,11 +243,11 @@ int positionIkAtElbowYaw(const ArmModel& model, const Vec3& target_torso_m, doub
     const int ns = solveShoulder(v, d, q1, q2);
     for (int k = 0; k < ns; ++k) {
       JointVector q(n);
-      q[0] = wrapAngle(q1[k]);
-      q[1] = wrapAngle(q2[k]);
-      q[2] = wrapAngle(elbow_yaw_rad);
-      q[3] = wrapAngle(q4);
-      if (n == 5) q[4] = wrapAngle(q5);
+      q[0] = wrapPi(q1[k]);
+      q[1] = wrapPi(q2[k]);
+      q[2] = wrapPi(elbow_yaw_rad);
+      q[3] = wrapPi(q4);
+      if (n == 5) q[4] = wrapPi(q5);
       out[count++] = q;
     }
   }
@@ -249,18 +256,32 @@ int positionIkAtElbowYaw(const ArmModel& model, const Vec3& target_torso_m, doub
 
 namespace {
 
-// Best in-limits solution at one elbow yaw; returns its cost (infinity if none).
+// Best in-limits solution at one elbow yaw; returns its cost (infinity if none). Also keeps the candidate
+// with the smallest limit violation seen so far (for the numerical fallback).
 double bestAtElbowYaw(const ArmModel& model, const Vec3& target, double q3, double q5, const JointVector& seed,
-                      const JointVector& w, JointVector& best) {
+                      const JointVector& w, JointVector& best, JointVector& near_miss, double& near_miss_violation,
+                      double& min_violation) {
   std::array<JointVector, 4> sols;
   const int n = positionIkAtElbowYaw(model, target, q3, q5, sols);
   double best_cost = std::numeric_limits<double>::infinity();
+  min_violation = std::numeric_limits<double>::infinity();
   for (int i = 0; i < n; ++i) {
-    if (!model.withinLimits(sols[i], 1e-12)) continue;
-    const double c = jointDistance2(sols[i], seed, w);
+    double violation = 0.0;
+    for (int j = 0; j < model.dof(); ++j)
+      violation += std::max({0.0, model.lowerLimits()[j] - sols[i][j], sols[i][j] - model.upperLimits()[j]});
+    min_violation = std::min(min_violation, violation);
+    if (violation > 1e-10) {
+      if (violation < near_miss_violation) {
+        near_miss_violation = violation;
+        near_miss = sols[i];
+      }
+      continue;
+    }
+    const JointVector q = model.clampToLimits(sols[i]);
+    const double c = jointDistance2(q, seed, w);
     if (c < best_cost) {
       best_cost = c;
-      best = sols[i];
+      best = q;
     }
   }
   return best_cost;
@@ -286,45 +307,112 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
   const JointVector& w = options.weights;
   const double lo3 = model.lowerLimits()[2], hi3 = model.upperLimits()[2];
   const double q5 = n == 5 ? std::clamp(seed[4], model.lowerLimits()[4], model.upperLimits()[4]) : 0.0;
-  JointVector best(n), cand(n);
+  JointVector best(n), cand(n), near_miss(n);
+  double near_miss_violation = std::numeric_limits<double>::infinity();
+  double near_miss_q3 = 0.0;
   double best_cost = std::numeric_limits<double>::infinity();
-  double best_q3 = 0.0;
+  double last_violation = 0.0;
   auto consider = [&](double q3) {
-    const double c = bestAtElbowYaw(model, target_torso_m, q3, q5, seed, w, cand);
+    const double v_before = near_miss_violation;
+    const double c = bestAtElbowYaw(model, target_torso_m, q3, q5, seed, w, cand, near_miss, near_miss_violation,
+                                    last_violation);
+    if (near_miss_violation < v_before) near_miss_q3 = q3;
     if (c < best_cost) {
       best_cost = c;
       best = cand;
-      best_q3 = q3;
     }
     return c;
+  };
+  // Golden-section minimisation of f over [a, b] to `tol` rad (any elbow yaw gives an exact hand point, so
+  // this only decides how near to the seed the answer is; the best value seen is kept anyway).
+  auto golden = [](double a, double b, const auto& f, double tol) {
+    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+    double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    double f1 = f(x1), f2 = f(x2);
+    while (b - a > tol) {
+      if (f1 < f2) {
+        b = x2;
+        x2 = x1;
+        f2 = f1;
+        x1 = b - g * (b - a);
+        f1 = f(x1);
+      } else {
+        a = x1;
+        x1 = x2;
+        f1 = f2;
+        x2 = a + g * (b - a);
+        f2 = f(x2);
+      }
+    }
+    return 0.5 * (a + b);
+  };
+  // Smallest limit violation over the branches at q3 (0 where an in-limits solution exists).
+  auto violationAt = [&](double q3) {
+    consider(q3);
+    return last_violation;
   };
   if (options.elbow_yaw_rad) {
     consider(*options.elbow_yaw_rad);
   } else {
     consider(std::clamp(seed[2], lo3, hi3));
-    const int ns = std::max(2, options.redundancy_samples);
-    for (int i = 0; i < ns; ++i) consider(lo3 + (hi3 - lo3) * i / (ns - 1));
-    if (std::isfinite(best_cost) && best_cost > 0.0) {
-      // Golden-section refinement of the elbow yaw around the best sample (the cost is smooth on a branch).
-      const double span = (hi3 - lo3) / (ns - 1);
-      double a = std::max(lo3, best_q3 - span), b = std::min(hi3, best_q3 + span);
-      const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-      double x1 = b - g * (b - a), x2 = a + g * (b - a);
-      double f1 = consider(x1), f2 = consider(x2);
-      for (int it = 0; it < 40 && b - a > 1e-10; ++it) {
-        if (f1 < f2) {
-          b = x2;
-          x2 = x1;
-          f2 = f1;
-          x1 = b - g * (b - a);
-          f1 = consider(x1);
-        } else {
-          a = x1;
-          x1 = x2;
-          f1 = f2;
-          x2 = a + g * (b - a);
-          f2 = consider(x2);
-        }
+    constexpr int kMaxSamples = 128;
+    std::array<double, kMaxSamples> costs{}, viol{};
+    const int m = std::min(std::max(3, options.redundancy_samples), kMaxSamples);
+    const double step = (hi3 - lo3) / (m - 1);
+    for (int i = 0; i < m; ++i) {
+      costs[i] = consider(lo3 + step * i);
+      viol[i] = last_violation;
+    }
+    const double inf = std::numeric_limits<double>::infinity();
+    auto localMinima = [&](const std::array<double, kMaxSamples>& f, bool positive_only,
+                           std::array<std::pair<double, int>, kMaxSamples>& out) {
+      int nm = 0;
+      for (int i = 0; i < m; ++i) {
+        if (!std::isfinite(f[i]) || (positive_only && !(f[i] > 0.0))) continue;
+        const double left = i > 0 ? f[i - 1] : inf, right = i + 1 < m ? f[i + 1] : inf;
+        if (f[i] <= left && f[i] <= right) out[nm++] = {f[i], i};
+      }
+      std::sort(out.begin(), out.begin() + nm);
+      return nm;
+    };
+    std::array<std::pair<double, int>, kMaxSamples> minima;
+    std::array<double, 2> extra_centres{};
+    int n_extra = 0;
+    // Feasible elbow-yaw intervals can be narrower than the sampling (joints near their limits): look for
+    // them at the two smallest local minima of the sampled limit violation.
+    const int nv = localMinima(viol, true, minima);
+    for (int k = 0; k < std::min(nv, 2); ++k) {
+      if (std::isfinite(best_cost)) break;  // only when no sample is feasible (keeps the common case fast)
+      const double c = lo3 + step * minima[k].second;
+      const double x = golden(std::max(lo3, c - step), std::min(hi3, c + step), violationAt, 1e-8);
+      if (last_violation <= 1e-10) extra_centres[n_extra++] = x;
+    }
+    if (best_cost > 0.0) {
+      // Refine around the two best local minima of the sampled cost (branches and joint limits cut it into
+      // pieces), around newly found narrow intervals, and around the seed's own elbow yaw.
+      const int nm = localMinima(costs, false, minima);
+      for (int k = 0; k < std::min(nm, 2); ++k) {
+        const double c = lo3 + step * minima[k].second;
+        golden(std::max(lo3, c - step), std::min(hi3, c + step), consider, 1e-5);
+      }
+      for (int k = 0; k < n_extra; ++k)
+        golden(std::max(lo3, extra_centres[k] - step), std::min(hi3, extra_centres[k] + step), consider, 1e-5);
+      const double s3 = std::clamp(seed[2], lo3, hi3);
+      golden(std::max(lo3, s3 - step), std::min(hi3, s3 + step), consider, 1e-5);
+    }
+  }
+  if (!std::isfinite(best_cost) && !options.elbow_yaw_rad) {
+    // Near the boundary of the workspace the in-limits elbow yaws form an interval narrower than the
+    // sampling: fall back to the numerical IK from the least-violating candidate (clamped) and from the seed.
+    NumericalIkOptions no;
+    no.tolerance_m = std::min(options.tolerance_m, 1e-10);
+    for (int attempt = 0; attempt < 2 && !std::isfinite(best_cost); ++attempt) {
+      if (attempt == 0 && !std::isfinite(near_miss_violation)) continue;
+      const JointVector start = model.clampToLimits(attempt == 0 ? near_miss : seed);
+      const auto r = solveNumericalIk(model, target_torso_m, start, no, nullptr);
+      if (r.ok() && model.withinLimits(r->q)) {
+        best = r->q;
+        best_cost = jointDistance2(best, seed, w);
       }
     }
   }
@@ -421,7 +509,30 @@ Result<NumericalIkSolution> solveNumericalIk(const ArmModel& model, const Pose& 
       for (int tries = 0; tries < 12 && !improved; ++tries) {
         Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 7, 7> Ad = A;
         for (int i = 0; i < n; ++i) Ad(i, i) += lambda * (A(i, i) + 1e-6);
-        const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 7, 1> dq = Ad.ldlt().solve(g);
+        Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 7, 1> dq = Ad.ldlt().solve(g);
+        // Active set: a joint at a limit that the step pushes outward is frozen and the step re-solved, so
+        // the other joints still make progress (plain clamping stalls there).
+        bool frozen[7] = {false, false, false, false, false, false, false};
+        for (int pass = 0; pass < n; ++pass) {
+          bool changed = false;
+          for (int i = 0; i < n; ++i) {
+            if (frozen[i]) continue;
+            const bool at_lo = q[i] <= model.lowerLimits()[i] + 1e-12 && dq[i] < 0.0;
+            const bool at_hi = q[i] >= model.upperLimits()[i] - 1e-12 && dq[i] > 0.0;
+            if (at_lo || at_hi) frozen[i] = changed = true;
+          }
+          if (!changed) break;
+          Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 7, 7> Af = Ad;
+          Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 7, 1> gf = g;
+          for (int i = 0; i < n; ++i) {
+            if (!frozen[i]) continue;
+            Af.row(i).setZero();
+            Af.col(i).setZero();
+            Af(i, i) = 1.0;
+            gf[i] = 0.0;
+          }
+          dq = Af.ldlt().solve(gf);
+        }
         const JointVector q_new = model.clampToLimits(q + dq);
         computeJacobian(model, q_new, data);
         lmError(data, T_torso_hand, o, err_new);

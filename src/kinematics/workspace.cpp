@@ -26,9 +26,10 @@ bool reachableByIk(const ArmModel& model, const Vec3& p, int samples) {
     const double q3 = lo + (hi - lo) * i / (samples - 1);
     const int n = positionIkAtElbowYaw(model, p, q3, 0.0, sols);
     for (int k = 0; k < n; ++k)
-      if (model.withinLimits(sols[k], 1e-12)) return true;
+      if (model.withinLimits(sols[k], 1e-10)) return true;
   }
-  return false;
+  // Thin regions near the boundary: the full position IK (with its numerical fallback) decides.
+  return solvePositionIk(model, p, (model.lowerLimits() + model.upperLimits()) / 2).ok();
 }
 
 struct Grid {
