@@ -91,4 +91,13 @@ BENCHMARK(BM_LoadPcl)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+using naograsp::perception::setImageThreads;
+
+int main(int argc, char** argv) {
+  // One core: OpenCV's worker threads would otherwise hide work from the per-thread CPU time.
+  setImageThreads(1);
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cstring>
 
 #include "naograsp/perception/pipeline.hpp"
 
@@ -26,39 +27,44 @@ Roi boundingRoi(const Cloud& c, const std::vector<int>& idx, int margin) {
   return r;
 }
 
-// HSV (OpenCV 8-bit units) of the points `idx`, in order. Organized clouds convert the bounding rectangle
-// of `idx` as an image (the packed colours are BGRA in memory), unorganized ones a 1 x n strip.
-std::vector<cv::Vec3b> hsvOf(const Cloud& c, const std::vector<int>& idx) {
-  std::vector<cv::Vec3b> out(idx.size());
-  if (idx.empty()) return out;
+}  // namespace
+
+void setImageThreads(int n) { cv::setNumThreads(n > 0 ? n : -1); }
+
+std::vector<std::uint8_t> hsvOfPoints(const Cloud& c, const std::vector<int>& idx) {
+  std::vector<std::uint8_t> out(idx.size() * 3);
+  if (idx.empty() || !c.hasColor()) return out;
   if (c.organized()) {
     const Roi r = boundingRoi(c, idx, 0);
     cv::Mat bgra(int(c.height), int(c.width), CV_8UC4, const_cast<std::uint32_t*>(c.rgba.data()));
     cv::Mat hsv;
     cv::cvtColor(bgra(cv::Rect(r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0)), hsv, cv::COLOR_BGR2HSV);
     const int W = int(c.width);
-    for (std::size_t k = 0; k < idx.size(); ++k)
-      out[k] = hsv.at<cv::Vec3b>(idx[k] / W - r.y0, idx[k] % W - r.x0);
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      const cv::Vec3b v = hsv.at<cv::Vec3b>(idx[k] / W - r.y0, idx[k] % W - r.x0);
+      out[3 * k] = v[0], out[3 * k + 1] = v[1], out[3 * k + 2] = v[2];
+    }
   } else {
     cv::Mat strip(1, int(idx.size()), CV_8UC4);
     auto* px = strip.ptr<std::uint32_t>(0);
     for (std::size_t k = 0; k < idx.size(); ++k) px[k] = c.rgba[std::size_t(idx[k])];
     cv::Mat hsv;
     cv::cvtColor(strip, hsv, cv::COLOR_BGR2HSV);
-    for (std::size_t k = 0; k < idx.size(); ++k) out[k] = hsv.at<cv::Vec3b>(0, int(k));
+    std::memcpy(out.data(), hsv.ptr<std::uint8_t>(0), out.size());
   }
   return out;
 }
 
-}  // namespace
-
-Result<HsvRange> chooseHsvRange(const Cloud& cloud, const std::vector<int>& idx, const ColorParams& p) {
+Result<HsvRange> chooseHsvRange(const Cloud& cloud, const std::vector<int>& idx, const ColorParams& p,
+                                const std::vector<std::uint8_t>* pre) {
   if (!cloud.hasColor()) return Result<HsvRange>::failure(Status::kInvalidInput, "the cloud has no colour");
-  const std::vector<cv::Vec3b> hsv = hsvOf(cloud, idx);
+  const std::vector<std::uint8_t> own = pre ? std::vector<std::uint8_t>() : hsvOfPoints(cloud, idx);
+  const std::vector<std::uint8_t>& hsv = pre ? *pre : own;
   const int nh = (180 + p.hue_bin - 1) / p.hue_bin, ns = (256 + p.sat_bin - 1) / p.sat_bin;
   std::vector<double> hist(std::size_t(nh) * ns, 0.0);
   std::size_t voters = 0;
-  for (const auto& v : hsv) {
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    const std::uint8_t* v = &hsv[3 * k];
     if (v[1] < p.min_saturation || v[2] < p.min_value) continue;
     hist[std::size_t(v[0] / p.hue_bin) * ns + v[1] / p.sat_bin] += 1;
     ++voters;
@@ -77,7 +83,8 @@ Result<HsvRange> chooseHsvRange(const Cloud& cloud, const std::vector<int>& idx,
     }
   // Circular mean hue of the saturated points in the peak's hue bins.
   double sx = 0, sy = 0;
-  for (const auto& v : hsv) {
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    const std::uint8_t* v = &hsv[3 * k];
     if (v[1] < p.min_saturation || v[2] < p.min_value) continue;
     const int hb = v[0] / p.hue_bin;
     const int dist = std::min((hb - best_h + nh) % nh, (best_h - hb + nh) % nh);
@@ -100,13 +107,14 @@ Result<HsvRange> chooseHsvRange(const Cloud& cloud, const std::vector<int>& idx,
 }
 
 std::vector<int> segmentColor(const Cloud& cloud, const std::vector<int>& idx, const HsvRange& range,
-                              std::vector<std::uint8_t>* mask) {
+                              std::vector<std::uint8_t>* mask, const std::vector<std::uint8_t>* pre) {
   std::vector<int> out;
   if (!cloud.hasColor()) return out;
-  const std::vector<cv::Vec3b> hsv = hsvOf(cloud, idx);
+  const std::vector<std::uint8_t> own = pre ? std::vector<std::uint8_t>() : hsvOfPoints(cloud, idx);
+  const std::vector<std::uint8_t>& hsv = pre ? *pre : own;
   if (mask) mask->assign(cloud.size(), 0);
   for (std::size_t k = 0; k < idx.size(); ++k) {
-    if (!range.contains(hsv[k][0], hsv[k][1], hsv[k][2])) continue;
+    if (!range.contains(hsv[3 * k], hsv[3 * k + 1], hsv[3 * k + 2])) continue;
     out.push_back(idx[k]);
     if (mask) (*mask)[std::size_t(idx[k])] = 255;
   }
@@ -118,7 +126,12 @@ std::vector<int> filterMask(const Cloud& cloud, std::vector<std::uint8_t>& mask,
   std::vector<int> out;
   if (!cloud.organized() || mask.size() != cloud.size() || allowed.empty()) return out;
   const int margin = std::max({p.median_ksize, p.open_ksize, p.close_ksize});
-  const Roi r = boundingRoi(cloud, allowed, margin);
+  // Filter only around the mask's own pixels: nothing outside their bounding box (+ kernel) can change.
+  std::vector<int> on;
+  for (int i : allowed)
+    if (mask[std::size_t(i)]) on.push_back(i);
+  if (on.empty()) return out;
+  const Roi r = boundingRoi(cloud, on, margin);
   cv::Mat full(int(cloud.height), int(cloud.width), CV_8UC1, mask.data());
   cv::Mat roi = full(cv::Rect(r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0));
   cv::Mat a = roi.clone(), b;
@@ -133,6 +146,8 @@ std::vector<int> filterMask(const Cloud& cloud, std::vector<std::uint8_t>& mask,
   std::fill(mask.begin(), mask.end(), 0);
   const int W = int(cloud.width);
   for (int i : allowed) {
+    const int x = i % W, y = i / W;
+    if (x < r.x0 || x >= r.x1 || y < r.y0 || y >= r.y1) continue;
     if (a.at<std::uint8_t>(i / W - r.y0, i % W - r.x0) == 0) continue;
     mask[std::size_t(i)] = 255;
     out.push_back(i);
@@ -141,13 +156,14 @@ std::vector<int> filterMask(const Cloud& cloud, std::vector<std::uint8_t>& mask,
 }
 
 std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, const std::vector<int>& allowed,
-                            const HsvRange& range, const GrowParams& p) {
+                            const HsvRange& range, const GrowParams& p, const std::vector<std::uint8_t>* pre) {
   if (!p.enabled || !cloud.organized() || !cloud.hasColor() || seed.empty()) return seed;
-  const std::vector<cv::Vec3b> hsv = hsvOf(cloud, allowed);
+  const std::vector<std::uint8_t> own = pre ? std::vector<std::uint8_t>() : hsvOfPoints(cloud, allowed);
+  const std::vector<std::uint8_t>& hsv = pre ? *pre : own;
   // 0: not allowed (or conflicting colour), 1: may join, 2: in the target.
   std::vector<std::uint8_t> state(cloud.size(), 0);
   for (std::size_t k = 0; k < allowed.size(); ++k) {
-    const cv::Vec3b& v = hsv[k];
+    const std::uint8_t* v = &hsv[3 * k];
     const bool hue_in = range.h_lo <= range.h_hi ? (v[0] >= range.h_lo && v[0] <= range.h_hi)
                                                  : (v[0] >= range.h_lo || v[0] <= range.h_hi);
     const bool conflict = v[1] >= p.conflict_saturation && v[2] >= range.v_lo && !hue_in;

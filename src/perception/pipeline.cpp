@@ -470,20 +470,22 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
   res.clusters = euclideanClusters(cloud, above, cfg.cluster);
   lap("clusters");
   res.used_color = cfg.color.mode != "none";
+  std::vector<std::uint8_t> hsv;  // of the above-plane points, computed once for all colour stages
   if (!res.used_color) {
     res.candidates = res.clusters;
   } else {
     if (!cloud.hasColor())
       return fail(Status::kInvalidInput, "color", "the cloud has no rgb/rgba field (colour segmentation asked; "
                                                   "use color.mode: none)");
+    hsv = hsvOfPoints(cloud, above);
     if (cfg.color.mode == "range") {
       res.hsv = cfg.color.range;
     } else {
-      auto r = chooseHsvRange(cloud, above, cfg.color);
+      auto r = chooseHsvRange(cloud, above, cfg.color, &hsv);
       if (!r) return stageFail("color", r);
       res.hsv = r.value();
     }
-    std::vector<int> sel = segmentColor(cloud, above, res.hsv, cloud.organized() ? &res.mask : nullptr);
+    std::vector<int> sel = segmentColor(cloud, above, res.hsv, cloud.organized() ? &res.mask : nullptr, &hsv);
     lap("color");
     if (cloud.organized()) {
       sel = filterMask(cloud, res.mask, above, cfg.mask);
@@ -496,7 +498,7 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
   auto pick = selectTarget(cloud, res.candidates, cfg.target);
   if (!pick) return stageFail("target", pick);
   std::vector<int> chosen = res.candidates[std::size_t(pick.value())];
-  if (res.used_color) chosen = growTarget(cloud, chosen, above, res.hsv, cfg.grow);
+  if (res.used_color) chosen = growTarget(cloud, chosen, above, res.hsv, cfg.grow, &hsv);
   res.target = estimateTarget(cloud, chosen, res.plane, cfg.center);
   lap("target");
   res.total_ms = total.elapsedMs();

@@ -62,9 +62,9 @@ struct OutlierParams {
 };
 /// RANSAC plane (Fischler & Bolles 1981) on a subsample, refined by least squares on all inliers.
 struct PlaneParams {
-  int iterations = 100;                  ///< RANSAC hypotheses.
+  int iterations = 60;                   ///< RANSAC hypotheses.
   double distance_threshold_m = 0.01;    ///< Inlier band half-width.
-  int max_samples = 3000;                ///< Points RANSAC scores hypotheses on.
+  int max_samples = 1500;                ///< Points RANSAC scores hypotheses on.
   double min_inlier_fraction = 0.05;     ///< Fewer inliers (of the candidates) than this: "no plane".
   std::string normal_toward = "auto";    ///< "sensor" (origin), "objects" (side with more points), "auto".
 };
@@ -92,7 +92,7 @@ struct MaskParams {
 /// Euclidean clustering (Rusu 2009): points closer than tolerance_m are connected.
 struct ClusterParams {
   double tolerance_m = 0.02;
-  int window_px = 2;        ///< Organized: neighbour pixels within this Chebyshev distance.
+  int window_px = 1;        ///< Organized: neighbour pixels within this Chebyshev distance.
   int min_points = 30;
   int max_points = 1000000;
 };
@@ -205,11 +205,18 @@ std::vector<int> abovePlane(const Cloud& cloud, const std::vector<int>& idx, con
 std::vector<int> removeOutliers(const Cloud& cloud, const std::vector<int>& idx, const OutlierParams& p);
 /// Stage 7a: the HSV range from the H-S histogram peak of the saturated points of `idx` (paper: the
 /// threshold is read off the histogram). Fails without colour or without saturated points.
-Result<HsvRange> chooseHsvRange(const Cloud& cloud, const std::vector<int>& idx, const ColorParams& p);
+/// `hsv`, if given, is hsvOfPoints(cloud, idx) computed once by the caller.
+Result<HsvRange> chooseHsvRange(const Cloud& cloud, const std::vector<int>& idx, const ColorParams& p,
+                                const std::vector<std::uint8_t>* hsv = nullptr);
+/// HSV (OpenCV 8-bit units, 3 bytes per point) of the points `idx`, via cv::cvtColor on the bounding
+/// rectangle of `idx` (organized) or on a strip of the points (unorganized). Requires colour.
+std::vector<std::uint8_t> hsvOfPoints(const Cloud& cloud, const std::vector<int>& idx);
+/// Limits OpenCV's worker threads (the benchmark measures one core); n <= 0 restores OpenCV's default.
+void setImageThreads(int n);
 /// Stage 7b: the points of `idx` whose colour lies in `range` (OpenCV's HSV conversion). For organized
 /// clouds `mask` (width x height, 0/255) is filled too.
 std::vector<int> segmentColor(const Cloud& cloud, const std::vector<int>& idx, const HsvRange& range,
-                              std::vector<std::uint8_t>* mask = nullptr);
+                              std::vector<std::uint8_t>* mask = nullptr, const std::vector<std::uint8_t>* hsv = nullptr);
 /// Stage 8: median filter, opening, closing of an organized mask; the result is ANDed with `allowed`
 /// (points that may belong to the target) and returned as indices.
 std::vector<int> filterMask(const Cloud& cloud, std::vector<std::uint8_t>& mask,
@@ -222,7 +229,7 @@ Result<int> selectTarget(const Cloud& cloud, const std::vector<std::vector<int>>
 /// Stage 10b: grows `seed` over the connected pixels of `allowed` that do not conflict with `range` (see
 /// GrowParams). Returns sorted indices; unorganized clouds (or disabled) return `seed`.
 std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, const std::vector<int>& allowed,
-                            const HsvRange& range, const GrowParams& p);
+                            const HsvRange& range, const GrowParams& p, const std::vector<std::uint8_t>* hsv = nullptr);
 /// Stage 11: centroid, estimated centre and box, grasp point of the target points standing on `plane`.
 /// The camera sees the front half only; the footprint's hidden extent along the viewing direction is
 /// taken as the observed extent, or the lateral width when the observed depth is shorter (round or
