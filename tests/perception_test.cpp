@@ -330,6 +330,16 @@ TEST(Pipeline, ExpectedFailuresNameTheStage) {
   auto r = runPipeline(all_nan, PerceptionConfig{});
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.message().find("stage nan_removal"), std::string::npos) << r.message();
+  // Scattered points: no plane.
+  Cloud scatter;
+  scatter.resize(200, 1, true);
+  Rng srng(4);
+  for (auto& p : scatter.xyz) p = Xyz{float(srng.uniform(-1, 1)), float(srng.uniform(-1, 1)), float(srng.uniform(1, 3))};
+  PerceptionConfig strict;
+  strict.plane.min_inlier_fraction = 0.5;
+  r = runPipeline(scatter, strict);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("stage plane: no plane"), std::string::npos) << r.message();
   // A cloud without colour when colour segmentation is asked.
   Cloud flat;
   flat.resize(64, 48, false);
@@ -369,6 +379,11 @@ TEST(Pipeline, HsvRangeParsingAndWrapAround) {
   EXPECT_FALSE(red.contains(5, 50, 200));
   for (const char* bad : {"", "1:2,3:4", "1:2,3:4,5:x", "0:200,0:255,0:255", "0:10,200:100,0:255", "0:10;0:255,0:255"})
     EXPECT_THROW(parseHsvRange(bad, "opt"), ConfigError) << bad;
+}
+
+TEST(Pipeline, ShippedExampleConfigIsTheDefaults) {
+  const PerceptionConfig c = loadPerceptionConfig(test::sourceDir() + "/clouds/perception.yaml");
+  EXPECT_EQ(toYaml(c), toYaml(PerceptionConfig{}));
 }
 
 TEST(Pipeline, ConfigIsStrictAndRoundTrips) {

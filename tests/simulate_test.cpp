@@ -185,5 +185,17 @@ TEST(SimulatedAccuracy, AutomaticHsvFindsTheRedTargetInTheClearScene) {
   EXPECT_LT((r->target.center - t.center_camera).norm(), 0.005);
 }
 
+TEST(SimulatedAccuracy, NoTargetOfTheAskedColourIsAnExpectedFailure) {
+  const Scene s = loadScene(scenePath("clear"));
+  Rng rng(2);
+  const Capture cap = renderScene(s, rng);
+  PerceptionConfig cfg;
+  cfg.color.mode = "range";
+  cfg.color.range = parseHsvRange("50:70,100:255,50:255", "test");  // green: nothing is green
+  const auto r = runPipeline(cap.cloud, cfg);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("stage color"), std::string::npos) << r.message();
+}
+
 }  // namespace
 }  // namespace naograsp::perception
