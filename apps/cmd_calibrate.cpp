@@ -105,6 +105,10 @@ void register_calibrate(CLI::App& root) {
     requireFinite("--loss-scale", {a->loss_scale});
     requireFinite("--outlier-sigmas", {a->outlier_sigmas});
     requireFinite("--accept-rms-m", {a->accept_rms_m});
+    if (!(a->loss_scale > 0)) badOption("--loss-scale", std::to_string(a->loss_scale) + " (must be > 0)");
+    if (a->outlier_sigmas != 0 && !(a->outlier_sigmas >= 1))
+      badOption("--outlier-sigmas", std::to_string(a->outlier_sigmas) + " (must be 0 for off, or >= 1)");
+    if (!(a->accept_rms_m > 0)) badOption("--accept-rms-m", std::to_string(a->accept_rms_m) + " (must be > 0)");
 
     calibration::CalibrationSettings s;
     s.ltls.pre_rotation = calibration::preRotationByName(a->pre_rotation, "option --pre-rotation");
@@ -114,11 +118,7 @@ void register_calibrate(CLI::App& root) {
     s.refine.outlier_sigmas = a->outlier_sigmas;
     s.refine_with_ceres = !a->ltls_only;
     s.accept_rms_m = a->accept_rms_m;
-    try {
-      s.validate();
-    } catch (const ConfigError& e) {
-      badOption("--loss-scale/--outlier-sigmas/--accept-rms-m", e.what());
-    }
+    s.validate();
 
     const calibration::PointPairs pairs = calibration::readPairsCsv(a->pairs);
     Stopwatch sw;

@@ -116,11 +116,17 @@ TEST(CalibrateCli, MalformedCsvNamesFileLineColumnAndWritesNothing) {
 TEST(CalibrateCli, BadOptionsExitWithStatus2) {
   const Fixture f = writePairs("calib_cli_opt", false);
   const std::string base = "calibrate --pairs '" + f.csv + "' ";
-  for (const std::string& args : {base + "--loss square", base + "--pre-rotation sideways", base + "--loss-scale -1",
-                                  base + "--outlier-sigmas 0.5", std::string("calibrate")}) {
+  const std::pair<std::string, std::string> cases[] = {{base + "--loss square", "--loss"},
+                                                       {base + "--pre-rotation sideways", "--pre-rotation"},
+                                                       {base + "--loss-scale -1", "--loss-scale"},
+                                                       {base + "--outlier-sigmas 0.5", "--outlier-sigmas"},
+                                                       {base + "--accept-rms-m 0", "--accept-rms-m"},
+                                                       {"calibrate", "--pairs"},
+                                                       {base + "--captures x", "--captures"}};
+  for (const auto& [args, option] : cases) {
     const auto r = test::runApp(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
-    EXPECT_FALSE(r.err.empty());
+    EXPECT_NE(r.err.find(option), std::string::npos) << args << ": " << r.err;
   }
   fs::remove_all(f.dir);
 }

@@ -1,0 +1,85 @@
+// Calibration speed: the full pipeline (LTLS + Ceres with covariance, Umeyama beside) and each method alone,
+// on 20, 100 and 1000 common points with Kinect-like noise. Fixtures are built outside the timed loop.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "naograsp/calibration/calibrate.hpp"
+#include "naograsp/core/rng.hpp"
+
+namespace {
+using naograsp::Rng;
+using naograsp::Vec3;
+using namespace naograsp::calibration;
+
+PointPairs makePairs(int n) {
+  Rng rng(1000 + n);
+  const Similarity T = Similarity::fromParts(
+      1.005,
+      Eigen::Quaterniond(preRotationOptical()) * Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Vec3(1, -2, 1).normalized())),
+      Vec3(-1.0, 0.05, 0.35));
+  const Similarity T_ct = T.inverse();
+  PointPairs p;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 pt(rng.uniform(-0.05, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.1, 0.35));
+    Vec3 pc = T_ct.apply(pt);
+    const double s = 0.0012 + 0.0019 * std::pow(std::max(pc.z() - 0.4, 0.0), 2);
+    pc += Vec3(rng.normal(0, s), rng.normal(0, s), rng.normal(0, s));
+    p.camera.push_back(pc);
+    p.torso.push_back(pt);
+  }
+  return p;
+}
+
+void BM_Calibrate_LtlsCeres(benchmark::State& st) {
+  const PointPairs p = makePairs(static_cast<int>(st.range(0)));
+  for (auto _ : st) {
+    auto r = calibrate(p);
+    if (!r) st.SkipWithError(r.message().c_str());
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_Calibrate_LtlsCeres)->Arg(20)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+void BM_Calibrate_LtlsCeresNoCovariance(benchmark::State& st) {
+  const PointPairs p = makePairs(static_cast<int>(st.range(0)));
+  CalibrationSettings s;
+  s.refine.covariance = false;
+  for (auto _ : st) {
+    auto r = calibrate(p, s);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_Calibrate_LtlsCeresNoCovariance)->Arg(20)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+void BM_Ltls(benchmark::State& st) {
+  const PointPairs p = makePairs(static_cast<int>(st.range(0)));
+  for (auto _ : st) {
+    auto r = solveLtls(p);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_Ltls)->Arg(20)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+void BM_CeresRefine(benchmark::State& st) {
+  const PointPairs p = makePairs(static_cast<int>(st.range(0)));
+  const Similarity init = solveLtls(p)->T_torso_camera;
+  for (auto _ : st) {
+    auto r = refineCeres(p, init, RefineSettings{});
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_CeresRefine)->Arg(20)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+void BM_Umeyama(benchmark::State& st) {
+  const PointPairs p = makePairs(static_cast<int>(st.range(0)));
+  for (auto _ : st) {
+    auto r = solveUmeyama(p);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_Umeyama)->Arg(20)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
