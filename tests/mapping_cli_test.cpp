@@ -234,5 +234,43 @@ TEST(MapCli, ExcludeTargetOnAShippedCaptureRemovesTheLabelledTarget) {
   fs::remove_all(dir);
 }
 
+TEST(MapCli, SimulatedObstacleSceneKeepsTheObstacleAndDropsTheTarget) {
+  // The project's own simulated capture (clouds/obstacle.pcd) with its ground truth.
+  const std::string src = test::sourceDir() + "/clouds/";
+  if (!fs::exists(src + "obstacle.pcd")) GTEST_SKIP() << "clouds/obstacle.pcd is absent";
+  const auto truth = nlohmann::json::parse(readFile(src + "obstacle.truth.json"));
+  Pose T = Pose::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) T.matrix()(r, c) = truth["T_torso_camera"][r][c].get<double>();
+  const std::string dir = test::makeTempDir("mapsim");
+  writeFileAtomic(dir + "/calib.yaml", calibYaml(T));
+  const auto r = test::runApp("map " + q(src + "obstacle.pcd") + " --calib " + q(dir + "/calib.yaml") +
+                              " --exclude-target --out " + q(dir + "/m.bt"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const OccupancyMap map = OccupancyMap::readBinary(dir + "/m.bt");
+  auto boxOf = [&](const std::string& name, double grow) {
+    for (const auto& o : truth["objects"])
+      if (o["name"] == name) {
+        Box b;
+        const auto& bt = o["box_torso"];
+        b.T_torso_box.translation() = Vec3(bt["center_m"][0], bt["center_m"][1], bt["center_m"][2]);
+        b.half_extents = Vec3(bt["size_m"][0], bt["size_m"][1], bt["size_m"][2]) / 2 + Vec3::Constant(grow);
+        return b;
+      }
+    ADD_FAILURE() << "no object " << name;
+    return Box{};
+  };
+  const Box target = boxOf(truth["target"].get<std::string>(), 0.005);
+  const Box obstacle = boxOf("wall_box", 0.01);
+  std::size_t in_target = 0, in_obstacle = 0;
+  for (const auto& leaf : map.occupiedLeaves()) {
+    in_target += containsPoint(target, leaf.center);
+    in_obstacle += containsPoint(obstacle, leaf.center);
+  }
+  EXPECT_EQ(in_target, 0u) << "target voxels left in the map";
+  EXPECT_GT(in_obstacle, 50u) << "the obstacle's visible surface must be in the map";
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace naograsp::mapping

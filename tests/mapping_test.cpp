@@ -418,6 +418,10 @@ TEST(ArmChecker, FastIsConservativeAgainstFclOnRandomStates) {
     const bool fast_free = c.fast->isValid(q);
     const bool exact_free = c.exact->isValid(q);
     ASSERT_TRUE(!fast_free || exact_free) << "fast called a colliding state free: " << q.transpose();
+    const FastVerdict v = c.fast->fast()->classify(q);
+    ASSERT_TRUE(v != FastVerdict::kFree || exact_free) << q.transpose();
+    ASSERT_TRUE(v != FastVerdict::kCollision || !exact_free) << "certain collision that FCL calls free: " << q.transpose();
+    ASSERT_EQ(v == FastVerdict::kFree, fast_free);
     exact_hits += !exact_free;
     disagreements += (fast_free != exact_free);
     if (k % 10 == 0) {

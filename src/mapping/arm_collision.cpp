@@ -258,6 +258,52 @@ CollisionKind FastArmChecker::check(const JointVector& q) const {
   return CollisionKind::kNone;
 }
 
+FastVerdict FastArmChecker::classify(const JointVector& q) const {
+  kinematics::ArmData data(arm_);
+  std::array<Capsule, kNumArmParts> caps;
+  armCapsules(arm_, config_, q, data, caps);
+  // A centre c on a capsule's axis: the capsule holds the ball of radius R around c. If a solid comes
+  // closer to c than R (by more than FCL's tolerance), the exact checker must report a collision.
+  constexpr double kSure = 1e-4;
+  const double field_slack = field_ ? field_->cellSize() * std::sqrt(3.0) : 0.0;
+  bool unsure = false;
+  for (int p = kNumArmParts - 1; p >= 0; --p) {
+    const double R = caps[p].radius, r = sphere_radius_[p];
+    const Vec3 step = (caps[p].b - caps[p].a) / (n_spheres_[p] - 1);
+    const Vec3 mid = 0.5 * (caps[p].a + caps[p].b);
+    const double bound = 0.5 * (caps[p].b - caps[p].a).norm() + r;
+    const bool near_body = config_.self_collision && sphereHitsBody(mid, bound);
+    for (int i = 0; i < n_spheres_[p]; ++i) {
+      const Vec3 c = caps[p].a + step * i;
+      auto test = [&](double d) {  // d: distance (or its bound) from c to a solid
+        if (d < R - kSure) return true;
+        if (d <= r + kEps) unsure = true;
+        return false;
+      };
+      if (near_body) {
+        if (test(distancePointBox(c, config_.torso))) return FastVerdict::kCollision;
+        if (test((c - config_.head.center).norm() - config_.head.radius)) return FastVerdict::kCollision;
+        if (test((c - config_.other_shoulder.center).norm() - config_.other_shoulder.radius))
+          return FastVerdict::kCollision;
+      }
+      if (config_.has_table && test(signedDistance(config_.table, c))) return FastVerdict::kCollision;
+      for (const Box& b : config_.static_boxes)
+        if (test(distancePointBox(c, b))) return FastVerdict::kCollision;
+      if (field_) {
+        const double lb = field_->lowerBound(c);
+        if (lb <= r + kEps) {
+          unsure = true;
+          // Outside the grid the bound is 0 without meaning: never "certain" there.
+          const Vec3 rel = (c - field_->origin()) / field_->cellSize();
+          const bool inside = rel.minCoeff() >= 0 && rel.x() < field_->nx() && rel.y() < field_->ny() && rel.z() < field_->nz();
+          if (inside && lb + field_slack < R - kSure) return FastVerdict::kCollision;
+        }
+      }
+    }
+  }
+  return unsure ? FastVerdict::kUnsure : FastVerdict::kFree;
+}
+
 bool FastArmChecker::sphereFree(const Vec3& center, double radius) const {
   CollisionKind kind;
   return !sphereHitsScene(center, radius, kind);
@@ -284,7 +330,10 @@ bool ArmStateChecker::stateFree(const JointVector& q) const {
   switch (mode_) {
     case CheckMode::kFast: return fast_->isFree(q);
     case CheckMode::kExact: return exact_->isFree(q);
-    case CheckMode::kFastThenExact: return fast_->isFree(q) || exact_->isFree(q);
+    case CheckMode::kFastThenExact: {
+      const FastVerdict v = fast_->classify(q);
+      return v == FastVerdict::kFree || (v == FastVerdict::kUnsure && exact_->isFree(q));
+    }
   }
   return false;
 }
@@ -327,7 +376,7 @@ bool ArmStateChecker::isMotionValid(const JointVector& a, const JointVector& b) 
     case CheckMode::kFastThenExact:
       // All the cheap tests first; FCL only for the states the fast checker could not clear.
       if (visit([&](const JointVector& q) { return fast_->isFree(q); })) return true;
-      return visit([&](const JointVector& q) { return fast_->isFree(q) || exact_->isFree(q); });
+      return visit([&](const JointVector& q) { return stateFree(q); });
   }
   return false;
 }

@@ -84,6 +84,14 @@ std::array<Capsule, kNumArmParts> armCapsules(const kinematics::ArmModel& arm, c
 DistanceFieldParams armFieldRegion(const kinematics::ArmModel& arm, const ArmCollisionConfig& config,
                                    double map_resolution_m);
 
+/// The fast checker's three-valued answer.
+enum class FastVerdict {
+  kFree,       ///< Certainly free (the exact checker agrees).
+  kCollision,  ///< Certainly in collision: a point of a capsule's axis lies deeper than the capsule radius
+               ///< inside a solid or within the field's distance upper bound of an occupied voxel.
+  kUnsure,     ///< Possibly in collision: only the exact checker can tell.
+};
+
 /// Conservative O(1)-per-sphere checker. Thread-safe (const, no shared scratch), allocation-free per call.
 class FastArmChecker {
  public:
@@ -95,6 +103,9 @@ class FastArmChecker {
   CollisionKind check(const JointVector& q) const;
   /// True when `check(q)` is kNone.
   bool isFree(const JointVector& q) const { return check(q) == CollisionKind::kNone; }
+  /// Free / certainly colliding / unsure at `q` (joint limits not checked). The field's bound is tight
+  /// within one cell diagonal, which gives the "certainly colliding" side.
+  FastVerdict classify(const JointVector& q) const;
   /// Collision of an arbitrary sphere (torso frame) with the table, boxes and map (not the body solids).
   bool sphereFree(const Vec3& center, double radius) const;
   /// Spheres used per arm part, and their radius (m).
