@@ -156,8 +156,9 @@ Result<RefineResult> refineCeres(const PointPairs& pairs, const Similarity& init
     if (!o.ok) return Result<RefineResult>::failure(Status::kFailed, "Ceres refinement failed: " + o.message);
     if (settings.outlier_sigmas <= 0.0) break;
 
-    // Robust noise scale from the inliers' whitened residuals; never below half the model (so exact data
-    // does not make every rounding error an outlier).
+    // Robust noise scale from the inliers' whitened residuals, never below the model itself: the model is an
+    // envelope (the Kinect's lateral noise is far below its axial noise, so the isotropic chi-3 median
+    // underestimates the scale), and exact data must not turn rounding errors into outliers.
     const Similarity T = Similarity::fromParts(std::exp(log_s), q, t);
     std::vector<double> w_res(n), inl;
     for (std::size_t i = 0; i < n; ++i) {
@@ -165,7 +166,7 @@ Result<RefineResult> refineCeres(const PointPairs& pairs, const Similarity& init
       if (out.inlier[i]) inl.push_back(w_res[i]);
     }
     std::nth_element(inl.begin(), inl.begin() + inl.size() / 2, inl.end());
-    const double scale_factor = std::max(inl[inl.size() / 2] / kChi3Median, 0.5);
+    const double scale_factor = std::max(inl[inl.size() / 2] / kChi3Median, 1.0);
     const double thr = settings.outlier_sigmas * scale_factor;
 
     std::vector<std::size_t> fresh;
