@@ -69,6 +69,10 @@ ArmModel ArmModel::nao(Side side, int dof) {
   m.dh_ = {DhRow{0.0, -kPi / 2, 0.0, 0.0}, DhRow{0.0, kPi / 2, 0.0, kPi / 2},
            DhRow{-s * d.elbow_offset_y_m, kPi / 2, d.upper_arm_length_m, 0.0}, DhRow{0.0, -kPi / 2, 0.0, 0.0}};
   if (dof == 5) m.dh_.push_back(DhRow{0.0, kPi / 2, 0.0, 0.0});
+  for (DhRow& row : m.dh_) {
+    row.cos_alpha = std::cos(row.alpha_rad);
+    row.sin_alpha = std::sin(row.alpha_rad);
+  }
   m.T_last_hand_ = Pose::Identity();
   if (dof == 5) m.T_last_hand_.rotate(Eigen::AngleAxisd(-kPi / 2, Vec3::UnitX()));
   m.T_last_hand_.rotate(Eigen::AngleAxisd(-kPi / 2, Vec3::UnitZ()));

@@ -10,7 +10,7 @@ namespace {
 // One modified D-H step, T = T * RotX(alpha) TransX(a) RotZ(theta) TransZ(d), written out so that FK costs a
 // few dozen multiply-adds per joint instead of generic 4x4 products.
 inline void dhStep(Mat3& R, Vec3& p, const DhRow& row, double theta) {
-  const double ca = std::cos(row.alpha_rad), sa = std::sin(row.alpha_rad);
+  const double ca = row.cos_alpha, sa = row.sin_alpha;
   const double ct = std::cos(theta), st = std::sin(theta);
   // A = RotX(alpha) * RotZ(theta); translation = RotX(alpha) * (a, 0, 0) + A * (0, 0, d).
   Mat3 A;

@@ -392,13 +392,15 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
       // pieces), around newly found narrow intervals, and around the seed's own elbow yaw.
       const int nm = localMinima(costs, false, minima);
       for (int k = 0; k < std::min(nm, 2); ++k) {
+        // The second basin only when its sampled cost is close to the best one.
+        if (k == 1 && minima[1].first > 1.5 * minima[0].first + 1e-3) break;
         const double c = lo3 + step * minima[k].second;
-        golden(std::max(lo3, c - step), std::min(hi3, c + step), consider, 1e-5);
+        golden(std::max(lo3, c - step), std::min(hi3, c + step), consider, 1e-4);
       }
       for (int k = 0; k < n_extra; ++k)
-        golden(std::max(lo3, extra_centres[k] - step), std::min(hi3, extra_centres[k] + step), consider, 1e-5);
+        golden(std::max(lo3, extra_centres[k] - step), std::min(hi3, extra_centres[k] + step), consider, 1e-4);
       const double s3 = std::clamp(seed[2], lo3, hi3);
-      golden(std::max(lo3, s3 - step), std::min(hi3, s3 + step), consider, 1e-5);
+      golden(std::max(lo3, s3 - step), std::min(hi3, s3 + step), consider, 1e-4);
     }
   }
   if (!std::isfinite(best_cost) && !options.elbow_yaw_rad) {

@@ -36,6 +36,8 @@ struct DhRow {
   double alpha_rad = 0.0;
   double d_m = 0.0;
   double theta_offset_rad = 0.0;
+  double cos_alpha = 1.0;  ///< cos(alpha_rad), cached for the FK hot loop.
+  double sin_alpha = 0.0;  ///< sin(alpha_rad), cached.
 };
 
 /// Indices of the link frames kept in ArmData::T_torso_link.

@@ -50,7 +50,7 @@ PoseIkResult solvePoseIk(const ArmModel& model, const Pose& T_torso_hand, const 
 
 /// Options of the position-only IK.
 struct PositionIkOptions {
-  int redundancy_samples = 32;            ///< Coarse samples of the elbow yaw over its range (max 128).
+  int redundancy_samples = 24;            ///< Coarse samples of the elbow yaw over its range (max 128).
   double tolerance_m = 1e-9;              ///< Required FK residual.
   std::optional<double> elbow_yaw_rad;    ///< Fix the redundancy (elbow yaw) instead of searching it.
   JointVector weights;                    ///< Per-joint weights of the distance to the seed (empty: all 1).
