@@ -493,5 +493,15 @@ TEST(PairsCsv, ErrorsNameFileLineAndColumn) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(ShippedCalibration, MatchesTheCanonicalSimulatedCameraPose) {
+  // calib/calib.yaml (scripts/make-calib-set.sh) against the pose written in clouds/README.md.
+  const Similarity L = loadCalibration(test::sourceDir() + "/calib/calib.yaml");
+  Mat3 R;
+  R << 0.0, 0.554700, -0.832050, 1.0, 0.0, 0.0, 0.0, -0.832050, -0.554700;
+  EXPECT_LT(radToDeg(rotationDistance(L.rotation, Eigen::Quaterniond(R))), 0.5);
+  EXPECT_LT((L.translation - Vec3(0.80, -0.10, 0.40)).norm(), 0.005);
+  EXPECT_NEAR(L.scale, 1.0, 5e-3);
+}
+
 }  // namespace
 }  // namespace naograsp::calibration
