@@ -174,13 +174,13 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
   fit.d = best_d;
   // Least-squares refinement with a shrinking band: a wide band lets the rim of perpendicular faces (the
   // table's front edge, object bottoms) pull the plane; the final band is 2 x the inlier RMS.
-  // Refinement runs on an evenly strided subset of ~20k points (accurate to far below the noise).
+  // Refinement runs on an evenly strided subset of ~8k points (accurate to far below the noise).
   std::vector<int> sub;
-  const std::size_t stride = std::max<std::size_t>(1, idx.size() / 20000);
+  const std::size_t stride = std::max<std::size_t>(1, idx.size() / 8000);
   sub.reserve(idx.size() / stride + 1);
   for (std::size_t k = 0; k < idx.size(); k += stride) sub.push_back(idx[k]);
   double band = thr;
-  for (int pass = 0; pass < 4; ++pass) {
+  for (int pass = 0; pass < 3; ++pass) {
     if (!refinePlane(cloud, sub, band, fit.normal, fit.d)) break;
     double s2 = 0;
     std::size_t m = 0;
