@@ -210,8 +210,12 @@ void register_bench_planners(CLI::App& root) {
     const Summary* rrt = find("RRT");
     if (const Summary* rc = find("OMPL RRTConnect"))
       ratios["first_solution_improved_over_ompl_rrtconnect"] = num(imp->first / rc->first);
-    if (const Summary* bit = find("OMPL BITstar"))
-      ratios["time_to_target_improved_over_ompl_bitstar"] = num(imp->to_target / bit->to_target);
+    if (const Summary* bit = find("OMPL BITstar")) {
+      // null when either median run never reached the target (the table shows which).
+      const bool both = std::isfinite(imp->to_target) && std::isfinite(bit->to_target);
+      ratios["time_to_target_improved_over_ompl_bitstar"] = both ? num(imp->to_target / bit->to_target) : nullptr;
+      ratios["median_reaches_target_improved_bitstar"] = {std::isfinite(imp->to_target), std::isfinite(bit->to_target)};
+    }
     if (a->iterations > 0) {
       if (const Summary* o = find("OMPL RRTstar(radius)")) {
         ratios["time_per_iteration_ompl_rrtstar_radius_over_ours_rrtstar"] =
