@@ -1,0 +1,91 @@
+#pragma once
+/// \file Configuration of the grasp run (paper sec. IV.II): waypoints, planner, trajectory timing and the
+/// final checks, plus the per-stage configs it points to (perception, map, arm collision). One YAML file;
+/// paths inside it are relative to that file. Units: m, rad, s.
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "naograsp/core/types.hpp"
+#include "naograsp/kinematics/arm_model.hpp"
+#include "naograsp/mapping/arm_collision.hpp"
+#include "naograsp/mapping/occupancy_map.hpp"
+#include "naograsp/perception/pipeline.hpp"
+#include "naograsp/planning/planner.hpp"
+
+namespace naograsp::grasp {
+
+/// Which planner plans the free-space segments.
+enum class PlannerKind { kRrt, kRrtStar, kImprovedRrtStar };
+/// "rrt", "rrtstar", "irrtstar".
+const char* toString(PlannerKind k);
+/// Space the planner searches.
+enum class PlanningSpace {
+  kCartesian,  ///< 3-D hand position; every state through position IK and the whole-arm checker (default).
+  kJoint,      ///< Joint angles directly (for comparison).
+};
+const char* toString(PlanningSpace s);
+
+/// Planner settings for every planned segment.
+struct GraspPlannerConfig {
+  PlannerKind kind = PlannerKind::kImprovedRrtStar;
+  PlanningSpace space = PlanningSpace::kCartesian;
+  double step_m = 0.02;              ///< Extension step in hand space (joint space: step_rad).
+  double step_rad = 0.15;            ///< Extension step in joint space.
+  double goal_radius_m = 0.002;      ///< Goal ball in hand space (joint space: goal_radius_rad).
+  double goal_radius_rad = 0.01;
+  double resolution_m = 0.004;       ///< Spacing of IK + arm checks along a Cartesian edge.
+  double max_joint_jump_rad = 0.25;  ///< Largest joint change allowed between two checked edge samples.
+  std::uint64_t iterations = 4000;   ///< Iteration budget per segment.
+  double time_s = 0.25;              ///< Time budget per segment (s); whichever comes first.
+  std::uint64_t seed = 1;            ///< Planner random seed (the run is deterministic for a seed).
+};
+
+/// How the joint trajectory is timed.
+struct TrajectoryConfig {
+  double velocity_fraction = 0.5;  ///< Of NAO's joint velocity limits, in (0, 1].
+  double keyframe_spacing_m = 0.01;  ///< Hand-path spacing of the keyframes sent to the robot.
+  double min_segment_s = 0.05;     ///< Shortest time between keyframes.
+  double hand_close_s = 1.0;       ///< Pause while the fingers close at p2.
+  double hand_open_s = 1.0;        ///< Pause while they open at p4.
+};
+
+/// The independent final check.
+struct CheckConfig {
+  double resolution_rad = 0.01;       ///< Joint-space spacing of the exact (FCL) checks between samples.
+  double final_tolerance_m = 0.005;   ///< Hand at p2 within this of the grasp point.
+};
+
+/// Everything a grasp run needs besides the capture and the calibration.
+struct GraspConfig {
+  std::string source;                      ///< The file this came from ("defaults" otherwise).
+  kinematics::Side side = kinematics::Side::kRight;
+  JointVector start_joints;                ///< The arm's joints at capture time (rad); p0 = FK of these.
+  perception::PerceptionConfig perception; ///< From `perception_config` (a path) or the defaults.
+  mapping::MapConfig map;                  ///< From `map_config` (a path) or the defaults.
+  mapping::ArmCollisionConfig collision;   ///< From `collision_config` (a path) or the defaults for `side`.
+  Vec3 approach_direction = Vec3::UnitZ(); ///< p1 = p2 + approach_distance_m * this (unit; torso frame).
+  double approach_distance_m = 0.05;
+  Vec3 grasp_offset_m = Vec3::Zero();      ///< p2 = estimated object centre + this.
+  double lift_height_m = 0.04;             ///< p3 = p2 + (0, 0, lift).
+  Vec3 place_m = Vec3(0.18, -0.04, 0.05);  ///< p4, torso frame.
+  double exclude_margin_m = 0.015;         ///< Grown around the target box when leaving it out of the map.
+  double reach_voxel_m = 0.01;             ///< Reachability map voxel (used to report unreachable targets).
+  GraspPlannerConfig planner;
+  TrajectoryConfig trajectory;
+  CheckConfig check;
+
+  /// Throws ConfigError "<source>: <key> = <value> (<rule>)" for the first bad field.
+  void validate() const;
+};
+
+/// The defaults (right arm, start pose `defaultStartJoints`).
+GraspConfig defaultGraspConfig(kinematics::Side side = kinematics::Side::kRight);
+/// A relaxed arm pose in front of the body, clear of the torso and of a table below the shoulder.
+JointVector defaultStartJoints(kinematics::Side side);
+/// Loads a grasp config; unknown keys rejected; sub-config paths relative to the file.
+/// Throws IoError / ConfigError naming the file and key.
+GraspConfig loadGraspConfig(const std::string& path);
+
+}  // namespace naograsp::grasp

@@ -1,0 +1,77 @@
+#pragma once
+/// \file The whole grasp run (paper sec. IV.II): capture -> target centre (perception) -> torso frame
+/// (calibration) -> occupancy map without the target and the arm -> reachability of the grasp point ->
+/// waypoints p0 (current hand), p1 (pre-grasp), p2 (grasp), p3 (lift), p4 (place) -> each segment straight
+/// where free, else planned by the improved RRT* in hand space with the whole arm checked -> IK conversion
+/// with continuity -> timing under NAO's velocity limits -> an independent exact re-check.
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "naograsp/calibration/similarity.hpp"
+#include "naograsp/core/error.hpp"
+#include "naograsp/grasp/grasp_config.hpp"
+#include "naograsp/grasp/trajectory.hpp"
+#include "naograsp/mapping/occupancy_map.hpp"
+#include "naograsp/perception/cloud.hpp"
+#include "naograsp/perception/pipeline.hpp"
+
+namespace naograsp::grasp {
+
+/// A named hand position (torso frame, m).
+struct Waypoint {
+  std::string label;  ///< "p0" ... "p4".
+  Vec3 position = Vec3::Zero();
+};
+
+/// One hand-path segment between two waypoints.
+struct SegmentResult {
+  std::string from, to;
+  bool straight_free = false;       ///< The straight hand segment passed the hand-space edge check.
+  bool planned = false;             ///< A planner was run (the straight segment was not free).
+  std::string planner;              ///< Planner name when planned.
+  planning::PlanResult plan;        ///< Planner statistics when planned (path/trees dropped from copies).
+  std::vector<Vec3> hand_path;      ///< Hand positions from `from` to `to` (after shortcutting).
+  std::vector<JointVector> joints;  ///< IK of the dense resampled hand path (continuity kept).
+  double length_m = 0.0;            ///< Hand path length.
+  double time_ms = 0.0;             ///< Straight check + planning + IK conversion.
+};
+
+/// One stage's wall time.
+struct StageTiming {
+  std::string stage;
+  double ms = 0.0;
+};
+
+/// Everything a successful run produced.
+struct GraspRun {
+  perception::PerceptionResult perception;   ///< Camera-frame perception output.
+  Vec3 target_center_camera = Vec3::Zero();
+  Vec3 target_center_torso = Vec3::Zero();
+  Vec3 target_centroid_torso = Vec3::Zero(); ///< Visible-surface centroid.
+  mapping::Box target_box_torso;             ///< Estimated object box (left out of the map).
+  std::shared_ptr<mapping::OccupancyMap> map;
+  std::size_t map_points = 0;                ///< Capture points inserted.
+  std::size_t excluded_points = 0;           ///< Left out (target and own arm).
+  double reach_distance_m = 0.0;             ///< Distance of p2 from the reachable set (0 = reachable).
+  std::vector<Waypoint> waypoints;
+  std::vector<SegmentResult> segments;
+  JointVector start_joints;
+  JointTrajectory trajectory;
+  TrajectoryCheck check;
+  double final_hand_error_m = 0.0;           ///< |FK(joints at p2) - p2|.
+  std::vector<StageTiming> timing;
+  double total_ms = 0.0;
+};
+
+/// Runs the grasp pipeline on one capture (camera optical frame) with `T_torso_camera`. Expected failures
+/// come back as a status: kNotFound (no target), kUnreachable (p2 or another waypoint out of reach; the
+/// message gives the distance to the reachable set), kInvalidInput (start configuration or a waypoint in
+/// collision), kTimeout (no collision-free path within the budget), kFailed (the independent check
+/// rejected the trajectory), kCancelled (`cancel` returned true).
+Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
+                          const GraspConfig& config, const std::function<bool()>& cancel = {});
+
+}  // namespace naograsp::grasp

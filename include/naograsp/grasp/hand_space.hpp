@@ -1,0 +1,59 @@
+#pragma once
+/// \file Planning in Cartesian hand-position space with the whole arm checked (paper sec. IV: "the path is
+/// planned in Cartesian space, then every path point goes through inverse kinematics"). A hand position p
+/// maps to joints by a deterministic IK map q(p): among the in-limits position-IK solutions (the family
+/// over the redundant elbow yaw, sampled, plus the exact nearest one) the one nearest to a fixed reference
+/// posture whose arm is collision-free. A state is valid when q(p) exists; an edge is valid when every
+/// sample at `resolution_m` is valid, consecutive samples' joints differ by at most `max_joint_jump_rad`
+/// (so an edge never hides a branch switch of the IK) and the joint motion between them is free.
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "naograsp/kinematics/arm_model.hpp"
+#include "naograsp/mapping/arm_collision.hpp"
+#include "naograsp/planning/state_checker.hpp"
+
+namespace naograsp::grasp {
+
+/// The IK map q(p): the collision-free in-limits position-IK solution nearest to `reference`.
+class HandIkMap {
+ public:
+  /// `checker` (may be null: every in-limits solution counts as free) must outlive this object.
+  /// `redundancy_samples` elbow-yaw values are tried besides the exact nearest solution.
+  HandIkMap(const kinematics::ArmModel& arm, JointVector reference, const planning::StateChecker* checker = nullptr,
+            int redundancy_samples = 48);
+  /// Joints placing the hand point at p (torso frame), or nullopt if no free in-limits solution exists.
+  std::optional<JointVector> solve(const Vec3& p) const { return solveNear(p, reference_); }
+  /// As solve, but nearest to `seed` instead of the reference (for continuity along a path).
+  std::optional<JointVector> solveNear(const Vec3& p, const JointVector& seed) const;
+  /// True if some in-limits solution reaches p, free or not.
+  bool reachable(const Vec3& p) const;
+  const JointVector& reference() const { return reference_; }
+  const kinematics::ArmModel& arm() const { return arm_; }
+
+ private:
+  kinematics::ArmModel arm_;
+  JointVector reference_;
+  const planning::StateChecker* checker_;
+  int samples_;
+};
+
+/// planning::StateChecker over 3-D hand positions. Thread-safe (const; the arm checker is thread-safe).
+class HandSpaceChecker final : public planning::StateChecker {
+ public:
+  /// `joint_checker` decides arm states (limits + collisions); it must outlive this object.
+  HandSpaceChecker(const HandIkMap& ik, const planning::StateChecker& joint_checker, double resolution_m,
+                   double max_joint_jump_rad);
+  bool isValid(const JointVector& p) const override;
+  bool isMotionValid(const JointVector& a, const JointVector& b) const override;
+
+ private:
+  const HandIkMap& ik_;
+  const planning::StateChecker& joints_;
+  double resolution_m_;
+  double max_jump_rad_;
+};
+
+}  // namespace naograsp::grasp

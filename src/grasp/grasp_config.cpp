@@ -1,0 +1,184 @@
+#include "naograsp/grasp/grasp_config.hpp"
+
+#include <filesystem>
+
+#include "naograsp/core/yaml_util.hpp"
+
+namespace naograsp::grasp {
+
+const char* toString(PlannerKind k) {
+  switch (k) {
+    case PlannerKind::kRrt: return "rrt";
+    case PlannerKind::kRrtStar: return "rrtstar";
+    case PlannerKind::kImprovedRrtStar: return "irrtstar";
+  }
+  return "irrtstar";
+}
+
+const char* toString(PlanningSpace s) { return s == PlanningSpace::kJoint ? "joint" : "cartesian"; }
+
+JointVector defaultStartJoints(kinematics::Side side) {
+  // Upper arm pitched down and slightly out, elbow bent: the hand rests in front of the hip, below the
+  // shoulder and clear of the torso box (values for the right arm; the left mirrors roll and yaw).
+  JointVector q(4);
+  q << degToRad(60.0), degToRad(-20.0), degToRad(60.0), degToRad(60.0);
+  if (side == kinematics::Side::kLeft) {
+    q[1] = -q[1];
+    q[2] = -q[2];
+    q[3] = -q[3];
+  }
+  return q;
+}
+
+GraspConfig defaultGraspConfig(kinematics::Side side) {
+  GraspConfig c;
+  c.source = "defaults";
+  c.side = side;
+  c.start_joints = defaultStartJoints(side);
+  c.collision = mapping::defaultArmCollisionConfig(side);
+  if (side == kinematics::Side::kLeft) c.place_m.y() = -c.place_m.y();
+  return c;
+}
+
+void GraspConfig::validate() const {
+  auto fail = [&](const std::string& key, double v, const std::string& rule) {
+    throw ConfigError(source + ": " + key + " = " + std::to_string(v) + " (" + rule + ")");
+  };
+  const auto arm = kinematics::ArmModel::nao(side, 4);
+  if (start_joints.size() != arm.dof())
+    throw ConfigError(source + ": start_joints_deg has " + std::to_string(start_joints.size()) + " values (expected " +
+                      std::to_string(arm.dof()) + ")");
+  if (!arm.withinLimits(start_joints, 1e-9)) {
+    for (int i = 0; i < arm.dof(); ++i)
+      if (!(start_joints[i] >= arm.lowerLimits()[i] - 1e-9 && start_joints[i] <= arm.upperLimits()[i] + 1e-9))
+        throw ConfigError(source + ": start_joints_deg[" + std::to_string(i) + "] = " +
+                          std::to_string(radToDeg(start_joints[i])) + " (outside the " + arm.jointNames()[i] +
+                          " limits " + std::to_string(radToDeg(arm.lowerLimits()[i])) + ".." +
+                          std::to_string(radToDeg(arm.upperLimits()[i])) + " deg)");
+  }
+  if (std::abs(approach_direction.norm() - 1.0) > 1e-9) fail("approach.direction norm", approach_direction.norm(), "must be 1");
+  if (!(approach_distance_m >= 0 && approach_distance_m <= 0.3)) fail("approach.distance_m", approach_distance_m, "must be in [0, 0.3]");
+  if (!(lift_height_m >= 0 && lift_height_m <= 0.3)) fail("lift_height_m", lift_height_m, "must be in [0, 0.3]");
+  if (!(exclude_margin_m >= 0 && exclude_margin_m <= 0.2)) fail("exclude_margin_m", exclude_margin_m, "must be in [0, 0.2]");
+  if (!(reach_voxel_m >= 0.005 && reach_voxel_m <= 0.05)) fail("reach_voxel_m", reach_voxel_m, "must be in [0.005, 0.05]");
+  const auto& p = planner;
+  if (!(p.step_m > 0)) fail("planner.step_m", p.step_m, "must be > 0");
+  if (!(p.step_rad > 0)) fail("planner.step_rad", p.step_rad, "must be > 0");
+  if (!(p.goal_radius_m >= 0)) fail("planner.goal_radius_m", p.goal_radius_m, "must be >= 0");
+  if (!(p.goal_radius_rad >= 0)) fail("planner.goal_radius_rad", p.goal_radius_rad, "must be >= 0");
+  if (!(p.resolution_m > 0 && p.resolution_m <= 0.05)) fail("planner.resolution_m", p.resolution_m, "must be in (0, 0.05]");
+  if (!(p.max_joint_jump_rad > 0)) fail("planner.max_joint_jump_rad", p.max_joint_jump_rad, "must be > 0");
+  if (p.iterations == 0) fail("planner.iterations", 0, "must be > 0");
+  if (!(p.time_s > 0)) fail("planner.time_s", p.time_s, "must be > 0");
+  const auto& t = trajectory;
+  if (!(t.velocity_fraction > 0 && t.velocity_fraction <= 1)) fail("trajectory.velocity_fraction", t.velocity_fraction, "must be in (0, 1]");
+  if (!(t.keyframe_spacing_m > 0)) fail("trajectory.keyframe_spacing_m", t.keyframe_spacing_m, "must be > 0");
+  if (!(t.min_segment_s > 0)) fail("trajectory.min_segment_s", t.min_segment_s, "must be > 0");
+  if (!(t.hand_close_s >= 0)) fail("trajectory.hand_close_s", t.hand_close_s, "must be >= 0");
+  if (!(t.hand_open_s >= 0)) fail("trajectory.hand_open_s", t.hand_open_s, "must be >= 0");
+  if (!(check.resolution_rad > 0 && check.resolution_rad <= 0.1)) fail("check.resolution_rad", check.resolution_rad, "must be in (0, 0.1]");
+  if (!(check.final_tolerance_m > 0)) fail("check.final_tolerance_m", check.final_tolerance_m, "must be > 0");
+  perception.validate(source);
+  map.validate(source);
+  collision.validate(source);
+}
+
+namespace {
+
+Vec3 readVec3(YamlMap& m, const std::string& key, const Vec3& def) {
+  std::array<double, 3> a{def.x(), def.y(), def.z()};
+  m.get(key, a);
+  return Vec3(a[0], a[1], a[2]);
+}
+
+std::string resolve(const std::string& base_file, const std::string& rel) {
+  namespace fs = std::filesystem;
+  const fs::path p(rel);
+  if (p.is_absolute()) return rel;
+  return (fs::path(base_file).parent_path() / p).lexically_normal().string();
+}
+
+}  // namespace
+
+GraspConfig loadGraspConfig(const std::string& path) {
+  const YAML::Node root = loadYamlFile(path);
+  YamlMap m(root, path);
+  std::string arm = "right";
+  m.get("arm", arm);
+  GraspConfig c = defaultGraspConfig(kinematics::parseSide(arm, path + ": arm"));
+  c.source = path;
+  std::vector<double> start_deg;
+  if (m.get("start_joints_deg", start_deg)) {
+    c.start_joints.resize(static_cast<Eigen::Index>(start_deg.size()));
+    for (std::size_t i = 0; i < start_deg.size() && i < 7; ++i) c.start_joints[i] = degToRad(start_deg[i]);
+    if (start_deg.size() > 7) m.fail("start_joints_deg", "has " + std::to_string(start_deg.size()) + " values (expected 4)");
+  }
+  std::string sub;
+  if (m.get("perception_config", sub)) c.perception = perception::loadPerceptionConfig(resolve(path, sub));
+  if (m.get("map_config", sub)) c.map = mapping::loadMapConfig(resolve(path, sub));
+  if (m.get("collision_config", sub)) c.collision = mapping::loadArmCollisionConfig(resolve(path, sub), c.side);
+  std::string hsv;
+  if (m.get("target_hsv", hsv)) {
+    c.perception.color.mode = "range";
+    c.perception.color.range = perception::parseHsvRange(hsv, path + ": target_hsv");
+  }
+  if (m.has("approach")) {
+    YamlMap a = m.map("approach");
+    Vec3 d = readVec3(a, "direction", c.approach_direction);
+    if (!(d.norm() > 1e-9)) a.fail("direction", "must not be zero");
+    c.approach_direction = d.normalized();
+    a.get("distance_m", c.approach_distance_m);
+    a.finish();
+  }
+  c.grasp_offset_m = readVec3(m, "grasp_offset_m", c.grasp_offset_m);
+  m.get("lift_height_m", c.lift_height_m);
+  c.place_m = readVec3(m, "place_m", c.place_m);
+  m.get("exclude_margin_m", c.exclude_margin_m);
+  m.get("reach_voxel_m", c.reach_voxel_m);
+  if (m.has("planner")) {
+    YamlMap p = m.map("planner");
+    std::string name;
+    if (p.get("name", name)) {
+      if (name == "rrt") c.planner.kind = PlannerKind::kRrt;
+      else if (name == "rrtstar") c.planner.kind = PlannerKind::kRrtStar;
+      else if (name == "irrtstar") c.planner.kind = PlannerKind::kImprovedRrtStar;
+      else p.fail("name", "= '" + name + "' (must be rrt, rrtstar or irrtstar)");
+    }
+    std::string space;
+    if (p.get("space", space)) {
+      if (space == "cartesian") c.planner.space = PlanningSpace::kCartesian;
+      else if (space == "joint") c.planner.space = PlanningSpace::kJoint;
+      else p.fail("space", "= '" + space + "' (must be cartesian or joint)");
+    }
+    p.get("step_m", c.planner.step_m);
+    p.get("step_rad", c.planner.step_rad);
+    p.get("goal_radius_m", c.planner.goal_radius_m);
+    p.get("goal_radius_rad", c.planner.goal_radius_rad);
+    p.get("resolution_m", c.planner.resolution_m);
+    p.get("max_joint_jump_rad", c.planner.max_joint_jump_rad);
+    p.get("iterations", c.planner.iterations);
+    p.get("time_s", c.planner.time_s);
+    p.get("seed", c.planner.seed);
+    p.finish();
+  }
+  if (m.has("trajectory")) {
+    YamlMap t = m.map("trajectory");
+    t.get("velocity_fraction", c.trajectory.velocity_fraction);
+    t.get("keyframe_spacing_m", c.trajectory.keyframe_spacing_m);
+    t.get("min_segment_s", c.trajectory.min_segment_s);
+    t.get("hand_close_s", c.trajectory.hand_close_s);
+    t.get("hand_open_s", c.trajectory.hand_open_s);
+    t.finish();
+  }
+  if (m.has("check")) {
+    YamlMap k = m.map("check");
+    k.get("resolution_rad", c.check.resolution_rad);
+    k.get("final_tolerance_m", c.check.final_tolerance_m);
+    k.finish();
+  }
+  m.finish();
+  c.validate();
+  return c;
+}
+
+}  // namespace naograsp::grasp

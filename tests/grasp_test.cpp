@@ -1,0 +1,254 @@
+// End-to-end tests of the grasp run on the shipped simulated scenes (clouds/grasp_*.pcd, with known truth)
+// and the shipped calibration (calib/calib.yaml, produced by our own calibration tool), plus the command's
+// bad-input handling. Truth comes from the simulator's JSON, never from the code under test.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "naograsp/calibration/similarity.hpp"
+#include "naograsp/core/atomic_file.hpp"
+#include "naograsp/grasp/grasp_run.hpp"
+#include "naograsp/grasp/hand_space.hpp"
+#include "naograsp/kinematics/forward.hpp"
+#include "naograsp/mapping/geometry.hpp"
+#include "naograsp/perception/pcd_io.hpp"
+#include "test_support.hpp"
+
+namespace naograsp {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string repo(const std::string& rel) { return test::sourceDir() + "/" + rel; }
+
+struct Truth {
+  Vec3 target_center = Vec3::Zero();
+  std::vector<mapping::Box> obstacles;
+};
+
+Truth loadTruth(const std::string& path) {
+  const json j = json::parse(readFile(path));
+  Truth t;
+  for (const auto& o : j["objects"]) {
+    const auto c = o["center_torso_m"];
+    const Vec3 center(c[0], c[1], c[2]);
+    if (o["target"].get<bool>()) t.target_center = center;
+    if (o["role"] == "obstacle") {
+      mapping::Box b;
+      b.T_torso_box.translation() = center;
+      const auto s = o["size_m"];
+      b.half_extents = 0.5 * Vec3(s[0], s[1], s[2]);
+      t.obstacles.push_back(b);
+    }
+  }
+  return t;
+}
+
+double segmentBoxDistance(const Vec3& a, const Vec3& b, const mapping::Box& box, int samples = 400) {
+  double d = 1e9;
+  for (int i = 0; i <= samples; ++i) d = std::min(d, mapping::distancePointBox(a + (b - a) * (double(i) / samples), box));
+  return d;
+}
+
+class GraspRunTest : public ::testing::Test {
+ protected:
+  static grasp::GraspConfig config() { return grasp::loadGraspConfig(repo("grasp/grasp.yaml")); }
+  static Result<grasp::GraspRun> run(const std::string& scene, const grasp::GraspConfig& c) {
+    return grasp::runGrasp(perception::loadPcd(repo("clouds/" + scene + ".pcd")),
+                           calibration::loadCalibration(repo("calib/calib.yaml")), c);
+  }
+};
+
+TEST_F(GraspRunTest, ClearSceneIsStraightAndReachesTheTrueCentre) {
+  const auto c = config();
+  const auto r = run("grasp_clear", c);
+  ASSERT_TRUE(r.ok()) << r.message();
+  const Truth truth = loadTruth(repo("clouds/grasp_clear.truth.json"));
+  for (const auto& s : r->segments) EXPECT_TRUE(s.straight_free) << s.from << " -> " << s.to;
+  // The hand at p2, by FK of the trajectory's joints, within 5 mm of the true object centre.
+  const auto arm = kinematics::ArmModel::nao(c.side, 4);
+  bool found = false;
+  for (std::size_t k = 0; k < r->trajectory.size(); ++k) {
+    if (r->trajectory.labels[k] != "p2") continue;
+    found = true;
+    const Vec3 hand = kinematics::handPosition(arm, r->trajectory.joints[k]);
+    EXPECT_LT((hand - truth.target_center).norm(), 0.005) << "hand " << hand.transpose();
+  }
+  EXPECT_TRUE(found);
+  EXPECT_TRUE(r->check.ok()) << r->check.first_problem;
+}
+
+TEST_F(GraspRunTest, ObstacleSceneDetoursAndEverySamplePassesAnIndependentCheck) {
+  const auto c = config();
+  const auto r = run("grasp_obstacle", c);
+  ASSERT_TRUE(r.ok()) << r.message();
+  const Truth truth = loadTruth(repo("clouds/grasp_obstacle.truth.json"));
+  ASSERT_EQ(truth.obstacles.size(), 1u);
+  const auto& first = r->segments.at(0);
+  const Vec3 p0 = r->waypoints[0].position, p1 = r->waypoints[1].position;
+  // Ground truth: the straight hand path p0 -> p1 passes through the obstacle (hand radius from the config).
+  const double hand_r = c.collision.hand_radius_m;
+  EXPECT_LT(segmentBoxDistance(p0, p1, truth.obstacles[0]), hand_r);
+  EXPECT_FALSE(first.straight_free);
+  EXPECT_TRUE(first.planned);
+  // The planned hand path keeps the hand clear of the true obstacle box.
+  for (std::size_t i = 1; i < first.hand_path.size(); ++i)
+    ASSERT_GT(segmentBoxDistance(first.hand_path[i - 1], first.hand_path[i], truth.obstacles[0], 50), hand_r * 0.9)
+        << "edge " << i;
+  // Re-check every keyframe interval with a fresh exact checker, at a finer resolution than the run used.
+  const auto arm = kinematics::ArmModel::nao(c.side, 4);
+  const mapping::FclArmChecker exact(arm, c.collision, r->map.get());
+  const auto check = grasp::checkTrajectory(r->trajectory, r->start_joints, arm, exact, 0.005);
+  EXPECT_TRUE(check.ok()) << check.first_problem;
+  EXPECT_LE(check.max_velocity_ratio, c.trajectory.velocity_fraction + 1e-9);
+  // The hand reaches the true centre within 1 cm (paper) and 5 mm (our aim).
+  for (std::size_t k = 0; k < r->trajectory.size(); ++k)
+    if (r->trajectory.labels[k] == "p2")
+      EXPECT_LT((kinematics::handPosition(arm, r->trajectory.joints[k]) - truth.target_center).norm(), 0.005);
+}
+
+TEST_F(GraspRunTest, SameSeedSameTrajectoryAcrossRuns) {
+  auto c = config();
+  const auto a = run("grasp_obstacle", c);
+  const auto b = run("grasp_obstacle", c);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->trajectory.size(), b->trajectory.size());
+  for (std::size_t k = 0; k < a->trajectory.size(); ++k) {
+    ASSERT_EQ(a->trajectory.times_s[k], b->trajectory.times_s[k]);
+    ASSERT_EQ((a->trajectory.joints[k] - b->trajectory.joints[k]).norm(), 0.0);
+  }
+}
+
+TEST_F(GraspRunTest, JointSpacePlanningAlsoSucceedsOnTheObstacleScene) {
+  auto c = config();
+  c.planner.space = grasp::PlanningSpace::kJoint;
+  const auto r = run("grasp_obstacle", c);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_TRUE(r->check.ok());
+}
+
+TEST_F(GraspRunTest, UnreachableTargetIsReportedWithItsDistance) {
+  auto c = config();
+  c.grasp_offset_m = Vec3(0.25, 0, 0);  // 25 cm beyond the can: out of the arm's reach
+  const auto r = run("grasp_clear", c);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status(), Status::kUnreachable);
+  EXPECT_NE(r.message().find("from its reachable set"), std::string::npos) << r.message();
+}
+
+TEST_F(GraspRunTest, StartInCollisionIsReportedBeforePlanning) {
+  auto c = config();
+  // Arm folded across the chest, into the torso. (Map points around the arm at capture time are left out
+  // of the map, so a start state can only collide with the robot's own body.)
+  c.start_joints << degToRad(0), degToRad(18), degToRad(0), degToRad(88);
+  const auto r = run("grasp_clear", c);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status(), Status::kInvalidInput) << r.message();
+  EXPECT_NE(r.message().find("start configuration is in collision"), std::string::npos) << r.message();
+}
+
+TEST_F(GraspRunTest, TinyBudgetGivesNoPathStatus) {
+  auto c = config();
+  c.planner.iterations = 1;
+  const auto r = run("grasp_obstacle", c);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status(), Status::kTimeout) << r.message();
+}
+
+TEST(GraspTrajectory, IndependentCheckRejectsTooFastAndColliding) {
+  const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
+  const auto cfg = grasp::defaultGraspConfig();
+  const mapping::FclArmChecker exact(arm, cfg.collision, nullptr);
+  grasp::JointTrajectory t;
+  t.joint_names = arm.jointNames();
+  const JointVector q0 = cfg.start_joints;
+  JointVector q1 = q0;
+  q1[0] += 0.5;
+  grasp::appendTimed(t, arm, q0, 0.0, {q1}, 0.5, 0.01, "p1");
+  auto ok = grasp::checkTrajectory(t, q0, arm, exact, 0.01);
+  EXPECT_TRUE(ok.within_velocity);
+  EXPECT_NEAR(ok.max_velocity_ratio, 0.5, 1e-9);
+  t.times_s[0] /= 4.0;  // four times faster than planned: twice the limit
+  EXPECT_FALSE(grasp::checkTrajectory(t, q0, arm, exact, 0.01).within_velocity);
+  // A keyframe with the hand inside the torso.
+  grasp::JointTrajectory bad;
+  bad.joint_names = arm.jointNames();
+  JointVector inside(4);
+  inside << degToRad(0), degToRad(18), degToRad(0), degToRad(88);  // arm folded across the chest
+  grasp::appendTimed(bad, arm, q0, 0.0, {inside}, 0.5, 0.01, "x");
+  const auto c = grasp::checkTrajectory(bad, q0, arm, exact, 0.01);
+  EXPECT_FALSE(c.collision_free) << "folded pose should hit the torso";
+}
+
+// ---- the command ---------------------------------------------------------------------------------
+std::string q(const std::string& s) { return "'" + s + "'"; }
+
+TEST(GraspCli, WritesEveryOutputAndTheReportSaysTheChecksPassed) {
+  const std::string out = test::makeTempDir("grasp_cli");
+  const auto r = test::runApp("grasp " + q(repo("clouds/grasp_obstacle.pcd")) + " --calib " + q(repo("calib/calib.yaml")) +
+                              " --config " + q(repo("grasp/grasp.yaml")) + " --out " + q(out) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"trajectory.json", "trajectory.csv", "report.json", "scene.png", "scene.ply"})
+    EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+  const json report = json::parse(readFile(out + "/report.json"));
+  EXPECT_TRUE(report["checks"]["passed"].get<bool>());
+  EXPECT_FALSE(report["segments"][0]["straight_free"].get<bool>());
+  const json traj = json::parse(readFile(out + "/trajectory.json"));
+  ASSERT_EQ(traj["names"].size(), 4u);
+  ASSERT_EQ(traj["angleLists"].size(), 4u);
+  ASSERT_EQ(traj["angleLists"][0].size(), traj["timeLists"][0].size());
+  EXPECT_EQ(traj["hand"].size(), 2u);
+  // stdout is the same report as the file.
+  EXPECT_EQ(json::parse(r.out)["trajectory"], report["trajectory"]);
+  fs::remove_all(out);
+}
+
+TEST(GraspCli, BadInputsExitWithTwoOrThreeAndWriteNothing) {
+  const std::string out = test::makeTempDir("grasp_bad");
+  const std::string pcd = q(repo("clouds/grasp_clear.pcd")), calib = q(repo("calib/calib.yaml"));
+  const std::string dir = test::makeTempDir("grasp_inputs");
+  writeFileAtomic(dir + "/bad_calib.yaml", "T_torso_camera: {scale: 1.0}\n");
+  writeFileAtomic(dir + "/bad_config.yaml", "planner: {iterations: 1}\nstart_joints_deg: [20, -60, 0]\n");
+  writeFileAtomic(dir + "/unknown.yaml", "lift_hieght_m: 0.1\n");
+  {
+    // The shipped config with a one-iteration planner budget.
+    std::string text = readFile(repo("grasp/grasp.yaml"));
+    const auto at = text.find("iterations: 4000");
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, 16, "iterations: 1");
+    const auto cc = text.find("collision_config: collision.yaml");
+    ASSERT_NE(cc, std::string::npos);
+    text.replace(cc, 32, "collision_config: " + repo("grasp/collision.yaml"));
+    writeFileAtomic(dir + "/no_path.yaml", text);
+  }
+  writeFileAtomic(dir + "/green.yaml", "target_hsv: \"50:70,100:255,50:255\"\n");
+  struct Case {
+    std::string args, needle;
+    int code;
+  } cases[] = {
+      {"grasp " + q(dir + "/missing.pcd") + " --calib " + calib, "missing.pcd", 2},
+      {"grasp " + pcd + " --calib " + q(dir + "/bad_calib.yaml"), "translation_m", 2},
+      {"grasp " + pcd + " --calib " + calib + " --config " + q(dir + "/bad_config.yaml"), "start_joints_deg", 2},
+      {"grasp " + pcd + " --calib " + calib + " --config " + q(dir + "/unknown.yaml"), "lift_hieght_m", 2},
+      {"grasp " + pcd + " --calib " + calib + " --config " + q(dir + "/green.yaml"), "perception", 2},
+      {"grasp " + pcd + " --calib " + calib + " --joints-deg 20 -60 0 nan", "--joints-deg", 2},
+      {"grasp " + pcd + " --calib " + calib + " --joints-deg 200 -60 0 50", "limits", 2},
+      {"grasp " + q(repo("clouds/grasp_obstacle.pcd")) + " --calib " + calib + " --config " + q(dir + "/no_path.yaml"),
+       "no collision-free path", 3},
+  };
+  for (const auto& c : cases) {
+    const auto r = test::runApp(c.args + " --out " + q(out + "/o"));
+    EXPECT_EQ(r.exit_code, c.code) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line: " << r.err;
+    EXPECT_FALSE(fs::exists(out + "/o")) << "nothing may be written: " << c.args;
+  }
+  fs::remove_all(out);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace naograsp
