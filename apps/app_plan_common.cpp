@@ -144,7 +144,7 @@ void drawObstacle(Panel& p, const Obstacle& o) {
   }
 }
 
-void drawTreesAndPath(Panel& p, const PlanResult& r, const std::vector<Vec3>* hand_path) {
+void drawTreesAndPath(Panel& p, const PlanResult& r) {
   const cv::Scalar colours[2] = {cv::Scalar(200, 120, 40), cv::Scalar(60, 170, 60)};  // BGR: blue, green
   for (std::size_t t = 0; t < r.trees.size(); ++t) {
     const auto& tr = r.trees[t];
@@ -156,7 +156,6 @@ void drawTreesAndPath(Panel& p, const PlanResult& r, const std::vector<Vec3>* ha
       cv::line(p.img, p.px(a[p.ax], a[p.ay]), p.px(b[p.ax], b[p.ay]), colours[t % 2], 1, cv::LINE_AA);
     }
   }
-  (void)hand_path;
   for (std::size_t i = 1; i < r.path.size(); ++i)
     cv::line(p.img, p.px(r.path[i - 1][p.ax], r.path[i - 1][p.ay]), p.px(r.path[i][p.ax], r.path[i][p.ay]),
              cv::Scalar(0, 0, 230), 3, cv::LINE_AA);
@@ -194,7 +193,7 @@ void drawPlanPng(const std::string& path, const Scenario& s, const PlanResult& r
     Panel p = makePanel(size, lo[ax], hi[ax], lo[ay], hi[ay], ax, ay, title);
     if (s.robot.empty())
       for (const auto& o : s.obstacles) drawObstacle(p, o);
-    drawTreesAndPath(p, r, nullptr);
+    drawTreesAndPath(p, r);
     endpoints(p);
     panels.push_back(p.img);
   }
