@@ -16,7 +16,7 @@ planner:
   goal_radius_m: 0.002
   resolution_m: 0.004
   iterations: 4000
-  time_s: 0.25
+  time_s: 0.2
   seed: 1
 trajectory:
   velocity_fraction: 0.5

@@ -16,7 +16,9 @@ bool HandIkMap::reachable(const Vec3& p) const { return kinematics::solvePositio
 
 std::optional<JointVector> HandIkMap::solveNear(const Vec3& p, const JointVector& seed) const {
   // The exact nearest in-limits solution first: along a path it is the continuous choice.
-  auto nearest = kinematics::solvePositionIk(arm_, p, seed);
+  kinematics::PositionIkOptions options;
+  options.redundancy_samples = samples_;
+  auto nearest = kinematics::solvePositionIk(arm_, p, seed, options);
   if (!nearest.ok()) return std::nullopt;
   if (!checker_ || checker_->isValid(nearest.value())) return std::move(nearest).value();
   // Otherwise the other members of the redundant family, nearest to the seed first.

@@ -23,7 +23,7 @@ class HandIkMap {
   /// `checker` (may be null: every in-limits solution counts as free) must outlive this object.
   /// `redundancy_samples` elbow-yaw values are tried besides the exact nearest solution.
   HandIkMap(const kinematics::ArmModel& arm, JointVector reference, const planning::StateChecker* checker = nullptr,
-            int redundancy_samples = 48);
+            int redundancy_samples = 32);
   /// Joints placing the hand point at p (torso frame), or nullopt if no free in-limits solution exists.
   std::optional<JointVector> solve(const Vec3& p) const { return solveNear(p, reference_); }
   /// As solve, but nearest to `seed` instead of the reference (for continuity along a path).
