@@ -1,5 +1,5 @@
 // naograsp cloud FILE_OR_DIR... [--config perception.yaml] [--target-hsv H1:H2,S1:S2,V1:V2] [--hint X,Y,Z]
-//                 [--out DIR] [--json]
+//                 [--calib calib.yaml] [--out DIR] [--json]
 // Runs the perception pipeline on PCD captures, one file or every *.pcd of a folder, and writes for each
 // capture DIR/<stem>/: filtered.pcd, plane_inliers.pcd, cluster_NN.pcd, target.pcd, mask.png,
 // annotated.png (organized clouds only) and report.json; DIR/perception_config.yaml holds the config used.
@@ -11,9 +11,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <set>
 
 #include "app_common.hpp"
+#include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/timer.hpp"
 #include "naograsp/perception/pcd_io.hpp"
@@ -28,8 +30,8 @@ nlohmann::json reportJson(const std::string& file, const Cloud& cloud, const Per
   nlohmann::json j;
   j["file"] = file;
   j["status"] = "ok";
-  // Coordinates are in the capture's frame (camera optical frame for Kinect captures). The torso-frame
-  // output (`--calib`, T_torso_camera from calibration) will add *_torso_m keys beside these.
+  // Coordinates are in the capture's frame (camera optical frame for Kinect captures); with --calib the
+  // target is also given in the robot's torso frame (*_torso_m keys, see addTorsoFrame).
   j["frame"] = "camera";
   j["cloud"] = {{"width", cloud.width}, {"height", cloud.height}, {"organized", cloud.organized()},
                 {"finite_points", cloud.countFinite()}, {"has_color", cloud.hasColor()}};
@@ -58,6 +60,17 @@ nlohmann::json reportJson(const std::string& file, const Cloud& cloud, const Per
   tm["pipeline_total"] = r.total_ms;
   j["timing_ms"] = tm;
   return j;
+}
+
+/// With a calibration: the target in the torso frame beside its camera-frame keys.
+void addTorsoFrame(nlohmann::json& j, const PerceptionResult& r, const calibration::Similarity& T_torso_camera,
+                   const std::string& calib_path) {
+  const TargetEstimate& t = r.target;
+  j["calibration"] = calib_path;
+  j["target"]["center_torso_m"] = toJson(T_torso_camera.apply(t.center));
+  j["target"]["centroid_torso_m"] = toJson(T_torso_camera.apply(t.centroid));
+  j["target"]["grasp_point_torso_m"] = toJson(T_torso_camera.apply(t.grasp_point));
+  j["plane"]["normal_torso"] = toJson(Vec3(T_torso_camera.applyDirection(r.plane.normal)));
 }
 
 void writePng(const std::string& path, const cv::Mat& img) {
@@ -125,7 +138,7 @@ void writeOutputs(const std::string& dir, const Cloud& cloud, const PerceptionRe
 void register_cloud(CLI::App& root) {
   struct Opts {
     std::vector<std::string> inputs;
-    std::string config, hsv, out = "naograsp_cloud_out";
+    std::string config, hsv, calib, out = "naograsp_cloud_out";
     std::vector<double> hint;
     bool json = false;
   };
@@ -137,9 +150,12 @@ void register_cloud(CLI::App& root) {
   sub->add_option("--target-hsv", o->hsv, "Explicit HSV range H1:H2,S1:S2,V1:V2 (OpenCV units; H1 > H2 wraps, "
                                           "e.g. 170:10 for red); default: chosen from the H-S histogram");
   sub->add_option("--hint", o->hint, "Pick the candidate nearest this point (x y z, cloud frame, m)")->expected(3);
+  sub->add_option("--calib", o->calib, "Calibration YAML (T_torso_camera): also report the target in the torso frame");
   sub->add_option("--out", o->out, "Output folder")->capture_default_str();
   sub->add_flag("--json", o->json, "Print the report(s) as JSON on stdout");
   setCommand(sub, "cloud", [o]() {
+    std::optional<calibration::Similarity> T_torso_camera;
+    if (!o->calib.empty()) T_torso_camera = calibration::loadCalibration(o->calib);
     PerceptionConfig cfg = o->config.empty() ? PerceptionConfig{} : loadPerceptionConfig(o->config);
     if (!o->hsv.empty()) {
       try {
@@ -201,7 +217,8 @@ void register_cloud(CLI::App& root) {
         const double load_ms = sw.elapsedMs();
         auto res = runPipeline(cloud, cfg);
         if (!res) throw CommandError(kExitBadInput, files[k] + ": " + res.message());
-        const nlohmann::json rep = reportJson(files[k], cloud, res.value(), load_ms);
+        nlohmann::json rep = reportJson(files[k], cloud, res.value(), load_ms);
+        if (T_torso_camera) addTorsoFrame(rep, res.value(), *T_torso_camera, o->calib);
         writeOutputs(o->out + "/" + stem, cloud, res.value(), rep);
         row.status = "ok";
         row.points = res->target.indices.size();

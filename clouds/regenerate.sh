@@ -9,3 +9,6 @@ for scene in clear obstacle cluttered; do
   "$app" simulate "$here/$scene.yaml" --out "$here/$scene.pcd" --truth "$here/$scene.truth.json" --seed "$seed" --compressed
   seed=$((seed + 1))
 done
+# The grasp run's scenes (with and without the obstacle), seeds 11 and 12.
+"$app" simulate "$here/grasp_clear.yaml" --out "$here/grasp_clear.pcd" --truth "$here/grasp_clear.truth.json" --seed 11 --compressed
+"$app" simulate "$here/grasp_obstacle.yaml" --out "$here/grasp_obstacle.pcd" --truth "$here/grasp_obstacle.truth.json" --seed 12 --compressed
