@@ -6,7 +6,7 @@
 
 #include <vector>
 
-#include "../apps/app_plan_ompl.cpp"  // NOLINT: the OMPL runner, shared with the app
+#include "app_plan_ompl.hpp"
 #include "naograsp/planning/planner.hpp"
 #include "naograsp/planning/scenario.hpp"
 #include "naograsp/planning/spatial_grid.hpp"

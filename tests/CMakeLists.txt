@@ -13,6 +13,7 @@ foreach(_t IN LISTS _tests)
                                            NAOGRASP_SOURCE_DIR="${NAOGRASP_SOURCE_DIR}"
                                            NAOGRASP_BINARY_DIR="${CMAKE_BINARY_DIR}")
   if(TARGET naograsp)
+    target_link_libraries(${_n} PRIVATE naograsp_app_support)
     add_dependencies(${_n} naograsp)
     target_compile_definitions(${_n} PRIVATE NAOGRASP_APP="$<TARGET_FILE:naograsp>")
   endif()

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "../apps/app_plan_arm.cpp"  // NOLINT: the app-side arm checker under test
+#include "app_plan_arm.hpp"
 #include "naograsp/core/csv.hpp"
 #include "naograsp/planning/scenario.hpp"
 #include "test_support.hpp"
