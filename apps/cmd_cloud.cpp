@@ -91,7 +91,7 @@ void writeOutputs(const std::string& dir, const Cloud& cloud, const PerceptionRe
   savePcd(dir + "/filtered.pcd", extractIndices(cloud, r.filtered));
   savePcd(dir + "/plane_inliers.pcd", extractIndices(cloud, r.plane.inliers));
   for (std::size_t k = 0; k < r.clusters.size(); ++k) {
-    char name[32];
+    char name[48];
     std::snprintf(name, sizeof name, "/cluster_%02zu.pcd", k);
     savePcd(dir + name, extractIndices(cloud, r.clusters[k]));
   }

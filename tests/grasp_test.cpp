@@ -105,9 +105,11 @@ TEST_F(GraspRunTest, ObstacleSceneDetoursAndEverySamplePassesAnIndependentCheck)
   EXPECT_TRUE(check.ok()) << check.first_problem;
   EXPECT_LE(check.max_velocity_ratio, c.trajectory.velocity_fraction + 1e-9);
   // The hand reaches the true centre within 1 cm (paper) and 5 mm (our aim).
-  for (std::size_t k = 0; k < r->trajectory.size(); ++k)
-    if (r->trajectory.labels[k] == "p2")
+  for (std::size_t k = 0; k < r->trajectory.size(); ++k) {
+    if (r->trajectory.labels[k] == "p2") {
       EXPECT_LT((kinematics::handPosition(arm, r->trajectory.joints[k]) - truth.target_center).norm(), 0.005);
+    }
+  }
 }
 
 TEST_F(GraspRunTest, SameSeedSameTrajectoryAcrossRuns) {

@@ -43,7 +43,6 @@ Pose lookAtCamera(const Vec3& position, const Vec3& look_at) {
 
 namespace {
 
-std::array<double, 3> toArr(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 Vec3 toVec(const std::array<double, 3>& a) { return Vec3(a[0], a[1], a[2]); }
 
 void readRgb(YamlMap& m, std::array<std::uint8_t, 3>& rgb) {
