@@ -15,8 +15,9 @@ planner:
   step_m: 0.02
   goal_radius_m: 0.002
   resolution_m: 0.004
-  iterations: 4000
-  time_s: 0.2
+  stop_at_first: true       # the first path, shortcut; false: improve it until the budget ends
+  iterations: 3000
+  time_s: 2.0               # a safety cap: the iteration budget decides, so a seed gives one trajectory
   seed: 1
 trajectory:
   velocity_fraction: 0.5

@@ -55,7 +55,13 @@ double segmentBoxDistance(const Vec3& a, const Vec3& b, const mapping::Box& box,
 
 class GraspRunTest : public ::testing::Test {
  protected:
-  static grasp::GraspConfig config() { return grasp::loadGraspConfig(repo("grasp/grasp.yaml")); }
+  // The shipped config, with the time cap lifted so that only the iteration budget ends a search: results
+  // then do not depend on the machine's speed (sanitizer builds are several times slower).
+  static grasp::GraspConfig config() {
+    auto c = grasp::loadGraspConfig(repo("grasp/grasp.yaml"));
+    c.planner.time_s = 600.0;
+    return c;
+  }
   static Result<grasp::GraspRun> run(const std::string& scene, const grasp::GraspConfig& c) {
     return grasp::runGrasp(perception::loadPcd(repo("clouds/" + scene + ".pcd")),
                            calibration::loadCalibration(repo("calib/calib.yaml")), c);
@@ -218,7 +224,7 @@ TEST(GraspCli, BadInputsExitWithTwoOrThreeAndWriteNothing) {
   {
     // The shipped config with a one-iteration planner budget.
     std::string text = readFile(repo("grasp/grasp.yaml"));
-    const auto at = text.find("iterations: 4000");
+    const auto at = text.find("iterations: 3000");
     ASSERT_NE(at, std::string::npos);
     text.replace(at, 16, "iterations: 1");
     const auto cc = text.find("collision_config: collision.yaml");

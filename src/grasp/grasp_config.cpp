@@ -156,6 +156,7 @@ GraspConfig loadGraspConfig(const std::string& path) {
     p.get("goal_radius_rad", c.planner.goal_radius_rad);
     p.get("resolution_m", c.planner.resolution_m);
     p.get("max_joint_jump_rad", c.planner.max_joint_jump_rad);
+    p.get("stop_at_first", c.planner.stop_at_first);
     p.get("iterations", c.planner.iterations);
     p.get("time_s", c.planner.time_s);
     p.get("seed", c.planner.seed);

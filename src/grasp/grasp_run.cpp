@@ -67,11 +67,13 @@ planning::PlanResult runPlanner(const GraspPlannerConfig& pc, const planning::Pl
     case PlannerKind::kRrtStar: {
       planning::RrtStarSettings s;
       s.step = step;
+      s.stop_at_first = pc.stop_at_first;
       return planning::planRrtStar(problem, checker, s, rng, stop);
     }
     case PlannerKind::kImprovedRrtStar: {
       planning::ImprovedRrtStarSettings s;
       s.step = step;
+      s.stop_at_first = pc.stop_at_first;
       return planning::planImprovedRrtStar(problem, checker, s, rng, stop);
     }
   }

@@ -37,7 +37,8 @@ struct GraspPlannerConfig {
   double goal_radius_rad = 0.01;
   double resolution_m = 0.004;       ///< Spacing of IK + arm checks along a Cartesian edge.
   double max_joint_jump_rad = 0.25;  ///< Largest joint change allowed between two checked edge samples.
-  std::uint64_t iterations = 4000;   ///< Iteration budget per segment.
+  bool stop_at_first = true;         ///< Keep the first (shortcut) path instead of improving it until the budget.
+  std::uint64_t iterations = 3000;   ///< Iteration budget per segment (decides: the run is deterministic).
   double time_s = 0.25;              ///< Time budget per segment (s); whichever comes first.
   std::uint64_t seed = 1;            ///< Planner random seed (the run is deterministic for a seed).
 };
