@@ -108,18 +108,7 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
       p = shortcutPath(p, checker, settings.shortcut_attempts, rng, &mc);
       r.motion_checks += mc;
     }
-    p = truncateAtGoal(p, problem.goal, problem.goal_radius);
-    const double pc = pathLength(p);
-    if (!(pc < r.cost)) return;
-    const double t = ctx.watch.elapsedS();
-    if (r.path.empty()) {
-      r.first_solution_time_s = t;
-      r.first_solution_iteration = it;
-      r.first_solution_cost = pc;
-    }
-    r.path = std::move(p);
-    r.cost = pc;
-    r.cost_history.push_back({t, it, pc});
+    offerPath(ctx, r, std::move(p), it);
   };
 
   if (problem.inGoal(problem.start)) {

@@ -199,9 +199,6 @@ void finishResult(Context& ctx, PlanResult& r, std::uint64_t iterations, std::ui
   }
 }
 
-namespace {
-
-/// Records a new best path if it is cheaper than the current one.
 void offerPath(Context& ctx, PlanResult& r, std::vector<JointVector> path, std::uint64_t it) {
   path = truncateAtGoal(path, ctx.pb.goal, ctx.pb.goal_radius);
   const double c = pathLength(path);
@@ -217,7 +214,6 @@ void offerPath(Context& ctx, PlanResult& r, std::vector<JointVector> path, std::
   r.cost_history.push_back({t, it, c});
 }
 
-}  // namespace
 }  // namespace detail
 
 PlanResult planRrt(const PlanProblem& problem, const StateChecker& checker, const RrtSettings& settings, Rng& rng,

@@ -181,6 +181,10 @@ double karamanFrazzoliGamma(const PlanProblem& pb);
 /// Validates start and goal before planning; fills `r` and returns false if planning cannot start.
 bool checkEndpoints(Context& ctx, PlanResult& r);
 
+/// Records `path` (cut at its entry into the goal ball) as the new best path if it is cheaper than the
+/// current one: cost, first-solution statistics and the cost history.
+void offerPath(Context& ctx, PlanResult& r, std::vector<JointVector> path, std::uint64_t it);
+
 /// Fills the statistics shared by all planners at the end of a run.
 void finishResult(Context& ctx, PlanResult& r, std::uint64_t iterations, std::uint64_t nodes);
 
