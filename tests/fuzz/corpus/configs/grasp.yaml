@@ -1,0 +1,30 @@
+# The grasp run's default configuration (naograsp grasp --config grasp/grasp.yaml). Torso frame, SI units.
+arm: right
+# Joints at capture time (ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll): hand out to the right,
+# above the table, at about (0.138, -0.216, 0.037) m.
+start_joints_deg: [20, -60, 0, 50]
+target_hsv: "0:10,100:255,50:255"     # red (OpenCV H 0-179; wraps round for e.g. 170:10)
+approach: {direction: [0, 0, 1], distance_m: 0.05}   # pre-grasp p1 5 cm above the grasp point p2
+grasp_offset_m: [0, 0, 0]             # p2 = estimated object centre + this (the hand point sits between the fingers)
+lift_height_m: 0.04                   # p3 = p2 + 4 cm up
+place_m: [0.18, -0.04, 0.05]          # p4
+exclude_margin_m: 0.015
+planner:
+  name: irrtstar
+  space: cartesian
+  step_m: 0.02
+  goal_radius_m: 0.002
+  resolution_m: 0.004
+  stop_at_first: true       # the first path, shortcut; false: improve it until the budget ends
+  iterations: 3000
+  time_s: 2.0               # a safety cap: the iteration budget decides, so a seed gives one trajectory
+  seed: 1
+trajectory:
+  velocity_fraction: 0.5
+  keyframe_spacing_m: 0.01
+  hand_close_s: 1.0
+  hand_open_s: 1.0
+check:
+  resolution_rad: 0.01
+  final_tolerance_m: 0.005
+
