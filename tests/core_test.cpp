@@ -96,6 +96,9 @@ TEST(Yaml, RejectsUnknownKeysWrongTypesAndNonFinite) {
   EXPECT_NE(err("sub: {r: 1, q: 2}").find("c.yaml: sub.q is an unknown key"), std::string::npos);
   EXPECT_NE(err("[1, 2]").find("top level must be a mapping"), std::string::npos);
   EXPECT_NE(err("a: [").find("c.yaml: line"), std::string::npos);
+  // Regression (scenario fuzzer): a complex key is a ConfigError, not an escaping YAML exception.
+  EXPECT_NE(err("? [1, 2]\n: 3\n").find("is not a plain name"), std::string::npos);
+  EXPECT_NE(err("sub: {r: 1, ? {a: 1} : 2}").find("a key under sub is not a plain name"), std::string::npos);
 }
 
 TEST(AtomicFile, WritesAndReplacesWithoutLeavingTemporaries) {

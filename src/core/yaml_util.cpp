@@ -112,7 +112,13 @@ bool YamlMap::get(const std::string& key, std::vector<double>& out) {
 void YamlMap::finish() const {
   if (!node_ || !node_.IsMap()) return;
   for (const auto& kv : node_) {
-    const std::string k = kv.first.as<std::string>();
+    // A complex key (`? [a, b] : v`) is valid YAML but never one of ours; it must not escape as a YAML
+    // conversion error (found by the scenario fuzzer).
+    if (!kv.first.IsScalar())
+      throw ConfigError(source_ + ": line " + std::to_string(kv.first.Mark().line + 1) + ": " +
+                        (prefix_.empty() ? std::string("a key") : "a key under " + prefix_.substr(0, prefix_.size() - 1)) +
+                        " is not a plain name");
+    const std::string k = kv.first.Scalar();
     if (!read_.count(k)) fail(k, "is an unknown key");
   }
 }
