@@ -28,21 +28,7 @@ Pose cameraPose() {
   return T;
 }
 
-double rayBox(const Vec3& o, const Vec3& d, const Vec3& lo, const Vec3& hi) {
-  double t0 = 0, t1 = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    if (std::abs(d[a]) < 1e-12) {
-      if (o[a] < lo[a] || o[a] > hi[a]) return std::numeric_limits<double>::infinity();
-      continue;
-    }
-    double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-    if (t0 > t1) return std::numeric_limits<double>::infinity();
-  }
-  return t0;
-}
+using test::rayBox;
 
 // Faces off the 1 cm voxel boundaries, so float rounding in the PCD cannot move a hit to the next voxel.
 const Vec3 kObsLo(0.2535, -0.1965, -0.01), kObsHi(0.3335, -0.1035, 0.1535);  // obstacle (torso frame)

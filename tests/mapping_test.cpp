@@ -42,22 +42,7 @@ double distanceToLeaf(const Vec3& p, const OccupiedLeaf& l) {
   return ((p - l.center).cwiseAbs() - Vec3::Constant(l.size_m / 2)).cwiseMax(0.0).norm();
 }
 
-// Ray/box intersection (slab method); returns the entry distance or infinity.
-double rayBox(const Vec3& o, const Vec3& d, const Vec3& lo, const Vec3& hi) {
-  double t0 = 0, t1 = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    if (std::abs(d[a]) < 1e-12) {
-      if (o[a] < lo[a] || o[a] > hi[a]) return std::numeric_limits<double>::infinity();
-      continue;
-    }
-    double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-    if (t0 > t1) return std::numeric_limits<double>::infinity();
-  }
-  return t0;
-}
+using test::rayBox;
 
 // A simulated depth camera at `origin` looking along +x (tilted down), seeing a table top (z = table_z)
 // and axis-aligned boxes: the hit points of a w x h grid of rays.

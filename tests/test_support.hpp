@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+
 #include <string>
 
 namespace naograsp::test {
@@ -16,6 +18,10 @@ std::string sourceDir();
 bool haveShared(const std::string& rel);
 /// A fresh empty temporary folder for one test (removed at process exit is not guaranteed).
 std::string makeTempDir(const std::string& tag);
+
+/// Ray/box intersection (slab method): entry distance along `d` from `o` into the axis-aligned box
+/// [lo, hi], or infinity when the ray misses it.
+double rayBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
 
 /// Result of running the naograsp command.
 struct RunResult {

@@ -282,57 +282,56 @@ std::vector<int> removeOutliers(const Cloud& cloud, const std::vector<int>& idx,
   return out;
 }
 
+namespace {
+
+/// Flood fill over `idx`: points closer than `tol2` (squared) among the candidates that `neighbours(i, f)`
+/// passes to `f` are connected. Appends the clusters of accepted size to `out`.
+template <class Neighbours>
+void floodClusters(const Cloud& cloud, const std::vector<int>& idx, double tol2, const ClusterParams& p,
+                   const Neighbours& neighbours, std::vector<std::vector<int>>& out) {
+  // 0: not a member, 1: member not yet visited, 2: visited.
+  std::vector<std::uint8_t> state(cloud.size(), 0);
+  for (int i : idx) state[std::size_t(i)] = 1;
+  std::vector<int> stack;
+  for (int seed : idx) {
+    if (state[std::size_t(seed)] != 1) continue;
+    std::vector<int> cl;
+    stack.assign(1, seed);
+    state[std::size_t(seed)] = 2;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      cl.push_back(i);
+      neighbours(i, [&](int j) {
+        if (state[std::size_t(j)] != 1 || dist2(cloud.xyz[i], cloud.xyz[j]) > tol2) return;
+        state[std::size_t(j)] = 2;
+        stack.push_back(j);
+      });
+    }
+    if (int(cl.size()) >= p.min_points && int(cl.size()) <= p.max_points) out.push_back(std::move(cl));
+  }
+}
+
+}  // namespace
+
 std::vector<std::vector<int>> euclideanClusters(const Cloud& cloud, const std::vector<int>& idx,
                                                 const ClusterParams& p) {
   std::vector<std::vector<int>> out;
   const double tol2 = p.tolerance_m * p.tolerance_m;
-  std::vector<int> stack;
   if (cloud.organized()) {
+    // Neighbours are the pixels of the (2w+1)^2 window: no search structure needed.
     const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
-    // 0: not a member, 1: member not yet visited, 2: visited.
-    std::vector<std::uint8_t> state(cloud.size(), 0);
-    for (int i : idx) state[std::size_t(i)] = 1;
-    for (int seed : idx) {
-      if (state[std::size_t(seed)] != 1) continue;
-      std::vector<int> cl;
-      stack.assign(1, seed);
-      state[std::size_t(seed)] = 2;
-      while (!stack.empty()) {
-        const int i = stack.back();
-        stack.pop_back();
-        cl.push_back(i);
-        const int x = i % W, y = i / W;
-        for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
-          for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) {
-            const int j = yy * W + xx;
-            if (state[std::size_t(j)] != 1 || dist2(cloud.xyz[i], cloud.xyz[j]) > tol2) continue;
-            state[std::size_t(j)] = 2;
-            stack.push_back(j);
-          }
-      }
-      if (int(cl.size()) >= p.min_points && int(cl.size()) <= p.max_points) out.push_back(std::move(cl));
-    }
+    floodClusters(cloud, idx, tol2, p,
+                  [&](int i, const auto& visit) {
+                    const int x = i % W, y = i / W;
+                    for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
+                      for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) visit(yy * W + xx);
+                  },
+                  out);
   } else {
     GridIndex grid(cloud, idx, p.tolerance_m);
-    std::vector<std::uint8_t> state(cloud.size(), 0);
-    for (int i : idx) state[std::size_t(i)] = 1;
-    for (int seed : idx) {
-      if (state[std::size_t(seed)] != 1) continue;
-      std::vector<int> cl;
-      stack.assign(1, seed);
-      state[std::size_t(seed)] = 2;
-      while (!stack.empty()) {
-        const int i = stack.back();
-        stack.pop_back();
-        cl.push_back(i);
-        grid.forNeighbours(cloud.xyz[i], [&](int j) {
-          if (state[std::size_t(j)] != 1 || dist2(cloud.xyz[i], cloud.xyz[j]) > tol2) return;
-          state[std::size_t(j)] = 2;
-          stack.push_back(j);
-        });
-      }
-      if (int(cl.size()) >= p.min_points && int(cl.size()) <= p.max_points) out.push_back(std::move(cl));
-    }
+    floodClusters(cloud, idx, tol2, p, [&](int i, const auto& visit) { grid.forNeighbours(cloud.xyz[i], visit); },
+                  out);
   }
   for (auto& c : out) std::sort(c.begin(), c.end());
   // Largest first; ties by first index, so the order never depends on anything but the data.
