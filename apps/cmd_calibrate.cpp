@@ -1,14 +1,20 @@
 // naograsp calibrate: Kinect-to-robot calibration from common points (issue 4). LTLS (the paper's method),
-// refined by Ceres, with the closed-form Umeyama solution reported beside it.
+// refined by Ceres, with the closed-form Umeyama solution reported beside it. The points come from a pairs
+// CSV (--pairs) or from marker captures plus a joint log (--captures/--joints, app_calib_captures.hpp).
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
+#include "app_calib_captures.hpp"
 #include "app_common.hpp"
 #include "naograsp/calibration/calibrate.hpp"
+#include "naograsp/calibration/joint_log.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/timer.hpp"
 
@@ -28,7 +34,63 @@ struct CalibrateArgs {
   bool ltls_only = false;
   double outlier_sigmas = 4.0;
   double accept_rms_m = 0.01;
+  // Capture mode.
+  std::string marker_offset = "0,0,0";
+  std::string marker_hsv;
+  double marker_radius_m = 0.02;
+  std::string arm = "right";
+  std::string perception;
+  int min_captures = 4;
 };
+
+// "x,y,z" -> vector, naming the option on error.
+Vec3 parseTriple(const std::string& text, const std::string& option) {
+  Vec3 v;
+  std::istringstream in(text);
+  std::string cell;
+  int n = 0;
+  while (std::getline(in, cell, ',')) {
+    if (n == 3) badOption(option, "'" + text + "' has more than 3 values (expected x,y,z in metres)");
+    std::size_t used = 0;
+    double x = 0;
+    try {
+      x = std::stod(cell, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    while (used < cell.size() && (cell[used] == ' ' || cell[used] == '\t')) ++used;
+    if (cell.empty() || used != cell.size() || !std::isfinite(x))
+      badOption(option, "value " + std::to_string(n + 1) + " '" + cell + "' is not a finite number (expected x,y,z in metres)");
+    v[n++] = x;
+  }
+  if (n != 3 || (!text.empty() && text.back() == ','))
+    badOption(option, "'" + text + "' (expected 3 values x,y,z in metres)");
+  return v;
+}
+
+nlohmann::json capturesJson(const calibration::CaptureSetReport& cs, const calibration::CalibrationReport& rep) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& c : cs.captures) {
+    nlohmann::json j = {{"file", c.file}, {"line", c.line}, {"used", c.used}, {"torso_m", toJson(c.torso_m)}};
+    if (c.used) {
+      j["camera_m"] = toJson(c.camera_m);
+      j["marker_points"] = c.marker_points;
+      j["fit_rms_m"] = c.fit_rms_m;
+      j["residual_m"] = c.pair_index < rep.residuals.per_point_m.size() ? nlohmann::json(rep.residuals.per_point_m[c.pair_index])
+                                                                          : nlohmann::json(nullptr);
+    } else {
+      j["reason"] = c.reason;
+    }
+    list.push_back(j);
+  }
+  return {{"folder", cs.folder},
+          {"joints", cs.joints},
+          {"arm", cs.arm},
+          {"marker_offset_hand_m", toJson(cs.marker_offset_hand_m)},
+          {"marker_radius_m", cs.marker_radius_m},
+          {"marker_hsv", cs.marker_hsv},
+          {"list", list}};
+}
 
 nlohmann::json similarityJson(const calibration::Similarity& T) {
   const Eigen::Quaterniond& q = T.rotation;
@@ -83,8 +145,19 @@ void register_calibrate(CLI::App& root) {
   CLI::App* sub = root.add_subcommand(
       "calibrate", "Kinect-to-robot calibration (T_torso_camera) from common points: LTLS, Ceres, Umeyama beside");
   sub->add_option("--pairs", a->pairs, "CSV of common points: kx,ky,kz,rx,ry,rz[,weight] (m; header required)");
-  sub->add_option("--captures", a->captures, "folder of marker captures (not available yet, see --pairs)");
-  sub->add_option("--joints", a->joints, "CSV of logged joint angles for --captures");
+  sub->add_option("--captures", a->captures, "folder of marker captures (PCD), with --joints");
+  sub->add_option("--joints", a->joints,
+                  "joint log for --captures: capture,shoulder_pitch_deg,shoulder_roll_deg,elbow_yaw_deg,elbow_roll_deg"
+                  "[,wrist_yaw_deg] (each joint column _deg or _rad; header required)");
+  sub->add_option("--marker-offset", a->marker_offset, "marker centre in the hand frame: x,y,z (m)")->capture_default_str();
+  sub->add_option("--marker-hsv", a->marker_hsv,
+                  std::string("marker colour H1:H2,S1:S2,V1:V2 (OpenCV units; default ") + kDefaultMarkerHsv +
+                      ", or color.range of --perception when its color.mode is range)");
+  sub->add_option("--marker-radius", a->marker_radius_m, "marker sphere radius (m)")->capture_default_str();
+  sub->add_option("--arm", a->arm, "arm holding the marker: right or left")->capture_default_str();
+  sub->add_option("--perception", a->perception, "perception YAML (crop, mask, cluster, target, center sections are used)");
+  sub->add_option("--min-captures", a->min_captures, "fewest captures with a marker that calibrate (>= 3)")
+      ->capture_default_str();
   sub->add_option("--out", a->out, "write the calibration YAML here (atomically)");
   sub->add_flag("--json", a->json, "print the summary as JSON on stdout");
   sub->add_option("--pre-rotation", a->pre_rotation, "optical (PCL/OpenNI clouds), paper (eq. 2.24) or identity")
@@ -99,9 +172,12 @@ void register_calibrate(CLI::App& root) {
       ->capture_default_str();
 
   setCommand(sub, "calibrate", [a]() {
-    if (!a->captures.empty() || !a->joints.empty())
-      badOption("--captures", "the capture mode is not implemented yet; give common points with --pairs");
-    if (a->pairs.empty()) badOption("--pairs", "is required (CSV of common points)");
+    const bool capture_mode = !a->captures.empty() || !a->joints.empty();
+    if (capture_mode && !a->pairs.empty()) badOption("--pairs", "give either --pairs or --captures/--joints, not both");
+    if (capture_mode && a->captures.empty()) badOption("--captures", "is required with --joints (folder of captures)");
+    if (capture_mode && a->joints.empty()) badOption("--joints", "is required with --captures (joint log CSV)");
+    if (!capture_mode && a->pairs.empty())
+      badOption("--pairs", "is required (CSV of common points), or give --captures DIR --joints FILE.csv");
     requireFinite("--loss-scale", {a->loss_scale});
     requireFinite("--outlier-sigmas", {a->outlier_sigmas});
     requireFinite("--accept-rms-m", {a->accept_rms_m});
@@ -120,16 +196,61 @@ void register_calibrate(CLI::App& root) {
     s.accept_rms_m = a->accept_rms_m;
     s.validate();
 
-    const calibration::PointPairs pairs = calibration::readPairsCsv(a->pairs);
+    calibration::PointPairs pairs;
+    std::vector<std::string> inputs;
+    std::optional<calibration::CaptureSetReport> captures;
+    std::string source = a->pairs;
     Stopwatch sw;
+    double capture_ms = 0;
+    if (capture_mode) {
+      requireFinite("--marker-radius", {a->marker_radius_m});
+      if (!(a->marker_radius_m > 0 && a->marker_radius_m <= 0.5))
+        badOption("--marker-radius", std::to_string(a->marker_radius_m) + " (must be in (0, 0.5] m)");
+      if (a->min_captures < 3) badOption("--min-captures", std::to_string(a->min_captures) + " (must be >= 3)");
+      CaptureSetInput in;
+      in.folder = a->captures;
+      in.joints_path = a->joints;
+      in.marker_offset_hand_m = parseTriple(a->marker_offset, "--marker-offset");
+      in.side = kinematics::parseSide(a->arm, "option --arm");
+      in.min_captures = a->min_captures;
+      in.marker.radius_m = a->marker_radius_m;
+      if (!a->perception.empty()) in.marker.perception = perception::loadPerceptionConfig(a->perception);
+      if (!a->marker_hsv.empty())
+        in.marker.hsv = perception::parseHsvRange(a->marker_hsv, "option --marker-hsv");
+      else if (!a->perception.empty() && in.marker.perception.color.mode == "range")
+        in.marker.hsv = in.marker.perception.color.range;
+      else
+        in.marker.hsv = perception::parseHsvRange(kDefaultMarkerHsv, "default marker colour");
+      in.log = calibration::readJointLog(a->joints);
+      installStopHandlers();
+      sw.restart();
+      CaptureSet cs = collectCaptures(in, g_stop_requested);
+      capture_ms = sw.elapsedMs();
+      pairs = std::move(cs.pairs);
+      captures = std::move(cs.report);
+      source = a->joints;
+      inputs.push_back(a->joints);
+      for (const auto& e : in.log.entries) inputs.push_back((std::filesystem::path(a->captures) / e.capture).string());
+      if (!a->perception.empty()) inputs.push_back(a->perception);
+    } else {
+      pairs = calibration::readPairsCsv(a->pairs);
+      inputs.push_back(a->pairs);
+    }
+    sw.restart();
     auto rep = calibration::calibrate(pairs, s);
     const double ms = sw.elapsedMs();
-    if (!rep) throw CommandError(kExitBadInput, a->pairs + ": " + rep.message());
+    if (!rep) throw CommandError(kExitBadInput, source + ": " + rep.message());
     if (!a->out.empty())
-      writeFileAtomic(a->out, calibration::calibrationYaml(rep.value(), pairs, s, {a->pairs}));
+      writeFileAtomic(a->out, calibration::calibrationYaml(rep.value(), pairs, s, inputs, captures ? &*captures : nullptr));
 
     if (a->json) {
-      printJson(summaryJson(rep.value(), pairs, ms, a->out));
+      nlohmann::json j = summaryJson(rep.value(), pairs, ms, a->out);
+      j["inputs"] = inputs;
+      if (captures) {
+        j["captures"] = capturesJson(*captures, rep.value());
+        j["captures_ms"] = capture_ms;
+      }
+      printJson(j);
     } else {
       const auto& T = rep->T_torso_camera;
       const Vec3 rpy = rpyFromRotation(T.rotationMatrix());
@@ -138,6 +259,12 @@ void register_calibrate(CLI::App& root) {
       o << "T_torso_camera (" << rep->method_chain.front();
       for (std::size_t i = 1; i < rep->method_chain.size(); ++i) o << " -> " << rep->method_chain[i];
       o << ", " << pairs.size() << " points, " << ms << " ms)\n";
+      if (captures) {
+        o << "  captures: " << pairs.size() << " of " << captures->captures.size() << " used, markers found in "
+          << capture_ms << " ms\n";
+        for (const auto& c : captures->captures)
+          if (!c.used) o << "  skipped " << c.file << " (" << a->joints << ":" << c.line << "): " << c.reason << "\n";
+      }
       o << "  scale " << T.scale << "\n  translation_m " << T.translation.transpose() << "\n  rpy_deg "
         << radToDeg(rpy.x()) << " " << radToDeg(rpy.y()) << " " << radToDeg(rpy.z()) << "\n";
       o << "  residual RMS " << 1e3 * rep->residuals.rms_m << " mm, max " << 1e3 * rep->residuals.max_m << " mm ("
@@ -157,7 +284,7 @@ void register_calibrate(CLI::App& root) {
     }
     if (!rep->accepted) {
       std::ostringstream m;
-      m << a->pairs << ": residual RMS " << 1e3 * rep->residuals.rms_m << " mm exceeds --accept-rms-m "
+      m << source << ": residual RMS " << 1e3 * rep->residuals.rms_m << " mm exceeds --accept-rms-m "
         << 1e3 * s.accept_rms_m << " mm (calibration not accepted" << (a->out.empty() ? "" : "; written with accepted: false")
         << ")";
       throw CommandError(kExitBadInput, m.str());

@@ -87,7 +87,7 @@ void emitResiduals(YAML::Emitter& out, const Residuals& r) {
 }  // namespace
 
 std::string calibrationYaml(const CalibrationReport& rep, const PointPairs& pairs, const CalibrationSettings& s,
-                            const std::vector<std::string>& inputs) {
+                            const std::vector<std::string>& inputs, const CaptureSetReport* captures) {
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << YAML::BeginMap;
@@ -154,6 +154,44 @@ std::string calibrationYaml(const CalibrationReport& rep, const PointPairs& pair
   out << YAML::EndMap;
 
   out << YAML::Key << "inputs" << YAML::Value << YAML::Flow << inputs;
+  if (captures) {
+    std::size_t used = 0;
+    for (const CaptureRecord& c : captures->captures) used += c.used ? 1 : 0;
+    out << YAML::Key << "captures" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "folder" << YAML::Value << captures->folder;
+    out << YAML::Key << "joints" << YAML::Value << captures->joints;
+    out << YAML::Key << "arm" << YAML::Value << captures->arm;
+    emitVec(out, "marker_offset_hand_m", captures->marker_offset_hand_m);
+    out << YAML::Key << "marker_radius_m" << YAML::Value << captures->marker_radius_m;
+    out << YAML::Key << "marker_hsv" << YAML::Value << captures->marker_hsv;
+    out << YAML::Key << "used" << YAML::Value << used;
+    out << YAML::Key << "skipped" << YAML::Value << captures->captures.size() - used;
+    out << YAML::Key << "list" << YAML::Value << YAML::BeginSeq;
+    for (const CaptureRecord& c : captures->captures) {
+      out << YAML::BeginMap;
+      out << YAML::Key << "file" << YAML::Value << c.file;
+      out << YAML::Key << "line" << YAML::Value << c.line;
+      out << YAML::Key << "used" << YAML::Value << c.used;
+      if (c.used) {
+        emitVec(out, "camera_m", c.camera_m);
+        emitVec(out, "torso_m", c.torso_m);
+        out << YAML::Key << "marker_points" << YAML::Value << c.marker_points;
+        out << YAML::Key << "fit_rms_m" << YAML::Value << c.fit_rms_m;
+        if (c.pair_index < rep.residuals.per_point_m.size())
+          out << YAML::Key << "residual_m" << YAML::Value << rep.residuals.per_point_m[c.pair_index];
+        bool rejected = false;
+        if (rep.refine)
+          for (const Rejection& r : rep.refine->rejected) rejected = rejected || r.index == c.pair_index;
+        out << YAML::Key << "rejected" << YAML::Value << rejected;
+      } else {
+        emitVec(out, "torso_m", c.torso_m);
+        out << YAML::Key << "reason" << YAML::Value << c.reason;
+      }
+      out << YAML::EndMap;
+    }
+    out << YAML::EndSeq;
+    out << YAML::EndMap;
+  }
   out << YAML::Key << "settings" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "refine_with_ceres" << YAML::Value << s.refine_with_ceres;
   out << YAML::Key << "loss" << YAML::Value << toString(s.refine.loss);

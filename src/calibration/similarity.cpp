@@ -107,7 +107,7 @@ Similarity loadCalibration(const std::string& path) {
   // The report sections written by `naograsp calibrate` are informative; only their names are checked.
   static const char* const kReportKeys[] = {"format",     "frames",    "method_chain", "pre_rotation", "accepted",
                                             "residuals",  "rejected",  "std_dev",      "ltls",         "umeyama",
-                                            "inputs",     "settings",  "points"};
+                                            "inputs",     "settings",  "points",       "captures"};
   std::string format;
   if (m.get("format", format) && format != "naograsp-calibration/1")
     m.fail("format", "= '" + format + "' (must be naograsp-calibration/1)");

@@ -208,10 +208,36 @@ Result<CalibrationReport> calibrate(const PointPairs& pairs, const CalibrationSe
 /// ConfigError "file:line:col: reason" for malformed files, for a weight <= 0, or for degenerate pairs.
 PointPairs readPairsCsv(const std::string& path);
 
+/// One capture of a capture-based calibration (`naograsp calibrate --captures`), for the report.
+struct CaptureRecord {
+  std::string file;                  ///< Capture file name, as in the joint log.
+  int line = 0;                      ///< Its line in the joint log.
+  bool used = false;                 ///< The marker was found: the capture gave a point pair.
+  std::string reason;                ///< Why it was skipped (one line), empty when used.
+  Vec3 camera_m = Vec3::Zero();      ///< Marker centre found in the cloud (camera frame, m), when used.
+  Vec3 torso_m = Vec3::Zero();       ///< Marker centre from FK + marker offset (torso frame, m).
+  int marker_points = 0;             ///< Cloud points of the marker (0 when not found).
+  double fit_rms_m = 0.0;            ///< RMS distance of those points from the fitted sphere (m).
+  std::size_t pair_index = 0;        ///< Index into the PointPairs, when used.
+};
+
+/// The capture set of a capture-based calibration, written into the calibration file's `captures` section.
+struct CaptureSetReport {
+  std::string folder;                  ///< The capture folder.
+  std::string joints;                  ///< The joint log file.
+  std::string arm;                     ///< "right" or "left".
+  Vec3 marker_offset_hand_m = Vec3::Zero();  ///< Marker centre in the hand frame (m).
+  double marker_radius_m = 0.0;        ///< Sphere radius used by the centre fit (m).
+  std::string marker_hsv;              ///< HSV range of the marker ("H1:H2,S1:S2,V1:V2").
+  std::vector<CaptureRecord> captures; ///< In joint-log order.
+};
+
 /// The calibration file text (`format: naograsp-calibration/1`): T_torso_camera (scale, translation, quaternion,
 /// roll-pitch-yaw), method chain, pre-rotation, residual RMS/max/per point, rejected points with reasons,
 /// standard deviations, LTLS and Umeyama results, the input file names and the settings. loadCalibration reads it.
+/// With `captures`, a `captures` section lists every capture (used, or skipped with the reason, with its
+/// marker points and residual).
 std::string calibrationYaml(const CalibrationReport& report, const PointPairs& pairs, const CalibrationSettings& settings,
-                            const std::vector<std::string>& inputs);
+                            const std::vector<std::string>& inputs, const CaptureSetReport* captures = nullptr);
 
 }  // namespace naograsp::calibration
