@@ -46,7 +46,7 @@ constexpr double kNoiseFactor = 0.32;
 // A random calibration set: common points spread over NAO's two-arm workspace (torso frame), a Kinect with an
 // arbitrary orientation looking at the workspace centre from 0.8-1.3 m, depth-dependent noise on the camera
 // points, 0.3 mm per axis on the torso points, and optional gross outliers of 5-20 cm.
-Synthetic makeSet(Rng& rng, int n, double outlier_fraction, bool noisy) {
+Synthetic makeSet(Rng& rng, int n, double outlier_fraction, bool noisy, double noise_factor = kNoiseFactor) {
   Synthetic s;
   const Eigen::Quaterniond R = randomRotation(rng);
   const double scale = rng.uniform(0.98, 1.02);
@@ -64,7 +64,7 @@ Synthetic makeSet(Rng& rng, int n, double outlier_fraction, bool noisy) {
     Vec3 p_cam = T_camera_torso.apply(p_torso);
     Vec3 p_t = p_torso;
     if (noisy) {
-      const double sg = kinectSigma(p_cam.z()) * kNoiseFactor;
+      const double sg = kinectSigma(p_cam.z()) * noise_factor;
       p_cam += Vec3(rng.normal(0, sg), rng.normal(0, sg), rng.normal(0, sg));
       p_t += Vec3(rng.normal(0, 3e-4), rng.normal(0, 3e-4), rng.normal(0, 3e-4));
     }
@@ -341,6 +341,35 @@ TEST(Accuracy, KinectNoiseMediansMeetGoalsAndWeightedBeatsUmeyama) {
   // Unweighted LTLS converges to the same least-squares optimum as Umeyama.
   for (std::size_t i = 0; i < ltls_s.rot.size(); ++i) ASSERT_NEAR(ltls_s.rot[i], um_s.rot[i], 1e-6);
   EXPECT_LT(rejected, total / 100);  // a 4-sigma threshold keeps almost every honest point
+}
+
+// The caveat of the tests above: their per-axis noise is 0.32 sigma(z), pinned to the Umeyama
+// reference. At the full Kinect sigma(z) per axis (what the simulator puts on the depth axis of one pixel)
+// every method's error grows about in proportion: 3.1x the noise gave 2.8x the error (200 sets, seed 4242:
+// Ceres 0.25 deg / 4.1 mm, Umeyama 0.27 deg / 4.5 mm), so the absolute goals (0.1 deg, 2 mm for 15
+// points) are not met there; weighting still beats Umeyama. This test documents that behaviour on the same
+// random sets. A marker centre fitted over hundreds of pixels is far better than one pixel: on the shipped
+// capture set (calib_captures_test) each centre is within 0.04-0.32 mm and the pose within 0.01 deg, 0.24 mm.
+TEST(Accuracy, AtFullKinectSigmaErrorsScaleWithTheNoiseAndWeightingStillWins) {
+  MethodStats ceres_lo, um_lo, ceres_hi, um_hi;
+  for (const double factor : {kNoiseFactor, 1.0}) {
+    Rng rng(4242);  // the same sets (same draws) at both noise levels
+    for (int k = 0; k < 200; ++k) {
+      const Synthetic s = makeSet(rng, 15, 0.0, true, factor);
+      auto rep = calibrate(s.pairs);
+      ASSERT_TRUE(rep.ok()) << rep.message();
+      (factor == 1.0 ? ceres_hi : ceres_lo).add(errorsOf(rep->T_torso_camera, s));
+      (factor == 1.0 ? um_hi : um_lo).add(errorsOf(rep->umeyama, s));
+    }
+  }
+  std::printf("0.32 sigma: %s\n            %s\n1.00 sigma: %s\n            %s\n", ceres_lo.summary("ceres").c_str(),
+              um_lo.summary("umeyama").c_str(), ceres_hi.summary("ceres").c_str(), um_hi.summary("umeyama").c_str());
+  const double ratio = median(um_hi.trans) / median(um_lo.trans);
+  EXPECT_GT(ratio, 2.5);
+  EXPECT_LT(ratio, 3.8);
+  EXPECT_LE(median(ceres_hi.rot), median(um_hi.rot));
+  EXPECT_LE(median(ceres_hi.trans), median(um_hi.trans));
+  EXPECT_GT(median(um_hi.trans), 2.0);  // the 2 mm goal is a 0.32-sigma figure
 }
 
 TEST(Accuracy, TwentyPercentOutliersSideBySideWithUmeyama) {
