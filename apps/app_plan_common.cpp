@@ -55,6 +55,10 @@ PlanResult runOurPlanner(OurPlanner p, const Scenario& s, const planning::StateC
   if (p == OurPlanner::kRrtStar) return planning::planRrtStar(s.problem, checker, st, rng, stop);
   st.informed = o.informed;
   st.shortcut = o.shortcut;
+  st.connect_first = o.connect_first;
+  st.prune = o.prune;
+  st.seed_trees = o.seed_trees;
+  st.tighten = o.tighten;
   return planning::planImprovedRrtStar(s.problem, checker, st, rng, stop);
 }
 

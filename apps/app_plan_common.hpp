@@ -25,11 +25,15 @@ const char* plannerLabel(OurPlanner p);
 /// Knobs exposed on the command line (the improved RRT*'s options are measured by switching them).
 struct PlanOptions {
   bool fixed_radius = false;  ///< Use the scenario's neighbor_radius instead of the Karaman-Frazzoli rule.
-  bool informed = true;
-  bool lazy = true;
-  bool shortcut = true;
-  bool grid = true;
-  bool record_trees = false;
+  bool informed = true;       ///< Improved RRT*: informed sampling after the first path.
+  bool lazy = true;           ///< RRT*s: lazy parent checks.
+  bool shortcut = true;       ///< Improved RRT*: shortcut each improved path.
+  bool grid = true;           ///< RRT*s: grid neighbour search (false = brute force).
+  bool connect_first = true;  ///< Improved RRT*: plain RRT-Connect growth until the first path.
+  bool prune = true;          ///< Improved RRT*: drop states that cannot beat the best cost.
+  bool seed_trees = false;    ///< Improved RRT*: feed improved paths back into the start tree.
+  bool tighten = true;        ///< Improved RRT*: corner-cutting tightening of each improved path.
+  bool record_trees = false;  ///< Copy the trees into the result (drawings).
 };
 
 /// Runs one of our planners on `scenario` with its step, a seeded Rng and `stop`.

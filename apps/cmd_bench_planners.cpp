@@ -27,6 +27,7 @@ struct BenchArgs {
   bool no_ompl = false;
   bool ablations = false;
   bool fixed_radius = false;
+  std::vector<std::string> only;
 };
 
 struct Entry {
@@ -71,8 +72,12 @@ void register_bench_planners(CLI::App& root) {
   sub->add_flag("--json", a->json, "print the summary as JSON on stdout");
   sub->add_flag("--no-ompl", a->no_ompl, "only our planners");
   sub->add_flag("--ablations", a->ablations,
-                "also improved RRT* without informed sampling / shortcutting / lazy checks, and RRT* without grid");
+                "also the improved RRT* with each option switched in turn (-grid -connect -informed -lazy -shortcut -prune -tighten +seed, and all off), and RRT* without grid");
   sub->add_flag("--fixed-radius", a->fixed_radius, "our RRT*s use the scenario's fixed neighbor_radius");
+  sub->add_option("--planners", a->only,
+                  "run only these planners (labels as in the table, comma-separated, e.g. "
+                  "\"improved RRT*,OMPL RRTConnect\")")
+      ->delimiter(',');
   setCommand(sub, "bench planners", [a]() {
     if (a->runs <= 0) badOption("--runs", "must be > 0");
     if (!(a->time_s > 0.0 && std::isfinite(a->time_s))) badOption("--time-s", "must be > 0");
@@ -89,25 +94,45 @@ void register_bench_planners(CLI::App& root) {
     entries.push_back({"RRT*", true, OurPlanner::kRrtStar, base, {}});
     entries.push_back({"improved RRT*", true, OurPlanner::kImprovedRrtStar, base, {}});
     if (a->ablations) {
+      // The improved RRT* with each of its options off in turn (and RRT* without the grid).
       PlanOptions o = base;
       o.grid = false;
       entries.push_back({"RRT* (no grid)", true, OurPlanner::kRrtStar, o, {}});
+      struct Off {
+        const char* label;
+        bool PlanOptions::*flag;
+      };
+      for (const Off& off : {Off{"improved RRT* -grid", &PlanOptions::grid},
+                             Off{"improved RRT* -connect", &PlanOptions::connect_first},
+                             Off{"improved RRT* -informed", &PlanOptions::informed},
+                             Off{"improved RRT* -lazy", &PlanOptions::lazy},
+                             Off{"improved RRT* -shortcut", &PlanOptions::shortcut},
+                             Off{"improved RRT* -prune", &PlanOptions::prune},
+                             Off{"improved RRT* -tighten", &PlanOptions::tighten}}) {
+        o = base;
+        o.*off.flag = false;
+        entries.push_back({off.label, true, OurPlanner::kImprovedRrtStar, o, {}});
+      }
       o = base;
-      o.informed = false;
-      entries.push_back({"improved RRT* -informed", true, OurPlanner::kImprovedRrtStar, o, {}});
+      o.seed_trees = true;
+      entries.push_back({"improved RRT* +seed", true, OurPlanner::kImprovedRrtStar, o, {}});
       o = base;
-      o.shortcut = false;
-      entries.push_back({"improved RRT* -shortcut", true, OurPlanner::kImprovedRrtStar, o, {}});
-      o = base;
-      o.lazy = false;
-      entries.push_back({"improved RRT* -lazy", true, OurPlanner::kImprovedRrtStar, o, {}});
-      o = base;
-      o.informed = o.shortcut = false;
+      o.informed = o.shortcut = o.connect_first = o.prune = o.seed_trees = o.tighten = false;
       entries.push_back({"improved RRT* plain", true, OurPlanner::kImprovedRrtStar, o, {}});
     }
     if (!a->no_ompl) {
       seedOmpl(a->seed);
       for (const auto& l : omplPlannerLabels()) entries.push_back({l, false, OurPlanner::kRrt, base, {}});
+    }
+    if (!a->only.empty()) {
+      for (const auto& l : a->only)
+        if (std::none_of(entries.begin(), entries.end(), [&](const Entry& e) { return e.label == l; }))
+          badOption("--planners", "unknown planner '" + l + "' (labels as in the table; ablations need --ablations)");
+      entries.erase(std::remove_if(entries.begin(), entries.end(),
+                                   [&](const Entry& e) {
+                                     return std::find(a->only.begin(), a->only.end(), e.label) == a->only.end();
+                                   }),
+                    entries.end());
     }
 
     planning::StopCondition stop;
@@ -115,11 +140,14 @@ void register_bench_planners(CLI::App& root) {
     if (a->iterations > 0) stop.max_iterations = static_cast<std::uint64_t>(a->iterations);
     stop.cancel = []() { return g_stop_requested.load(); };
 
-    // Runs interleave the planners, so machine load drifts affect all of them alike.
+    // Runs interleave the planners, so machine load drifts affect all of them alike. On SIGINT/SIGTERM the
+    // running planner stops at its next poll; the unfinished round is dropped, the complete ones are kept.
     Progress progress("bench planners", static_cast<std::size_t>(a->runs) * entries.size());
     std::size_t done = 0;
-    for (int run = 0; run < a->runs && !g_stop_requested; ++run)
+    int complete = 0;
+    for (int run = 0; run < a->runs && !g_stop_requested; ++run) {
       for (auto& e : entries) {
+        if (g_stop_requested) break;
         planning::PlanResult r = e.ours ? runOurPlanner(e.planner, s, *checker, a->seed + run, stop, e.options)
                                         : runOmplPlanner(e.label, s, *checker, stop);
         if (r.status == Status::kInvalidInput) throw CommandError(kExitBadInput, a->scenario + ": " + r.message);
@@ -127,8 +155,14 @@ void register_bench_planners(CLI::App& root) {
         e.runs.push_back(std::move(r));
         progress.update(++done, e.label);
       }
+      if (!g_stop_requested) complete = run + 1;
+    }
     progress.finish();
-    if (g_stop_requested) throw CommandError(kExitInterrupted, "interrupted; nothing written");
+    const bool interrupted = g_stop_requested.load();
+    if (interrupted) {
+      if (complete == 0) throw CommandError(kExitInterrupted, "interrupted during the first round of runs; nothing written");
+      for (auto& e : entries) e.runs.resize(static_cast<std::size_t>(complete));
+    }
 
     // Target cost: 1.01 x the known optimum, else 1.02 x the best cost any planner found.
     double best_any = kInf;
@@ -208,15 +242,16 @@ void register_bench_planners(CLI::App& root) {
     const Summary* imp = find("improved RRT*");
     const Summary* star = find("RRT*");
     const Summary* rrt = find("RRT");
-    if (const Summary* rc = find("OMPL RRTConnect"))
-      ratios["first_solution_improved_over_ompl_rrtconnect"] = num(imp->first / rc->first);
-    if (const Summary* bit = find("OMPL BITstar")) {
+    const Summary* rc = find("OMPL RRTConnect");
+    const Summary* bit = find("OMPL BITstar");
+    if (imp && rc) ratios["first_solution_improved_over_ompl_rrtconnect"] = num(imp->first / rc->first);
+    if (imp && bit) {
       // null when either median run never reached the target (the table shows which).
       const bool both = std::isfinite(imp->to_target) && std::isfinite(bit->to_target);
       ratios["time_to_target_improved_over_ompl_bitstar"] = both ? num(imp->to_target / bit->to_target) : nullptr;
       ratios["median_reaches_target_improved_bitstar"] = {std::isfinite(imp->to_target), std::isfinite(bit->to_target)};
     }
-    if (a->iterations > 0) {
+    if (a->iterations > 0 && star) {
       if (const Summary* o = find("OMPL RRTstar(radius)")) {
         ratios["time_per_iteration_ompl_rrtstar_radius_over_ours_rrtstar"] =
             num((o->time / o->iters) / (star->time / star->iters));
@@ -225,27 +260,45 @@ void register_bench_planners(CLI::App& root) {
         ratios["time_per_iteration_ompl_rrtstar_knearest_over_ours_rrtstar"] =
             num((o->time / o->iters) / (star->time / star->iters));
     }
-    ratios["paper_ordering_cost_improved_le_rrtstar_lt_rrt"] = imp->cost <= star->cost && star->cost < rrt->cost;
+    if (imp && star && rrt)
+      ratios["paper_ordering_cost_improved_le_rrtstar_lt_rrt"] = imp->cost <= star->cost && star->cost < rrt->cost;
+    // Ablations: each variant's median time to first path and to the target over the full improved RRT*'s.
+    if (imp)
+      for (std::size_t i = 0; i < entries.size(); ++i)
+        if (entries[i].label.rfind("improved RRT* ", 0) == 0) {
+          const bool both = std::isfinite(sums[i].to_target) && std::isfinite(imp->to_target);
+          ratios["ablation"][entries[i].label] = {
+              {"first_solution_over_full", num(sums[i].first / imp->first)},
+              {"time_to_target_over_full", both ? num(sums[i].to_target / imp->to_target) : nullptr}};
+        }
 
-    nlohmann::json j = {{"scenario", s.name}, {"file", a->scenario}, {"runs", a->runs}, {"seed", a->seed},
+    nlohmann::json j = {{"scenario", s.name}, {"file", a->scenario}, {"runs", complete}, {"seed", a->seed},
                         {"time_budget_s", a->time_s}, {"ompl", haveOmpl() && !a->no_ompl},
                         {"target_cost", num(target)},
                         {"target_rule", have_opt ? "1.01 x reference.optimum_cost" : "1.02 x best cost found"},
                         {"best_cost_found", num(best_any)}, {"planners", jp}, {"ratios", ratios}};
     if (a->iterations > 0) j["iteration_budget"] = a->iterations;
+    if (interrupted) j["interrupted_runs_requested"] = a->runs;
     if (have_opt) j["optimum_cost"] = s.optimum_cost;
 
     ensureDirectory(out);
     writeFileAtomic(out + "/bench.json", j.dump(2) + "\n");
     drawCostPng(out + "/cost_vs_time.png",
-                s.name + ": median best cost over " + std::to_string(a->runs) + " runs",
+                s.name + ": median best cost over " + std::to_string(complete) + " runs",
                 curves, have_opt ? s.optimum_cost : best_any);
 
+    const auto finish = [&]() {
+      if (interrupted)
+        throw CommandError(kExitInterrupted, "interrupted after " + std::to_string(complete) + " of " +
+                                                 std::to_string(a->runs) + " runs per planner; wrote " + out +
+                                                 "/bench.json and cost_vs_time.png for the complete runs");
+      return 0;
+    };
     if (a->json) {
       printJson(j);
-      return 0;
+      return finish();
     }
-    std::printf("%s, %d runs, budget %s; target cost %.3f (%s)\n", s.name.c_str(), a->runs,
+    std::printf("%s, %d runs, budget %s; target cost %.3f (%s)\n", s.name.c_str(), complete,
                 a->iterations > 0 ? (std::to_string(a->iterations) + " iterations").c_str()
                                   : (fmt(a->time_s, "%g") + " s").c_str(),
                 target, have_opt ? "1.01 x optimum" : "1.02 x best found");
@@ -270,7 +323,7 @@ void register_bench_planners(CLI::App& root) {
     }
     std::printf("ratios: %s\n", ratios.dump().c_str());
     std::printf("wrote %s/bench.json, %s/cost_vs_time.png\n", out.c_str(), out.c_str());
-    return 0;
+    return finish();
   });
 }
 

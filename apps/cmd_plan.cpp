@@ -23,6 +23,10 @@ struct PlanArgs {
   bool no_lazy = false;
   bool no_shortcut = false;
   bool no_grid = false;
+  bool no_connect = false;
+  bool no_prune = false;
+  bool seed_trees = false;
+  bool no_tighten = false;
 };
 
 }  // namespace
@@ -42,6 +46,10 @@ void register_plan(CLI::App& root) {
   sub->add_flag("--no-lazy", a->no_lazy, "RRT*: check every neighbour edge (no lazy parent choice)");
   sub->add_flag("--no-shortcut", a->no_shortcut, "improved RRT*: no path shortcutting");
   sub->add_flag("--no-grid", a->no_grid, "RRT*: brute-force neighbour search (for comparison)");
+  sub->add_flag("--no-connect", a->no_connect, "improved RRT*: RRT* insertion from the start (no plain connect phase)");
+  sub->add_flag("--no-prune", a->no_prune, "improved RRT*: keep states that cannot beat the best cost");
+  sub->add_flag("--seed-trees", a->seed_trees, "improved RRT*: feed improved paths back into the start tree");
+  sub->add_flag("--no-tighten", a->no_tighten, "improved RRT*: no corner-cutting tightening of improved paths");
   setCommand(sub, "plan", [a]() {
     const OurPlanner p = parseOurPlanner(a->planner, "--planner");
     if (a->iterations != -1 && a->iterations <= 0) badOption("--iterations", "must be > 0");
@@ -60,6 +68,10 @@ void register_plan(CLI::App& root) {
     o.lazy = !a->no_lazy;
     o.shortcut = !a->no_shortcut;
     o.grid = !a->no_grid;
+    o.connect_first = !a->no_connect;
+    o.prune = !a->no_prune;
+    o.seed_trees = a->seed_trees;
+    o.tighten = !a->no_tighten;
     o.record_trees = true;
     const planning::PlanResult r = runOurPlanner(p, s, *checker, a->seed, stop, o);
     if (r.status == Status::kInvalidInput) throw CommandError(kExitBadInput, a->scenario + ": " + r.message);
@@ -68,7 +80,9 @@ void register_plan(CLI::App& root) {
     nlohmann::json cfg = {{"scenario", a->scenario}, {"planner", a->planner}, {"seed", a->seed},
                           {"step", s.step}, {"radius", a->fixed_radius ? "fixed" : "karaman_frazzoli"},
                           {"neighbor_radius", s.neighbor_radius}, {"informed", o.informed}, {"lazy", o.lazy},
-                          {"shortcut", o.shortcut}, {"grid", o.grid}};
+                          {"shortcut", o.shortcut}, {"grid", o.grid},
+                          {"connect_first", o.connect_first}, {"prune", o.prune}, {"seed_trees", o.seed_trees},
+                          {"tighten", o.tighten}};
     if (a->time_s > 0) cfg["time_s"] = a->time_s;
     else cfg["iterations"] = stop.max_iterations;
     nlohmann::json j = resultJson(r);
@@ -92,7 +106,10 @@ void register_plan(CLI::App& root) {
       std::cout << "wrote " << a->out << "/{result.json,config.json,plan.png" << (r.solved() ? ",path.csv" : "")
                 << "}\n";
     }
-    if (r.status == Status::kCancelled) return static_cast<int>(kExitInterrupted);
+    // SIGINT/SIGTERM: the planner stopped at its next poll; what it had (best path, trees) is written above.
+    if (g_stop_requested)
+      throw CommandError(kExitInterrupted, "interrupted after " + std::to_string(r.iterations) + " iterations; wrote " +
+                                               a->out + (r.solved() ? " with the best path so far" : " (no path yet)"));
     return r.solved() ? static_cast<int>(kExitOk) : static_cast<int>(kExitNoPath);
   });
 }

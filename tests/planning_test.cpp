@@ -318,6 +318,58 @@ TEST(Path, TruncateEndsOnTheGoalSphereAndShortcutNeverLengthens) {
   }
 }
 
+TEST(Path, TightenNeverLengthensKeepsEndsAndReachesTheTautPathAroundABox) {
+  // Box [4,6]x[3,7] between (1,5) and (9,5): the shortest path runs over the corners (4,7) and (6,7),
+  // 2 sqrt(13) + 2 long (computed here by hand, not by the planner).
+  const Scenario s = parseScenario(std::string(kBase2d) + "obstacles:\n  - box: {min: [4, 3], max: [6, 7]}\n", "box.yaml");
+  ScenarioChecker chk(s);
+  const double optimum = 2.0 * std::sqrt(13.0) + 2.0;
+  auto pt = [](double x, double y) {
+    JointVector v(2);
+    v << x, y;
+    return v;
+  };
+  const std::vector<std::vector<JointVector>> starts = {
+      {pt(1, 5), pt(1, 9), pt(9, 9), pt(9, 5)},
+      {pt(1, 5), pt(2, 8), pt(5, 9.5), pt(7, 8.5), pt(8.5, 7), pt(9, 5)},
+      {pt(1, 5), pt(3.5, 7.5), pt(6.5, 7.5), pt(9, 5)}};
+  for (const auto& p0 : starts) {
+    for (std::size_t i = 0; i + 1 < p0.size(); ++i) ASSERT_TRUE(independentValid(s, p0[i], p0[i + 1]));
+    std::uint64_t checks = 0;
+    const auto p = tightenPath(p0, chk, 40, &checks);
+    ASSERT_GE(p.size(), 2u);
+    EXPECT_EQ(p.front(), p0.front());
+    EXPECT_EQ(p.back(), p0.back());
+    for (std::size_t i = 0; i + 1 < p.size(); ++i)
+      ASSERT_TRUE(independentValid(s, p[i], p[i + 1])) << "edge " << i;
+    EXPECT_LE(pathLength(p), pathLength(p0));
+    EXPECT_GE(pathLength(p), optimum - 1e-9);
+    EXPECT_LE(pathLength(p), 1.002 * optimum) << pathLength(p);
+    EXPECT_GT(checks, 0u);
+  }
+}
+
+TEST(Path, TightenWrapsASphereCloseToItsGeodesic) {
+  // Start and goal 4 from the centre of a radius-2 sphere, on opposite sides: the shortest path is the two
+  // tangents plus the great-circle arc between the tangent points.
+  const std::string text =
+      "name: t\ndim: 3\nbounds: [[0, 10], [0, 10], [0, 10]]\nstart: [1, 5, 5]\ngoal: [9, 5, 5]\ngoal_radius: 0.5\n"
+      "step: 0.5\nobstacles:\n  - sphere: {center: [5, 5, 5], radius: 2}\n";
+  const Scenario s = parseScenario(text, "sphere.yaml");
+  ScenarioChecker chk(s);
+  const double d = 4.0, rad = 2.0;
+  const double geodesic = 2.0 * std::sqrt(d * d - rad * rad) + rad * (kPi - 2.0 * std::acos(rad / d));
+  std::vector<JointVector> p0(4, JointVector(3));
+  p0[0] << 1, 5, 5;
+  p0[1] << 1, 8, 6;
+  p0[2] << 9, 8, 6;
+  p0[3] << 9, 5, 5;
+  const auto p = tightenPath(p0, chk, 40);
+  for (std::size_t i = 0; i + 1 < p.size(); ++i) ASSERT_TRUE(independentValid(s, p[i], p[i + 1])) << "edge " << i;
+  EXPECT_GE(pathLength(p), geodesic - 1e-9);
+  EXPECT_LE(pathLength(p), 1.01 * geodesic) << pathLength(p) << " vs " << geodesic;
+}
+
 // ---- planners ----
 
 struct Case {
@@ -504,6 +556,106 @@ TEST(Planners, StopConditionCancelStopsWithCancelledStatus) {
   const PlanResult r = planImprovedRrtStar(s.problem, chk, st, rng, stop);
   EXPECT_EQ(r.status, Status::kCancelled);
   EXPECT_LT(r.iterations, 1000u);
+}
+
+TEST(Planners, ConnectPhaseFindsValidFirstPathsOnEveryScenario) {
+  // The plain RRT-Connect phase alone (stop at the first path, no shortcut or tightening): its tree edges
+  // re-validate.
+  std::vector<Scenario> scenarios = {loadScenario(scenarioPath("plane2d_two_quads.yaml")),
+                                     loadScenario(scenarioPath("box3d_four_spheres.yaml"))};
+  for (int dim = 4; dim <= 7; dim += 3) {
+    Scenario s = parseScenario(std::string(kBase2d), "base.yaml");
+    s.problem.low = JointVector::Constant(dim, 0.0);
+    s.problem.high = JointVector::Constant(dim, 10.0);
+    s.problem.start = JointVector::Constant(dim, 1.0);
+    s.problem.goal = JointVector::Constant(dim, 9.0);
+    Obstacle o;
+    o.kind = Obstacle::Kind::kSphere;
+    o.center = JointVector::Constant(dim, 5.0);
+    o.radius = 3.0;
+    s.obstacles = {o};
+    scenarios.push_back(s);
+  }
+  for (const Scenario& s : scenarios) {
+    ScenarioChecker chk(s);
+    for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+      SCOPED_TRACE(s.name + " dim " + std::to_string(s.dim()) + " seed " + std::to_string(seed));
+      ImprovedRrtStarSettings st;
+      st.step = s.step;
+      st.shortcut = false;
+      st.tighten = false;
+      st.stop_at_first = true;
+      Rng rng(seed);
+      const PlanResult r = planImprovedRrtStar(s.problem, chk, st, rng, StopCondition::iterations(20000));
+      expectValidPath(s, r);
+      EXPECT_EQ(r.cost_history.size(), 1u);
+      // RRT-Connect's path is at least as long as the best known path, usually longer (no rewiring).
+      if (!std::isnan(s.optimum_cost)) {
+        EXPECT_GE(r.cost, s.optimum_cost - 1e-3);
+      }
+    }
+  }
+}
+
+TEST(Planners, HandOverFromTheConnectPhaseOnlyLowersTheCost) {
+  // Same seed: the run with a larger budget continues the one that stopped at its first path, so the
+  // first-path cost is the same and, after the trees are rewired and RRT* takes over, the cost only falls.
+  const Scenario s = loadScenario(scenarioPath("box3d_four_spheres.yaml"));
+  ScenarioChecker chk(s);
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    ImprovedRrtStarSettings st;
+    st.step = s.step;
+    Rng r1(seed), r2(seed);
+    ImprovedRrtStarSettings first = st;
+    first.stop_at_first = true;
+    const PlanResult a = planImprovedRrtStar(s.problem, chk, first, r1, StopCondition::iterations(20000));
+    const PlanResult b = planImprovedRrtStar(s.problem, chk, st, r2, StopCondition::iterations(3000));
+    expectValidPath(s, a);
+    expectValidPath(s, b);
+    EXPECT_EQ(a.first_solution_iteration, b.first_solution_iteration);
+    EXPECT_DOUBLE_EQ(a.first_solution_cost, b.first_solution_cost);
+    EXPECT_LE(b.cost, a.cost) << "seed " << seed;
+    EXPECT_GT(b.nodes, a.nodes);
+  }
+}
+
+TEST(Planners, EveryAblationSettingProducesValidPathsAndNeverRisingCosts) {
+  struct Variant {
+    const char* name;
+    void (*apply)(ImprovedRrtStarSettings&);
+  };
+  const Variant variants[] = {
+      {"full", [](ImprovedRrtStarSettings&) {}},
+      {"-grid", [](ImprovedRrtStarSettings& v) { v.use_grid = false; }},
+      {"-connect", [](ImprovedRrtStarSettings& v) { v.connect_first = false; }},
+      {"-informed", [](ImprovedRrtStarSettings& v) { v.informed = false; }},
+      {"-lazy", [](ImprovedRrtStarSettings& v) { v.lazy = false; }},
+      {"-shortcut", [](ImprovedRrtStarSettings& v) { v.shortcut = false; }},
+      {"-prune", [](ImprovedRrtStarSettings& v) { v.prune = false; }},
+      {"+seed", [](ImprovedRrtStarSettings& v) { v.seed_trees = true; }},
+      {"-tighten", [](ImprovedRrtStarSettings& v) { v.tighten = false; }},
+      {"plain", [](ImprovedRrtStarSettings& v) {
+         v.informed = v.shortcut = v.connect_first = v.prune = v.tighten = false;
+       }},
+      {"fixed radius", [](ImprovedRrtStarSettings& v) { v.radius_mode = RadiusMode::kFixed; }},
+  };
+  for (const char* f : {"plane2d_two_quads.yaml", "box3d_four_spheres.yaml"}) {
+    const Scenario s = loadScenario(scenarioPath(f));
+    ScenarioChecker chk(s);
+    for (const Variant& v : variants)
+      for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+        SCOPED_TRACE(std::string(f) + " " + v.name + " seed " + std::to_string(seed));
+        ImprovedRrtStarSettings st;
+        st.step = s.step;
+        st.fixed_radius = s.neighbor_radius;
+        v.apply(st);
+        Rng rng(seed);
+        const PlanResult r = planImprovedRrtStar(s.problem, chk, st, rng, StopCondition::iterations(4000));
+        expectValidPath(s, r);
+        if (!std::isnan(s.optimum_cost)) EXPECT_GE(r.cost, s.optimum_cost - 1e-3);
+        EXPECT_LE(r.cost, r.first_solution_cost);
+      }
+  }
 }
 
 TEST(Planners, BadSettingsAreRejectedNamingTheField) {

@@ -1,8 +1,10 @@
 // The paper's improved RRT* (Khadka 2019, sec. IV): grid neighbour search and two trees, one rooted at the
 // start and one at the goal centre, extended alternately; after each extension the other tree is grown
 // greedily towards the new node (RRT-Connect's connect step, with RRT* insertion so both trees rewire).
-// Anytime: it keeps improving until the stop condition. Options: informed sampling (Gammell et al. 2014),
-// lazy parent checks, random shortcutting of each improved path.
+// Anytime: it keeps improving until the stop condition. Options: plain RRT-Connect growth until the first
+// path (Kuffner & LaValle 2000; the trees are rewired once when RRT* insertion takes over), informed
+// sampling (Gammell et al. 2014), pruning of states that cannot beat the best cost, lazy parent checks,
+// random shortcutting of each improved path, and feeding each improved path back into the start tree.
 #include <algorithm>
 #include <cmath>
 
@@ -71,6 +73,34 @@ class InformedSampler {
 }  // namespace
 }  // namespace detail
 
+namespace detail {
+namespace {
+
+/// ChooseParent for nodes already in the tree (used once, when the connect phase hands over to RRT*
+/// insertion): each node in id order takes the cheapest valid parent among its neighbours. A descendant
+/// of j always costs more than j, so it is never chosen and no cycle can form.
+void rewireTree(Context& ctx, Tree& t, double r, StarScratch& s) {
+  const int dim = t.dim();
+  for (int j = 1; j < t.size(); ++j) {
+    t.near(t.at(j), r, s.near);
+    s.cand.clear();
+    for (const int i : s.near) {
+      if (i == j || i == t.parent(j)) continue;
+      const double c = t.cost(i) + dist(t.at(i), t.at(j), dim);
+      if (c < t.cost(j) - 1e-12) s.cand.emplace_back(c, i);
+    }
+    std::sort(s.cand.begin(), s.cand.end());
+    for (const auto& [c, i] : s.cand)
+      if (ctx.motion(t.at(i), t.at(j))) {
+        t.reparent(j, i, c);
+        break;
+      }
+  }
+}
+
+}  // namespace
+}  // namespace detail
+
 PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& checker,
                                const ImprovedRrtStarSettings& settings, Rng& rng, const StopCondition& stop) {
   using namespace detail;
@@ -92,8 +122,40 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
   std::vector<JointVector> path, tail;
   double best_tree_cost = std::numeric_limits<double>::infinity();
   bool dirty = false;  // some rewiring happened since the last scan of the links
+  bool star = !settings.connect_first;  // RRT* insertion (else plain RRT-Connect growth until the first path)
+  const bool tighten = settings.tighten && checker.exactMotions();
   std::uint64_t it = 0;
   double x_rand[7], x_new[7], y[7];
+
+  // Adds x to tree t, reached from node `from` by a motion already checked: RRT* insertion, or in the
+  // connect phase the plain RRT-Connect node with `from` as parent.
+  auto insert = [&](Tree& t, int from, const double* x) {
+    if (!star) return t.add(x, from, t.cost(from) + dist(t.at(from), x, dim));
+    bool rw = false;
+    const int id = insertStar(ctx, t, from, x, starRadius(settings, gamma, dim, t.size()), settings.lazy, scratch, rw);
+    dirty = dirty || rw;
+    return id;
+  };
+
+  // The improved path as a chain of start-tree insertions (pieces of at most one step, each re-checked),
+  // ending at the goal centre when the goal ball's last piece is free, where it links to the goal root.
+  auto seedTrees = [&](const std::vector<JointVector>& p) {
+    int prev = 0;
+    for (std::size_t k = 1; k < p.size(); ++k) {
+      const JointVector& a = p[k - 1];
+      const double len = (p[k] - a).norm();
+      const int pieces = std::max(1, static_cast<int>(std::ceil(len / settings.step)));
+      for (int q = 1; q <= pieces; ++q) {
+        const JointVector x = a + (p[k] - a) * (static_cast<double>(q) / pieces);
+        if (!ctx.motion(ts.at(prev), x.data())) return;
+        prev = insert(ts, prev, x.data());
+      }
+    }
+    if (!ctx.motion(ts.at(prev), problem.goal.data())) return;
+    prev = insert(ts, prev, problem.goal.data());
+    links.emplace_back(prev, 0);
+    best_tree_cost = std::min(best_tree_cost, ts.cost(prev));
+  };
 
   auto offerLink = [&](int a, int b) {
     const double c = ts.cost(a) + tg.cost(b);
@@ -103,12 +165,31 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
     tg.branch(b, tail);
     path.insert(path.end(), tail.rbegin() + 1, tail.rend());  // the shared state once
     std::vector<JointVector> p = truncateAtGoal(path, problem.goal, problem.goal_radius);
+    // The trees' path counts from the moment it exists; the post-processed one is offered after it.
+    const double before = r.cost;
+    offerPath(ctx, r, p, it);
     if (settings.shortcut) {
       std::uint64_t mc = 0;
       p = shortcutPath(p, checker, settings.shortcut_attempts, rng, &mc);
       r.motion_checks += mc;
     }
-    offerPath(ctx, r, std::move(p), it);
+    if (tighten) {
+      std::uint64_t mc = 0;
+      p = tightenPath(p, checker, settings.tighten_sweeps, &mc);
+      r.motion_checks += mc;
+    }
+    offerPath(ctx, r, p, it);
+    if (star && settings.seed_trees && (settings.shortcut || tighten) && r.cost < before && !settings.stop_at_first)
+      seedTrees(p);
+  };
+
+  // Connect phase over: rewire what the plain growth built, then continue with RRT* insertion.
+  auto switchToStar = [&]() {
+    star = true;
+    rewireTree(ctx, ts, starRadius(settings, gamma, dim, ts.size()), scratch);
+    rewireTree(ctx, tg, starRadius(settings, gamma, dim, tg.size()), scratch);
+    dirty = true;
+    if (settings.seed_trees && (settings.shortcut || tighten)) seedTrees(r.path);
   };
 
   if (problem.inGoal(problem.start)) {
@@ -120,6 +201,7 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
   }
   while (!ctx.done(it)) {
     if (settings.stop_at_first && !r.path.empty()) break;
+    if (!star && !r.path.empty()) switchToStar();
     ++it;
     const bool a_is_start = (it & 1u) != 0;
     Tree& ta = a_is_start ? ts : tg;
@@ -129,14 +211,15 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
       ctx.sampleUniform(x_rand);
     const int n = ta.nearest(x_rand);
     if (steer(ta.at(n), x_rand, settings.step, dim, x_new) <= 0.0) continue;
+    if (settings.prune && !r.path.empty() &&
+        dist(problem.start.data(), x_new, dim) + dist(x_new, problem.goal.data(), dim) >=
+            r.cost + problem.goal_radius)
+      continue;
     if (!ctx.valid(x_new) || !ctx.motion(ta.at(n), x_new)) continue;
-    bool rewired = false;
-    const int a_new = insertStar(ctx, ta, n, x_new, starRadius(settings, gamma, dim, ta.size()), settings.lazy,
-                                 scratch, rewired);
-    dirty = dirty || rewired;
+    const int a_new = insert(ta, n, x_new);
     // A path through a_new costs at least this much; skip the connect step when it cannot help.
     const double lower = ta.cost(a_new) + dist(x_new, (a_is_start ? problem.goal : problem.start).data(), dim);
-    if (lower < best_tree_cost - 1e-12) {
+    if (lower < best_tree_cost - 1e-12 && (!settings.prune || r.path.empty() || lower < r.cost + problem.goal_radius)) {
       int b = tb.nearest(x_new);
       bool linked = false;
       for (;;) {
@@ -148,10 +231,7 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
         steer(tb.at(b), x_new, settings.step, dim, y);
         if (full > settings.step && !ctx.valid(y)) break;
         if (!ctx.motion(tb.at(b), y)) break;
-        bool rw = false;
-        b = insertStar(ctx, tb, b, full <= settings.step ? x_new : y, starRadius(settings, gamma, dim, tb.size()),
-                       settings.lazy, scratch, rw);
-        dirty = dirty || rw;
+        b = insert(tb, b, full <= settings.step ? x_new : y);
         if (full <= settings.step) {
           linked = true;
           break;

@@ -62,6 +62,7 @@ void RrtStarSettings::validate() const {
 void ImprovedRrtStarSettings::validate() const {
   RrtStarSettings::validate();
   if (shortcut_attempts < 0) badSetting("shortcut_attempts", shortcut_attempts, "must be >= 0");
+  if (tighten_sweeps < 1) badSetting("tighten_sweeps", tighten_sweeps, "must be >= 1");
 }
 
 double PlanResult::costAtTime(double t_s) const {
@@ -146,6 +147,62 @@ std::vector<JointVector> shortcutPath(const std::vector<JointVector>& path, cons
     next.insert(next.end(), p.begin() + static_cast<std::ptrdiff_t>(i2 + 1), p.end());
     p.swap(next);
     arc();
+  }
+  return p;
+}
+
+std::vector<JointVector> tightenPath(const std::vector<JointVector>& path, const StateChecker& checker, int max_sweeps,
+                                     std::uint64_t* motion_checks, std::size_t max_points) {
+  std::vector<JointVector> p = path, q;
+  auto valid = [&](const JointVector& a, const JointVector& b) {
+    if (motion_checks) ++*motion_checks;
+    return checker.isMotionValid(a, b);
+  };
+  double len = pathLength(p);
+  for (int sweep = 0; sweep < max_sweeps && p.size() >= 3; ++sweep) {
+    q.clear();
+    q.push_back(p[0]);
+    for (std::size_t i = 1; i + 1 < p.size(); ++i) {
+      const JointVector& a = q.back();
+      const JointVector& v = p[i];
+      const JointVector& b = p[i + 1];
+      if (valid(a, b)) continue;  // v is not needed
+      const JointVector da = a - v, db = b - v;
+      const double la = da.norm(), lb = db.norm(), m = std::min(la, lb);
+      // Cuts shorter than 1e-6 of the length gain nothing measurable and would leave edges grazing the
+      // obstacle at rounding distance, where two exact tests may disagree.
+      if (m <= 1e-6 * len || q.size() + (p.size() - i) + 1 > max_points) {
+        q.push_back(v);
+        continue;
+      }
+      const JointVector ua = da / la, ub = db / lb;
+      // Largest valid cut length in (0, m): bisection from lo = 0 (the vertex itself).
+      double lo = 0.0, hi = m;
+      for (int k = 0; k < 6; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        if (valid(v + mid * ua, v + mid * ub)) lo = mid;
+        else hi = mid;
+      }
+      if (lo <= 0.0) {
+        q.push_back(v);
+        continue;
+      }
+      const JointVector va = v + lo * ua, vb = v + lo * ub;
+      // The pieces a-va and vb-b lie on valid edges; checked again so discrete checkers agree too.
+      if (!valid(a, va) || !valid(vb, b)) {
+        q.push_back(v);
+        continue;
+      }
+      q.push_back(va);
+      q.push_back(vb);
+    }
+    q.push_back(p.back());
+    const double nlen = pathLength(q);
+    if (!(nlen < len)) break;  // never lengthen (rounding)
+    p.swap(q);
+    const double gain = len - nlen;
+    len = nlen;
+    if (gain < 1e-6 * len) break;
   }
   return p;
 }

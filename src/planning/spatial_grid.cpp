@@ -42,6 +42,8 @@ SpatialGrid::SpatialGrid(int dim, const double* low, const double* high, double 
     }
     lv.dense = total <= kDenseLimit;
     lv.head.assign(lv.dense ? static_cast<std::size_t>(total) : (std::size_t{1} << kHashBits), -1);
+    lv.next.reserve(512);
+    lv.key.reserve(512);
     levels_.push_back(std::move(lv));
     if (widest <= 2) break;
   }

@@ -28,6 +28,13 @@ class Tree {
  public:
   Tree(int dim, const PlanProblem& pb, bool use_grid, double cell) : dim_(dim) {
     if (use_grid) grid_ = std::make_unique<SpatialGrid>(dim, pb.low.data(), pb.high.data(), cell);
+    // Room for the first path's tree without reallocation (the connect phase is a few hundred nodes).
+    constexpr std::size_t kReserve = 512;
+    x_.reserve(kReserve * static_cast<std::size_t>(dim));
+    parent_.reserve(kReserve);
+    cost_.reserve(kReserve);
+    first_child_.reserve(kReserve);
+    next_sibling_.reserve(kReserve);
   }
   int size() const { return static_cast<int>(parent_.size()); }
   int dim() const { return dim_; }
@@ -52,7 +59,8 @@ class Tree {
   }
 
   int nearest(const double* q) const {
-    if (grid_) return grid_->nearest(x_.data(), q);
+    // A small tree is scanned faster than the grid pyramid's rings; both give the lowest id on ties.
+    if (grid_ && size() > kScanBelow) return grid_->nearest(x_.data(), q);
     int best = -1;
     double bd = 0.0;
     for (int i = 0; i < size(); ++i) {
@@ -115,6 +123,7 @@ class Tree {
     }
     return s;
   }
+  static constexpr int kScanBelow = 48;
   int dim_;
   std::vector<double> x_;
   std::vector<int> parent_;

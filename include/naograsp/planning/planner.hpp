@@ -90,6 +90,22 @@ struct ImprovedRrtStarSettings : RrtStarSettings {
   bool informed = true;                ///< After the first path, sample only inside its informed ellipse.
   bool shortcut = true;                ///< Shortcut each improved path (random shortcuts, exact checks).
   int shortcut_attempts = 100;         ///< Shortcut attempts per improved path (>= 0).
+  /// Until the first path, grow the trees as plain RRT-Connect (nearest parent, greedy connect, no
+  /// ChooseParent/Rewire); at the first path both trees are rewired once and RRT* insertion takes over.
+  bool connect_first = true;
+  /// After the first path, drop a new state before insertion when even a straight line through it
+  /// (|start - x| + |x - goal|) cannot beat the best cost, and skip the connect step when the new node's
+  /// cost-to-come plus the distance to the other root cannot beat it.
+  bool prune = true;
+  /// Feed every improved (post-processed) path back into the start tree as a chain of RRT* insertions,
+  /// so the trees rewire around it. Off by default: measured slower (bench planners --ablations, "+seed"),
+  /// because tree paths must then beat the post-processed cost before they are post-processed themselves.
+  bool seed_trees = false;
+  /// Tighten each improved path after shortcutting (tightenPath, `tighten_sweeps` sweeps at most).
+  /// Only used when the checker's exactMotions() is true: with a sampling checker, tightened edges graze
+  /// obstacles between samples (a finer re-check finds contacts).
+  bool tighten = true;
+  int tighten_sweeps = 30;  ///< Sweeps of tightenPath per improved path (>= 1).
   /// Throws ConfigError naming the field if a value is out of range.
   void validate() const;
 };
@@ -155,5 +171,14 @@ std::vector<JointVector> truncateAtGoal(const std::vector<JointVector>& path, co
 /// the path; counts motion checks in `motion_checks`.
 std::vector<JointVector> shortcutPath(const std::vector<JointVector>& path, const StateChecker& checker, int attempts,
                                       Rng& rng, std::uint64_t* motion_checks = nullptr);
+
+/// Local path optimisation by corner cutting (after Chaikin's scheme, with validity): sweeps over the
+/// interior vertices; a vertex is dropped when the straight edge between its neighbours is valid, else it
+/// is replaced by two points at equal distance l along its two edges, with l the largest valid value found
+/// by bisection (the cut edge then grazes the obstacle, so the path converges onto the taut path in its
+/// homotopy class). Stops after `max_sweeps`, when a sweep gains less than 1e-6 of the length, or at
+/// `max_points` points. Endpoints are kept; never lengthens the path; counts motion checks.
+std::vector<JointVector> tightenPath(const std::vector<JointVector>& path, const StateChecker& checker, int max_sweeps,
+                                     std::uint64_t* motion_checks = nullptr, std::size_t max_points = 256);
 
 }  // namespace naograsp::planning

@@ -62,6 +62,8 @@ class ScenarioChecker : public StateChecker {
   explicit ScenarioChecker(const Scenario& scenario);
   bool isValid(const JointVector& q) const override;
   bool isMotionValid(const JointVector& a, const JointVector& b) const override;
+  /// Segment tests are exact.
+  bool exactMotions() const override { return true; }
 
  private:
   PlanProblem problem_;

@@ -16,6 +16,9 @@ class StateChecker {
   virtual bool isValid(const JointVector& q) const = 0;
   /// True if the whole straight segment from `a` to `b` is valid (both ends included).
   virtual bool isMotionValid(const JointVector& a, const JointVector& b) const = 0;
+  /// True if isMotionValid is exact (a continuous test), false if it samples the segment. Path
+  /// tightening, which drives edges onto obstacle boundaries where samples miss contacts, needs exact.
+  virtual bool exactMotions() const { return false; }
 };
 
 }  // namespace naograsp::planning
