@@ -2,15 +2,23 @@
 // on 20, 100 and 1000 common points with Kinect-like noise. Fixtures are built outside the timed loop.
 #include <benchmark/benchmark.h>
 
+#include <atomic>
 #include <cmath>
+#include <string>
 
+#include "app_calib_captures.hpp"
 #include "naograsp/calibration/calibrate.hpp"
+#include "naograsp/calibration/joint_log.hpp"
+#include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/core/rng.hpp"
 
 namespace {
 using naograsp::Rng;
 using naograsp::Vec3;
 using namespace naograsp::calibration;
+namespace app = naograsp::app;
+namespace perception = naograsp::perception;
+namespace calibration = naograsp::calibration;
 
 PointPairs makePairs(int n) {
   Rng rng(1000 + n);
@@ -79,6 +87,43 @@ void BM_Umeyama(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_Umeyama)->Arg(20)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+// The capture mode on the shipped set calib/captures (scripts/make-calib-set.sh): per capture, the PCD load and
+// the marker search (colour, mask, clusters, sphere fit); and the whole set (all captures, FK, then LTLS + Ceres).
+const std::string kCaptureDir = std::string(NAOGRASP_SOURCE_DIR) + "/calib/captures";
+
+app::CaptureSetInput shippedInput() {
+  app::CaptureSetInput in;
+  in.folder = kCaptureDir;
+  in.joints_path = kCaptureDir + "/joints.csv";
+  in.log = calibration::readJointLog(in.joints_path);
+  in.marker_offset_hand_m = Vec3(0.03, 0, 0);
+  in.marker.radius_m = 0.02;
+  in.marker.hsv = perception::parseHsvRange(app::kDefaultMarkerHsv, "bench");
+  return in;
+}
+
+void BM_FindMarker(benchmark::State& st) {
+  const app::CaptureSetInput in = shippedInput();
+  const perception::Cloud cloud = perception::loadPcd(kCaptureDir + "/" + in.log.entries.front().capture);
+  for (auto _ : st) {
+    auto fit = app::findMarker(cloud, in.marker);
+    benchmark::DoNotOptimize(fit);
+  }
+}
+BENCHMARK(BM_FindMarker)->Unit(benchmark::kMillisecond);
+
+void BM_CaptureSetCalibration(benchmark::State& st) {
+  const app::CaptureSetInput in = shippedInput();
+  std::atomic<bool> stop{false};
+  for (auto _ : st) {
+    const app::CaptureSet cs = app::collectCaptures(in, stop);
+    auto rep = calibration::calibrate(cs.pairs);
+    benchmark::DoNotOptimize(rep);
+  }
+  st.counters["captures"] = double(in.log.entries.size());
+}
+BENCHMARK(BM_CaptureSetCalibration)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
