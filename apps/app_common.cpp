@@ -78,6 +78,20 @@ CLI::App& benchGroup(CLI::App& root) {
 }
 
 namespace {
+const char* g_abort_message = nullptr;
+
+// Only async-signal-safe calls: write(2) and _exit(2).
+void onSignalAbort(int) {
+  static const char prefix[] = "naograsp ";
+  ssize_t ignored = ::write(STDERR_FILENO, prefix, sizeof prefix - 1);
+  std::size_t n = 0;
+  while (g_abort_message[n] != '\0') ++n;
+  ignored = ::write(STDERR_FILENO, g_abort_message, n);
+  ignored = ::write(STDERR_FILENO, "\n", 1);
+  (void)ignored;
+  ::_exit(kExitInterrupted);
+}
+
 void onSignal(int sig) {
   if (g_stop_requested.exchange(true)) {
     std::signal(sig, SIG_DFL);
@@ -89,6 +103,12 @@ void onSignal(int sig) {
 void installStopHandlers() {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
+}
+
+void installAbortOnStop(const char* message) {
+  g_abort_message = message;
+  std::signal(SIGINT, onSignalAbort);
+  std::signal(SIGTERM, onSignalAbort);
 }
 
 Progress::Progress(std::string label, std::size_t total)

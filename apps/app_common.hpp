@@ -20,7 +20,7 @@ enum ExitCode : int {
   kExitFailure = 1,     ///< Internal or unexpected failure.
   kExitBadInput = 2,    ///< Bad option, file, field or value; expected failure (unreachable, not found, ...).
   kExitNoPath = 3,      ///< Planning found no collision-free path within the budget.
-  kExitInterrupted = 130,
+  kExitInterrupted = 130,  ///< Stopped by SIGINT/SIGTERM: complete outputs kept, one line says what was not done.
 };
 
 /// An expected failure with its exit code; thrown by command bodies, printed as one line by `guarded`.
@@ -62,6 +62,10 @@ CLI::App& benchGroup(CLI::App& root);
 extern std::atomic<bool> g_stop_requested;
 /// Installs SIGINT/SIGTERM handlers that set g_stop_requested (a second signal kills as usual).
 void installStopHandlers();
+/// For a computation that cannot poll g_stop_requested and has written nothing yet: SIGINT/SIGTERM print
+/// "naograsp <message>" as one line on stderr and end the process at once with kExitInterrupted. `message`
+/// must outlive the handler (a string literal). Call installStopHandlers() before writing outputs.
+void installAbortOnStop(const char* message);
 
 /// A one-line progress bar on stderr (only when stderr is a terminal, or when forced).
 class Progress {

@@ -190,8 +190,7 @@ void register_cloud(CLI::App& root) {
       }
     }
     if (files.empty()) throw IoError(o->inputs[0] + ": no .pcd files found");
-    ensureDirectory(o->out);
-    writeFileAtomic(o->out + "/perception_config.yaml", toYaml(cfg));
+    // SIGINT/SIGTERM: the current capture is finished, the rest are left out and named on one line.
     installStopHandlers();
     struct Row {
       std::string file, status, message;
@@ -237,8 +236,16 @@ void register_cloud(CLI::App& root) {
     progress.finish();
     std::size_t failed = 0;
     for (const auto& r : rows) failed += r.status == "ok" ? 0 : 1;
+    if (rows.empty()) throw CommandError(kExitInterrupted, "interrupted before " + files[0] + "; nothing written");
+    // Written only once some capture succeeded, so a failing single-file run leaves --out untouched.
+    if (failed < rows.size()) writeFileAtomic(o->out + "/perception_config.yaml", toYaml(cfg));
+    if (rows.size() < files.size())
+      std::fprintf(stderr, "naograsp cloud: interrupted: %zu of %zu files not processed (first: %s); the outputs of the %zu "
+                   "processed are complete\n", files.size() - rows.size(), files.size(), files[rows.size()].c_str(),
+                   rows.size());
     if (o->json) {
-      printJson(folder_mode ? nlohmann::json{{"files", reports}, {"failed", failed}} : reports[0]);
+      printJson(folder_mode ? nlohmann::json{{"files", reports}, {"failed", failed},
+                                                  {"not_processed", files.size() - rows.size()}} : reports[0]);
     } else if (!folder_mode) {
       const Row& r = rows[0];
       std::printf("%s: target %zu points, centre (%.4f, %.4f, %.4f) m camera frame, %.2f ms; outputs in %s\n",

@@ -23,6 +23,13 @@ struct IkArgs {
   bool numerical = false;
 };
 
+/// A number for a one-line message: "%g" (std::to_string prints 1e300 as 301 digits).
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
 nlohmann::json solutionJson(const kinematics::IkSolution& s) {
   nlohmann::json j;
   j["joints_rad"] = toJson(Eigen::VectorXd(s.q));
@@ -66,13 +73,13 @@ void register_ik(CLI::App& root) {
     if (args->mm.size() != 3) badOption("--mm", "got " + std::to_string(args->mm.size()) + " values (expected x y z)");
     requireFinite("--mm", args->mm);
     for (double v : args->mm)
-      if (std::abs(v) > 1e5) badOption("--mm", "value " + std::to_string(v) + " is out of range (|v| <= 1e5 mm)");
+      if (std::abs(v) > 1e5) badOption("--mm", "value " + num(v) + " is out of range (|v| <= 1e5 mm)");
     if (!args->rpy_deg.empty()) {
       if (args->rpy_deg.size() != 3)
         badOption("--rpy-deg", "got " + std::to_string(args->rpy_deg.size()) + " values (expected roll pitch yaw)");
       requireFinite("--rpy-deg", args->rpy_deg);
       for (double v : args->rpy_deg)
-        if (std::abs(v) > 360.0) badOption("--rpy-deg", "value " + std::to_string(v) + " is out of range [-360, 360]");
+        if (std::abs(v) > 360.0) badOption("--rpy-deg", "value " + num(v) + " is out of range [-360, 360]");
     }
     int dof = args->dof;
     if (dof != 0 && dof != 4 && dof != 5) badOption("--dof", std::to_string(dof) + " (must be 4 or 5)");
@@ -93,7 +100,7 @@ void register_ik(CLI::App& root) {
         seed[i] = degToRad(args->seed_deg[i]);
         if (seed[i] < model.lowerLimits()[i] - 1e-12 || seed[i] > model.upperLimits()[i] + 1e-12)
           badOption("--seed-deg", "value " + std::to_string(i + 1) + " (" + model.jointNames()[i] + " = " +
-                                      std::to_string(args->seed_deg[i]) + " deg) is outside the joint limits");
+                                      num(args->seed_deg[i]) + " deg) is outside the joint limits");
       }
     }
     const Vec3 target = Vec3(args->mm[0], args->mm[1], args->mm[2]) / 1000.0;

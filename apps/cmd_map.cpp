@@ -126,8 +126,18 @@ void register_map(CLI::App& root) {
     };
     std::vector<Prepared> scans;
     const Vec3 origin = T_torso_camera.translation;
+    // SIGINT/SIGTERM: a map of part of the captures would silently lack obstacles, so an interrupted run
+    // writes nothing; the loops below poll between captures.
+    installStopHandlers();
+    const auto stopIfRequested = [&](std::size_t done, const char* stage) {
+      if (g_stop_requested)
+        throw CommandError(kExitInterrupted, "interrupted while " + std::string(stage) + " (" + std::to_string(done) +
+                                                 " of " + std::to_string(a->captures.size()) +
+                                                 " captures done); nothing written");
+    };
     Stopwatch load_watch;
     for (const std::string& path : a->captures) {
+      stopIfRequested(scans.size(), "loading");
       const perception::Cloud cloud = perception::loadPcd(path);
       Prepared s;
       s.path = path;
@@ -170,6 +180,7 @@ void register_map(CLI::App& root) {
     nlohmann::json jscans = nlohmann::json::array();
     double insert_ms = 0;
     for (auto& s : scans) {
+      stopIfRequested(jscans.size(), "inserting");
       const auto st = map.insertScan(s.kept, origin, method);
       insert_ms += st.elapsed_ms;
       jscans.push_back({{"path", s.path}, {"points", s.points}, {"finite_points", s.finite},
@@ -201,6 +212,7 @@ void register_map(CLI::App& root) {
     j["timing_ms"] = {{"load_and_filter", load_ms}, {"insert", insert_ms}, {"total", total.elapsedMs()}};
 
     // ---- Write (atomically: a temporary name, then rename).
+    stopIfRequested(scans.size(), "building");
     if (!a->out.empty()) {
       map.writeBinary(a->out);
       const std::string report = std::filesystem::path(a->out).replace_extension(".json").string();

@@ -25,7 +25,11 @@ void register_simulate(CLI::App& root) {
   setCommand(sub, "simulate", [o]() {
     const perception::Scene scene = perception::loadScene(o->scene);
     Rng rng(o->seed);
+    // Rendering cannot poll a stop flag and writes nothing: SIGINT/SIGTERM end it at once with one line. The
+    // flag handlers during the writes let each file be completed (atomically) instead of leaving a temp file.
+    installAbortOnStop("simulate: interrupted while rendering; nothing written");
     const perception::Capture cap = perception::renderScene(scene, rng);
+    installStopHandlers();
     perception::savePcd(o->out, cap.cloud,
                         o->compressed ? perception::PcdEncoding::kBinaryCompressed : perception::PcdEncoding::kBinary);
     if (!o->truth.empty()) writeFileAtomic(o->truth, perception::truthToJson(cap.truth));

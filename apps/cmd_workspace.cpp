@@ -63,6 +63,9 @@ void register_workspace(CLI::App& root) {
       badOption("--spacing-mm", std::to_string(args->spacing_mm) + " (must be in [2, 200])");
     if (args->dof != 4 && args->dof != 5) badOption("--dof", std::to_string(args->dof) + " (must be 4 or 5)");
     const ArmModel model = ArmModel::nao(side, args->dof);
+    // The sampling cannot poll a stop flag; until the write starts there is nothing to keep, so SIGINT/SIGTERM
+    // end the run at once with one line. During the write the flag handlers let the file be completed.
+    installAbortOnStop("workspace: interrupted while sampling; nothing written");
     Stopwatch sw;
     std::vector<Vec3> pts;
     std::size_t map_voxels = 0;
@@ -76,6 +79,7 @@ void register_workspace(CLI::App& root) {
       map_voxels = static_cast<std::size_t>(map.dims().prod());
     }
     const double compute_ms = sw.elapsedMs();
+    installStopHandlers();
     writeWorkspaceCloud(args->out, pts);
     Vec3 lo = Vec3::Constant(1e9), hi = Vec3::Constant(-1e9);
     for (const Vec3& p : pts) {

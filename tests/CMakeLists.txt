@@ -19,3 +19,7 @@ foreach(_t IN LISTS _tests)
   endif()
   gtest_discover_tests(${_n} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
+# crash_safety_test decodes the PNG outputs with OpenCV to check they are complete.
+if(TARGET crash_safety_test)
+  target_link_libraries(crash_safety_test PRIVATE opencv_imgcodecs)
+endif()

@@ -1,0 +1,316 @@
+// Crash safety and clean stops of long runs.
+//  - SIGKILL: a folder run of `naograsp cloud` over copies of clouds/*.pcd is run once to completion, then
+//    again into the same folder and killed with SIGKILL at seeded random moments. After every kill each
+//    output present must be complete (PCD loads, JSON parses, PNG decodes with OpenCV, YAML loads), every
+//    earlier output must still be there, intact or replaced by a complete new version (the run is
+//    deterministic, so equal up to timings), and the only other files allowed are atomic_file's temporaries,
+//    recognisable by name: ".<stem>.tmp<pid><ext>".
+//  - SIGINT/SIGTERM: folder runs, map and workspace stop with exit status 130, one line saying what was not
+//    done, no partial or temporary files, and every finished capture complete.
+// NAOGRASP_SANITIZED=1 (set by scripts/run-tests.sh for the sanitizer pass) selects a smaller workload.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <regex>
+#include <thread>
+
+#include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/rng.hpp"
+#include "naograsp/perception/pcd_io.hpp"
+#include "naograsp/perception/pipeline.hpp"
+#include "test_support.hpp"
+
+namespace naograsp {
+namespace {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+#ifdef NAOGRASP_APP
+bool sanitized() {
+  const char* s = std::getenv("NAOGRASP_SANITIZED");
+  return s && std::string(s) == "1";
+}
+
+/// Runs naograsp with `args` in a child process, stdout/stderr into files; returns its pid.
+pid_t spawnApp(const std::vector<std::string>& args, const std::string& out_file, const std::string& err_file) {
+  std::vector<std::string> all = {NAOGRASP_APP};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int in = ::open("/dev/null", O_RDONLY);
+    const int out = ::open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (in < 0 || out < 0 || err < 0) ::_exit(126);
+    ::dup2(in, 0), ::dup2(out, 1), ::dup2(err, 2);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+/// Waits for the child: its exit status, or 128 + signal.
+int waitExit(pid_t pid) {
+  int st = 0;
+  while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+bool isTemporaryName(const std::string& name) {
+  static const std::regex tmp(R"(^\..+\.tmp[0-9]+(\.[A-Za-z0-9]+)?$)");
+  return std::regex_match(name, tmp);
+}
+
+/// Throws or fails unless the file at `p` is a complete file of its kind.
+void expectComplete(const fs::path& p) {
+  const std::string ext = p.extension().string();
+  SCOPED_TRACE(p.string());
+  if (ext == ".pcd") {
+    EXPECT_NO_THROW(perception::loadPcd(p.string()));
+  } else if (ext == ".json") {
+    EXPECT_FALSE(nlohmann::json::parse(readFile(p.string()), nullptr, false).is_discarded()) << "JSON does not parse";
+  } else if (ext == ".png") {
+    EXPECT_FALSE(cv::imread(p.string(), cv::IMREAD_UNCHANGED).empty()) << "PNG does not decode";
+  } else if (ext == ".yaml") {
+    EXPECT_NO_THROW(perception::loadPerceptionConfig(p.string()));
+  } else if (ext == ".bt") {
+    EXPECT_GT(fs::file_size(p), 0u);
+  } else {
+    ADD_FAILURE() << "unexpected output file";
+  }
+}
+
+/// Every regular file under `dir`, by path relative to it.
+std::map<std::string, std::string> snapshot(const fs::path& dir) {
+  std::map<std::string, std::string> m;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) m[fs::relative(e.path(), dir).string()] = readFile(e.path().string());
+  return m;
+}
+
+/// Reports differ only in timings between two complete runs on the same input.
+nlohmann::json withoutTimings(const std::string& text) {
+  nlohmann::json j = nlohmann::json::parse(text);
+  if (j.is_object()) j.erase("timing_ms");
+  return j;
+}
+
+/// A fresh folder of `count` captures: copies of the project's own clouds/*.pcd, taken in turn.
+std::string makeCaptureFolder(const std::string& tag, int count) {
+  const std::string dir = test::makeTempDir(tag);
+  std::vector<fs::path> src;
+  for (const auto& e : fs::directory_iterator(fs::path(test::sourceDir()) / "clouds"))
+    if (e.path().extension() == ".pcd") src.push_back(e.path());
+  std::sort(src.begin(), src.end());
+  for (int i = 0; i < count; ++i) {
+    const fs::path& s = src[std::size_t(i) % src.size()];
+    char name[64];
+    std::snprintf(name, sizeof name, "%02d_%s.pcd", i, s.stem().c_str());
+    fs::copy_file(s, fs::path(dir) / name);
+  }
+  return dir;
+}
+
+std::size_t countPcd(const std::string& dir) {
+  std::size_t n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) n += e.path().extension() == ".pcd";
+  return n;
+}
+
+TEST(CrashSafety, SigkillAtRandomMomentsLeavesOnlyCompleteOutputsAndKeepsEarlierOnes) {
+  // About 0.3 s per capture in Release on a quiet machine; ASan+UBSan is several times slower.
+  const int captures = sanitized() ? 2 : 8;
+  const int kills = sanitized() ? 3 : 6;
+  const std::string in = makeCaptureFolder("crash_in", captures);
+  const std::string work = test::makeTempDir("crash_out");
+  const std::string out = work + "/out";
+  const std::vector<std::string> args = {"cloud", in, "--out", out};
+
+  // Reference: one complete run.
+  const auto t0 = Clock::now();
+  ASSERT_EQ(waitExit(spawnApp(args, work + "/ref.out", work + "/ref.err")), 0) << readFile(work + "/ref.err");
+  const double full_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  const auto reference = snapshot(out);
+  ASSERT_GT(reference.size(), countPcd(in) * 4) << "expected several outputs per capture";
+  for (const auto& [rel, bytes] : reference) expectComplete(fs::path(out) / rel);
+
+  Rng rng(8);
+  std::size_t temporaries = 0;
+  for (int k = 0; k < kills; ++k) {
+    const double delay_s = rng.uniform(0.05, 0.95) * full_s;
+    SCOPED_TRACE("kill " + std::to_string(k) + " after " + std::to_string(delay_s) + " s");
+    const pid_t pid = spawnApp(args, work + "/run.out", work + "/run.err");
+    std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
+    ::kill(pid, SIGKILL);
+    const int rc = waitExit(pid);
+    EXPECT_TRUE(rc == 128 + SIGKILL || rc == 0) << "exit " << rc;
+    for (const auto& e : fs::recursive_directory_iterator(out)) {
+      if (!e.is_regular_file()) continue;
+      const std::string rel = fs::relative(e.path(), out).string();
+      if (isTemporaryName(e.path().filename().string())) {
+        ++temporaries;
+        continue;
+      }
+      ASSERT_TRUE(reference.count(rel)) << rel << ": a file the complete run does not write";
+      expectComplete(e.path());
+      const std::string now = readFile(e.path().string());
+      if (e.path().extension() == ".json")
+        EXPECT_EQ(withoutTimings(now), withoutTimings(reference.at(rel))) << rel;
+      else
+        EXPECT_TRUE(now == reference.at(rel)) << rel << " differs from the complete run's version";
+    }
+    for (const auto& [rel, bytes] : reference)
+      EXPECT_TRUE(fs::exists(fs::path(out) / rel)) << rel << " (written by the earlier run) is gone";
+  }
+  // And a run to completion afterwards still gives the reference.
+  ASSERT_EQ(waitExit(spawnApp(args, work + "/last.out", work + "/last.err")), 0) << readFile(work + "/last.err");
+  std::size_t same = 0;
+  for (const auto& [rel, bytes] : snapshot(out)) {
+    if (isTemporaryName(fs::path(rel).filename().string())) continue;
+    ASSERT_TRUE(reference.count(rel)) << rel;
+    same += fs::path(rel).extension() == ".json" ? withoutTimings(bytes) == withoutTimings(reference.at(rel))
+                                                 : bytes == reference.at(rel);
+  }
+  EXPECT_EQ(same, reference.size());
+  std::printf("[crash safety] full run %.2f s, %d kills, %zu temporary files left (pattern .<stem>.tmp<pid><ext>)\n",
+              full_s, kills, temporaries);
+  fs::remove_all(in);
+  fs::remove_all(work);
+}
+
+/// Waits until `pred` holds (polling), at most `limit_s`.
+template <class P>
+bool waitFor(P pred, double limit_s) {
+  const auto end = Clock::now() + std::chrono::duration<double>(limit_s);
+  while (Clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return pred();
+}
+
+/// True once process `pid` catches signal `sig` (Linux: the SigCgt mask in /proc/<pid>/status), i.e. the
+/// command has reached the part of the run that handles it.
+bool catches(pid_t pid, int sig) {
+  std::string status;
+  try {
+    status = readFile("/proc/" + std::to_string(pid) + "/status");
+  } catch (const std::exception&) {
+    return false;
+  }
+  const std::size_t p = status.find("SigCgt:");
+  if (p == std::string::npos) return false;
+  const unsigned long long mask = std::strtoull(status.c_str() + p + 7, nullptr, 16);
+  return (mask >> (sig - 1)) & 1ull;
+}
+
+void checkNoTemporaries(const std::string& dir) {
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    EXPECT_FALSE(isTemporaryName(e.path().filename().string())) << e.path() << ": left by a clean stop";
+}
+
+class StopCleanly : public ::testing::TestWithParam<int> {};
+
+TEST_P(StopCleanly, FolderRunFinishesTheCurrentCaptureAndNamesWhatWasNotDone) {
+  const int sig = GetParam();
+  const std::string in = makeCaptureFolder("stop_in", sanitized() ? 3 : 8);
+  const std::size_t total = countPcd(in);
+  const std::string work = test::makeTempDir("stop_out");
+  const std::string out = work + "/out";
+  const pid_t pid = spawnApp({"cloud", in, "--out", out}, work + "/o", work + "/e");
+  // Signal as soon as the first capture is complete (its report.json is written last).
+  const bool started = waitFor(
+      [&] {
+        std::error_code ec;
+        for (const auto& e : fs::directory_iterator(out, ec))
+          if (fs::exists(e.path() / "report.json")) return true;
+        return false;
+      },
+      120);
+  ASSERT_TRUE(started) << readFile(work + "/e");
+  ::kill(pid, sig);
+  const int rc = waitExit(pid);
+  ASSERT_EQ(rc, 130) << readFile(work + "/e");
+  const std::string err = readFile(work + "/e");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(err, m, std::regex(R"(naograsp cloud: interrupted: (\d+) of (\d+) files not processed \(first: [^)]+\.pcd\))")))
+      << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  const std::size_t not_done = std::stoul(m[1]);
+  EXPECT_EQ(std::stoul(m[2]), total);
+  EXPECT_GE(not_done, 1u);
+  EXPECT_LT(not_done, total);
+  EXPECT_NE(readFile(work + "/o").find("(interrupted)"), std::string::npos);
+  // Every capture folder present is finished (report.json written last), and they are the ones done.
+  std::size_t dirs = 0;
+  for (const auto& e : fs::directory_iterator(out)) {
+    if (!e.is_directory()) continue;
+    ++dirs;
+    EXPECT_TRUE(fs::exists(e.path() / "report.json")) << e.path() << " is a partial capture folder";
+    for (const auto& f : fs::directory_iterator(e.path())) expectComplete(f.path());
+  }
+  EXPECT_EQ(dirs, total - not_done);
+  EXPECT_TRUE(fs::exists(out + "/perception_config.yaml"));
+  checkNoTemporaries(out);
+  fs::remove_all(in);
+  fs::remove_all(work);
+}
+
+INSTANTIATE_TEST_SUITE_P(Signals, StopCleanly, ::testing::Values(SIGINT, SIGTERM),
+                         [](const auto& info) { return info.param == SIGINT ? "SIGINT" : "SIGTERM"; });
+
+TEST(StopCleanlyOther, MapInterruptedWritesNothingAndSaysHowFarItGot) {
+  const std::string in = makeCaptureFolder("stop_map_in", sanitized() ? 3 : 8);
+  const std::string work = test::makeTempDir("stop_map");
+  std::vector<std::string> args = {"map"};
+  for (const auto& e : fs::directory_iterator(in)) args.push_back(e.path().string());
+  args.insert(args.end(), {"--calib", test::sourceDir() + "/calib/calib.yaml", "--out", work + "/map.bt"});
+  const pid_t pid = spawnApp(args, work + "/o", work + "/e");
+  // The handlers are installed just before the captures are loaded; loading 8 takes well over a second.
+  ASSERT_TRUE(waitFor([&] { return catches(pid, SIGINT); }, 120));
+  ::kill(pid, SIGINT);
+  const int rc = waitExit(pid);
+  const std::string err = readFile(work + "/e");
+  if (rc == 0) GTEST_SKIP() << "the map was complete before the signal arrived (machine too fast for this workload)";
+  EXPECT_EQ(rc, 130) << err;
+  EXPECT_TRUE(std::regex_search(err, std::regex(R"(^naograsp map: interrupted while \w+ \(\d+ of \d+ captures done\); nothing written\n$)")))
+      << err;
+  EXPECT_FALSE(fs::exists(work + "/map.bt"));
+  EXPECT_FALSE(fs::exists(work + "/map.json"));
+  checkNoTemporaries(work);
+  fs::remove_all(in);
+  fs::remove_all(work);
+}
+
+TEST(StopCleanlyOther, WorkspaceInterruptedWhileSamplingWritesNothing) {
+  const std::string work = test::makeTempDir("stop_ws");
+  // A 2.5-degree joint grid of the 4-DOF arm (1.3e7 samples) takes about a second even in Release; the
+  // handler is installed just before the sampling starts.
+  const pid_t pid = spawnApp({"workspace", "--step-deg", "2.5", "--out", work + "/ws.pcd"}, work + "/o", work + "/e");
+  ASSERT_TRUE(waitFor([&] { return catches(pid, SIGTERM); }, 120));
+  ::kill(pid, SIGTERM);
+  const int rc = waitExit(pid);
+  const std::string err = readFile(work + "/e");
+  EXPECT_EQ(rc, 130) << err;
+  EXPECT_EQ(err, "naograsp workspace: interrupted while sampling; nothing written\n");
+  EXPECT_FALSE(fs::exists(work + "/ws.pcd"));
+  checkNoTemporaries(work);
+  fs::remove_all(work);
+}
+#endif
+
+}  // namespace
+}  // namespace naograsp
