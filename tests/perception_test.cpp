@@ -324,6 +324,113 @@ TEST(PipelineShared, UnorganizedIndustrialTableWorks) {
   EXPECT_TRUE(rc.ok()) << rc.message();
 }
 
+// Brute-force reference for euclideanClusters: breadth-first search over every pair of members, connected
+// when closer than the tolerance and (organized) within the pixel window. O(n^2), for small clouds only.
+std::vector<std::vector<int>> bruteClusters(const Cloud& c, const std::vector<int>& idx, const ClusterParams& p) {
+  const int W = int(c.width);
+  auto linked = [&](int a, int b) {
+    if (c.organized() && (std::abs(a % W - b % W) > p.window_px || std::abs(a / W - b / W) > p.window_px))
+      return false;
+    return (c.xyz[std::size_t(a)].vec() - c.xyz[std::size_t(b)].vec()).norm() <= p.tolerance_m;
+  };
+  std::vector<int> members = idx;
+  std::sort(members.begin(), members.end());
+  std::vector<bool> seen(members.size(), false);
+  std::vector<std::vector<int>> out;
+  for (std::size_t s = 0; s < members.size(); ++s) {
+    if (seen[s]) continue;
+    std::vector<std::size_t> queue{s};
+    seen[s] = true;
+    for (std::size_t q = 0; q < queue.size(); ++q)
+      for (std::size_t t = 0; t < members.size(); ++t)
+        if (!seen[t] && linked(members[queue[q]], members[t])) seen[t] = true, queue.push_back(t);
+    std::vector<int> cl;
+    for (std::size_t k : queue) cl.push_back(members[k]);
+    std::sort(cl.begin(), cl.end());
+    if (int(cl.size()) >= p.min_points && int(cl.size()) <= p.max_points) out.push_back(cl);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  return out;
+}
+
+TEST(Clusters, OrganizedAndUnorganizedEqualBruteForceOnRandomClouds) {
+  Rng rng(2024);
+  for (int trial = 0; trial < 40; ++trial) {
+    const bool organized = trial % 2 == 0;
+    const std::uint32_t w = organized ? 48 : 900, h = organized ? 30 : 1;
+    Cloud c;
+    c.resize(w, h, false);
+    // A few blobs at random depths plus scattered points: components of all sizes, some touching.
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      if (rng.uniform01() < 0.15) continue;
+      const double x = organized ? double(i % w) * 0.004 : rng.uniform(0.0, 0.3);
+      const double y = organized ? double(i / w) * 0.004 : rng.uniform(0.0, 0.3);
+      const double z = organized ? 0.8 + 0.05 * std::floor(rng.uniform(0.0, 3.0)) + rng.uniform(-0.003, 0.003)
+                                 : rng.uniform(0.0, 0.05);
+      c.xyz[i] = Xyz{float(x), float(y), float(z)};
+    }
+    std::vector<int> idx = removeNaN(c);
+    std::vector<int> sub;
+    for (int i : idx)
+      if (rng.uniform01() < 0.8) sub.push_back(i);
+    ClusterParams p;
+    p.tolerance_m = organized ? 0.01 : 0.015;
+    p.window_px = 1 + trial % 3;
+    p.min_points = 1 + int(rng.uniformInt(0, 5));
+    p.max_points = 400;
+    const auto expect = bruteClusters(c, sub, p);
+    EXPECT_EQ(euclideanClusters(c, sub, p), expect) << "trial " << trial;
+    // The same members in a shuffled order: the same clusters, each still in ascending order.
+    std::vector<int> shuffled = sub;
+    for (std::size_t k = shuffled.size(); k > 1; --k)
+      std::swap(shuffled[k - 1], shuffled[std::size_t(rng.uniformInt(0, std::int64_t(k) - 1))]);
+    auto got = euclideanClusters(c, shuffled, p);
+    auto key = [](std::vector<std::vector<int>> v) {
+      std::sort(v.begin(), v.end());
+      return v;
+    };
+    EXPECT_EQ(key(got), key(expect)) << "trial " << trial << " (shuffled input)";
+  }
+}
+
+TEST(Plane, OnePassAboveBandEqualsAbovePlaneInBothOrientations) {
+  Rng rng(77);
+  for (int trial = 0; trial < 12; ++trial) {
+    const bool organized = trial % 2 == 0;
+    Cloud c;
+    c.resize(organized ? 80 : 4000, organized ? 50 : 1, false);
+    // A tilted table with boxes on one side (or both, so the majority decides the objects orientation).
+    const Vec3 n = Vec3(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 1.0).normalized();
+    const Vec3 u = n.unitOrthogonal(), v = n.cross(u);
+    const double side = trial % 4 < 2 ? 1.0 : -1.0;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      const double a = rng.uniform(-0.5, 0.5), b = rng.uniform(-0.5, 0.5);
+      double h = rng.uniform(-0.002, 0.002);
+      const double r = rng.uniform01();
+      if (r < 0.25) h = side * rng.uniform(0.0, 0.5);
+      else if (r < 0.3) h = -side * rng.uniform(0.0, 0.5);
+      const Vec3 p = Vec3(0, 0, 1.2) + a * u + b * v + h * n;
+      c.xyz[i] = Xyz{float(p.x()), float(p.y()), float(p.z())};
+    }
+    const std::vector<int> idx = removeNaN(c);
+    PlaneParams pp;
+    pp.normal_toward = trial % 3 == 0 ? "auto" : (trial % 3 == 1 ? "sensor" : "objects");
+    AboveParams ap;
+    ap.min_height_m = 0.01 + 0.01 * trial;
+    ap.max_height_m = 0.3;
+    Rng r1(5), r2(5);
+    auto plain = fitPlane(c, idx, pp, r1);
+    std::vector<int> fused_above;
+    auto fused = fitPlane(c, idx, pp, r2, &ap, &fused_above);
+    ASSERT_TRUE(plain && fused) << "trial " << trial;
+    EXPECT_EQ(plain.value().inliers, fused.value().inliers);
+    EXPECT_EQ(plain.value().normal, fused.value().normal);
+    const auto expect = abovePlane(c, idx, fused.value(), ap);
+    EXPECT_EQ(fused_above, expect) << "trial " << trial << " orientation " << pp.normal_toward;
+    EXPECT_GT(expect.size(), 100u);
+  }
+}
+
 TEST(Pipeline, ExpectedFailuresNameTheStage) {
   Cloud all_nan;
   all_nan.resize(64, 48, true);

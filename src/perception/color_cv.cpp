@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 
 #include "naograsp/perception/pipeline.hpp"
@@ -82,15 +83,21 @@ Result<HsvRange> chooseHsvRange(const Cloud& cloud, const std::vector<int>& idx,
       if (v > best) best = v, best_h = h;
     }
   // Circular mean hue of the saturated points in the peak's hue bins.
-  double sx = 0, sy = 0;
+  // Hues are 8-bit, so count each hue value once and take the trigonometry per value, not per point.
+  std::array<std::size_t, 256> per_hue{};
   for (std::size_t k = 0; k < idx.size(); ++k) {
     const std::uint8_t* v = &hsv[3 * k];
     if (v[1] < p.min_saturation || v[2] < p.min_value) continue;
-    const int hb = v[0] / p.hue_bin;
+    ++per_hue[v[0]];
+  }
+  double sx = 0, sy = 0;
+  for (int hue = 0; hue < 256; ++hue) {
+    if (per_hue[std::size_t(hue)] == 0) continue;
+    const int hb = hue / p.hue_bin;
     const int dist = std::min((hb - best_h + nh) % nh, (best_h - hb + nh) % nh);
     if (dist > 1) continue;
-    const double ang = double(v[0]) * 2.0 * kPi / 180.0;
-    sx += std::cos(ang), sy += std::sin(ang);
+    const double ang = double(hue) * 2.0 * kPi / 180.0;
+    sx += double(per_hue[std::size_t(hue)]) * std::cos(ang), sy += double(per_hue[std::size_t(hue)]) * std::sin(ang);
   }
   double mean = std::atan2(sy, sx) * 180.0 / (2.0 * kPi);
   if (mean < 0) mean += 180.0;
@@ -170,8 +177,9 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
     if (!conflict) state[std::size_t(allowed[k])] = 1;
   }
   const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
-  const double tol2 = p.tolerance_m * p.tolerance_m;
+  const float tol2 = float(p.tolerance_m * p.tolerance_m);
   std::vector<int> out, stack;
+  int lo = int(cloud.size()), hi = -1;  // index range of the grown set, scanned in order at the end
   for (int i : seed) {
     if (state[std::size_t(i)] == 2) continue;
     state[std::size_t(i)] = 2;
@@ -180,7 +188,7 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
   while (!stack.empty()) {
     const int i = stack.back();
     stack.pop_back();
-    out.push_back(i);
+    lo = std::min(lo, i), hi = std::max(hi, i);
     const int x = i % W, y = i / W;
     const Xyz& a = cloud.xyz[std::size_t(i)];
     for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
@@ -188,13 +196,14 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
         const int j = yy * W + xx;
         if (state[std::size_t(j)] != 1) continue;
         const Xyz& b = cloud.xyz[std::size_t(j)];
-        const double dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+        const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
         if (dx * dx + dy * dy + dz * dz > tol2) continue;
         state[std::size_t(j)] = 2;
         stack.push_back(j);
       }
   }
-  std::sort(out.begin(), out.end());
+  for (int i = lo; i <= hi; ++i)
+    if (state[std::size_t(i)] == 2) out.push_back(i);
   return out;
 }
 

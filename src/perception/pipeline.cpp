@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numeric>
 
 #include "naograsp/core/timer.hpp"
@@ -59,7 +60,13 @@ double dist2(const Xyz& a, const Xyz& b) {
   return dx * dx + dy * dy + dz * dz;
 }
 
-double percentile(std::vector<double> v, double q) {
+// The q-quantile of v; reorders v (a permutation, so several quantiles may be taken in turn).
+float dist2f(const Xyz& a, const Xyz& b) {
+  const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+  return dx * dx + dy * dy + dz * dz;
+}
+
+double percentile(std::vector<double>& v, double q) {
   if (v.empty()) return 0;
   const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * double(v.size() - 1) + 0.5));
   std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
@@ -68,22 +75,27 @@ double percentile(std::vector<double> v, double q) {
 
 // Least-squares plane through the points of `idx` within `thr` of (n, d); returns false if too few.
 bool refinePlane(const Cloud& c, const std::vector<int>& idx, double thr, Vec3& n, double& d) {
-  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
-  Vec3 sum = Vec3::Zero();
-  std::size_t count = 0;
-  // Accumulate around a reference point to keep the covariance numerically clean.
+  // Accumulate around a reference point to keep the covariance numerically clean. Plain scalar sums (the
+  // six distinct moments): an Eigen matrix accumulator here round-trips through memory on every point.
   const Vec3 ref = -d * n;
+  const double nx = n.x(), ny = n.y(), nz = n.z(), rx = ref.x(), ry = ref.y(), rz = ref.z();
+  double sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
+  std::size_t count = 0;
   for (int i : idx) {
-    const Vec3 p = c.xyz[i].vec();
-    if (std::abs(n.dot(p) + d) >= thr) continue;
-    const Vec3 q = p - ref;
-    sum += q;
-    S += q * q.transpose();
+    const Xyz& p = c.xyz[std::size_t(i)];
+    const double px = p.x, py = p.y, pz = p.z;
+    if (std::abs(nx * px + ny * py + nz * pz + d) >= thr) continue;
+    const double qx = px - rx, qy = py - ry, qz = pz - rz;
+    sx += qx, sy += qy, sz += qz;
+    sxx += qx * qx, sxy += qx * qy, sxz += qx * qz, syy += qy * qy, syz += qy * qz, szz += qz * qz;
     ++count;
   }
   if (count < 3) return false;
-  const Vec3 mean = sum / double(count);
-  const Eigen::Matrix3d cov = S / double(count) - mean * mean.transpose();
+  const double inv = 1.0 / double(count);
+  const Vec3 mean(sx * inv, sy * inv, sz * inv);
+  Eigen::Matrix3d S;
+  S << sxx, sxy, sxz, sxy, syy, syz, sxz, syz, szz;
+  const Eigen::Matrix3d cov = S * inv - mean * mean.transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
   Vec3 nn = es.eigenvectors().col(0).normalized();
   if (nn.dot(n) < 0) nn = -nn;
@@ -95,11 +107,16 @@ bool refinePlane(const Cloud& c, const std::vector<int>& idx, double thr, Vec3& 
 }  // namespace
 
 std::vector<int> removeNaN(const Cloud& cloud) {
-  std::vector<int> out;
-  out.reserve(cloud.size());
+  // Branch-free: write every index, advance only past finite points (one pass, no mispredictions at the
+  // many NaN/valid boundaries of a depth image).
+  std::vector<int> out(cloud.size());
   const Xyz* p = cloud.xyz.data();
-  for (int i = 0, n = int(cloud.size()); i < n; ++i)
-    if (p[i].finite()) out.push_back(i);
+  std::size_t m = 0;
+  for (int i = 0, n = int(cloud.size()); i < n; ++i) {
+    out[m] = i;
+    m += p[i].finite() ? 1 : 0;
+  }
+  out.resize(m);
   return out;
 }
 
@@ -140,6 +157,11 @@ std::vector<int> voxelGrid(const Cloud& cloud, const std::vector<int>& idx, cons
 }
 
 Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const PlaneParams& p, Rng& rng) {
+  return fitPlane(cloud, idx, p, rng, nullptr, nullptr);
+}
+
+Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const PlaneParams& p, Rng& rng,
+                          const AboveParams* above_params, std::vector<int>* above_out) {
   if (idx.size() < 3) return Result<PlaneFit>::failure(Status::kNotFound, "fewer than 3 points to fit a plane to");
   // RANSAC scores hypotheses on a random subsample; the winner is refined on every candidate point.
   std::vector<Vec3> sample;
@@ -151,8 +173,11 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
     for (std::size_t k = 0; k < ns; ++k)
       sample.push_back(cloud.xyz[idx[std::size_t(rng.uniformInt(0, std::int64_t(idx.size()) - 1))]].vec());
   }
+  std::vector<float> sx(ns), sy(ns), sz(ns);
+  for (std::size_t k = 0; k < ns; ++k)
+    sx[k] = float(sample[k].x()), sy[k] = float(sample[k].y()), sz[k] = float(sample[k].z());
   const double thr = p.distance_threshold_m;
-  std::size_t best_count = 0;
+  int best_count = 0;
   Vec3 best_n = Vec3::UnitZ();
   double best_d = 0;
   for (int it = 0; it < p.iterations; ++it) {
@@ -164,8 +189,10 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
     if (len < 1e-9) continue;
     n /= len;
     const double d = -n.dot(a);
-    std::size_t count = 0;
-    for (const Vec3& q : sample) count += std::abs(n.dot(q) + d) < thr ? 1 : 0;
+    // Scored in single precision on the struct-of-arrays copy, which the compiler vectorises.
+    const float fx = float(n.x()), fy = float(n.y()), fz = float(n.z()), fd = float(d), ft = float(thr);
+    int count = 0;
+    for (std::size_t k = 0; k < ns; ++k) count += std::abs(fx * sx[k] + fy * sy[k] + fz * sz[k] + fd) < ft ? 1 : 0;
     if (count > best_count) best_count = count, best_n = n, best_d = d;
   }
   if (best_count < 3) return Result<PlaneFit>::failure(Status::kNotFound, "RANSAC found no plane hypothesis");
@@ -191,18 +218,45 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
     const double rms = m ? std::sqrt(s2 / double(m)) : thr;
     band = pass == 0 ? 0.5 * thr : std::min(band, std::max(2.0 * rms, 0.1 * thr));
   }
+  // The final pass touches every point: single precision (heights of a few mm at ranges of metres lose
+  // nothing), a reserved inlier list, and optionally the above-plane band from the same pass. Facing the
+  // sensor, the orientation is known before the pass; facing the objects it depends on the counts, so both
+  // bands are collected and one is kept.
+  const bool toward_sensor = p.normal_toward == "sensor" || (p.normal_toward == "auto" && cloud.organized());
+  if (toward_sensor && fit.d < 0) fit.normal = -fit.normal, fit.d = -fit.d;
   double ss = 0;
   std::size_t above = 0, below = 0;
-  for (int i : idx) {
-    const double h = fit.height(cloud.xyz[i].vec());
-    if (std::abs(h) < thr) {
-      fit.inliers.push_back(i);
-      ss += h * h;
-    } else if (h > 0) {
-      ++above;
-    } else {
-      ++below;
+  std::vector<int> band_neg;  // the band on the other side (objects orientation only)
+  {
+    const float nx = float(fit.normal.x()), ny = float(fit.normal.y()), nz = float(fit.normal.z());
+    const float fd = float(fit.d), fthr = float(thr);
+    const float lo = above_params ? float(above_params->min_height_m) : 0.0f;
+    const float hi = above_params ? float(above_params->max_height_m) : 0.0f;
+    const bool want_pos = above_out != nullptr, want_neg = above_out != nullptr && !toward_sensor;
+    if (above_out) above_out->clear();
+    fit.inliers.resize(idx.size());
+    std::size_t m = 0;
+    float part[4] = {0, 0, 0, 0};  // four sums break the add-latency chain; each flushed to double per block
+    const std::size_t n_idx = idx.size();
+    for (std::size_t k0 = 0; k0 < n_idx; k0 += 1024) {
+      const std::size_t k1 = std::min(n_idx, k0 + 1024);
+      for (std::size_t k = k0; k < k1; ++k) {
+        const int i = idx[k];
+        const Xyz& q = cloud.xyz[std::size_t(i)];
+        const float h = nx * q.x + ny * q.y + nz * q.z + fd;
+        const bool in = std::abs(h) < fthr;
+        fit.inliers[m] = i;
+        m += in ? 1 : 0;
+        part[k & 3] += in ? h * h : 0.0f;
+        above += (!in && h > 0) ? 1 : 0;
+        if (want_pos && h > lo && h < hi) above_out->push_back(i);
+        if (want_neg && -h > lo && -h < hi) band_neg.push_back(i);
+      }
+      ss += double(part[0]) + double(part[1]) + double(part[2]) + double(part[3]);
+      part[0] = part[1] = part[2] = part[3] = 0;
     }
+    below = n_idx - m - above;
+    fit.inliers.resize(m);
   }
   const double need = p.min_inlier_fraction * double(idx.size());
   if (double(fit.inliers.size()) < need || fit.inliers.size() < 3)
@@ -210,18 +264,23 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
                                                             " inliers of " + std::to_string(idx.size()) +
                                                             " points (need " + std::to_string(std::size_t(need)) + ")");
   fit.rms_m = std::sqrt(ss / double(fit.inliers.size()));
-  const bool toward_sensor = p.normal_toward == "sensor" || (p.normal_toward == "auto" && cloud.organized());
-  const bool flip = toward_sensor ? fit.d < 0 : below > above;
-  if (flip) fit.normal = -fit.normal, fit.d = -fit.d;
+  if (!toward_sensor && below > above) {
+    fit.normal = -fit.normal, fit.d = -fit.d;
+    if (above_out) above_out->swap(band_neg);
+  }
   return fit;
 }
 
 std::vector<int> abovePlane(const Cloud& cloud, const std::vector<int>& idx, const PlaneFit& plane,
                             const AboveParams& p) {
+  const float nx = float(plane.normal.x()), ny = float(plane.normal.y()), nz = float(plane.normal.z());
+  const float fd = float(plane.d), lo = float(p.min_height_m), hi = float(p.max_height_m);
   std::vector<int> out;
+  out.reserve(idx.size() / 4);
   for (int i : idx) {
-    const double h = plane.height(cloud.xyz[i].vec());
-    if (h > p.min_height_m && h < p.max_height_m) out.push_back(i);
+    const Xyz& q = cloud.xyz[std::size_t(i)];
+    const float h = nx * q.x + ny * q.y + nz * q.z + fd;
+    if (h > lo && h < hi) out.push_back(i);
   }
   return out;
 }
@@ -234,18 +293,36 @@ std::vector<int> removeOutliers(const Cloud& cloud, const std::vector<int>& idx,
     const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
     std::vector<std::uint8_t> mark(cloud.size(), 0);
     for (int i : idx) mark[std::size_t(i)] = 1;
+    const int off[8] = {-W - 1, -W, -W + 1, -1, 1, W - 1, W, W + 1};
     for (std::size_t k = 0; k < idx.size(); ++k) {
       const int i = idx[k], x = i % W, y = i / W;
-      double sum = 0;
+      float sum = 0;
       int cnt = 0;
+      const Xyz& a = cloud.xyz[std::size_t(i)];
+      if (w == 1 && x > 0 && x < W - 1 && y > 0 && y < H - 1) {
+        // The common case, branch-free: eight fixed neighbours, square roots in one vector pass.
+        float d2[8];
+        for (int m = 0; m < 8; ++m) {
+          const std::size_t j = std::size_t(i + off[m]);
+          const bool on = mark[j] != 0;
+          const float dd = dist2f(a, cloud.xyz[j]);
+          d2[m] = on ? dd : 0.0f;
+          cnt += on ? 1 : 0;
+        }
+        float r[8];
+        for (int m = 0; m < 8; ++m) r[m] = std::sqrt(d2[m]);
+        sum = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));  // a tree, not a chain
+        if (cnt) md[k] = double(sum) / cnt;
+        continue;
+      }
       for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
         for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) {
           const int j = yy * W + xx;
           if (j == i || !mark[std::size_t(j)]) continue;
-          sum += std::sqrt(dist2(cloud.xyz[i], cloud.xyz[j]));
+          sum += std::sqrt(dist2f(a, cloud.xyz[std::size_t(j)]));
           ++cnt;
         }
-      if (cnt) md[k] = sum / cnt;
+      if (cnt) md[k] = double(sum) / cnt;
     }
   } else {
     GridIndex grid(cloud, idx, p.radius_m);
@@ -284,32 +361,66 @@ std::vector<int> removeOutliers(const Cloud& cloud, const std::vector<int>& idx,
 
 namespace {
 
-/// Flood fill over `idx`: points closer than `tol2` (squared) among the candidates that `neighbours(i, f)`
-/// passes to `f` are connected. Appends the clusters of accepted size to `out`.
+/// Connected components of `idx` by union-find: points closer than `tol2` (squared) among the candidates
+/// that `neighbours(i, f)` passes to `f` are connected. Every edge needs to be offered from one end only,
+/// so organized clouds pass just the half window before the pixel (raster order). Appends the components of
+/// accepted size to `out`, each in ascending index order when `idx` is, in order of their smallest member.
 template <class Neighbours>
-void floodClusters(const Cloud& cloud, const std::vector<int>& idx, double tol2, const ClusterParams& p,
-                   const Neighbours& neighbours, std::vector<std::vector<int>>& out) {
-  // 0: not a member, 1: member not yet visited, 2: visited.
-  std::vector<std::uint8_t> state(cloud.size(), 0);
-  for (int i : idx) state[std::size_t(i)] = 1;
-  std::vector<int> stack;
-  for (int seed : idx) {
-    if (state[std::size_t(seed)] != 1) continue;
-    std::vector<int> cl;
-    stack.assign(1, seed);
-    state[std::size_t(seed)] = 2;
-    while (!stack.empty()) {
-      const int i = stack.back();
-      stack.pop_back();
-      cl.push_back(i);
-      neighbours(i, [&](int j) {
-        if (state[std::size_t(j)] != 1 || dist2(cloud.xyz[i], cloud.xyz[j]) > tol2) return;
-        state[std::size_t(j)] = 2;
-        stack.push_back(j);
-      });
+void connectedClusters(const Cloud& cloud, const std::vector<int>& idx, double tol2, const ClusterParams& p,
+                       const Neighbours& neighbours, std::vector<std::vector<int>>& out) {
+  const std::size_t n = cloud.size();
+  std::vector<std::uint8_t> member(n, 0);  // 0: not a member, 1: member, 2: member and a counted root
+  for (int i : idx) member[std::size_t(i)] = 1;
+  // Parent links, written for members only (so left uninitialised); a root is its component's smallest index.
+  std::unique_ptr<int[]> parent(new int[n]);
+  for (int i : idx) parent[std::size_t(i)] = i;
+  auto find = [&](int a) {
+    while (parent[std::size_t(a)] != a) {
+      const int up = parent[std::size_t(parent[std::size_t(a)])];
+      parent[std::size_t(a)] = up;
+      a = up;
     }
-    if (int(cl.size()) >= p.min_points && int(cl.size()) <= p.max_points) out.push_back(std::move(cl));
+    return a;
+  };
+  const float ftol2 = float(tol2);
+  for (int i : idx) {
+    const Xyz& a = cloud.xyz[std::size_t(i)];
+    int ri = -1;  // root of i, found at the first link
+    neighbours(i, [&](int j) {
+      if (!member[std::size_t(j)] || dist2f(a, cloud.xyz[std::size_t(j)]) > ftol2) return;
+      if (ri < 0) ri = find(i);
+      const int rj = find(j);
+      if (ri < rj) parent[std::size_t(rj)] = ri;
+      else if (rj < ri) parent[std::size_t(ri)] = rj, ri = rj;
+    });
   }
+  // Number the components in order of their smallest member (the root), then collect in idx order.
+  std::unique_ptr<int[]> slot(new int[n]);  // per root: its component number
+  std::vector<int> sizes;
+  std::vector<int> roots;
+  for (int i : idx) {
+    const int r = find(i);
+    parent[std::size_t(i)] = r;
+    if (member[std::size_t(r)] != 2) member[std::size_t(r)] = 2, roots.push_back(r);
+  }
+  std::sort(roots.begin(), roots.end());
+  sizes.assign(roots.size(), 0);
+  for (std::size_t c = 0; c < roots.size(); ++c) slot[std::size_t(roots[c])] = int(c);
+  for (int i : idx) ++sizes[std::size_t(slot[std::size_t(parent[std::size_t(i)])])];
+  std::vector<int> place(roots.size(), -1);
+  const std::size_t first = out.size();
+  for (std::size_t c = 0; c < roots.size(); ++c)
+    if (sizes[c] >= p.min_points && sizes[c] <= p.max_points) {
+      place[c] = int(out.size());
+      out.emplace_back();
+      out.back().reserve(std::size_t(sizes[c]));
+    }
+  for (int i : idx) {
+    const int k = place[std::size_t(slot[std::size_t(parent[std::size_t(i)])])];
+    if (k >= 0) out[std::size_t(k)].push_back(i);
+  }
+  if (!std::is_sorted(idx.begin(), idx.end()))
+    for (std::size_t k = first; k < out.size(); ++k) std::sort(out[k].begin(), out[k].end());
 }
 
 }  // namespace
@@ -319,21 +430,28 @@ std::vector<std::vector<int>> euclideanClusters(const Cloud& cloud, const std::v
   std::vector<std::vector<int>> out;
   const double tol2 = p.tolerance_m * p.tolerance_m;
   if (cloud.organized()) {
-    // Neighbours are the pixels of the (2w+1)^2 window: no search structure needed.
-    const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
-    floodClusters(cloud, idx, tol2, p,
-                  [&](int i, const auto& visit) {
-                    const int x = i % W, y = i / W;
-                    for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
-                      for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) visit(yy * W + xx);
-                  },
-                  out);
+    // Neighbours are the pixels of the (2w+1)^2 window: no search structure needed. Only the half window
+    // before the pixel in raster order (rows above, and the left part of its own row) is offered.
+    const int W = int(cloud.width), w = p.window_px;
+    connectedClusters(cloud, idx, tol2, p,
+                      [&](int i, const auto& visit) {
+                        const int x = i % W, y = i / W;
+                        const int x0 = std::max(0, x - w), x1 = std::min(W - 1, x + w);
+                        for (int yy = std::max(0, y - w); yy < y; ++yy)
+                          for (int xx = x0; xx <= x1; ++xx) visit(yy * W + xx);
+                        for (int xx = x0; xx < x; ++xx) visit(y * W + xx);
+                      },
+                      out);
   } else {
     GridIndex grid(cloud, idx, p.tolerance_m);
-    floodClusters(cloud, idx, tol2, p, [&](int i, const auto& visit) { grid.forNeighbours(cloud.xyz[i], visit); },
-                  out);
+    connectedClusters(cloud, idx, tol2, p,
+                      [&](int i, const auto& visit) {
+                        grid.forNeighbours(cloud.xyz[std::size_t(i)], [&](int j) {
+                          if (j < i) visit(j);
+                        });
+                      },
+                      out);
   }
-  for (auto& c : out) std::sort(c.begin(), c.end());
   // Largest first; ties by first index, so the order never depends on anything but the data.
   std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
   return out;
@@ -389,6 +507,15 @@ TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, c
     b.push_back(lat.dot(q));
     h.push_back(plane.height(q));
   }
+  // Footprint covariance first: the percentiles below reorder a and b.
+  Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
+  double ma = 0, mb = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) ma += a[k], mb += b[k];
+  ma /= double(a.size()), mb /= double(a.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const Eigen::Vector2d v(a[k] - ma, b[k] - mb);
+    C += v * v.transpose();
+  }
   const double q0 = p.edge_percentile, q1 = 1.0 - p.edge_percentile;
   const double a_lo = percentile(a, q0), a_hi = percentile(a, q1);
   const double b_lo = percentile(b, q0), b_hi = percentile(b, q1);
@@ -402,14 +529,6 @@ TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, c
   t.center = a_c * dv + b_c * lat + (h_c - plane.d) * n;
   t.grasp_point = t.center + (p.grasp_height_fraction * h_top - h_c) * n;
   // Oriented box: footprint principal axes in the plane, extents mirrored about the estimated centre.
-  Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
-  double ma = 0, mb = 0;
-  for (std::size_t k = 0; k < a.size(); ++k) ma += a[k], mb += b[k];
-  ma /= double(a.size()), mb /= double(a.size());
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    const Eigen::Vector2d v(a[k] - ma, b[k] - mb);
-    C += v * v.transpose();
-  }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
   const Eigen::Vector2d e1 = es.eigenvectors().col(1);
   Vec3 ax1 = (e1.x() * dv + e1.y() * lat).normalized();
@@ -456,12 +575,11 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
   lap("voxel");
   res.filtered = idx;
   Rng rng(cfg.seed);
-  auto plane = fitPlane(cloud, idx, cfg.plane, rng);
+  std::vector<int> above;  // stage 5 (abovePlane) comes out of the plane's final pass over the points
+  auto plane = fitPlane(cloud, idx, cfg.plane, rng, &cfg.above, &above);
   lap("plane");
   if (!plane) return stageFail("plane", plane);
   res.plane = std::move(plane.value());
-  std::vector<int> above = abovePlane(cloud, idx, res.plane, cfg.above);
-  lap("above_plane");
   above = removeOutliers(cloud, above, cfg.outliers);
   lap("outliers");
   if (above.empty()) return fail(Status::kNotFound, "above_plane", "no point above the plane (no objects)");

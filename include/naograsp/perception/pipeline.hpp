@@ -198,6 +198,10 @@ std::vector<int> cropBox(const Cloud& cloud, const std::vector<int>& idx, const 
 std::vector<int> voxelGrid(const Cloud& cloud, const std::vector<int>& idx, const VoxelParams& p);
 /// Stage 4: RANSAC plane over `idx`. Fails (kNotFound) without enough inliers.
 Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const PlaneParams& p, Rng& rng);
+/// Stages 4 and 5 in one pass over the points: as fitPlane, and `above_out` receives exactly what
+/// abovePlane(cloud, idx, fit, *above) returns for the fitted plane (runPipeline uses this).
+Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const PlaneParams& p, Rng& rng,
+                          const AboveParams* above, std::vector<int>* above_out);
 /// Stage 5: the indices of `idx` in the band above the plane.
 std::vector<int> abovePlane(const Cloud& cloud, const std::vector<int>& idx, const PlaneFit& plane,
                             const AboveParams& p);
