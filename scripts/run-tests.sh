@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # README command 2 (and .ci/run): install what is missing, build, run the whole test suite with ctest,
-# then build and run it again under AddressSanitizer + UndefinedBehaviorSanitizer (any report fails).
-# NAOGRASP_SKIP_SANITIZERS=1 skips the second pass (for quick local runs).
+# run it under AddressSanitizer + UndefinedBehaviorSanitizer (any report fails), run every libFuzzer target for
+# a bounded time (scripts/fuzz.sh; any finding fails), and last the Release suite, so the last line printed
+# is ctest's summary. NAOGRASP_SKIP_SANITIZERS=1 skips the sanitizer pass, NAOGRASP_SKIP_FUZZ=1 the fuzzing,
+# NAOGRASP_FUZZ_SECONDS sets the seconds per fuzz target (default 30).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 bash "$here/scripts/install-deps.sh"
@@ -18,6 +20,12 @@ if [[ "${NAOGRASP_SKIP_SANITIZERS:-0}" != "1" ]]; then
   echo "== test suite under AddressSanitizer + UndefinedBehaviorSanitizer =="
   (cd "$asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
      NAOGRASP_SANITIZED=1 ctest --output-on-failure --parallel "$(nproc)" --timeout 1800)
+fi
+
+if [[ "${NAOGRASP_SKIP_FUZZ:-0}" != "1" ]]; then
+  # One clang build of the modules and every target (built together, once), then each target in turn.
+  echo "== fuzzing: every target for ${NAOGRASP_FUZZ_SECONDS:-30} s =="
+  NAOGRASP_FUZZ_DIR=${NAOGRASP_FUZZ_DIR:-$here/build-fuzz} bash "$here/scripts/fuzz.sh" "${NAOGRASP_FUZZ_SECONDS:-30}"
 fi
 
 echo "== test suite (Release) =="
