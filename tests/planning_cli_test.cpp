@@ -3,6 +3,7 @@
 // against the arm checker (compiled in here from apps/, since tests link the modules only).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -160,6 +161,77 @@ TEST(ArmScenario, StraightJointPathCollidesAndPlannedPathRevalidates) {
   const CsvTable t = readNumericCsv(out + "/path.csv", {"q0", "q1", "q2", "q3", "hand_x_m", "hand_y_m", "hand_z_m"});
   EXPECT_EQ(t.rows.size(), path.size());
   fs::remove_all(out);
+}
+
+TEST(BenchPlannersCli, AblationsRunEveryVariantAndTheFilterKeepsOnlyNamedPlanners) {
+  const std::string out = test::makeTempDir("benchabl");
+  const auto r = test::runApp("bench planners --scenario '" + scen("plane2d_two_quads.yaml") +
+                              "' --runs 2 --time-s 0.02 --ablations --no-ompl --json --out '" + out + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  std::set<std::string> names;
+  for (const auto& p : j["planners"]) {
+    names.insert(p["name"].get<std::string>());
+    EXPECT_EQ(p["success_rate"].get<double>(), 1.0) << p["name"];
+    EXPECT_GE(p["mean_cost"].get<double>(), 53.266 - 1e-3) << p["name"];  // reference.optimum_cost
+  }
+  for (const char* n : {"RRT* (no grid)", "improved RRT* -grid", "improved RRT* -connect", "improved RRT* -informed",
+                        "improved RRT* -lazy", "improved RRT* -shortcut", "improved RRT* -prune",
+                        "improved RRT* -tighten", "improved RRT* +seed", "improved RRT* plain"}) {
+    EXPECT_TRUE(names.count(n)) << n;
+    if (std::string(n).rfind("improved", 0) == 0) EXPECT_TRUE(j["ratios"]["ablation"].contains(n)) << n;
+  }
+  fs::remove_all(out);
+
+  const auto f = test::runApp("bench planners --scenario '" + scen("plane2d_two_quads.yaml") +
+                              "' --runs 1 --time-s 0.01 --no-ompl --planners 'RRT,improved RRT*' --json --out '" +
+                              out + "'");
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  const auto jf = nlohmann::json::parse(f.out);
+  ASSERT_EQ(jf["planners"].size(), 2u);
+  EXPECT_EQ(jf["planners"][0]["name"], "RRT");
+  EXPECT_EQ(jf["planners"][1]["name"], "improved RRT*");
+  fs::remove_all(out);
+
+  const auto bad = test::runApp("bench planners --scenario '" + scen("plane2d_two_quads.yaml") +
+                                "' --runs 1 --no-ompl --planners 'improved RRT* -tighten' --out '" + out + "'");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--planners"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("improved RRT* -tighten"), std::string::npos) << bad.err;
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  EXPECT_FALSE(fs::exists(out + "/bench.json"));
+  fs::remove_all(out);
+}
+
+TEST(ArmScenario, EveryImprovedRrtStarOptionGivesPathsThatRevalidateFiner) {
+  const planning::Scenario s = planning::loadScenario(scen("nao_right_arm_box.yaml"));
+  const app::ArmScenarioChecker arm(s);
+  for (const char* flags : {"--no-connect", "--no-prune", "--seed-trees", "--no-informed --no-shortcut"}) {
+    SCOPED_TRACE(flags);
+    const std::string out = test::makeTempDir("planarmopt");
+    const auto r = test::runApp("plan --scenario '" + scen("nao_right_arm_box.yaml") +
+                                "' --planner irrtstar --seed 4 --iterations 1200 " + flags + " --out '" + out +
+                                "' --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    std::vector<JointVector> path;
+    for (const auto& q : j["path"]) {
+      JointVector v(4);
+      for (int i = 0; i < 4; ++i) v[i] = q[i].get<double>();
+      path.push_back(v);
+    }
+    ASSERT_GE(path.size(), 3u);
+    EXPECT_LT((path.front() - s.problem.start).norm(), 1e-9);
+    EXPECT_LE((path.back() - s.problem.goal).norm(), s.problem.goal_radius + 1e-9);
+    for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+      const int n =
+          4 * static_cast<int>(std::ceil((path[i + 1] - path[i]).cwiseAbs().maxCoeff() / s.check_resolution));
+      for (int k = 0; k <= n; ++k)
+        ASSERT_TRUE(arm.isValid(path[i] + (path[i + 1] - path[i]) * (double(k) / std::max(n, 1))))
+            << "edge " << i << " step " << k;
+    }
+    fs::remove_all(out);
+  }
 }
 
 TEST(ArmScenario, SegmentBoxDistanceMatchesDenseSampling) {

@@ -26,8 +26,8 @@ inline double dist(const double* a, const double* b, int dim) {
 /// A tree in flat arrays. Node 0 is the root.
 class Tree {
  public:
-  Tree(int dim, const PlanProblem& pb, bool use_grid, double cell) : dim_(dim) {
-    if (use_grid) grid_ = std::make_unique<SpatialGrid>(dim, pb.low.data(), pb.high.data(), cell);
+  Tree(int dim, const PlanProblem& pb, bool use_grid, double cell)
+      : dim_(dim), use_grid_(use_grid), cell_(cell), low_(pb.low), high_(pb.high) {
     // Room for the first path's tree without reallocation (the connect phase is a few hundred nodes).
     constexpr std::size_t kReserve = 512;
     x_.reserve(kReserve * static_cast<std::size_t>(dim));
@@ -54,13 +54,20 @@ class Tree {
       next_sibling_[id] = first_child_[parent];
       first_child_[parent] = id;
     }
-    if (grid_) grid_->insert(id, q);
+    if (grid_) {
+      grid_->insert(id, q);
+    } else if (use_grid_ && size() > kScanBelow) {
+      // The grid pays off once scans get long; until then a small tree is scanned (and no grid is built
+      // for a short connect phase).
+      grid_ = std::make_unique<SpatialGrid>(dim_, low_.data(), high_.data(), cell_);
+      for (int i = 0; i < size(); ++i) grid_->insert(i, at(i));
+    }
     return id;
   }
 
   int nearest(const double* q) const {
-    // A small tree is scanned faster than the grid pyramid's rings; both give the lowest id on ties.
-    if (grid_ && size() > kScanBelow) return grid_->nearest(x_.data(), q);
+    // A small tree is scanned (faster than the grid pyramid's rings); both give the lowest id on ties.
+    if (grid_) return grid_->nearest(x_.data(), q);
     int best = -1;
     double bd = 0.0;
     for (int i = 0; i < size(); ++i) {
@@ -125,6 +132,9 @@ class Tree {
   }
   static constexpr int kScanBelow = 48;
   int dim_;
+  bool use_grid_;
+  double cell_;
+  JointVector low_, high_;
   std::vector<double> x_;
   std::vector<int> parent_;
   std::vector<double> cost_;
