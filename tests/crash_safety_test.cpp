@@ -5,8 +5,8 @@
 //    earlier output must still be there, intact or replaced by a complete new version (the run is
 //    deterministic, so equal up to timings), and the only other files allowed are atomic_file's temporaries,
 //    recognisable by name: ".<stem>.tmp<pid><ext>".
-//  - SIGINT/SIGTERM: folder runs, map and workspace stop with exit status 130, one line saying what was not
-//    done, no partial or temporary files, and every finished capture complete.
+//  - SIGINT/SIGTERM: folder runs, map, workspace, grasp and plan stop with exit status 130, one line saying
+//    what was not done, no partial or temporary files, and every finished capture complete.
 // NAOGRASP_SANITIZED=1 (set by scripts/run-tests.sh for the sanitizer pass) selects a smaller workload.
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -307,6 +307,57 @@ TEST(StopCleanlyOther, WorkspaceInterruptedWhileSamplingWritesNothing) {
   EXPECT_EQ(rc, 130) << err;
   EXPECT_EQ(err, "naograsp workspace: interrupted while sampling; nothing written\n");
   EXPECT_FALSE(fs::exists(work + "/ws.pcd"));
+  checkNoTemporaries(work);
+  fs::remove_all(work);
+}
+TEST(StopCleanlyOther, GraspWithALargeBudgetIsCancelledAndWritesNothing) {
+  const std::string work = test::makeTempDir("stop_grasp");
+  // The shipped config, improving the path without end (no first-path stop, huge budget).
+  std::string cfg = readFile(test::sourceDir() + "/grasp/grasp.yaml");
+  const std::pair<std::string, std::string> edits[] = {
+      {"stop_at_first: true", "stop_at_first: false"},
+      {"iterations: 3000", "iterations: 100000000"},
+      {"time_s: 2.0", "time_s: 10000.0"},
+      {"collision_config: collision.yaml", "collision_config: " + test::sourceDir() + "/grasp/collision.yaml"}};
+  for (const auto& [from, to] : edits) {
+    const std::size_t p = cfg.find(from);
+    ASSERT_NE(p, std::string::npos) << "grasp/grasp.yaml no longer has '" << from << "'";
+    cfg.replace(p, from.size(), to);
+  }
+  writeFileAtomic(work + "/grasp.yaml", cfg);
+  const pid_t pid = spawnApp({"grasp", test::sourceDir() + "/clouds/grasp_obstacle.pcd", "--calib",
+                              test::sourceDir() + "/calib/calib.yaml", "--config", work + "/grasp.yaml", "--out",
+                              work + "/out"},
+                             work + "/o", work + "/e");
+  ASSERT_TRUE(waitFor([&] { return catches(pid, SIGINT); }, 120));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ::kill(pid, SIGINT);
+  const int rc = waitExit(pid);
+  const std::string err = readFile(work + "/e");
+  EXPECT_EQ(rc, 130) << err;
+  EXPECT_TRUE(std::regex_search(err, std::regex(R"(^naograsp grasp: .*grasp_obstacle\.pcd: cancelled.*\(nothing written\)\n$)")))
+      << err;
+  EXPECT_FALSE(fs::exists(work + "/out"));
+  fs::remove_all(work);
+}
+
+TEST(StopCleanlyOther, PlanWithALargeBudgetKeepsTheBestPathSoFar) {
+  const std::string work = test::makeTempDir("stop_plan");
+  const pid_t pid = spawnApp({"plan", "--scenario", test::sourceDir() + "/tests/data/scenarios/box3d_four_spheres.yaml",
+                              "--iterations", "100000000", "--out", work + "/out"},
+                             work + "/o", work + "/e");
+  ASSERT_TRUE(waitFor([&] { return catches(pid, SIGINT); }, 120));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ::kill(pid, SIGINT);
+  const int rc = waitExit(pid);
+  const std::string err = readFile(work + "/e");
+  EXPECT_EQ(rc, 130) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_NE(err.find("interrupted"), std::string::npos) << err;
+  // Whatever it wrote is complete.
+  if (fs::exists(work + "/out"))
+    for (const auto& e : fs::directory_iterator(work + "/out"))
+      if (e.path().extension() != ".csv") expectComplete(e.path());
   checkNoTemporaries(work);
   fs::remove_all(work);
 }
