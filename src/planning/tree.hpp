@@ -130,7 +130,7 @@ class Tree {
     }
     return s;
   }
-  static constexpr int kScanBelow = 48;
+  static constexpr int kScanBelow = 128;
   int dim_;
   bool use_grid_;
   double cell_;
