@@ -114,6 +114,8 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
   const double cell = settings.grid_cell > 0.0 ? settings.grid_cell : std::max(rmax, settings.step);
   Tree ts(dim, problem, settings.use_grid, cell);
   Tree tg(dim, problem, settings.use_grid, cell);
+  ts.reserve(reservedNodes(stop));
+  tg.reserve(reservedNodes(stop));
   ts.add(problem.start.data(), -1, 0.0);
   tg.add(problem.goal.data(), -1, 0.0);
   InformedSampler informed(problem);

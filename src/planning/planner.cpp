@@ -283,6 +283,7 @@ PlanResult planRrt(const PlanProblem& problem, const StateChecker& checker, cons
   const int dim = ctx.dim;
   const double cell = settings.step;
   Tree t(dim, problem, true, cell);
+  t.reserve(reservedNodes(stop));
   t.add(problem.start.data(), -1, 0.0);
   std::vector<JointVector> branch;
   std::uint64_t it = 0;
@@ -320,6 +321,7 @@ PlanResult planRrtStar(const PlanProblem& problem, const StateChecker& checker, 
   const double rmax = settings.radius_mode == RadiusMode::kFixed ? settings.fixed_radius : settings.step;
   const double cell = settings.grid_cell > 0.0 ? settings.grid_cell : std::max(rmax, settings.step);
   Tree t(dim, problem, settings.use_grid, cell);
+  t.reserve(reservedNodes(stop));
   t.add(problem.start.data(), -1, 0.0);
   StarScratch scratch;
   std::vector<int> goal_nodes;

@@ -68,6 +68,13 @@ std::uint32_t SpatialGrid::bucketOf(const Level& lv, std::int64_t key) const {
   return static_cast<std::uint32_t>(h >> (64 - kHashBits));
 }
 
+void SpatialGrid::reserve(std::size_t n) {
+  for (Level& lv : levels_) {
+    lv.next.reserve(n);
+    lv.key.reserve(n);
+  }
+}
+
 void SpatialGrid::insert(int id, const double* x) {
   assert(id == size_);
   (void)id;
@@ -98,7 +105,7 @@ void SpatialGrid::near(const double* points, const double* x, double r, std::vec
   for (;;) {
     const std::int64_t key = cellKey(lv, c);
     for (int id = lv.head[bucketOf(lv, key)]; id >= 0; id = lv.next[id]) {
-      if (lv.key[id] != key) continue;  // another cell hashed into this bucket
+      if (!lv.dense && lv.key[id] != key) continue;  // another cell hashed into this bucket
       if (sqDist(points + static_cast<std::size_t>(id) * dim_, x, dim_) <= r2) out.push_back(id);
     }
     int i = 0;
@@ -114,25 +121,40 @@ int SpatialGrid::nearest(const double* points, const double* x) const {
   if (size_ == 0) return -1;
   int best = -1;
   double best_d2 = std::numeric_limits<double>::infinity();
+  // Scans one cell's list; a dense level has no hash collisions, so its key check is skipped.
+  auto scan = [&](const Level& lv, const int* c) {
+    const std::int64_t key = cellKey(lv, c);
+    for (int id = lv.head[bucketOf(lv, key)]; id >= 0; id = lv.next[id]) {
+      if (!lv.dense && lv.key[id] != key) continue;
+      const double d2 = sqDist(points + static_cast<std::size_t>(id) * dim_, x, dim_);
+      if (d2 < best_d2 || (d2 == best_d2 && id < best)) {
+        best_d2 = d2;
+        best = id;
+      }
+    }
+  };
   for (const Level& lv : levels_) {
     int c0[kMaxGridDims], lo[kMaxGridDims], hi[kMaxGridDims], c[kMaxGridDims];
     cellOf(lv, x, c0);
-    // The query's cell and the ring around it: the block c0 +- 1, clamped to the grid.
+    // The query's own cell first, then the ring around it (the block c0 +- 1, clamped to the grid),
+    // skipping ring cells whose box is farther than the best point so far.
+    scan(lv, c0);
     for (int i = 0; i < gdim_; ++i) {
       lo[i] = std::max(c0[i] - 1, 0);
       hi[i] = std::min(c0[i] + 1, lv.ncell[i] - 1);
       c[i] = lo[i];
     }
     for (;;) {
-      const std::int64_t key = cellKey(lv, c);
-      for (int id = lv.head[bucketOf(lv, key)]; id >= 0; id = lv.next[id]) {
-        if (lv.key[id] != key) continue;
-        const double d2 = sqDist(points + static_cast<std::size_t>(id) * dim_, x, dim_);
-        if (d2 < best_d2 || (d2 == best_d2 && id < best)) {
-          best_d2 = d2;
-          best = id;
-        }
+      double box2 = 0.0;
+      bool own = true;
+      for (int i = 0; i < gdim_; ++i) {
+        double g = 0.0;
+        if (c[i] < c0[i]) g = x[i] - (low_[i] + (c[i] + 1) * lv.cell);
+        else if (c[i] > c0[i]) g = low_[i] + c[i] * lv.cell - x[i];
+        own = own && c[i] == c0[i];
+        if (g > 0.0) box2 += g * g;
       }
+      if (!own && box2 <= best_d2) scan(lv, c);
       int i = 0;
       while (i < gdim_ && ++c[i] > hi[i]) {
         c[i] = lo[i];

@@ -36,6 +36,17 @@ class Tree {
     first_child_.reserve(kReserve);
     next_sibling_.reserve(kReserve);
   }
+  /// Room for `n` nodes (e.g. the iteration budget): growth then never copies the arrays. Reserving only
+  /// takes address space; pages are touched as nodes arrive.
+  void reserve(std::size_t n) {
+    x_.reserve(n * static_cast<std::size_t>(dim_));
+    parent_.reserve(n);
+    cost_.reserve(n);
+    first_child_.reserve(n);
+    next_sibling_.reserve(n);
+    reserved_ = n;
+    if (grid_) grid_->reserve(n);
+  }
   int size() const { return static_cast<int>(parent_.size()); }
   int dim() const { return dim_; }
   const double* at(int i) const { return x_.data() + static_cast<std::size_t>(i) * dim_; }
@@ -60,6 +71,7 @@ class Tree {
       // The grid pays off once scans get long; until then a small tree is scanned (and no grid is built
       // for a short connect phase).
       grid_ = std::make_unique<SpatialGrid>(dim_, low_.data(), high_.data(), cell_);
+      grid_->reserve(reserved_);
       for (int i = 0; i < size(); ++i) grid_->insert(i, at(i));
     }
     return id;
@@ -131,6 +143,7 @@ class Tree {
     return s;
   }
   static constexpr int kScanBelow = 128;
+  std::size_t reserved_ = 0;
   int dim_;
   bool use_grid_;
   double cell_;
@@ -202,6 +215,13 @@ bool checkEndpoints(Context& ctx, PlanResult& r);
 
 /// Records `path` (cut at its entry into the goal ball) as the new best path if it is cheaper than the
 /// current one: cost, first-solution statistics and the cost history.
+/// Nodes to reserve per tree for a stop condition: the iteration budget (plus root and goal) up to a cap
+/// (reservation is address space only, pages are touched as the tree grows).
+inline std::size_t reservedNodes(const StopCondition& stop) {
+  constexpr std::uint64_t kCap = std::uint64_t{1} << 17;
+  return static_cast<std::size_t>(std::min<std::uint64_t>(kCap, stop.max_iterations >= kCap ? kCap : stop.max_iterations + 2));
+}
+
 void offerPath(Context& ctx, PlanResult& r, std::vector<JointVector> path, std::uint64_t it);
 
 /// Fills the statistics shared by all planners at the end of a run.

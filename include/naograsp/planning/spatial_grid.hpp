@@ -27,6 +27,8 @@ class SpatialGrid {
 
   /// Registers point `id` (ids must be inserted as 0, 1, 2, ...) with coordinates `x` (dim values).
   void insert(int id, const double* x);
+  /// Room for `n` points without reallocation.
+  void reserve(std::size_t n);
   /// Number of points inserted.
   int size() const { return size_; }
   /// Finest cell side.
