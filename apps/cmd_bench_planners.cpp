@@ -140,6 +140,8 @@ void register_bench_planners(CLI::App& root) {
     if (a->iterations > 0) stop.max_iterations = static_cast<std::uint64_t>(a->iterations);
     stop.cancel = []() { return g_stop_requested.load(); };
 
+    // Every planner, ours and OMPL's, runs on the same warm heap whatever ran before it.
+    keepFreedMemory();
     // Runs interleave the planners, so machine load drifts affect all of them alike. On SIGINT/SIGTERM the
     // running planner stops at its next poll; the unfinished round is dropped, the complete ones are kept.
     Progress progress("bench planners", static_cast<std::size_t>(a->runs) * entries.size());

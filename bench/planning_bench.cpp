@@ -6,6 +6,7 @@
 
 #include <vector>
 
+#include "app_common.hpp"
 #include "app_plan_ompl.hpp"
 #include "naograsp/planning/planner.hpp"
 #include "naograsp/planning/scenario.hpp"
@@ -129,4 +130,11 @@ BENCHMARK_CAPTURE(BM_OmplRrtStar, box3d_radius, "box3d_four_spheres.yaml", "OMPL
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  naograsp::app::keepFreedMemory();  // the same warm heap for our planners and OMPL's
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

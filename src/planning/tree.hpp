@@ -219,7 +219,8 @@ bool checkEndpoints(Context& ctx, PlanResult& r);
 /// (reservation is address space only, pages are touched as the tree grows).
 inline std::size_t reservedNodes(const StopCondition& stop) {
   constexpr std::uint64_t kCap = std::uint64_t{1} << 17;
-  return static_cast<std::size_t>(std::min<std::uint64_t>(kCap, stop.max_iterations >= kCap ? kCap : stop.max_iterations + 2));
+  if (stop.max_iterations >= kCap) return 0;  // a time budget: grow as needed (big reservations cost mmaps)
+  return static_cast<std::size_t>(stop.max_iterations + 2);
 }
 
 void offerPath(Context& ctx, PlanResult& r, std::vector<JointVector> path, std::uint64_t it);
