@@ -272,18 +272,35 @@ TEST_P(StopCleanly, FolderRunFinishesTheCurrentCaptureAndNamesWhatWasNotDone) {
 INSTANTIATE_TEST_SUITE_P(Signals, StopCleanly, ::testing::Values(SIGINT, SIGTERM),
                          [](const auto& info) { return info.param == SIGINT ? "SIGINT" : "SIGTERM"; });
 
+// Runs `naograsp args...` with stdout/stderr in work/o and work/e, waits until its handler for `sig` is
+// installed, lets it run `settle_ms` more, sends `sig` and waits for the exit. rc is -1 (and the process
+// killed) if the handler never appeared.
+struct Stopped {
+  int rc;
+  std::string err;
+};
+Stopped stopWhileRunning(const std::vector<std::string>& args, const std::string& work, int sig, int settle_ms) {
+  const pid_t pid = spawnApp(args, work + "/o", work + "/e");
+  if (!waitFor([&] { return catches(pid, sig); }, 120)) {
+    ::kill(pid, SIGKILL);
+    waitExit(pid);
+    return {-1, "the signal handler was never installed"};
+  }
+  if (settle_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(settle_ms));
+  ::kill(pid, sig);
+  const int rc = waitExit(pid);
+  return {rc, readFile(work + "/e")};
+}
+
 TEST(StopCleanlyOther, MapInterruptedWritesNothingAndSaysHowFarItGot) {
   const std::string in = makeCaptureFolder("stop_map_in", sanitized() ? 3 : 8);
   const std::string work = test::makeTempDir("stop_map");
   std::vector<std::string> args = {"map"};
   for (const auto& e : fs::directory_iterator(in)) args.push_back(e.path().string());
   args.insert(args.end(), {"--calib", test::sourceDir() + "/calib/calib.yaml", "--out", work + "/map.bt"});
-  const pid_t pid = spawnApp(args, work + "/o", work + "/e");
   // The handlers are installed just before the captures are loaded; loading 8 takes well over a second.
-  ASSERT_TRUE(waitFor([&] { return catches(pid, SIGINT); }, 120));
-  ::kill(pid, SIGINT);
-  const int rc = waitExit(pid);
-  const std::string err = readFile(work + "/e");
+  const auto [rc, err] = stopWhileRunning(args, work, SIGINT, 0);
+  ASSERT_NE(rc, -1) << err;
   if (rc == 0) GTEST_SKIP() << "the map was complete before the signal arrived (machine too fast for this workload)";
   EXPECT_EQ(rc, 130) << err;
   EXPECT_TRUE(std::regex_search(err, std::regex(R"(^naograsp map: interrupted while \w+ \(\d+ of \d+ captures done\); nothing written\n$)")))
@@ -299,11 +316,8 @@ TEST(StopCleanlyOther, WorkspaceInterruptedWhileSamplingWritesNothing) {
   const std::string work = test::makeTempDir("stop_ws");
   // A 2.5-degree joint grid of the 4-DOF arm (1.3e7 samples) takes about a second even in Release; the
   // handler is installed just before the sampling starts.
-  const pid_t pid = spawnApp({"workspace", "--step-deg", "2.5", "--out", work + "/ws.pcd"}, work + "/o", work + "/e");
-  ASSERT_TRUE(waitFor([&] { return catches(pid, SIGTERM); }, 120));
-  ::kill(pid, SIGTERM);
-  const int rc = waitExit(pid);
-  const std::string err = readFile(work + "/e");
+  const auto [rc, err] = stopWhileRunning({"workspace", "--step-deg", "2.5", "--out", work + "/ws.pcd"}, work, SIGTERM, 0);
+  ASSERT_NE(rc, -1) << err;
   EXPECT_EQ(rc, 130) << err;
   EXPECT_EQ(err, "naograsp workspace: interrupted while sampling; nothing written\n");
   EXPECT_FALSE(fs::exists(work + "/ws.pcd"));
@@ -325,15 +339,11 @@ TEST(StopCleanlyOther, GraspWithALargeBudgetIsCancelledAndWritesNothing) {
     cfg.replace(p, from.size(), to);
   }
   writeFileAtomic(work + "/grasp.yaml", cfg);
-  const pid_t pid = spawnApp({"grasp", test::sourceDir() + "/clouds/grasp_obstacle.pcd", "--calib",
-                              test::sourceDir() + "/calib/calib.yaml", "--config", work + "/grasp.yaml", "--out",
-                              work + "/out"},
-                             work + "/o", work + "/e");
-  ASSERT_TRUE(waitFor([&] { return catches(pid, SIGINT); }, 120));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  ::kill(pid, SIGINT);
-  const int rc = waitExit(pid);
-  const std::string err = readFile(work + "/e");
+  const auto [rc, err] = stopWhileRunning({"grasp", test::sourceDir() + "/clouds/grasp_obstacle.pcd", "--calib",
+                                           test::sourceDir() + "/calib/calib.yaml", "--config", work + "/grasp.yaml",
+                                           "--out", work + "/out"},
+                                          work, SIGINT, 500);
+  ASSERT_NE(rc, -1) << err;
   EXPECT_EQ(rc, 130) << err;
   EXPECT_TRUE(std::regex_search(err, std::regex(R"(^naograsp grasp: .*grasp_obstacle\.pcd: cancelled.*\(nothing written\)\n$)")))
       << err;
@@ -343,14 +353,11 @@ TEST(StopCleanlyOther, GraspWithALargeBudgetIsCancelledAndWritesNothing) {
 
 TEST(StopCleanlyOther, PlanWithALargeBudgetKeepsTheBestPathSoFar) {
   const std::string work = test::makeTempDir("stop_plan");
-  const pid_t pid = spawnApp({"plan", "--scenario", test::sourceDir() + "/tests/data/scenarios/box3d_four_spheres.yaml",
-                              "--iterations", "100000000", "--out", work + "/out"},
-                             work + "/o", work + "/e");
-  ASSERT_TRUE(waitFor([&] { return catches(pid, SIGINT); }, 120));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  ::kill(pid, SIGINT);
-  const int rc = waitExit(pid);
-  const std::string err = readFile(work + "/e");
+  const auto [rc, err] =
+      stopWhileRunning({"plan", "--scenario", test::sourceDir() + "/tests/data/scenarios/box3d_four_spheres.yaml",
+                        "--iterations", "100000000", "--out", work + "/out"},
+                       work, SIGINT, 500);
+  ASSERT_NE(rc, -1) << err;
   EXPECT_EQ(rc, 130) << err;
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
   EXPECT_NE(err.find("interrupted"), std::string::npos) << err;

@@ -127,6 +127,27 @@ TEST(BenchPlannersCli, SmallRunWritesTableJsonAndPlot) {
   fs::remove_all(out);
 }
 
+// The `path` of a `naograsp plan --json` result on the arm scenario: it starts at the start, ends in the goal
+// region, and every edge re-validates with the scenario's checker at a 4x finer joint step than the planner's.
+void expectArmPathRevalidates(const nlohmann::json& j, const planning::Scenario& s, const app::ArmScenarioChecker& arm,
+                              std::vector<JointVector>& path) {
+  path.clear();
+  for (const auto& q : j["path"]) {
+    JointVector v(4);
+    for (int i = 0; i < 4; ++i) v[i] = q[i].get<double>();
+    path.push_back(v);
+  }
+  ASSERT_GE(path.size(), 3u);
+  EXPECT_LT((path.front() - s.problem.start).norm(), 1e-9);
+  EXPECT_LE((path.back() - s.problem.goal).norm(), s.problem.goal_radius + 1e-9);
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const int n = 4 * static_cast<int>(std::ceil((path[i + 1] - path[i]).cwiseAbs().maxCoeff() / s.check_resolution));
+    for (int k = 0; k <= n; ++k)
+      ASSERT_TRUE(arm.isValid(path[i] + (path[i + 1] - path[i]) * (double(k) / std::max(n, 1))))
+          << "edge " << i << " step " << k;
+  }
+}
+
 TEST(ArmScenario, StraightJointPathCollidesAndPlannedPathRevalidates) {
   const planning::Scenario s = planning::loadScenario(scen("nao_right_arm_box.yaml"));
   const app::ArmScenarioChecker arm(s);
@@ -141,23 +162,8 @@ TEST(ArmScenario, StraightJointPathCollidesAndPlannedPathRevalidates) {
   const auto r = test::runApp("plan --scenario '" + scen("nao_right_arm_box.yaml") +
                               "' --planner irrtstar --seed 2 --iterations 1500 --out '" + out + "' --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto j = nlohmann::json::parse(r.out);
   std::vector<JointVector> path;
-  for (const auto& q : j["path"]) {
-    JointVector v(4);
-    for (int i = 0; i < 4; ++i) v[i] = q[i].get<double>();
-    path.push_back(v);
-  }
-  ASSERT_GE(path.size(), 3u);
-  EXPECT_LT((path.front() - s.problem.start).norm(), 1e-9);
-  EXPECT_LE((path.back() - s.problem.goal).norm(), s.problem.goal_radius + 1e-9);
-  // Independent re-check at a 4x finer joint step than the planner's.
-  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
-    const int n = 4 * static_cast<int>(std::ceil((path[i + 1] - path[i]).cwiseAbs().maxCoeff() / s.check_resolution));
-    for (int k = 0; k <= n; ++k)
-      ASSERT_TRUE(arm.isValid(path[i] + (path[i + 1] - path[i]) * (double(k) / std::max(n, 1))))
-          << "edge " << i << " step " << k;
-  }
+  expectArmPathRevalidates(nlohmann::json::parse(r.out), s, arm, path);
   const CsvTable t = readNumericCsv(out + "/path.csv", {"q0", "q1", "q2", "q3", "hand_x_m", "hand_y_m", "hand_z_m"});
   EXPECT_EQ(t.rows.size(), path.size());
   fs::remove_all(out);
@@ -213,23 +219,8 @@ TEST(ArmScenario, EveryImprovedRrtStarOptionGivesPathsThatRevalidateFiner) {
                                 "' --planner irrtstar --seed 4 --iterations 1200 " + flags + " --out '" + out +
                                 "' --json");
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const auto j = nlohmann::json::parse(r.out);
     std::vector<JointVector> path;
-    for (const auto& q : j["path"]) {
-      JointVector v(4);
-      for (int i = 0; i < 4; ++i) v[i] = q[i].get<double>();
-      path.push_back(v);
-    }
-    ASSERT_GE(path.size(), 3u);
-    EXPECT_LT((path.front() - s.problem.start).norm(), 1e-9);
-    EXPECT_LE((path.back() - s.problem.goal).norm(), s.problem.goal_radius + 1e-9);
-    for (std::size_t i = 0; i + 1 < path.size(); ++i) {
-      const int n =
-          4 * static_cast<int>(std::ceil((path[i + 1] - path[i]).cwiseAbs().maxCoeff() / s.check_resolution));
-      for (int k = 0; k <= n; ++k)
-        ASSERT_TRUE(arm.isValid(path[i] + (path[i + 1] - path[i]) * (double(k) / std::max(n, 1))))
-            << "edge " << i << " step " << k;
-    }
+    expectArmPathRevalidates(nlohmann::json::parse(r.out), s, arm, path);
     fs::remove_all(out);
   }
 }
