@@ -164,32 +164,28 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
                           const AboveParams* above_params, std::vector<int>* above_out) {
   if (idx.size() < 3) return Result<PlaneFit>::failure(Status::kNotFound, "fewer than 3 points to fit a plane to");
   // RANSAC scores hypotheses on a random subsample; the winner is refined on every candidate point.
-  std::vector<Vec3> sample;
+  // The sample as a struct of arrays: hypotheses are scored over it in single precision, vectorised.
   const std::size_t ns = std::min<std::size_t>(idx.size(), std::size_t(p.max_samples));
-  sample.reserve(ns);
-  if (ns == idx.size()) {
-    for (int i : idx) sample.push_back(cloud.xyz[i].vec());
-  } else {
-    for (std::size_t k = 0; k < ns; ++k)
-      sample.push_back(cloud.xyz[idx[std::size_t(rng.uniformInt(0, std::int64_t(idx.size()) - 1))]].vec());
-  }
   std::vector<float> sx(ns), sy(ns), sz(ns);
-  for (std::size_t k = 0; k < ns; ++k)
-    sx[k] = float(sample[k].x()), sy[k] = float(sample[k].y()), sz[k] = float(sample[k].z());
+  for (std::size_t k = 0; k < ns; ++k) {
+    const std::size_t pick = ns == idx.size() ? k : std::size_t(rng.uniformInt(0, std::int64_t(idx.size()) - 1));
+    const Xyz& q = cloud.xyz[std::size_t(idx[pick])];
+    sx[k] = q.x, sy[k] = q.y, sz[k] = q.z;
+  }
+  auto sample = [&](std::size_t k) { return Vec3(sx[k], sy[k], sz[k]); };
   const double thr = p.distance_threshold_m;
   int best_count = 0;
   Vec3 best_n = Vec3::UnitZ();
   double best_d = 0;
   for (int it = 0; it < p.iterations; ++it) {
-    const Vec3& a = sample[std::size_t(rng.uniformInt(0, std::int64_t(ns) - 1))];
-    const Vec3& b = sample[std::size_t(rng.uniformInt(0, std::int64_t(ns) - 1))];
-    const Vec3& c = sample[std::size_t(rng.uniformInt(0, std::int64_t(ns) - 1))];
+    const Vec3 a = sample(std::size_t(rng.uniformInt(0, std::int64_t(ns) - 1)));
+    const Vec3 b = sample(std::size_t(rng.uniformInt(0, std::int64_t(ns) - 1)));
+    const Vec3 c = sample(std::size_t(rng.uniformInt(0, std::int64_t(ns) - 1)));
     Vec3 n = (b - a).cross(c - a);
     const double len = n.norm();
     if (len < 1e-9) continue;
     n /= len;
     const double d = -n.dot(a);
-    // Scored in single precision on the struct-of-arrays copy, which the compiler vectorises.
     const float fx = float(n.x()), fy = float(n.y()), fz = float(n.z()), fd = float(d), ft = float(thr);
     int count = 0;
     for (std::size_t k = 0; k < ns; ++k) count += std::abs(fx * sx[k] + fy * sy[k] + fz * sz[k] + fd) < ft ? 1 : 0;
