@@ -143,4 +143,26 @@ void Progress::finish() {
   std::fprintf(stderr, "\n");
 }
 
+void addAllowRejectedCalib(CLI::App* sub, bool& flag) {
+  sub->add_flag(kAllowRejectedCalib, flag,
+                "Use a calibration marked accepted: false or with an implausible scale (said in the report)");
+}
+
+calibration::UsableCalibration loadCalibOption(const std::string& path, bool allow) {
+  auto u = calibration::loadUsableCalibration(path, allow, std::string(kAllowRejectedCalib) + " uses it anyway");
+  if (u.overridden)
+    std::cerr << "naograsp: warning: " << path << ": " << u.problem << "; used because of " << kAllowRejectedCalib
+              << "\n";
+  return u;
+}
+
+nlohmann::json calibrationJson(const calibration::UsableCalibration& c) {
+  nlohmann::json j = {{"file", c.path},
+                      {"scale", c.T_torso_camera.scale},
+                      {"accepted", c.has_accepted ? nlohmann::json(c.accepted) : nlohmann::json(nullptr)},
+                      {"override_used", c.overridden}};
+  if (c.overridden) j["problem"] = c.problem;
+  return j;
+}
+
 }  // namespace naograsp::app

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/types.hpp"
 
 namespace naograsp::app {
@@ -20,6 +21,7 @@ enum ExitCode : int {
   kExitFailure = 1,     ///< Internal or unexpected failure.
   kExitBadInput = 2,    ///< Bad option, file, field or value; expected failure (unreachable, not found, ...).
   kExitNoPath = 3,      ///< Planning found no collision-free path within the budget.
+  kExitRefused = 4,     ///< A computed motion failed its IK conversion or independent check: refused, nothing written.
   kExitInterrupted = 130,  ///< Stopped by SIGINT/SIGTERM: complete outputs kept, one line says what was not done.
 };
 
@@ -54,6 +56,16 @@ nlohmann::json toJsonRowMajor(const Mat3& m);
 
 /// Prints `j` as one JSON document on stdout.
 void printJson(const nlohmann::json& j);
+
+/// The option that lets a consumer use a calibration `naograsp calibrate` rejected, or one with an
+/// implausible scale.
+inline constexpr const char* kAllowRejectedCalib = "--allow-rejected-calib";
+/// Adds kAllowRejectedCalib to `sub`, bound to `flag`.
+void addAllowRejectedCalib(CLI::App* sub, bool& flag);
+/// Loads `--calib FILE` for use (refused with exit 2 unless `allow`; see loadUsableCalibration).
+calibration::UsableCalibration loadCalibOption(const std::string& path, bool allow);
+/// The report's "calibration" object: file, accepted, scale, and whether the override was used and why.
+nlohmann::json calibrationJson(const calibration::UsableCalibration& c);
 
 /// The `bench` subcommand group (created on first use); modules add `naograsp bench <name>` beneath it.
 CLI::App& benchGroup(CLI::App& root);

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/sampling.hpp"
 #include "naograsp/kinematics/forward.hpp"
 
 namespace naograsp::app {
@@ -94,8 +95,10 @@ bool ArmScenarioChecker::isValid(const JointVector& q) const {
 
 bool ArmScenarioChecker::isMotionValid(const JointVector& a, const JointVector& b) const {
   const double span = (b - a).cwiseAbs().maxCoeff();
-  const int n = std::max(1, static_cast<int>(std::ceil(span / resolution_)));
-  for (int i = 0; i <= n; ++i)
+  const auto pieces = edgePieces(span, resolution_);
+  if (!pieces) return false;  // an edge that cannot be sampled at the resolution is never called valid
+  const std::int64_t n = *pieces;
+  for (std::int64_t i = 0; i <= n; ++i)
     if (!isValid(a + (b - a) * (static_cast<double>(i) / n))) return false;
   return true;
 }

@@ -25,7 +25,7 @@ struct CalibrateArgs {
   std::string pairs;
   std::string captures;
   std::string joints;
-  std::string out;
+  std::string out, rejected_out;
   bool json = false;
   std::string pre_rotation = "optical";
   std::string loss = "huber";
@@ -158,7 +158,10 @@ void register_calibrate(CLI::App& root) {
   sub->add_option("--perception", a->perception, "perception YAML (crop, mask, cluster, target, center sections are used)");
   sub->add_option("--min-captures", a->min_captures, "fewest captures with a marker that calibrate (>= 3)")
       ->capture_default_str();
-  sub->add_option("--out", a->out, "write the calibration YAML here (atomically)");
+  sub->add_option("--out", a->out,
+                  "write the calibration YAML here (atomically) when it is accepted; a rejected one leaves it untouched");
+  sub->add_option("--rejected-out", a->rejected_out,
+                  "write a rejected calibration here (marked accepted: false, for inspection; consumers refuse it)");
   sub->add_flag("--json", a->json, "print the summary as JSON on stdout");
   sub->add_option("--pre-rotation", a->pre_rotation, "optical (PCL/OpenNI clouds), paper (eq. 2.24) or identity")
       ->capture_default_str();
@@ -240,11 +243,13 @@ void register_calibrate(CLI::App& root) {
     auto rep = calibration::calibrate(pairs, s);
     const double ms = sw.elapsedMs();
     if (!rep) throw CommandError(kExitBadInput, source + ": " + rep.message());
-    if (!a->out.empty())
-      writeFileAtomic(a->out, calibration::calibrationYaml(rep.value(), pairs, s, inputs, captures ? &*captures : nullptr));
+    // A rejected calibration never replaces a good one: it goes only where the user asked for rejects.
+    const std::string& target = rep->accepted ? a->out : a->rejected_out;
+    if (!target.empty())
+      writeFileAtomic(target, calibration::calibrationYaml(rep.value(), pairs, s, inputs, captures ? &*captures : nullptr));
 
     if (a->json) {
-      nlohmann::json j = summaryJson(rep.value(), pairs, ms, a->out);
+      nlohmann::json j = summaryJson(rep.value(), pairs, ms, target);
       j["inputs"] = inputs;
       if (captures) {
         j["captures"] = capturesJson(*captures, rep.value());
@@ -279,13 +284,15 @@ void register_calibrate(CLI::App& root) {
           << radToDeg(d.rotation_rad.z()) << ", translation_mm " << 1e3 * d.translation_m.transpose() << ", scale "
           << d.scale << "\n";
       }
-      if (!a->out.empty()) o << "  written " << a->out << "\n";
+      if (!target.empty()) o << "  written " << target << "\n";
       std::cout << o.str();
     }
     if (!rep->accepted) {
       std::ostringstream m;
-      m << source << ": residual RMS " << 1e3 * rep->residuals.rms_m << " mm exceeds --accept-rms-m "
-        << 1e3 * s.accept_rms_m << " mm (calibration not accepted" << (a->out.empty() ? "" : "; written with accepted: false")
+      m << source << ": " << rep->rejection << " (calibration not accepted; "
+        << (a->out.empty() ? "" : a->out + " left untouched; ")
+        << (a->rejected_out.empty() ? "--rejected-out FILE keeps it for inspection"
+                                    : "written to " + a->rejected_out + " with accepted: false")
         << ")";
       throw CommandError(kExitBadInput, m.str());
     }

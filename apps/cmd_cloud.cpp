@@ -140,7 +140,7 @@ void register_cloud(CLI::App& root) {
     std::vector<std::string> inputs;
     std::string config, hsv, calib, out = "naograsp_cloud_out";
     std::vector<double> hint;
-    bool json = false;
+    bool json = false, allow_rejected_calib = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = root.add_subcommand("cloud", "Find the table plane and the coloured target's centre in PCD "
@@ -151,11 +151,16 @@ void register_cloud(CLI::App& root) {
                                           "e.g. 170:10 for red); default: chosen from the H-S histogram");
   sub->add_option("--hint", o->hint, "Pick the candidate nearest this point (x y z, cloud frame, m)")->expected(3);
   sub->add_option("--calib", o->calib, "Calibration YAML (T_torso_camera): also report the target in the torso frame");
+  addAllowRejectedCalib(sub, o->allow_rejected_calib);
   sub->add_option("--out", o->out, "Output folder")->capture_default_str();
   sub->add_flag("--json", o->json, "Print the report(s) as JSON on stdout");
   setCommand(sub, "cloud", [o]() {
     std::optional<calibration::Similarity> T_torso_camera;
-    if (!o->calib.empty()) T_torso_camera = calibration::loadCalibration(o->calib);
+    std::optional<calibration::UsableCalibration> calib;
+    if (!o->calib.empty()) {
+      calib = loadCalibOption(o->calib, o->allow_rejected_calib);
+      T_torso_camera = calib->T_torso_camera;
+    }
     PerceptionConfig cfg = o->config.empty() ? PerceptionConfig{} : loadPerceptionConfig(o->config);
     if (!o->hsv.empty()) {
       try {
@@ -217,7 +222,10 @@ void register_cloud(CLI::App& root) {
         auto res = runPipeline(cloud, cfg);
         if (!res) throw CommandError(kExitBadInput, files[k] + ": " + res.message());
         nlohmann::json rep = reportJson(files[k], cloud, res.value(), load_ms);
-        if (T_torso_camera) addTorsoFrame(rep, res.value(), *T_torso_camera, o->calib);
+        if (T_torso_camera) {
+          addTorsoFrame(rep, res.value(), *T_torso_camera, o->calib);
+          rep["calibration_check"] = calibrationJson(*calib);
+        }
         writeOutputs(o->out + "/" + stem, cloud, res.value(), rep);
         row.status = "ok";
         row.points = res->target.indices.size();

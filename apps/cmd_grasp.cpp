@@ -12,6 +12,7 @@
 #include "app_common.hpp"
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/grasp/grasp_run.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/perception/pcd_io.hpp"
@@ -23,8 +24,8 @@ using nlohmann::json;
 
 struct GraspOptions {
   std::string capture, calib, config, out;
-  std::vector<double> joints_deg;
-  bool json = false;
+  std::vector<double> joints_deg, capture_joints_deg;
+  bool json = false, allow_rejected_calib = false;
   int seed = -1;
 };
 
@@ -34,9 +35,25 @@ json boxJson(const mapping::Box& b) {
           {"size_m", toJson(Vec3(2.0 * b.half_extents))}};
 }
 
-json reportJson(const GraspOptions& o, const grasp::GraspConfig& c, const grasp::GraspRun& r) {
+json reportJson(const GraspOptions& o, const grasp::GraspConfig& c, const grasp::GraspRun& r,
+               const calibration::UsableCalibration& calib, const grasp::RobotState& current) {
   json j;
-  j["inputs"] = {{"capture", o.capture}, {"calib", o.calib}, {"config", o.config.empty() ? "defaults" : o.config}};
+  j["inputs"] = {{"capture", o.capture}, {"calib", o.calib}, {"config", o.config.empty() ? "defaults" : o.config},
+                 {"effective_config", "config.yaml"}};
+  j["calibration"] = calibrationJson(calib);
+  json cur = {{"arm_deg", json::array()}, {"assumed", r.current_joints_assumed}, {"wrist_yaw_assumed", r.wrist_yaw_assumed}};
+  for (Eigen::Index i = 0; i < r.start_joints.size(); ++i) cur["arm_deg"].push_back(radToDeg(r.start_joints[i]));
+  cur["source"] = r.current_joints_assumed
+                      ? "assumed: no --joints-deg given, the arm is taken to be at start_joints_deg (capture time)"
+                      : "--joints-deg";
+  cur["wrist_yaw_deg"] = current.wrist_yaw_rad ? json(radToDeg(*current.wrist_yaw_rad)) : json(nullptr);
+  if (r.wrist_yaw_assumed)
+    cur["wrist_note"] = "wrist yaw unknown: its first keyframe allows a full-range move, the arm waits for it";
+  j["current_joints"] = cur;
+  j["held_object"] = {{"attached_at", "p2"}, {"released_at", "p4"},
+                      {"box_hand_frame", {{"center_m", toJson(Vec3(r.held.T_hand_object.translation()))},
+                                          {"axes", toJsonRowMajor(r.held.T_hand_object.linear())},
+                                          {"size_m", toJson(Vec3(2.0 * r.held.half_extents))}}}};
   j["seed"] = c.planner.seed;
   j["arm"] = kinematics::toString(c.side);
   j["planner"] = {{"name", grasp::toString(c.planner.kind)}, {"space", grasp::toString(c.planner.space)},
@@ -68,10 +85,17 @@ json reportJson(const GraspOptions& o, const grasp::GraspConfig& c, const grasp:
   }
   j["segments"] = segs;
   j["trajectory"] = {{"keyframes", r.trajectory.size()}, {"duration_s", r.trajectory.duration()},
-                     {"velocity_fraction", c.trajectory.velocity_fraction}};
+                     {"velocity_fraction", c.trajectory.velocity_fraction},
+                     {"joints", {r.trajectory.wrist_name, r.trajectory.hand_name}},
+                     {"sent_motion", "monotone cubic through the keyframes (angleInterpolationBezier control points in "
+                                     "trajectory.json; at most 1.5 x the straight speed, no overshoot)"}};
   j["checks"] = {{"within_limits", r.check.within_limits}, {"within_velocity", r.check.within_velocity},
                  {"collision_free", r.check.collision_free}, {"max_velocity_ratio", r.check.max_velocity_ratio},
-                 {"exact_checks", r.check.exact_checks}, {"final_hand_error_m", r.final_hand_error_m},
+                 {"max_sent_velocity_ratio", r.check.max_sent_velocity_ratio},
+                 {"sent_motion_checked", r.check.sent_motion_checked},
+                 {"max_check_spacing_rad", r.check.max_check_spacing_rad}, {"resolution_rad", c.check.resolution_rad},
+                 {"exact_checks", r.check.exact_checks}, {"held_object_checked", r.held.attached},
+                 {"final_hand_error_m", r.final_hand_error_m},
                  {"final_tolerance_m", c.check.final_tolerance_m}, {"passed", r.check.ok()}};
   json timing = json::object();
   for (const auto& s : r.timing) timing[s.stage] = s.ms;
@@ -197,35 +221,66 @@ std::string sceneToPly(const grasp::GraspRun& r) {
 
 int runGraspCommand(const GraspOptions& o) {
   grasp::GraspConfig config = o.config.empty() ? grasp::defaultGraspConfig() : grasp::loadGraspConfig(o.config);
-  if (!o.joints_deg.empty()) {
-    requireFinite("--joints-deg", o.joints_deg);
-    if (o.joints_deg.size() != 4)
-      badOption("--joints-deg", "expected 4 joint angles (deg), got " + std::to_string(o.joints_deg.size()));
-    for (int i = 0; i < 4; ++i) config.start_joints[i] = degToRad(o.joints_deg[i]);
+  const auto arm = kinematics::ArmModel::nao(config.side, 4);
+  if (!o.capture_joints_deg.empty()) {
+    requireFinite("--capture-joints-deg", o.capture_joints_deg);
+    for (int i = 0; i < 4; ++i) config.start_joints[i] = degToRad(o.capture_joints_deg[i]);
     const std::string src = config.source;
-    config.source = "option --joints-deg";
+    config.source = "option --capture-joints-deg";
     config.validate();
     config.source = src;
   }
+  grasp::RobotState current;
+  if (!o.joints_deg.empty()) {
+    requireFinite("--joints-deg", o.joints_deg);
+    if (o.joints_deg.size() != 4 && o.joints_deg.size() != 5)
+      badOption("--joints-deg", "expected 4 arm joint angles (deg), or 5 with the wrist yaw, got " +
+                                    std::to_string(o.joints_deg.size()));
+    JointVector q(4);
+    for (int i = 0; i < 4; ++i) q[i] = degToRad(o.joints_deg[i]);
+    for (int i = 0; i < 4; ++i)
+      if (!(q[i] >= arm.lowerLimits()[i] - 1e-9 && q[i] <= arm.upperLimits()[i] + 1e-9))
+        badOption("--joints-deg", "value " + std::to_string(i + 1) + " = " + fmtNumber(o.joints_deg[i]) +
+                                      " deg is outside the " + arm.jointNames()[i] + " limits " +
+                                      fmtNumber(radToDeg(arm.lowerLimits()[i])) + ".." +
+                                      fmtNumber(radToDeg(arm.upperLimits()[i])) + " deg");
+    current.arm = q;
+    if (o.joints_deg.size() == 5) {
+      const auto arm5 = kinematics::ArmModel::nao(config.side, 5);
+      const double w = degToRad(o.joints_deg[4]);
+      if (!(w >= arm5.lowerLimits()[4] - 1e-9 && w <= arm5.upperLimits()[4] + 1e-9))
+        badOption("--joints-deg", "value 5 (wrist yaw) = " + fmtNumber(o.joints_deg[4]) + " deg is outside its limits");
+      current.wrist_yaw_rad = w;
+    }
+  }
   if (o.seed >= 0) config.planner.seed = static_cast<std::uint64_t>(o.seed);
-  const auto T = calibration::loadCalibration(o.calib);
+  const auto calib = loadCalibOption(o.calib, o.allow_rejected_calib);
   const auto cloud = perception::loadPcd(o.capture);
   installStopHandlers();
-  auto result = grasp::runGrasp(cloud, T, config, [] { return g_stop_requested.load(); });
+  auto result = grasp::runGrasp(cloud, calib.T_torso_camera, config, current, [] { return g_stop_requested.load(); });
   if (!result.ok()) {
-    const int code = result.status() == Status::kTimeout || result.status() == Status::kFailed ? kExitNoPath
-                     : result.status() == Status::kCancelled                                   ? kExitInterrupted
-                                                                                               : kExitBadInput;
-    throw CommandError(code, o.capture + ": " + result.message() + " (nothing written)");
+    int code = kExitBadInput;  // not found, unreachable, in collision, refused input: expected failures
+    std::string what = result.message();
+    switch (result.status()) {
+      case Status::kTimeout: code = kExitNoPath; break;
+      case Status::kCancelled: code = kExitInterrupted; break;
+      case Status::kFailed:
+        code = kExitRefused;
+        what = "refused, not safe to send: " + what;
+        break;
+      default: break;
+    }
+    throw CommandError(code, o.capture + ": " + what + " (nothing written)");
   }
   const auto& run = result.value();
   // Everything is computed before the first file is written.
   const std::string traj_json = grasp::trajectoryToJson(run.trajectory, run.start_joints);
   const std::string traj_csv = grasp::trajectoryToCsv(run.trajectory, run.start_joints);
-  const json report = reportJson(o, config, run);
+  const json report = reportJson(o, config, run, calib, current);
   const std::string report_text = report.dump(2) + "\n";
   const auto png = drawScene(config, run);
   const std::string ply = sceneToPly(run);
+  const auto cfg = grasp::toYaml(config);
   ensureDirectory(o.out);
   namespace fs = std::filesystem;
   const auto path = [&](const char* name) { return (fs::path(o.out) / name).string(); };
@@ -233,19 +288,27 @@ int runGraspCommand(const GraspOptions& o) {
   writeFileAtomic(path("trajectory.csv"), traj_csv);
   writeFileAtomic(path("scene.png"), std::string(png.begin(), png.end()));
   writeFileAtomic(path("scene.ply"), ply);
+  // The effective configuration: `naograsp grasp CAPTURE --calib ... --config OUT/config.yaml` repeats the run.
+  writeFileAtomic(path("config_perception.yaml"), cfg.perception);
+  writeFileAtomic(path("config_map.yaml"), cfg.map);
+  writeFileAtomic(path("config_collision.yaml"), cfg.collision);
+  writeFileAtomic(path("config.yaml"), cfg.main);
   writeFileAtomic(path("report.json"), report_text);  // last: its presence marks a complete output set
   if (o.json) {
     printJson(report);
   } else {
     std::cout << "target centre (torso): " << run.target_center_torso.transpose() << " m\n";
+    if (run.current_joints_assumed)
+      std::cout << "current joints: assumed at start_joints_deg (no --joints-deg given)\n";
     for (const auto& s : run.segments)
       std::cout << "  " << s.from << " -> " << s.to << ": "
                 << (s.planned ? std::string("planned (") + s.planner + ")" : std::string("straight")) << ", "
                 << s.length_m << " m, " << s.time_ms << " ms\n";
     std::cout << "trajectory: " << run.trajectory.size() << " keyframes, " << run.trajectory.duration()
-              << " s; checks passed; hand at p2 within " << run.final_hand_error_m * 1000.0 << " mm\n"
+              << " s; checks passed (held object carried p2 -> p4); hand at p2 within "
+              << run.final_hand_error_m * 1000.0 << " mm\n"
               << "total " << run.total_ms << " ms; outputs in " << o.out << "/ (trajectory.json, trajectory.csv, "
-              << "report.json, scene.png, scene.ply)\n";
+              << "report.json, config.yaml, scene.png, scene.ply)\n";
   }
   return kExitOk;
 }
@@ -258,7 +321,14 @@ void register_grasp(CLI::App& root) {
   sub->add_option("capture", opts->capture, "Capture PCD (Kinect optical frame)")->required();
   sub->add_option("--calib", opts->calib, "Calibration YAML (T_torso_camera)")->required();
   sub->add_option("--config", opts->config, "Grasp config YAML (defaults if omitted)");
-  sub->add_option("--joints-deg", opts->joints_deg, "Arm joints at capture time (deg; 4 values)")->expected(4);
+  sub->add_option("--joints-deg", opts->joints_deg,
+                  "The arm's current joints (deg; 4 values, or 5 with the wrist yaw): the trajectory starts with the "
+                  "move from here to p0 (default: assumed at the config's start_joints_deg, said in the report)")
+      ->expected(4, 5);
+  sub->add_option("--capture-joints-deg", opts->capture_joints_deg,
+                  "Arm joints at capture time (deg; 4 values; overrides start_joints_deg): p0 and the arm left out of the map")
+      ->expected(4);
+  addAllowRejectedCalib(sub, opts->allow_rejected_calib);
   sub->add_option("--seed", opts->seed, "Planner seed (overrides the config)")->check(CLI::NonNegativeNumber);
   sub->add_option("--out", opts->out, "Output folder")->required();
   sub->add_flag("--json", opts->json, "Print the report as JSON on stdout");

@@ -23,6 +23,7 @@ namespace {
 struct MapArgs {
   std::vector<std::string> captures;
   std::string calib;
+  bool allow_rejected_calib = false;
   std::string config;
   std::string perception_config;
   std::string arm = "right";
@@ -45,6 +46,7 @@ void register_map(CLI::App& root) {
       "map", "Occupancy map: captures -> torso frame (calibration) -> OctoMap .bt, target and own arm left out");
   sub->add_option("captures", a->captures, "PCD captures (camera optical frame); several are fused")->required();
   sub->add_option("--calib", a->calib, "calibration YAML with T_torso_camera (naograsp calibrate --out)")->required();
+  addAllowRejectedCalib(sub, a->allow_rejected_calib);
   sub->add_option("--config", a->config, "map YAML: resolution_m, max_range_m, prob_hit, prob_miss, clamp_min, "
                                          "clamp_max, occupancy_threshold, exclude_margin_m");
   sub->add_option("--resolution", a->resolution_m, "leaf size in metres (overrides the config; default 0.01)");
@@ -90,7 +92,8 @@ void register_map(CLI::App& root) {
       badOption("--perception", "only used with --exclude-target");
     requireFinite("--target-box", a->target_box);
     requireFinite("--joints-deg", a->joints_deg);
-    const calibration::Similarity T_torso_camera = calibration::loadCalibration(a->calib);
+    const auto calib = loadCalibOption(a->calib, a->allow_rejected_calib);
+    const calibration::Similarity T_torso_camera = calib.T_torso_camera;
     perception::PerceptionConfig pcfg;
     if (!a->perception_config.empty()) pcfg = perception::loadPerceptionConfig(a->perception_config);
 
@@ -208,6 +211,7 @@ void register_map(CLI::App& root) {
           {"occupancy_threshold", cfg.occupancy_threshold}, {"exclude_margin_m", cfg.exclude_margin_m},
           {"calib", a->calib}, {"exclude_target", a->exclude_target}}},
     };
+    j["calibration"] = calibrationJson(calib);
     if (!a->out.empty()) j["out"] = a->out;
     j["timing_ms"] = {{"load_and_filter", load_ms}, {"insert", insert_ms}, {"total", total.elapsedMs()}};
 

@@ -1,4 +1,5 @@
-# The grasp run's default configuration (naograsp grasp --config grasp/grasp.yaml). Torso frame, SI units.
+# The grasp run's shipped configuration, which is also what `naograsp grasp` uses without --config (a test
+# keeps the built-in defaults equal to this file and collision.yaml). Torso frame, SI units.
 arm: right
 # Joints at capture time (ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll): hand out to the right,
 # above the table, at about (0.138, -0.216, 0.037) m.
@@ -8,7 +9,7 @@ approach: {direction: [0, 0, 1], distance_m: 0.05}   # pre-grasp p1 5 cm above t
 grasp_offset_m: [0, 0, 0]             # p2 = estimated object centre + this (the hand point sits between the fingers)
 lift_height_m: 0.04                   # p3 = p2 + 4 cm up
 place_m: [0.18, -0.04, 0.05]          # p4
-exclude_margin_m: 0.015
+exclude_margin_m: 0.015               # the map config's exclude_margin_m (one setting), around target and arm
 planner:
   name: irrtstar
   space: cartesian
@@ -20,7 +21,7 @@ planner:
   time_s: 2.0               # a safety cap: the iteration budget decides, so a seed gives one trajectory
   seed: 1
 trajectory:
-  velocity_fraction: 0.5
+  velocity_fraction: 0.5    # of the limits on the straight motion; the sent cubic peaks at 1.5 x (<= 2/3)
   keyframe_spacing_m: 0.01
   hand_close_s: 1.0
   hand_open_s: 1.0

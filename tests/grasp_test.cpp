@@ -104,9 +104,13 @@ TEST_F(GraspRunTest, ObstacleSceneDetoursAndEverySamplePassesAnIndependentCheck)
   for (std::size_t i = 1; i < first.hand_path.size(); ++i)
     ASSERT_GT(segmentBoxDistance(first.hand_path[i - 1], first.hand_path[i], truth.obstacles[0], 50), hand_r * 0.9)
         << "edge " << i;
-  // Re-check every keyframe interval with a fresh exact checker, at a finer resolution than the run used.
+  // Re-check every keyframe interval (straight and as sent) with a fresh exact checker, at a finer
+  // resolution than the run used, with the margin the run guarantees (half the planning margin: the sent
+  // cubic may use the rest).
   const auto arm = kinematics::ArmModel::nao(c.side, 4);
-  const mapping::FclArmChecker exact(arm, c.collision, r->map.get());
+  auto check_collision = c.collision;
+  check_collision.safety_margin_m *= 0.5;
+  const mapping::FclArmChecker exact(arm, check_collision, r->map.get());
   const auto check = grasp::checkTrajectory(r->trajectory, r->start_joints, arm, exact, 0.005);
   EXPECT_TRUE(check.ok()) << check.first_problem;
   EXPECT_LE(check.max_velocity_ratio, c.trajectory.velocity_fraction + 1e-9);
@@ -205,10 +209,11 @@ TEST(GraspCli, WritesEveryOutputAndTheReportSaysTheChecksPassed) {
   EXPECT_TRUE(report["checks"]["passed"].get<bool>());
   EXPECT_FALSE(report["segments"][0]["straight_free"].get<bool>());
   const json traj = json::parse(readFile(out + "/trajectory.json"));
-  ASSERT_EQ(traj["names"].size(), 4u);
-  ASSERT_EQ(traj["angleLists"].size(), 4u);
-  ASSERT_EQ(traj["angleLists"][0].size(), traj["timeLists"][0].size());
-  EXPECT_EQ(traj["hand"].size(), 2u);
+  // Four arm joints, the wrist yaw and the hand, each with its own keyframes.
+  ASSERT_EQ(traj["names"].size(), 6u);
+  ASSERT_EQ(traj["angleLists"].size(), 6u);
+  for (std::size_t j = 0; j < 6; ++j) ASSERT_EQ(traj["angleLists"][j].size(), traj["timeLists"][j].size());
+  EXPECT_EQ(traj["hand"].size(), 3u);  // open before the approach, close at p2, open at p4
   // stdout is the same report as the file.
   EXPECT_EQ(json::parse(r.out)["trajectory"], report["trajectory"]);
   fs::remove_all(out);

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "naograsp/core/csv.hpp"
+#include "naograsp/core/validate.hpp"
 
 namespace naograsp::calibration {
 
@@ -45,7 +46,14 @@ Result<CalibrationReport> calibrate(const PointPairs& pairs, const CalibrationSe
   } else {
     rep.residuals = rep.ltls_residuals;
   }
-  rep.accepted = rep.residuals.rms_m <= settings.accept_rms_m;
+  const double scale = rep.T_torso_camera.scale;
+  if (!(rep.residuals.rms_m <= settings.accept_rms_m))
+    rep.rejection = "residual RMS " + fmtNumber(1e3 * rep.residuals.rms_m) + " mm exceeds --accept-rms-m " +
+                    fmtNumber(1e3 * settings.accept_rms_m) + " mm";
+  else if (!(scale >= kMinPlausibleScale && scale <= kMaxPlausibleScale))
+    rep.rejection = "fitted scale " + fmtNumber(scale) + " is implausible for a Kinect (must be in [" +
+                    fmtNumber(kMinPlausibleScale) + ", " + fmtNumber(kMaxPlausibleScale) + "])";
+  rep.accepted = rep.rejection.empty();
   return rep;
 }
 

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/core/yaml_util.hpp"
 
 namespace naograsp::calibration {
@@ -116,6 +117,31 @@ Similarity loadCalibration(const std::string& path) {
   const Similarity T = similarityFromYaml(m.node("T_torso_camera"), path, "T_torso_camera.");
   m.finish();
   return T;
+}
+
+UsableCalibration loadUsableCalibration(const std::string& path, bool allow_rejected, const std::string& override_hint) {
+  UsableCalibration u;
+  u.path = path;
+  u.T_torso_camera = loadCalibration(path);
+  const YAML::Node root = loadYamlFile(path);  // loadCalibration validated it; read the verdict
+  if (root["accepted"]) {
+    u.has_accepted = true;
+    try {
+      u.accepted = root["accepted"].as<bool>();
+    } catch (const YAML::Exception&) {
+      throw ConfigError(path + ": accepted is not true or false");
+    }
+  }
+  const double s = u.T_torso_camera.scale;
+  if (u.has_accepted && !u.accepted)
+    u.problem = "accepted = false (naograsp calibrate rejected this calibration)";
+  else if (!(s >= kMinPlausibleScale && s <= kMaxPlausibleScale))
+    u.problem = "T_torso_camera.scale = " + fmtNumber(s) + " (implausible for a Kinect: must be in [" +
+                fmtNumber(kMinPlausibleScale) + ", " + fmtNumber(kMaxPlausibleScale) + "])";
+  if (u.problem.empty()) return u;
+  if (!allow_rejected) throw ConfigError(path + ": " + u.problem + "; refused (" + override_hint + ")");
+  u.overridden = true;
+  return u;
 }
 
 }  // namespace naograsp::calibration

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/validate.hpp"
 
 namespace naograsp {
 
@@ -33,9 +34,7 @@ void YamlMap::fail(const std::string& key, const std::string& what) const {
 
 void YamlMap::check(const std::string& key, bool ok, double value, const std::string& rule) const {
   if (ok) return;
-  std::ostringstream ss;
-  ss << "= " << value << " (" << rule << ")";
-  fail(key, ss.str());
+  fail(key, "= " + fmtNumber(value) + " (" + rule + ")");
 }
 
 YAML::Node YamlMap::node(const std::string& key) {

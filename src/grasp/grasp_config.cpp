@@ -2,6 +2,9 @@
 
 #include <filesystem>
 
+#include <sstream>
+
+#include "naograsp/core/validate.hpp"
 #include "naograsp/core/yaml_util.hpp"
 
 namespace naograsp::grasp {
@@ -18,10 +21,9 @@ const char* toString(PlannerKind k) {
 const char* toString(PlanningSpace s) { return s == PlanningSpace::kJoint ? "joint" : "cartesian"; }
 
 JointVector defaultStartJoints(kinematics::Side side) {
-  // Upper arm pitched down and slightly out, elbow bent: the hand rests in front of the hip, below the
-  // shoulder and clear of the torso box (values for the right arm; the left mirrors roll and yaw).
+  // grasp/grasp.yaml's start_joints_deg [20, -60, 0, 50] (right arm; the left mirrors roll and yaw).
   JointVector q(4);
-  q << degToRad(60.0), degToRad(-20.0), degToRad(60.0), degToRad(60.0);
+  q << degToRad(20.0), degToRad(-60.0), degToRad(0.0), degToRad(50.0);
   if (side == kinematics::Side::kLeft) {
     q[1] = -q[1];
     q[2] = -q[2];
@@ -31,18 +33,26 @@ JointVector defaultStartJoints(kinematics::Side side) {
 }
 
 GraspConfig defaultGraspConfig(kinematics::Side side) {
+  // Every value here is the one grasp/grasp.yaml and grasp/collision.yaml give (grasp_test compares them).
   GraspConfig c;
   c.source = "defaults";
   c.side = side;
   c.start_joints = defaultStartJoints(side);
+  c.perception.color.mode = "range";
+  c.perception.color.range = perception::HsvRange{0, 10, 100, 255, 50, 255};
+  c.map.exclude_margin_m = 0.015;
   c.collision = mapping::defaultArmCollisionConfig(side);
+  c.collision.hand_extension_m = 0.01;
+  c.collision.safety_margin_m = 0.005;
+  c.collision.motion_resolution_rad = 0.01;
   if (side == kinematics::Side::kLeft) c.place_m.y() = -c.place_m.y();
   return c;
 }
 
 void GraspConfig::validate() const {
-  auto fail = [&](const std::string& key, double v, const std::string& rule) {
-    throw ConfigError(source + ": " + key + " = " + std::to_string(v) + " (" + rule + ")");
+  auto fail = [&](const std::string& key, double v, const std::string& rule) { checkField(source, key, false, v, rule); };
+  auto range = [&](const std::string& key, double v, double lo, double hi) {
+    checkField(source, key, inRange(v, lo, hi), v, "must be in [" + fmtNumber(lo) + ", " + fmtNumber(hi) + "]");
   };
   const auto arm = kinematics::ArmModel::nao(side, 4);
   if (start_joints.size() != arm.dof())
@@ -52,32 +62,36 @@ void GraspConfig::validate() const {
     for (int i = 0; i < arm.dof(); ++i)
       if (!(start_joints[i] >= arm.lowerLimits()[i] - 1e-9 && start_joints[i] <= arm.upperLimits()[i] + 1e-9))
         throw ConfigError(source + ": start_joints_deg[" + std::to_string(i) + "] = " +
-                          std::to_string(radToDeg(start_joints[i])) + " (outside the " + arm.jointNames()[i] +
-                          " limits " + std::to_string(radToDeg(arm.lowerLimits()[i])) + ".." +
-                          std::to_string(radToDeg(arm.upperLimits()[i])) + " deg)");
+                          fmtNumber(radToDeg(start_joints[i])) + " (outside the " + arm.jointNames()[i] + " limits " +
+                          fmtNumber(radToDeg(arm.lowerLimits()[i])) + ".." + fmtNumber(radToDeg(arm.upperLimits()[i])) +
+                          " deg)");
   }
   if (std::abs(approach_direction.norm() - 1.0) > 1e-9) fail("approach.direction norm", approach_direction.norm(), "must be 1");
-  if (!(approach_distance_m >= 0 && approach_distance_m <= 0.3)) fail("approach.distance_m", approach_distance_m, "must be in [0, 0.3]");
-  if (!(lift_height_m >= 0 && lift_height_m <= 0.3)) fail("lift_height_m", lift_height_m, "must be in [0, 0.3]");
-  if (!(exclude_margin_m >= 0 && exclude_margin_m <= 0.2)) fail("exclude_margin_m", exclude_margin_m, "must be in [0, 0.2]");
-  if (!(reach_voxel_m >= 0.005 && reach_voxel_m <= 0.05)) fail("reach_voxel_m", reach_voxel_m, "must be in [0.005, 0.05]");
+  if (!grasp_offset_m.allFinite()) fail("grasp_offset_m", grasp_offset_m.norm(), "must be finite");
+  if (!place_m.allFinite()) fail("place_m", place_m.norm(), "must be finite");
+  range("approach.distance_m", approach_distance_m, 0, 0.3);
+  range("lift_height_m", lift_height_m, 0, 0.3);
+  range("reach_voxel_m", reach_voxel_m, 0.005, 0.05);
+  // Steps and resolutions: sane ranges, which also bound the work per edge (edgePieces never overflows
+  // for spans within the arm's reach and joint ranges).
   const auto& p = planner;
-  if (!(p.step_m > 0)) fail("planner.step_m", p.step_m, "must be > 0");
-  if (!(p.step_rad > 0)) fail("planner.step_rad", p.step_rad, "must be > 0");
-  if (!(p.goal_radius_m >= 0)) fail("planner.goal_radius_m", p.goal_radius_m, "must be >= 0");
-  if (!(p.goal_radius_rad >= 0)) fail("planner.goal_radius_rad", p.goal_radius_rad, "must be >= 0");
-  if (!(p.resolution_m > 0 && p.resolution_m <= 0.05)) fail("planner.resolution_m", p.resolution_m, "must be in (0, 0.05]");
-  if (!(p.max_joint_jump_rad > 0)) fail("planner.max_joint_jump_rad", p.max_joint_jump_rad, "must be > 0");
-  if (p.iterations == 0) fail("planner.iterations", 0, "must be > 0");
-  if (!(p.time_s > 0)) fail("planner.time_s", p.time_s, "must be > 0");
+  range("planner.step_m", p.step_m, 0.001, 0.5);
+  range("planner.step_rad", p.step_rad, 0.001, 3.2);
+  range("planner.goal_radius_m", p.goal_radius_m, 0, 0.05);
+  range("planner.goal_radius_rad", p.goal_radius_rad, 0, 0.5);
+  range("planner.resolution_m", p.resolution_m, 0.0005, 0.05);
+  range("planner.max_joint_jump_rad", p.max_joint_jump_rad, 0.001, 3.2);
+  if (p.iterations == 0 || p.iterations > 100000000) fail("planner.iterations", double(p.iterations), "must be in [1, 1e8]");
+  range("planner.time_s", p.time_s, 0.001, 86400);
   const auto& t = trajectory;
-  if (!(t.velocity_fraction > 0 && t.velocity_fraction <= 1)) fail("trajectory.velocity_fraction", t.velocity_fraction, "must be in (0, 1]");
-  if (!(t.keyframe_spacing_m > 0)) fail("trajectory.keyframe_spacing_m", t.keyframe_spacing_m, "must be > 0");
-  if (!(t.min_segment_s > 0)) fail("trajectory.min_segment_s", t.min_segment_s, "must be > 0");
-  if (!(t.hand_close_s >= 0)) fail("trajectory.hand_close_s", t.hand_close_s, "must be >= 0");
-  if (!(t.hand_open_s >= 0)) fail("trajectory.hand_open_s", t.hand_open_s, "must be >= 0");
-  if (!(check.resolution_rad > 0 && check.resolution_rad <= 0.1)) fail("check.resolution_rad", check.resolution_rad, "must be in (0, 0.1]");
-  if (!(check.final_tolerance_m > 0)) fail("check.final_tolerance_m", check.final_tolerance_m, "must be > 0");
+  checkField(source, "trajectory.velocity_fraction", t.velocity_fraction > 0 && t.velocity_fraction <= 2.0 / 3.0,
+             t.velocity_fraction, "must be in (0, 2/3]: NAOqi's interpolation may peak at 1.5 x the linear speed");
+  range("trajectory.keyframe_spacing_m", t.keyframe_spacing_m, 0.001, 0.1);
+  range("trajectory.min_segment_s", t.min_segment_s, 0.01, 10);
+  range("trajectory.hand_close_s", t.hand_close_s, 0.1, 10);
+  range("trajectory.hand_open_s", t.hand_open_s, 0.1, 10);
+  range("check.resolution_rad", check.resolution_rad, 0.001, 0.1);
+  range("check.final_tolerance_m", check.final_tolerance_m, 1e-6, 0.05);
   perception.validate(source);
   map.validate(source);
   collision.validate(source);
@@ -133,7 +147,7 @@ GraspConfig loadGraspConfig(const std::string& path) {
   c.grasp_offset_m = readVec3(m, "grasp_offset_m", c.grasp_offset_m);
   m.get("lift_height_m", c.lift_height_m);
   c.place_m = readVec3(m, "place_m", c.place_m);
-  m.get("exclude_margin_m", c.exclude_margin_m);
+  m.get("exclude_margin_m", c.map.exclude_margin_m);
   m.get("reach_voxel_m", c.reach_voxel_m);
   if (m.has("planner")) {
     YamlMap p = m.map("planner");
@@ -180,6 +194,39 @@ GraspConfig loadGraspConfig(const std::string& path) {
   m.finish();
   c.validate();
   return c;
+}
+
+GraspConfigFiles toYaml(const GraspConfig& c, const std::string& perception_name, const std::string& map_name,
+                        const std::string& collision_name) {
+  std::ostringstream s;
+  s.precision(17);
+  auto v3 = [](const Vec3& v) {
+    std::ostringstream t;
+    t.precision(17);
+    t << '[' << v.x() << ", " << v.y() << ", " << v.z() << ']';
+    return t.str();
+  };
+  s << "# The effective configuration of a naograsp grasp run: naograsp grasp CAPTURE --config this-file\n";
+  s << "arm: " << kinematics::toString(c.side) << "\nstart_joints_deg: [";
+  for (Eigen::Index i = 0; i < c.start_joints.size(); ++i) s << (i ? ", " : "") << radToDeg(c.start_joints[i]);
+  s << "]\nperception_config: " << perception_name << "\nmap_config: " << map_name
+    << "\ncollision_config: " << collision_name << "\napproach: {direction: " << v3(c.approach_direction)
+    << ", distance_m: " << c.approach_distance_m << "}\ngrasp_offset_m: " << v3(c.grasp_offset_m)
+    << "\nlift_height_m: " << c.lift_height_m << "\nplace_m: " << v3(c.place_m) << "\nreach_voxel_m: " << c.reach_voxel_m
+    << "\n";
+  const auto& p = c.planner;
+  s << "planner:\n  name: " << toString(p.kind) << "\n  space: " << toString(p.space) << "\n  step_m: " << p.step_m
+    << "\n  step_rad: " << p.step_rad << "\n  goal_radius_m: " << p.goal_radius_m << "\n  goal_radius_rad: "
+    << p.goal_radius_rad << "\n  resolution_m: " << p.resolution_m << "\n  max_joint_jump_rad: " << p.max_joint_jump_rad
+    << "\n  stop_at_first: " << (p.stop_at_first ? "true" : "false") << "\n  iterations: " << p.iterations
+    << "\n  time_s: " << p.time_s << "\n  seed: " << p.seed << "\n";
+  const auto& t = c.trajectory;
+  s << "trajectory:\n  velocity_fraction: " << t.velocity_fraction << "\n  keyframe_spacing_m: " << t.keyframe_spacing_m
+    << "\n  min_segment_s: " << t.min_segment_s << "\n  hand_close_s: " << t.hand_close_s << "\n  hand_open_s: "
+    << t.hand_open_s << "\n";
+  s << "check:\n  resolution_rad: " << c.check.resolution_rad << "\n  final_tolerance_m: " << c.check.final_tolerance_m
+    << "\n";
+  return {s.str(), perception::toYaml(c.perception), mapping::toYaml(c.map), mapping::toYaml(c.collision)};
 }
 
 }  // namespace naograsp::grasp

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "naograsp/core/rng.hpp"
+#include "naograsp/core/sampling.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/core/timer.hpp"
 #include "naograsp/grasp/hand_space.hpp"
 #include "naograsp/kinematics/forward.hpp"
@@ -37,15 +40,17 @@ double polylineLength(const std::vector<Vec3>& path) {
   return l;
 }
 
-/// Points every `spacing` along the polyline, both ends and every vertex included.
-std::vector<Vec3> resample(const std::vector<Vec3>& path, double spacing) {
+/// Points every `spacing` along the polyline, both ends and every vertex included; nullopt when a piece
+/// cannot be sampled that finely (edgePieces).
+std::optional<std::vector<Vec3>> resample(const std::vector<Vec3>& path, double spacing) {
   std::vector<Vec3> out;
   if (path.empty()) return out;
   out.push_back(path.front());
   for (std::size_t i = 1; i < path.size(); ++i) {
     const Vec3 a = path[i - 1], b = path[i];
-    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / spacing)));
-    for (int k = 1; k <= n; ++k) out.push_back(a + (b - a) * (static_cast<double>(k) / n));
+    const auto n = edgePieces((b - a).norm(), spacing);
+    if (!n) return std::nullopt;
+    for (std::int64_t k = 1; k <= *n; ++k) out.push_back(a + (b - a) * (static_cast<double>(k) / *n));
   }
   return out;
 }
@@ -89,20 +94,153 @@ struct Stages {
   }
 };
 
+using SegR = Result<SegmentResult>;
+
+/// The checkers of one phase of the run: the arm alone, or the arm holding the object.
+struct Phase {
+  const mapping::ArmStateChecker& joints;
+  const HandIkMap& ik;
+  const HandSpaceChecker& hand;
+};
+
+/// A planner result that is not a path, as the run's status: the planner's refusal of its input stays
+/// kInvalidInput (with the planner's reason), a spent budget is kTimeout.
+SegR plannerFailure(const SegmentResult& seg, const std::string& space) {
+  const auto& p = seg.plan;
+  if (p.status == Status::kCancelled) return SegR::failure(Status::kCancelled, "cancelled while planning");
+  if (p.status == Status::kInvalidInput)
+    return SegR::failure(Status::kInvalidInput, "planning " + seg.from + " -> " + seg.to + " in " + space +
+                                                    " space: " + p.message);
+  if (p.status == Status::kTimeout || p.status == Status::kOk)
+    return SegR::failure(Status::kTimeout, "no collision-free path " + seg.from + " -> " + seg.to + " in " + space +
+                                               " space within the budget (" + std::to_string(p.iterations) +
+                                               " iterations, " + fmtNumber(p.time_s) + " s): " + p.message);
+  return SegR::failure(p.status, "planning " + seg.from + " -> " + seg.to + ": " + p.message);
+}
+
+/// A segment in joint space from qa to qb: straight where free, else planned; densified so that keyframes
+/// are close together.
+SegR jointSegment(const std::string& from, const std::string& to, const JointVector& qa, const JointVector& qb,
+                  const kinematics::ArmModel& arm, const mapping::ArmStateChecker& joints, const GraspConfig& config,
+                  Rng& rng, const std::function<bool()>& cancel) {
+  SegmentResult seg;
+  seg.from = from;
+  seg.to = to;
+  planning::PlanProblem problem;
+  problem.low = arm.lowerLimits();
+  problem.high = arm.upperLimits();
+  problem.start = qa;
+  problem.goal = qb;
+  problem.goal_radius = config.planner.goal_radius_rad;
+  seg.straight_free = joints.isMotionValid(qa, qb);
+  std::vector<JointVector> jpath{qa, qb};
+  if (!seg.straight_free) {
+    seg.planned = true;
+    seg.planner = toString(config.planner.kind);
+    seg.plan = runPlanner(config.planner, problem, joints, config.planner.step_rad, rng, cancel);
+    if (!seg.plan.solved()) return plannerFailure(seg, "joint");
+    jpath = seg.plan.path;
+    if ((jpath.back() - qb).norm() > 1e-12) {
+      if (!joints.isMotionValid(jpath.back(), qb))
+        return SegR::failure(Status::kTimeout, "joint path " + from + " -> " + to + " cannot be joined to its goal");
+      jpath.push_back(qb);
+    }
+    seg.plan.path.clear();
+    seg.plan.trees.clear();
+  }
+  for (std::size_t i = 1; i < jpath.size(); ++i) {
+    const auto n = edgePieces((jpath[i] - jpath[i - 1]).cwiseAbs().maxCoeff(), 0.05);
+    if (!n) return SegR::failure(Status::kFailed, "joint path " + from + " -> " + to + " cannot be densified");
+    for (std::int64_t k = 1; k <= *n; ++k)
+      seg.joints.push_back(jpath[i - 1] + (jpath[i] - jpath[i - 1]) * (double(k) / *n));
+  }
+  seg.hand_path.push_back(kinematics::handPosition(arm, qa));
+  for (const auto& qq : seg.joints) seg.hand_path.push_back(kinematics::handPosition(arm, qq));
+  return seg;
+}
+
+/// A segment in hand space from a to b (the arm at qa): straight where free, else planned by the
+/// configured planner; then IK with continuity along the resampled hand path.
+SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, const Vec3& b, const JointVector& qa,
+                 const kinematics::ArmModel& arm, const Phase& ph, const GraspConfig& config, Rng& rng,
+                 const std::function<bool()>& cancel) {
+  SegmentResult seg;
+  seg.from = from;
+  seg.to = to;
+  seg.straight_free = ph.hand.isMotionValid(asState(a), asState(b));
+  if (seg.straight_free) {
+    seg.hand_path = {a, b};
+  } else {
+    const Vec3 shoulder = arm.shoulderPosition();
+    const double reach_m = arm.maxReach() + 0.01;
+    planning::PlanProblem problem;
+    problem.low = asState(shoulder - Vec3::Constant(reach_m));
+    problem.high = asState(shoulder + Vec3::Constant(reach_m));
+    problem.start = asState(a);
+    problem.goal = asState(b);
+    problem.goal_radius = config.planner.goal_radius_m;
+    seg.planned = true;
+    seg.planner = toString(config.planner.kind);
+    seg.plan = runPlanner(config.planner, problem, ph.hand, config.planner.step_m, rng, cancel);
+    if (!seg.plan.solved()) return plannerFailure(seg, "hand");
+    for (const auto& st : seg.plan.path) seg.hand_path.push_back(asPoint(st));
+    if ((seg.hand_path.back() - b).norm() > 1e-12) {
+      if (!ph.hand.isMotionValid(asState(seg.hand_path.back()), asState(b)))
+        return SegR::failure(Status::kTimeout, "path " + from + " -> " + to + " ends " +
+                                                   fmtNumber((seg.hand_path.back() - b).norm()) +
+                                                   " m from the waypoint and cannot be joined to it");
+      seg.hand_path.push_back(b);
+    }
+    seg.plan.path.clear();
+    seg.plan.trees.clear();
+  }
+  // IK conversion with continuity: nearest to the previous sample; where that branch is blocked or
+  // jumps, the reference map the planner validated.
+  const auto dense = resample(seg.hand_path, config.planner.resolution_m);
+  if (!dense) return SegR::failure(Status::kFailed, "hand path " + from + " -> " + to + " cannot be resampled");
+  JointVector q = qa;
+  for (std::size_t i = 1; i < dense->size(); ++i) {
+    const Vec3& p = (*dense)[i];
+    auto next = ph.ik.solveNear(p, q);
+    if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad ||
+        !ph.joints.isMotionValid(q, *next))
+      next = ph.ik.solve(p);
+    if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad ||
+        !ph.joints.isMotionValid(q, *next))
+      return SegR::failure(Status::kFailed, "IK conversion of " + from + " -> " + to + " failed at " + fmt(p) + " m");
+    q = *next;
+    seg.joints.push_back(q);
+  }
+  return seg;
+}
+
+/// The waypoint's IK through the phase's map, or why there is none.
+Result<JointVector> waypointJoints(const Waypoint& w, const Phase& ph, const HandIkMap& reach_ik, const char* who) {
+  if (auto q = ph.ik.solve(w.position)) return *q;
+  const auto any = reach_ik.solve(w.position);
+  const std::string why = any ? mapping::toString(ph.joints.explain(*any)) : "no in-limits solution found";
+  return Result<JointVector>::failure(Status::kInvalidInput, "waypoint " + w.label + " " + fmt(w.position) + " m: every arm configuration reaching it " + who +
+                                                                 "is in collision (nearest to the start: " + why + ")");
+}
+
 }  // namespace
 
 Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
-                          const GraspConfig& config, const std::function<bool()>& cancel) {
+                          const GraspConfig& config, const RobotState& current, const std::function<bool()>& cancel) {
   using R = Result<GraspRun>;
   Stopwatch total;
   GraspRun run;
   Stages stages{run.timing, {}};
   const auto arm = kinematics::ArmModel::nao(config.side, 4);
-  run.start_joints = config.start_joints;
+  run.current_joints_assumed = !current.arm.has_value();
+  run.wrist_yaw_assumed = !current.wrist_yaw_rad.has_value();
+  run.start_joints = current.arm ? *current.arm : config.start_joints;
+  if (run.start_joints.size() != arm.dof() || !arm.withinLimits(run.start_joints, 1e-9))
+    return R::failure(Status::kInvalidInput, "current joints are outside the arm's joint limits");
 
   // 1. Target in the camera frame, then in the torso frame.
   auto perceived = perception::runPipeline(capture, config.perception);
-  if (!perceived.ok()) return R::failure(Status::kNotFound, "perception: " + perceived.message());
+  if (!perceived.ok()) return R::failure(perceived.status(), "perception: " + perceived.message());
   run.perception = std::move(perceived).value();
   const auto& target = run.perception.target;
   run.target_center_camera = target.center;
@@ -122,7 +260,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   exclude.boxes.push_back(run.target_box_torso);
   const auto capsules = mapping::armCapsules(arm, config.collision, config.start_joints);
   exclude.capsules.assign(capsules.begin(), capsules.end());
-  exclude.margin_m = config.exclude_margin_m;
+  exclude.margin_m = config.map.exclude_margin_m;
   std::size_t removed = 0;
   points = mapping::excludePoints(points, exclude, &removed);
   run.excluded_points = removed;
@@ -151,135 +289,115 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
     return R::failure(Status::kUnreachable,
                       (w.label == "p2" ? "grasp point p2 " : "waypoint " + w.label + " ") + fmt(w.position) +
                           " m (torso) is unreachable for the " + kinematics::toString(config.side) + " arm: about " +
-                          std::to_string(d) + " m from its reachable set");
+                          fmtNumber(d) + " m from its reachable set");
   }
   stages.mark("reachability");
 
-  // 4. The arm checker over the map; the start state and the waypoints must be free.
+  // 4. The arm checker over the map; the capture-time and the current state and the waypoints must be free.
   mapping::ArmStateChecker joints(arm, config.collision, map, mapping::CheckMode::kFastThenExact);
   const auto start_kind = joints.explain(config.start_joints);
   if (start_kind != mapping::CollisionKind::kNone)
-    return R::failure(Status::kInvalidInput, std::string("start configuration is in collision (") +
+    return R::failure(Status::kInvalidInput, std::string("start configuration is in collision (start_joints_deg: ") +
                                                  mapping::toString(start_kind) + ")");
+  const auto now_kind = joints.explain(run.start_joints);
+  if (now_kind != mapping::CollisionKind::kNone)
+    return R::failure(Status::kInvalidInput, std::string("current configuration is in collision (--joints-deg: ") +
+                                                 mapping::toString(now_kind) + ")");
   const HandIkMap ik(arm, config.start_joints, &joints);
-  HandSpaceChecker hand(ik, joints, config.planner.resolution_m, config.planner.max_joint_jump_rad);
-  for (std::size_t i = 1; i < run.waypoints.size(); ++i) {
-    if (ik.solve(run.waypoints[i].position)) continue;
-    const auto q = reach_ik.solve(run.waypoints[i].position);
-    return R::failure(Status::kInvalidInput, "waypoint " + run.waypoints[i].label + " " +
-                                                 fmt(run.waypoints[i].position) +
-                                                 " m: every arm configuration reaching it is in collision (nearest "
-                                                 "to the start: " + mapping::toString(joints.explain(*q)) + ")");
+  const HandSpaceChecker hand(ik, joints, config.planner.resolution_m, config.planner.max_joint_jump_rad);
+  const Phase free_phase{joints, ik, hand};
+  for (std::size_t i = 1; i <= 2; ++i) {
+    const auto q = waypointJoints(run.waypoints[i], free_phase, reach_ik, "");
+    if (!q) return R::failure(q.status(), q.message());
   }
   stages.mark("checker");
 
-  // 5. Segments: straight where free, else planned. Hand space unless joint space is asked for.
+  // 5. Segments. The move from the current joints to p0 in joint space; the rest in hand space unless
+  // joint space is asked for; from p2 on with the object attached to the hand.
   Rng rng(config.planner.seed);
-  const Vec3 shoulder = arm.shoulderPosition();
-  const double reach_m = arm.maxReach() + 0.01;
-  const std::pair<int, int> legs[] = {{0, 1}, {1, 2}, {2, 3}, {3, 4}};
-  JointVector q_prev = config.start_joints;
-  for (const auto& [ia, ib] : legs) {
+  JointVector q_prev = run.start_joints;
+  auto add = [&](SegR seg, Stopwatch& sw) -> std::optional<R> {
+    if (!seg) return R::failure(seg.status(), seg.message());
+    seg->length_m = polylineLength(seg->hand_path);
+    if (!seg->joints.empty()) q_prev = seg->joints.back();
+    seg->time_ms = sw.elapsedMs();
+    run.segments.push_back(std::move(seg).value());
+    return std::nullopt;
+  };
+  auto leg = [&](int ia, int ib, const Phase& ph) -> std::optional<R> {
     Stopwatch sw;
-    SegmentResult seg;
-    seg.from = run.waypoints[ia].label;
-    seg.to = run.waypoints[ib].label;
-    const Vec3 a = run.waypoints[ia].position, b = run.waypoints[ib].position;
-    const auto qa = q_prev;
-    const auto qb = *ik.solve(b);
-    if (config.planner.space == PlanningSpace::kCartesian) {
-      seg.straight_free = hand.isMotionValid(asState(a), asState(b));
-      if (seg.straight_free) {
-        seg.hand_path = {a, b};
-      } else {
-        planning::PlanProblem problem;
-        problem.low = asState(shoulder - Vec3::Constant(reach_m));
-        problem.high = asState(shoulder + Vec3::Constant(reach_m));
-        problem.start = asState(a);
-        problem.goal = asState(b);
-        problem.goal_radius = config.planner.goal_radius_m;
-        seg.planned = true;
-        seg.planner = toString(config.planner.kind);
-        seg.plan = runPlanner(config.planner, problem, hand, config.planner.step_m, rng, cancel);
-        if (seg.plan.status == Status::kCancelled) return R::failure(Status::kCancelled, "cancelled while planning");
-        if (!seg.plan.solved())
-          return R::failure(Status::kTimeout, "no collision-free path " + seg.from + " -> " + seg.to +
-                                                  " within the budget (" + std::to_string(seg.plan.iterations) +
-                                                  " iterations, " + std::to_string(seg.plan.time_s) + " s): " +
-                                                  seg.plan.message);
-        for (const auto& s : seg.plan.path) seg.hand_path.push_back(asPoint(s));
-        if ((seg.hand_path.back() - b).norm() > 1e-12) {
-          if (!hand.isMotionValid(asState(seg.hand_path.back()), asState(b)))
-            return R::failure(Status::kTimeout, "path " + seg.from + " -> " + seg.to + " ends " +
-                                                    std::to_string((seg.hand_path.back() - b).norm()) +
-                                                    " m from the waypoint and cannot be joined to it");
-          seg.hand_path.push_back(b);
-        }
-        seg.plan.path.clear();
-        seg.plan.trees.clear();
-      }
-      // IK conversion with continuity: nearest to the previous sample; where that branch is blocked or
-      // jumps, the reference map the planner validated.
-      const auto dense = resample(seg.hand_path, config.planner.resolution_m);
-      JointVector q = qa;
-      for (std::size_t i = 1; i < dense.size(); ++i) {
-        auto next = ik.solveNear(dense[i], q);
-        if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad ||
-            !joints.isMotionValid(q, *next))
-          next = ik.solve(dense[i]);
-        if (!next)
-          return R::failure(Status::kFailed, "IK conversion of " + seg.from + " -> " + seg.to + " failed at " +
-                                                 fmt(dense[i]) + " m");
-        q = *next;
-        seg.joints.push_back(q);
-      }
-    } else {
-      planning::PlanProblem problem;
-      problem.low = arm.lowerLimits();
-      problem.high = arm.upperLimits();
-      problem.start = qa;
-      problem.goal = qb;
-      problem.goal_radius = config.planner.goal_radius_rad;
-      seg.straight_free = joints.isMotionValid(qa, qb);
-      std::vector<JointVector> jpath{qa, qb};
-      if (!seg.straight_free) {
-        seg.planned = true;
-        seg.planner = toString(config.planner.kind);
-        seg.plan = runPlanner(config.planner, problem, joints, config.planner.step_rad, rng, cancel);
-        if (seg.plan.status == Status::kCancelled) return R::failure(Status::kCancelled, "cancelled while planning");
-        if (!seg.plan.solved())
-          return R::failure(Status::kTimeout, "no collision-free joint path " + seg.from + " -> " + seg.to +
-                                                  " within the budget: " + seg.plan.message);
-        jpath = seg.plan.path;
-        if ((jpath.back() - qb).norm() > 1e-12) {
-          if (!joints.isMotionValid(jpath.back(), qb))
-            return R::failure(Status::kTimeout, "joint path " + seg.from + " -> " + seg.to + " cannot be joined to its goal");
-          jpath.push_back(qb);
-        }
-        seg.plan.path.clear();
-        seg.plan.trees.clear();
-      }
-      // Densify in joint space so that keyframes are close together.
-      for (std::size_t i = 1; i < jpath.size(); ++i) {
-        const int n = std::max(1, static_cast<int>(std::ceil((jpath[i] - jpath[i - 1]).cwiseAbs().maxCoeff() / 0.05)));
-        for (int k = 1; k <= n; ++k) seg.joints.push_back(jpath[i - 1] + (jpath[i] - jpath[i - 1]) * (double(k) / n));
-      }
-      seg.hand_path.push_back(a);
-      for (const auto& qq : seg.joints) seg.hand_path.push_back(kinematics::handPosition(arm, qq));
-    }
-    seg.length_m = polylineLength(seg.hand_path);
-    if (!seg.joints.empty()) q_prev = seg.joints.back();
-    seg.time_ms = sw.elapsedMs();
-    run.segments.push_back(std::move(seg));
+    const auto& wa = run.waypoints[ia];
+    const auto& wb = run.waypoints[ib];
+    if (config.planner.space == PlanningSpace::kCartesian)
+      return add(handSegment(wa.label, wb.label, wa.position, wb.position, q_prev, arm, ph, config, rng, cancel), sw);
+    const auto qb = waypointJoints(wb, ph, reach_ik, "");
+    if (!qb) return R::failure(qb.status(), qb.message());
+    return add(jointSegment(wa.label, wb.label, q_prev, *qb, arm, ph.joints, config, rng, cancel), sw);
+  };
+  if ((run.start_joints - config.start_joints).cwiseAbs().maxCoeff() > 1e-9) {
+    Stopwatch sw;
+    if (auto fail = add(jointSegment("current", "p0", run.start_joints, config.start_joints, arm, joints, config, rng,
+                                     cancel), sw))
+      return *fail;
   }
+  if (auto fail = leg(0, 1, free_phase)) return *fail;
+  if (auto fail = leg(1, 2, free_phase)) return *fail;
+  // The object is held from p2 on: its box, fixed in the hand frame at p2, moves with the hand.
+  {
+    kinematics::ArmData data(arm);
+    kinematics::forwardKinematics(arm, q_prev, data);
+    const Pose T_hand = data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)];
+    run.held.attached = true;
+    run.held.T_hand_object = T_hand.inverse() * run.target_box_torso.T_torso_box;
+    run.held.half_extents = run.target_box_torso.half_extents;
+  }
+  const mapping::ArmStateChecker carry_joints(joints, run.held);
+  const auto grasp_kind = carry_joints.explain(q_prev);
+  if (grasp_kind != mapping::CollisionKind::kNone)
+    return R::failure(Status::kInvalidInput, std::string("the held object's box at the grasp is in collision (") +
+                                                 mapping::toString(grasp_kind) + ")");
+  const HandIkMap carry_ik(arm, config.start_joints, &carry_joints);
+  const HandSpaceChecker carry_hand(carry_ik, carry_joints, config.planner.resolution_m,
+                                    config.planner.max_joint_jump_rad);
+  const Phase carry_phase{carry_joints, carry_ik, carry_hand};
+  for (std::size_t i = 3; i <= 4; ++i) {
+    const auto q = waypointJoints(run.waypoints[i], carry_phase, reach_ik, "with the held object ");
+    if (!q) return R::failure(q.status(), q.message());
+  }
+  if (auto fail = leg(2, 3, carry_phase)) return *fail;
+  if (auto fail = leg(3, 4, carry_phase)) return *fail;
   stages.mark("planning");
 
-  // 6. Keyframes every keyframe_spacing_m of hand travel, timed under the velocity limits; hand events.
+  // 6. Keyframes every keyframe_spacing_m of hand travel, timed under the velocity limits; the wrist held
+  // at the model's value, the hand opened before the approach, closed at p2, opened at p4.
   JointTrajectory& traj = run.trajectory;
   traj.joint_names = arm.jointNames();
+  const std::string prefix = config.side == kinematics::Side::kRight ? "R" : "L";
+  traj.wrist_name = prefix + "WristYaw";
+  traj.hand_name = prefix + "Hand";
+  traj.wrist_yaw_rad = 0.0;
+  const auto wrist = kinematics::ArmModel::nao(config.side, 5);
+  const double wrist_vmax = config.trajectory.velocity_fraction * wrist.velocityLimits()[4];
+  const double wrist_move = current.wrist_yaw_rad ? std::abs(*current.wrist_yaw_rad - traj.wrist_yaw_rad)
+                                                  : std::max(std::abs(wrist.lowerLimits()[4]), std::abs(wrist.upperLimits()[4]));
+  traj.wrist_first_s = std::max(config.trajectory.min_segment_s, wrist_move / wrist_vmax);
   double t = 0.0;
-  JointVector q_cur = config.start_joints;
+  JointVector q_cur = run.start_joints;
+  auto hold = [&](double until, const std::string& label, bool carrying) {
+    traj.times_s.push_back(until);
+    traj.joints.push_back(q_cur);
+    traj.labels.push_back(label);
+    traj.carrying.push_back(carrying);
+    t = until;
+  };
+  // The arm waits for the wrist to reach the model's value when it has to move (or its value is unknown).
+  if (wrist_move > 1e-9) hold(traj.wrist_first_s, "wrist_set", false);
+  traj.hand_keys.push_back({config.trajectory.hand_open_s, 1.0});
+  traj.hand_events.push_back({0.0, "open", "start"});
+  bool carrying = false;
   for (const auto& seg : run.segments) {
+    const mapping::ArmStateChecker& chk = carrying ? carry_joints : joints;
+    if (seg.to == "p2" && t < config.trajectory.hand_open_s) hold(config.trajectory.hand_open_s, seg.from + "_hand_open", false);
     // Keyframes are executed as joint-space interpolations, so a dense sample is skipped only when the
     // joint segment from the last keyframe to the next kept one is itself valid.
     std::vector<JointVector> keys;
@@ -290,7 +408,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
       const Vec3 next_hand =
           final_sample ? Vec3::Constant(1e9) : kinematics::handPosition(arm, seg.joints[i + 1]);
       const bool next_too_far = (next_hand - last_hand).norm() > config.trajectory.keyframe_spacing_m + 1e-12;
-      if (final_sample || next_too_far || !joints.isMotionValid(last, seg.joints[i + 1])) {
+      if (final_sample || next_too_far || !chk.isMotionValid(last, seg.joints[i + 1])) {
         keys.push_back(seg.joints[i]);
         last = seg.joints[i];
         last_hand = kinematics::handPosition(arm, last);
@@ -298,32 +416,31 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
     }
     t = appendTimed(traj, arm, q_cur, t, keys, config.trajectory.velocity_fraction, config.trajectory.min_segment_s,
                     seg.to);
+    traj.carrying.resize(traj.size(), carrying);
     if (!keys.empty()) q_cur = keys.back();
-    if (seg.to == "p2" && config.trajectory.hand_close_s > 0) {
+    if (seg.to == "p2") {
       traj.hand_events.push_back({t, "close", "p2"});
-      t += config.trajectory.hand_close_s;
-      traj.times_s.push_back(t);
-      traj.joints.push_back(q_cur);
-      traj.labels.push_back("p2_closed");
+      hold(t + config.trajectory.hand_close_s, "p2_closed", false);
+      traj.hand_keys.push_back({t, 0.0});  // closed when the arm leaves p2
+      carrying = true;
     }
   }
-  if (config.trajectory.hand_open_s > 0) {
-    traj.hand_events.push_back({t, "open", "p4"});
-    t += config.trajectory.hand_open_s;
-    traj.times_s.push_back(t);
-    traj.joints.push_back(q_cur);
-    traj.labels.push_back("p4_open");
-  }
+  traj.hand_events.push_back({t, "open", "p4"});
+  traj.hand_keys.push_back({t + config.trajectory.hand_open_s, 1.0});
+  hold(t + config.trajectory.hand_open_s, "p4_open", true);
   stages.mark("trajectory");
 
-  // 7. Independent check: limits, velocities, exact FCL collision along every keyframe interval, and the
-  // hand at the grasp point.
+  // 7. Independent check: limits, velocities, exact FCL collision along every keyframe interval (straight
+  // and as sent), the held object with the arm while carried, and the hand at the grasp point.
   // The check uses half the planning margin: planning validated states at discrete steps with the full
   // margin, so the robot's continuous motion between them stays clear of the other half.
   mapping::ArmCollisionConfig check_collision = config.collision;
   check_collision.safety_margin_m *= 0.5;
   const mapping::FclArmChecker exact(arm, check_collision, map.get());
-  run.check = checkTrajectory(traj, config.start_joints, arm, exact, config.check.resolution_rad);
+  mapping::ArmCollisionConfig carry_collision = check_collision;
+  carry_collision.held = run.held;
+  const mapping::FclArmChecker carry_exact(arm, carry_collision, map.get());
+  run.check = checkTrajectory(traj, run.start_joints, arm, exact, config.check.resolution_rad, &carry_exact);
   for (std::size_t k = 0; k < traj.size(); ++k)
     if (traj.labels[k] == "p2") run.final_hand_error_m = (kinematics::handPosition(arm, traj.joints[k]) - p2).norm();
   stages.mark("check");
@@ -331,9 +448,9 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   if (!run.check.ok())
     return R::failure(Status::kFailed, "independent trajectory check failed: " + run.check.first_problem);
   if (run.final_hand_error_m > config.check.final_tolerance_m)
-    return R::failure(Status::kFailed, "hand ends " + std::to_string(run.final_hand_error_m) +
+    return R::failure(Status::kFailed, "hand ends " + fmtNumber(run.final_hand_error_m) +
                                            " m from the grasp point (tolerance " +
-                                           std::to_string(config.check.final_tolerance_m) + " m)");
+                                           fmtNumber(config.check.final_tolerance_m) + " m)");
   return run;
 }
 

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 
+#include "naograsp/core/sampling.hpp"
 #include "naograsp/kinematics/inverse.hpp"
 
 namespace naograsp::grasp {
@@ -54,10 +55,12 @@ bool HandSpaceChecker::isValid(const JointVector& p) const { return ik_.solve(Ve
 
 bool HandSpaceChecker::isMotionValid(const JointVector& a, const JointVector& b) const {
   const Vec3 pa(a[0], a[1], a[2]), pb(b[0], b[1], b[2]);
-  const int n = std::max(1, static_cast<int>(std::ceil((pb - pa).norm() / resolution_m_)));
+  const auto pieces = edgePieces((pb - pa).norm(), resolution_m_);
+  if (!pieces) return false;  // never valid unless sampled at the resolution
+  const std::int64_t n = *pieces;
   std::optional<JointVector> prev = ik_.solve(pa);
   if (!prev) return false;
-  for (int i = 1; i <= n; ++i) {
+  for (std::int64_t i = 1; i <= n; ++i) {
     const auto q = ik_.solve(pa + (pb - pa) * (static_cast<double>(i) / n));
     if (!q) return false;
     if ((*q - *prev).cwiseAbs().maxCoeff() > max_jump_rad_) return false;

@@ -7,6 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "naograsp/core/sampling.hpp"
+#include "naograsp/core/validate.hpp"
+
 namespace naograsp::grasp {
 
 double appendTimed(JointTrajectory& traj, const kinematics::ArmModel& arm, const JointVector& from, double t0,
@@ -27,9 +30,57 @@ double appendTimed(JointTrajectory& traj, const kinematics::ArmModel& arm, const
   return t;
 }
 
+std::vector<JointVector> sentTangents(const JointTrajectory& traj, const JointVector& start) {
+  const std::size_t n = traj.size();
+  const Eigen::Index dof = start.size();
+  std::vector<JointVector> m(n + 1, JointVector::Zero(dof));
+  auto point = [&](std::size_t k) -> const JointVector& { return k == 0 ? start : traj.joints[k - 1]; };
+  auto time = [&](std::size_t k) { return k == 0 ? 0.0 : traj.times_s[k - 1]; };
+  for (std::size_t k = 1; k + 1 <= n; ++k) {  // interior points 1 .. n-1 (0 and n keep a zero tangent)
+    const double h0 = time(k) - time(k - 1), h1 = time(k + 1) - time(k);
+    if (!(h0 > 0) || !(h1 > 0)) continue;
+    for (Eigen::Index j = 0; j < dof; ++j) {
+      const double d0 = (point(k)[j] - point(k - 1)[j]) / h0, d1 = (point(k + 1)[j] - point(k)[j]) / h1;
+      if (!(d0 * d1 > 0)) continue;  // stops or turns here: zero tangent, no overshoot
+      const double harmonic = 2.0 * d0 * d1 / (d0 + d1);
+      const double cap = 1.5 * std::min(std::abs(d0), std::abs(d1));
+      m[k][j] = std::copysign(std::min(std::abs(harmonic), cap), d0);
+    }
+  }
+  return m;
+}
+
+void interpolate(const JointTrajectory& traj, const JointVector& start, const std::vector<JointVector>& tangents,
+                 double t, JointVector& q, JointVector& dq) {
+  const std::size_t n = traj.size();
+  if (n == 0 || t <= 0) {
+    q = start;
+    dq = JointVector::Zero(start.size());
+    return;
+  }
+  // Interval k: from point k-1 (time T_{k-1}) to point k (keyframe k-1).
+  std::size_t k = static_cast<std::size_t>(std::lower_bound(traj.times_s.begin(), traj.times_s.end(), t) -
+                                           traj.times_s.begin()) + 1;
+  if (k > n) {
+    q = traj.joints.back();
+    dq = JointVector::Zero(start.size());
+    return;
+  }
+  const JointVector& a = k == 1 ? start : traj.joints[k - 2];
+  const JointVector& b = traj.joints[k - 1];
+  const double t0 = k == 1 ? 0.0 : traj.times_s[k - 2], h = traj.times_s[k - 1] - t0;
+  const double u = std::clamp((t - t0) / h, 0.0, 1.0), u2 = u * u, u3 = u2 * u;
+  const double h00 = 2 * u3 - 3 * u2 + 1, h10 = u3 - 2 * u2 + u, h01 = -2 * u3 + 3 * u2, h11 = u3 - u2;
+  const double d00 = 6 * u2 - 6 * u, d10 = 3 * u2 - 4 * u + 1, d01 = -6 * u2 + 6 * u, d11 = 3 * u2 - 2 * u;
+  const JointVector& m0 = tangents[k - 1];
+  const JointVector& m1 = tangents[k];
+  q = h00 * a + h10 * h * m0 + h01 * b + h11 * h * m1;
+  dq = (d00 * a + d01 * b) / h + d10 * m0 + d11 * m1;
+}
+
 TrajectoryCheck checkTrajectory(const JointTrajectory& traj, const JointVector& start,
                                 const kinematics::ArmModel& arm, const mapping::FclArmChecker& exact,
-                                double resolution_rad) {
+                                double resolution_rad, const mapping::FclArmChecker* carrying_exact) {
   TrajectoryCheck c;
   auto note = [&](const std::string& what) {
     if (c.first_problem.empty()) c.first_problem = what;
@@ -41,10 +92,13 @@ TrajectoryCheck checkTrajectory(const JointTrajectory& traj, const JointVector& 
     note("start state in collision");
   }
   ++c.exact_checks;
+  const auto tangents = sentTangents(traj, start);
   for (std::size_t k = 0; k < traj.size(); ++k) {
     const JointVector& q = traj.joints[k];
     const double t = traj.times_s[k];
-    const std::string at = "keyframe " + std::to_string(k) + " (t = " + std::to_string(t) + " s)";
+    const bool carried = carrying_exact && k < traj.carrying.size() && traj.carrying[k];
+    const mapping::FclArmChecker& checker = carried ? *carrying_exact : exact;
+    const std::string at = "keyframe " + std::to_string(k) + " (t = " + fmtNumber(t) + " s)";
     if (!arm.withinLimits(q, 1e-9)) {
       c.within_limits = false;
       note(at + ": outside joint limits");
@@ -63,41 +117,157 @@ TrajectoryCheck checkTrajectory(const JointTrajectory& traj, const JointVector& 
         }
       }
     }
-    // Exact checks along the joint-space interpolation the robot executes between keyframes.
+    // Exact checks along the straight joint-space segment between the keyframes.
     const double span = (q - prev).cwiseAbs().maxCoeff();
-    const int n = std::max(1, static_cast<int>(std::ceil(span / resolution_rad)));
-    for (int i = 1; i <= n; ++i) {
+    const auto pieces = edgePieces(span, resolution_rad);
+    // The sent motion moves each joint at most 1.5 x its straight rate: 1.5 x the pieces keep its steps
+    // within the resolution too.
+    const auto sent_pieces = edgePieces(1.5 * span, resolution_rad);
+    if (!pieces || !sent_pieces || !(dt > 0)) {
+      // Never a pass with fewer checks than the resolution asks for.
+      c.collision_free = false;
+      note(at + ": the interval cannot be checked at resolution " + fmtNumber(resolution_rad) + " rad");
+      prev = q;
+      t_prev = t;
+      continue;
+    }
+    const std::int64_t n = *pieces;
+    c.max_check_spacing_rad = std::max(c.max_check_spacing_rad, span / static_cast<double>(n));
+    for (std::int64_t i = 1; i <= n; ++i) {
       const JointVector s = prev + (q - prev) * (static_cast<double>(i) / n);
       ++c.exact_checks;
-      const auto kind = exact.check(s);
+      const auto kind = checker.check(s);
       if (kind != mapping::CollisionKind::kNone) {
         c.collision_free = false;
-        note(at + ": arm in collision (" + std::string(mapping::toString(kind)) + ") on the way to it");
+        note(at + ": arm" + (carried ? " with the held object" : "") + " in collision (" +
+             std::string(mapping::toString(kind)) + ") on the way to it");
+        break;
+      }
+    }
+    // The sent motion: its states (limits, collisions) and velocities.
+    JointVector qs, dqs, q_last = prev;
+    for (std::int64_t i = 1; i <= *sent_pieces; ++i) {
+      interpolate(traj, start, tangents, t_prev + dt * (static_cast<double>(i) / *sent_pieces), qs, dqs);
+      for (int j = 0; j < arm.dof(); ++j)
+        c.max_sent_velocity_ratio = std::max(c.max_sent_velocity_ratio, std::abs(dqs[j]) / arm.velocityLimits()[j]);
+      c.max_check_spacing_rad = std::max(c.max_check_spacing_rad, (qs - q_last).cwiseAbs().maxCoeff());
+      q_last = qs;
+      if (!arm.withinLimits(qs, 1e-9)) {
+        c.within_limits = false;
+        note(at + ": the sent motion leaves the joint limits on the way to it");
+      }
+      ++c.exact_checks;
+      const auto kind = checker.check(qs);
+      if (kind != mapping::CollisionKind::kNone) {
+        c.collision_free = false;
+        note(at + ": the sent motion is in collision (" + std::string(mapping::toString(kind)) + ") on the way to it");
         break;
       }
     }
     prev = q;
     t_prev = t;
   }
+  c.sent_motion_checked = true;
+  if (c.max_sent_velocity_ratio > 1.0 + 1e-9) {
+    c.within_velocity = false;
+    note("the sent motion exceeds a velocity limit (" + fmtNumber(c.max_sent_velocity_ratio) + " x)");
+  }
+  if (!traj.hand_keys.empty()) {
+    double tp = 0.0;
+    for (const auto& h : traj.hand_keys) {
+      if (!(h.time_s > tp) || !(h.value >= 0.0 && h.value <= 1.0)) {
+        c.within_limits = false;
+        note(traj.hand_name + " keyframe at t = " + fmtNumber(h.time_s) + " s: times must increase, values in [0, 1]");
+      }
+      tp = h.time_s;
+    }
+  }
   return c;
 }
 
+namespace {
+
+/// A joint's own keyframes (times strictly increasing) for angleInterpolation.
+struct Track {
+  std::string name;
+  std::vector<double> times, values, tangents;  // tangents: rad/s at each key (0 for the held joints)
+};
+
+std::vector<Track> tracks(const JointTrajectory& traj, const JointVector& start) {
+  std::vector<Track> out;
+  const auto m = sentTangents(traj, start);
+  for (std::size_t jn = 0; jn < traj.joint_names.size(); ++jn) {
+    Track t{traj.joint_names[jn], {}, {}, {}};
+    for (std::size_t k = 0; k < traj.size(); ++k) {
+      t.times.push_back(traj.times_s[k]);
+      t.values.push_back(traj.joints[k][static_cast<Eigen::Index>(jn)]);
+      t.tangents.push_back(m[k + 1][static_cast<Eigen::Index>(jn)]);
+    }
+    out.push_back(std::move(t));
+  }
+  if (!traj.wrist_name.empty()) {
+    Track w{traj.wrist_name, {traj.wrist_first_s}, {traj.wrist_yaw_rad}, {0.0}};
+    if (traj.duration() > traj.wrist_first_s) {
+      w.times.push_back(traj.duration());
+      w.values.push_back(traj.wrist_yaw_rad);
+      w.tangents.push_back(0.0);
+    }
+    out.push_back(std::move(w));
+  }
+  if (!traj.hand_name.empty() && !traj.hand_keys.empty()) {
+    Track h{traj.hand_name, {}, {}, {}};
+    for (const auto& k : traj.hand_keys) {
+      h.times.push_back(k.time_s);
+      h.values.push_back(k.value);
+      h.tangents.push_back(0.0);
+    }
+    out.push_back(std::move(h));
+  }
+  return out;
+}
+
+/// Linear interpolation of a track at t (its first value before its first key).
+double valueAt(const Track& tr, double t) {
+  if (tr.times.empty()) return 0.0;
+  if (t <= tr.times.front()) return tr.values.front();
+  for (std::size_t i = 1; i < tr.times.size(); ++i)
+    if (t <= tr.times[i]) {
+      const double f = (t - tr.times[i - 1]) / (tr.times[i] - tr.times[i - 1]);
+      return tr.values[i - 1] + f * (tr.values[i] - tr.values[i - 1]);
+    }
+  return tr.values.back();
+}
+
+}  // namespace
+
 std::string trajectoryToJson(const JointTrajectory& traj, const JointVector& start) {
   nlohmann::json j;
-  j["names"] = traj.joint_names;
-  nlohmann::json angles = nlohmann::json::array(), times = nlohmann::json::array();
-  for (std::size_t jn = 0; jn < traj.joint_names.size(); ++jn) {
-    nlohmann::json a = nlohmann::json::array(), t = nlohmann::json::array();
-    for (std::size_t k = 0; k < traj.size(); ++k) {
-      a.push_back(traj.joints[k][static_cast<Eigen::Index>(jn)]);
-      t.push_back(traj.times_s[k]);
+  const auto all = tracks(traj, start);
+  nlohmann::json names = nlohmann::json::array(), angles = nlohmann::json::array(), times = nlohmann::json::array();
+  nlohmann::json bezier = nlohmann::json::array();
+  for (const auto& tr : all) {
+    names.push_back(tr.name);
+    angles.push_back(tr.values);
+    times.push_back(tr.times);
+    // angleInterpolationBezier keys: [angle, [3, dt_left, dangle_left], [3, dt_right, dangle_right]]
+    // (type 3 = Bezier), handles a third of the interval away along the tangent: exactly the cubic Hermite
+    // that checkTrajectory checked.
+    nlohmann::json keys = nlohmann::json::array();
+    for (std::size_t i = 0; i < tr.times.size(); ++i) {
+      const double h_left = tr.times[i] - (i == 0 ? 0.0 : tr.times[i - 1]);
+      const double h_right = i + 1 < tr.times.size() ? tr.times[i + 1] - tr.times[i] : 0.0;
+      keys.push_back({tr.values[i], {3, -h_left / 3.0, -tr.tangents[i] * h_left / 3.0},
+                      {3, h_right / 3.0, tr.tangents[i] * h_right / 3.0}});
     }
-    angles.push_back(a);
-    times.push_back(t);
+    bezier.push_back(keys);
   }
+  j["names"] = names;
   j["angleLists"] = angles;
   j["timeLists"] = times;
   j["isAbsolute"] = true;
+  j["bezier"] = {{"names", names}, {"times", times}, {"controlPoints", bezier},
+                 {"note", "ALMotion.angleInterpolationBezier(names, times, controlPoints) executes exactly the "
+                          "checked motion"}};
   nlohmann::json s = nlohmann::json::array();
   for (Eigen::Index i = 0; i < start.size(); ++i) s.push_back(start[i]);
   j["start_joints_rad"] = s;
@@ -108,20 +278,33 @@ std::string trajectoryToJson(const JointTrajectory& traj, const JointVector& sta
   for (std::size_t k = 0; k < traj.size(); ++k)
     if (!traj.labels[k].empty()) labels.push_back({{"label", traj.labels[k]}, {"keyframe", k}, {"time_s", traj.times_s[k]}});
   j["waypoints"] = labels;
-  j["duration_s"] = traj.duration();
+  j["duration_s"] = std::max(traj.duration(), traj.hand_keys.empty() ? 0.0 : traj.hand_keys.back().time_s);
   return j.dump(2) + "\n";
 }
 
 std::string trajectoryToCsv(const JointTrajectory& traj, const JointVector& start) {
+  const auto all = tracks(traj, start);
+  std::vector<double> times{0.0};
+  for (const auto& tr : all) times.insert(times.end(), tr.times.begin(), tr.times.end());
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
   std::ostringstream s;
   s << std::setprecision(10) << "time_s";
-  for (const auto& n : traj.joint_names) s << "," << n;
-  s << "\n0";
-  for (Eigen::Index i = 0; i < start.size(); ++i) s << "," << start[i];
+  for (const auto& tr : all) s << "," << tr.name;
   s << "\n";
-  for (std::size_t k = 0; k < traj.size(); ++k) {
-    s << traj.times_s[k];
-    for (Eigen::Index i = 0; i < traj.joints[k].size(); ++i) s << "," << traj.joints[k][i];
+  for (const double t : times) {
+    s << t;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      // Arm joints start at `start`; the wrist and hand at their first commanded value.
+      double v;
+      if (i < traj.joint_names.size() && t <= all[i].times.front()) {
+        const double t1 = all[i].times.front();
+        v = start[static_cast<Eigen::Index>(i)] + (t / t1) * (all[i].values.front() - start[static_cast<Eigen::Index>(i)]);
+      } else {
+        v = valueAt(all[i], t);
+      }
+      s << "," << v;
+    }
     s << "\n";
   }
   return s.str();

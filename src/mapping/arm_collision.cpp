@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/sampling.hpp"
 #include "naograsp/core/yaml_util.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/mapping/occupancy_map.hpp"
@@ -91,7 +92,11 @@ void ArmCollisionConfig::validate(const std::string& source) const {
                                                      {"sphere_spacing_m", sphere_spacing_m},
                                                      {"motion_resolution_rad", motion_resolution_rad}};
   for (const auto& [name, v] : positive) rule(source, name, v, std::isfinite(v) && v > 0, "must be > 0");
-  rule(source, "sphere_spacing_m", sphere_spacing_m, sphere_spacing_m >= 0.002, "must be >= 0.002");
+  rule(source, "sphere_spacing_m", sphere_spacing_m, sphere_spacing_m >= 0.002 && sphere_spacing_m <= 0.1,
+       "must be in [0.002, 0.1]");
+  // A joint step of 1e-3 rad moves the hand at most about 0.3 mm; finer only multiplies the work per edge.
+  rule(source, "motion_resolution_rad", motion_resolution_rad,
+       motion_resolution_rad >= 1e-3 && motion_resolution_rad <= 0.2, "must be in [0.001, 0.2]");
   rule(source, "hand_extension_m", hand_extension_m, std::isfinite(hand_extension_m) && hand_extension_m >= 0,
        "must be >= 0");
   rule(source, "safety_margin_m", safety_margin_m, std::isfinite(safety_margin_m) && safety_margin_m >= 0,
@@ -107,6 +112,44 @@ void ArmCollisionConfig::validate(const std::string& source) const {
   for (std::size_t i = 0; i < static_boxes.size(); ++i)
     rule(source, "static_boxes[" + std::to_string(i) + "].half_extents", static_boxes[i].half_extents.minCoeff(),
          static_boxes[i].half_extents.minCoeff() > 0, "must be > 0");
+  if (held.attached)
+    rule(source, "held object half_extents", held.half_extents.minCoeff(),
+         held.half_extents.minCoeff() > 0 && held.half_extents.maxCoeff() <= 0.3 && held.half_extents.allFinite(),
+         "must be in (0, 0.3] m");
+}
+
+std::string toYaml(const ArmCollisionConfig& c) {
+  std::ostringstream s;
+  s.precision(17);
+  auto v3 = [&](const Vec3& v) {
+    std::ostringstream t;
+    t.precision(17);
+    t << '[' << v.x() << ", " << v.y() << ", " << v.z() << ']';
+    return t.str();
+  };
+  auto box = [&](const Box& b) {
+    return "{center: " + v3(b.T_torso_box.translation()) + ", half_extents: " + v3(b.half_extents) + "}";
+  };
+  s << "upper_arm_radius_m: " << c.upper_arm_radius_m << "\nforearm_radius_m: " << c.forearm_radius_m
+    << "\nhand_radius_m: " << c.hand_radius_m << "\nhand_extension_m: " << c.hand_extension_m
+    << "\nsafety_margin_m: " << c.safety_margin_m << "\nsphere_spacing_m: " << c.sphere_spacing_m
+    << "\nmotion_resolution_rad: " << c.motion_resolution_rad << "\nself_collision: " << (c.self_collision ? "true" : "false")
+    << "\nfield_subdivision: " << c.field_subdivision << "\ntorso: " << box(c.torso) << "\nhead: {center: "
+    << v3(c.head.center) << ", radius: " << c.head.radius << "}\nother_shoulder: {center: "
+    << v3(c.other_shoulder.center) << ", radius: " << c.other_shoulder.radius << "}\n";
+  if (c.has_table) s << "table_height_m: " << c.table.offset << "\n";
+  if (!c.static_boxes.empty()) {
+    s << "static_boxes:\n";
+    for (const Box& b : c.static_boxes) s << "  - " << box(b) << "\n";
+  }
+  return s.str();
+}
+
+Box heldBox(const HeldObject& held, const Pose& T_torso_hand) {
+  Box b;
+  b.T_torso_box = T_torso_hand * held.T_hand_object;
+  b.half_extents = held.half_extents;
+  return b;
 }
 
 ArmCollisionConfig defaultArmCollisionConfig(kinematics::Side side) {
@@ -207,6 +250,39 @@ FastArmChecker::FastArmChecker(const kinematics::ArmModel& arm, const ArmCollisi
     n_spheres_[p] = gaps + 1;
     sphere_radius_[p] = std::sqrt(caps[p].radius * caps[p].radius + 0.25 * s * s);
   }
+  if (config_.held.attached) {
+    // A grid of cells of edge <= sphere_spacing_m over the box; each cell inside its circumscribed sphere.
+    const HeldObject& h = config_.held;
+    int n[3];
+    Vec3 cell;
+    for (int a = 0; a < 3; ++a) {
+      n[a] = std::max(1, static_cast<int>(std::ceil(2 * h.half_extents[a] / config_.sphere_spacing_m)));
+      cell[a] = 2 * h.half_extents[a] / n[a];
+    }
+    held_radius_ = 0.5 * cell.norm();
+    for (int i = 0; i < n[0]; ++i)
+      for (int j = 0; j < n[1]; ++j)
+        for (int k = 0; k < n[2]; ++k) {
+          const Vec3 local = -h.half_extents + Vec3((i + 0.5) * cell.x(), (j + 0.5) * cell.y(), (k + 0.5) * cell.z());
+          held_centers_.push_back(h.T_hand_object * local);
+        }
+    held_center_ = h.T_hand_object.translation();
+    held_bound_ = h.half_extents.norm();
+  }
+}
+
+CollisionKind FastArmChecker::heldHit(const Pose& T) const {
+  if (held_centers_.empty()) return CollisionKind::kNone;
+  const Vec3 mid = T * held_center_;
+  CollisionKind kind = CollisionKind::kNone;
+  const bool near_body = config_.self_collision && sphereHitsBody(mid, held_bound_);
+  if (!near_body && !sphereHitsScene(mid, held_bound_, kind)) return CollisionKind::kNone;
+  for (const Vec3& local : held_centers_) {
+    const Vec3 c = T * local;
+    if (near_body && sphereHitsBody(c, held_radius_)) return CollisionKind::kSelf;
+    if (sphereHitsScene(c, held_radius_, kind)) return kind;
+  }
+  return CollisionKind::kNone;
 }
 
 bool FastArmChecker::sphereHitsBody(const Vec3& c, double r) const {
@@ -255,7 +331,7 @@ CollisionKind FastArmChecker::check(const JointVector& q) const {
     for (int i = 0; i < n_spheres_[p]; ++i)
       if (sphereHitsScene(caps[p].a + step * i, sphere_radius_[p], kind)) return kind;
   }
-  return CollisionKind::kNone;
+  return heldHit(data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]);
 }
 
 FastVerdict FastArmChecker::classify(const JointVector& q) const {
@@ -301,6 +377,9 @@ FastVerdict FastArmChecker::classify(const JointVector& q) const {
       }
     }
   }
+  // The held object's cover only ever makes a state unsure: the exact checker decides its contacts.
+  if (!unsure && heldHit(data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]) != CollisionKind::kNone)
+    unsure = true;
   return unsure ? FastVerdict::kUnsure : FastVerdict::kFree;
 }
 
@@ -321,6 +400,15 @@ ArmStateChecker::ArmStateChecker(const kinematics::ArmModel& arm, const ArmColli
     if (map_) field = std::make_shared<DistanceField>(*map_, armFieldRegion(arm_, config_, map_->config().resolution_m));
     fast_ = std::make_unique<FastArmChecker>(arm_, config_, std::move(field));
   }
+  if (mode_ != CheckMode::kFast) exact_ = std::make_unique<FclArmChecker>(arm_, config_, map_.get());
+}
+
+ArmStateChecker::ArmStateChecker(const ArmStateChecker& base, const HeldObject& held)
+    : arm_(base.arm_), config_(base.config_), mode_(base.mode_), map_(base.map_) {
+  config_.held = held;
+  config_.validate("held object");
+  if (mode_ != CheckMode::kExact)
+    fast_ = std::make_unique<FastArmChecker>(arm_, config_, base.fast_ ? base.fast_->sharedField() : nullptr);
   if (mode_ != CheckMode::kFast) exact_ = std::make_unique<FclArmChecker>(arm_, config_, map_.get());
 }
 
@@ -353,7 +441,9 @@ bool ArmStateChecker::isMotionValid(const JointVector& a, const JointVector& b) 
   if (a.size() != arm_.dof() || b.size() != arm_.dof()) return false;
   if (!arm_.withinLimits(a) || !arm_.withinLimits(b)) return false;  // limits are convex: the segment is inside
   const double span = (b - a).cwiseAbs().maxCoeff();
-  const long n = std::max(1L, static_cast<long>(std::ceil(span / config_.motion_resolution_rad)));
+  const auto pieces = edgePieces(span, config_.motion_resolution_rad);
+  if (!pieces) return false;  // never valid unless sampled at the resolution
+  const long n = static_cast<long>(*pieces);
   long top = 1;
   while (top * 2 < n) top *= 2;
   // Visits t = i/n for i = 0, n, then odd multiples of top, top/2, ..., 1 (each index once): a collision

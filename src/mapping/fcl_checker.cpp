@@ -74,6 +74,7 @@ struct FclArmChecker::Impl {
   std::vector<Placed> body;    // torso, head, other shoulder
   std::vector<Placed> scene;   // static boxes
   std::shared_ptr<fcl::Halfspaced> table;
+  std::shared_ptr<fcl::Boxd> held;  // the held object, when attached
   explicit Impl(const kinematics::ArmModel& a) : arm(a) {}
 
   CollisionKind sceneHit(const fcl::CollisionGeometryd* g, const fcl::Transform3d& tf) const {
@@ -103,6 +104,10 @@ FclArmChecker::FclArmChecker(const kinematics::ArmModel& arm, const ArmCollision
   }
   impl_->body = {placedBox(config.torso), placedSphere(config.head), placedSphere(config.other_shoulder)};
   for (const Box& b : config.static_boxes) impl_->scene.push_back(placedBox(b));
+  if (config.held.attached) {
+    impl_->held = std::make_shared<fcl::Boxd>(2 * config.held.half_extents);
+    impl_->held->computeLocalAABB();
+  }
   if (config.has_table) {
     impl_->table = std::make_shared<fcl::Halfspaced>(config.table.normal, config.table.offset);
     impl_->table->computeLocalAABB();
@@ -127,6 +132,14 @@ CollisionKind FclArmChecker::check(const JointVector& q) const {
   for (int p = kNumArmParts - 1; p >= 0; --p) {
     const CollisionKind k = m.sceneHit(m.capsules[p].get(), tf[p]);
     if (k != CollisionKind::kNone) return k;
+  }
+  if (m.held) {
+    const Box b = heldBox(m.config.held, data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]);
+    const fcl::Transform3d t = toFcl(b.T_torso_box);
+    if (m.config.self_collision)
+      for (const Placed& body : m.body)
+        if (collide(m.held.get(), t, body.geom.get(), body.tf)) return CollisionKind::kSelf;
+    return m.sceneHit(m.held.get(), t);
   }
   return CollisionKind::kNone;
 }

@@ -127,7 +127,8 @@ void applySorted(octomap::OcTree& tree, octomap::OcTreeNode* node, bool just_cre
 
 void MapConfig::validate(const std::string& source) const {
   rule(source, "resolution_m", resolution_m, std::isfinite(resolution_m) && resolution_m > 0.0, "must be > 0");
-  rule(source, "resolution_m", resolution_m, resolution_m <= 1.0, "must be <= 1 m");
+  rule(source, "resolution_m", resolution_m, resolution_m >= 0.002 && resolution_m <= 1.0,
+       "must be in [0.002, 1] m (finer than the Kinect's depth resolution only multiplies the work)");
   rule(source, "max_range_m", max_range_m, std::isfinite(max_range_m), "must be finite; <= 0 means no limit");
   rule(source, "prob_hit", prob_hit, prob_hit > 0.5 && prob_hit < 1.0, "must be in (0.5, 1)");
   rule(source, "prob_miss", prob_miss, prob_miss > 0.0 && prob_miss < 0.5, "must be in (0, 0.5)");
@@ -154,6 +155,15 @@ MapConfig loadMapConfig(const std::string& path) {
   m.finish();
   c.validate(path);
   return c;
+}
+
+std::string toYaml(const MapConfig& c) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "resolution_m: " << c.resolution_m << "\nmax_range_m: " << c.max_range_m << "\nprob_hit: " << c.prob_hit
+    << "\nprob_miss: " << c.prob_miss << "\nclamp_min: " << c.clamp_min << "\nclamp_max: " << c.clamp_max
+    << "\noccupancy_threshold: " << c.occupancy_threshold << "\nexclude_margin_m: " << c.exclude_margin_m << "\n";
+  return s.str();
 }
 
 struct OccupancyMap::Impl {

@@ -1,6 +1,7 @@
 // Strict YAML loading of the perception parameters (one section per stage).
 #include <sstream>
 
+#include "naograsp/core/validate.hpp"
 #include "naograsp/core/yaml_util.hpp"
 #include "naograsp/perception/pipeline.hpp"
 
@@ -8,9 +9,7 @@ namespace naograsp::perception {
 
 namespace {
 void failAt(const std::string& src, const std::string& key, double v, const std::string& rule) {
-  std::ostringstream s;
-  s << src << ": " << key << " = " << v << " (" << rule << ")";
-  throw ConfigError(s.str());
+  checkField(src, key, false, v, rule);
 }
 void checkOdd(const std::string& src, const std::string& key, int k) {
   if (k < 1 || k % 2 == 0 || k > 31) failAt(src, key, k, "must be odd, 1..31");
@@ -49,12 +48,17 @@ HsvRange parseHsvRange(const std::string& text, const std::string& what) {
 void PerceptionConfig::validate(const std::string& src) const {
   for (int k = 0; k < 3; ++k)
     if (crop.enabled && crop.min_m[k] >= crop.max_m[k]) failAt(src, "crop.min_m", crop.min_m[k], "must be < crop.max_m");
-  if (!(voxel.leaf_size_m > 0)) failAt(src, "voxel.leaf_size_m", voxel.leaf_size_m, "must be > 0");
+  // Leaves, radii and tolerances: a sane range (1 mm is below the Kinect's depth resolution at any range),
+  // which also keeps grid coordinates far from integer overflow.
+  if (!(voxel.leaf_size_m >= 0.001 && voxel.leaf_size_m <= 1))
+    failAt(src, "voxel.leaf_size_m", voxel.leaf_size_m, "must be in [0.001, 1]");
   if (outliers.window_px < 1 || outliers.window_px > 5) failAt(src, "outliers.window_px", outliers.window_px, "must be 1..5");
   if (outliers.mean_k < 1) failAt(src, "outliers.mean_k", outliers.mean_k, "must be >= 1");
-  if (!(outliers.radius_m > 0)) failAt(src, "outliers.radius_m", outliers.radius_m, "must be > 0");
+  if (!(outliers.radius_m >= 0.001 && outliers.radius_m <= 1))
+    failAt(src, "outliers.radius_m", outliers.radius_m, "must be in [0.001, 1]");
   if (!(outliers.std_mul > 0)) failAt(src, "outliers.std_mul", outliers.std_mul, "must be > 0");
-  if (plane.iterations < 1) failAt(src, "plane.iterations", plane.iterations, "must be >= 1");
+  if (plane.iterations < 1 || plane.iterations > 100000)
+    failAt(src, "plane.iterations", plane.iterations, "must be in [1, 100000]");
   if (!(plane.distance_threshold_m > 0)) failAt(src, "plane.distance_threshold_m", plane.distance_threshold_m, "must be > 0");
   if (plane.max_samples < 3) failAt(src, "plane.max_samples", plane.max_samples, "must be >= 3");
   if (!(plane.min_inlier_fraction > 0 && plane.min_inlier_fraction <= 1))
@@ -74,14 +78,16 @@ void PerceptionConfig::validate(const std::string& src) const {
   checkOdd(src, "mask.median_ksize", mask.median_ksize);
   checkOdd(src, "mask.open_ksize", mask.open_ksize);
   checkOdd(src, "mask.close_ksize", mask.close_ksize);
-  if (!(cluster.tolerance_m > 0)) failAt(src, "cluster.tolerance_m", cluster.tolerance_m, "must be > 0");
+  if (!(cluster.tolerance_m >= 0.001 && cluster.tolerance_m <= 1))
+    failAt(src, "cluster.tolerance_m", cluster.tolerance_m, "must be in [0.001, 1]");
   if (cluster.window_px < 1 || cluster.window_px > 5) failAt(src, "cluster.window_px", cluster.window_px, "must be 1..5");
   if (cluster.min_points < 1 || cluster.max_points < cluster.min_points)
     failAt(src, "cluster.min_points", cluster.min_points, "need 1 <= min_points <= max_points");
   if (!(target.ambiguity_ratio > 0 && target.ambiguity_ratio <= 1))
     failAt(src, "target.ambiguity_ratio", target.ambiguity_ratio, "must be in (0, 1]");
   if (target.min_points < 1) failAt(src, "target.min_points", target.min_points, "must be >= 1");
-  if (!(grow.tolerance_m > 0)) failAt(src, "grow.tolerance_m", grow.tolerance_m, "must be > 0");
+  if (!(grow.tolerance_m >= 0.001 && grow.tolerance_m <= 1))
+    failAt(src, "grow.tolerance_m", grow.tolerance_m, "must be in [0.001, 1]");
   if (grow.window_px < 1 || grow.window_px > 5) failAt(src, "grow.window_px", grow.window_px, "must be 1..5");
   if (grow.conflict_saturation < 0 || grow.conflict_saturation > 255)
     failAt(src, "grow.conflict_saturation", grow.conflict_saturation, "must be 0..255");
@@ -196,10 +202,10 @@ PerceptionConfig loadPerceptionConfig(const std::string& path) {
 
 std::string toYaml(const PerceptionConfig& c) {
   std::ostringstream s;
-  s.precision(10);
+  s.precision(17);
   auto arr = [&](const std::array<double, 3>& a) {
     std::ostringstream t;
-    t.precision(10);
+    t.precision(17);
     t << '[' << a[0] << ", " << a[1] << ", " << a[2] << ']';
     return t.str();
   };

@@ -44,7 +44,10 @@ class GridIndex {
   const std::vector<Entry>& entries() const { return entries_; }
 
  private:
-  std::int64_t coord(float v) const { return static_cast<std::int64_t>(std::floor(double(v) * inv_)); }
+  // Clamped before the cast (a far or huge coordinate must not overflow; the exact distance test decides).
+  std::int64_t coord(float v) const {
+    return static_cast<std::int64_t>(std::clamp(std::floor(double(v) * inv_), -4.0e18, 4.0e18));
+  }
   static std::uint64_t pack(std::int64_t x, std::int64_t y, std::int64_t z) {
     const std::uint64_t m = (1u << 21) - 1;
     return ((std::uint64_t(x) & m) << 42) | ((std::uint64_t(y) & m) << 21) | (std::uint64_t(z) & m);

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "naograsp/core/sampling.hpp"
 #include "naograsp/planning/planner.hpp"
 #include "planning/insert.hpp"
 #include "planning/tree.hpp"
@@ -146,8 +147,10 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
     for (std::size_t k = 1; k < p.size(); ++k) {
       const JointVector& a = p[k - 1];
       const double len = (p[k] - a).norm();
-      const int pieces = std::max(1, static_cast<int>(std::ceil(len / settings.step)));
-      for (int q = 1; q <= pieces; ++q) {
+      const auto n = edgePieces(len, settings.step);
+      if (!n) return;
+      const std::int64_t pieces = *n;
+      for (std::int64_t q = 1; q <= pieces; ++q) {
         const JointVector x = a + (p[k] - a) * (static_cast<double>(q) / pieces);
         if (!ctx.motion(ts.at(prev), x.data())) return;
         prev = insert(ts, prev, x.data());

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/core/yaml_util.hpp"
 
 namespace naograsp::planning {
@@ -147,12 +148,22 @@ Scenario parseScenario(const std::string& text, const std::string& source) {
       }
   m.require("goal_radius", p.goal_radius);
   m.check("goal_radius", p.goal_radius >= 0.0, p.goal_radius, "must be >= 0");
+  // Steps and resolutions are checked against the space's extent: the work they imply (tree sizes, states
+  // per checked edge) must stay bounded, and a sample count must never overflow (edgePieces).
+  double extent = 0.0;
+  for (int i = 0; i < dim; ++i) extent = std::max(extent, p.high[i] - p.low[i]);
+  const double min_step = extent * 1e-6;
   m.require("step", s.step);
-  m.check("step", s.step > 0.0, s.step, "must be > 0");
+  m.check("step", std::isfinite(s.step) && s.step >= min_step && s.step <= extent, s.step,
+          "must be in [1e-6, 1] x the largest bounds extent (" + fmtNumber(extent) + ")");
   m.get("neighbor_radius", s.neighbor_radius);
   m.check("neighbor_radius", s.neighbor_radius > 0.0, s.neighbor_radius, "must be > 0");
   m.get("check_resolution", s.check_resolution);
-  m.check("check_resolution", s.check_resolution >= 0.0, s.check_resolution, "must be >= 0");
+  m.check("check_resolution",
+          s.check_resolution == 0.0 || (std::isfinite(s.check_resolution) && s.check_resolution >= min_step &&
+                                        s.check_resolution <= extent),
+          s.check_resolution,
+          "must be 0 (the default) or in [1e-6, 1] x the largest bounds extent (" + fmtNumber(extent) + ")");
   m.get("iterations", s.iterations);
   m.check("iterations", s.iterations > 0, s.iterations, "must be > 0");
 

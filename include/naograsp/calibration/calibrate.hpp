@@ -195,7 +195,8 @@ struct CalibrationReport {
   Residuals ltls_residuals;              ///< Of LTLS alone (all points).
   Residuals umeyama_residuals;           ///< Of Umeyama (all points).
   std::optional<RefineResult> refine;    ///< When refined.
-  bool accepted = false;                 ///< residuals.rms_m <= accept_rms_m.
+  bool accepted = false;                 ///< residuals.rms_m <= accept_rms_m and a plausible scale.
+  std::string rejection;                 ///< Why it was not accepted (empty when accepted).
 };
 
 /// LTLS, then (optionally) Ceres, with Umeyama beside. Fails with kInvalidInput on degenerate input and with

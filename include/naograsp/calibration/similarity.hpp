@@ -72,4 +72,23 @@ void emitSimilarity(YAML::Emitter& out, const Similarity& T);
 /// out of range.
 Similarity loadCalibration(const std::string& path);
 
+/// Scales a Kinect-to-torso calibration can plausibly have: a depth-scale error of a few per cent at most.
+inline constexpr double kMinPlausibleScale = 0.95, kMaxPlausibleScale = 1.05;
+
+/// A calibration loaded for use by a consumer (grasp, cloud --calib, map).
+struct UsableCalibration {
+  Similarity T_torso_camera;
+  std::string path;
+  bool has_accepted = false;  ///< The file says whether `naograsp calibrate` accepted it.
+  bool accepted = true;       ///< Its `accepted` value (true when absent: a hand-written file).
+  bool overridden = false;    ///< It would have been refused; `allow_rejected` let it through.
+  std::string problem;        ///< Why it would be refused (empty when it would not).
+};
+
+/// Loads a calibration and refuses one that `naograsp calibrate` marked `accepted: false`, or whose scale
+/// is outside [kMinPlausibleScale, kMaxPlausibleScale], with ConfigError "<path>: <why> (<override>)";
+/// with `allow_rejected` it is returned with `overridden` set and `problem` saying why.
+/// `override_hint` names the override in the message (e.g. "--allow-rejected-calib uses it anyway").
+UsableCalibration loadUsableCalibration(const std::string& path, bool allow_rejected, const std::string& override_hint);
+
 }  // namespace naograsp::calibration

@@ -39,13 +39,15 @@ struct GraspPlannerConfig {
   double max_joint_jump_rad = 0.25;  ///< Largest joint change allowed between two checked edge samples.
   bool stop_at_first = true;         ///< Keep the first (shortcut) path instead of improving it until the budget.
   std::uint64_t iterations = 3000;   ///< Iteration budget per segment (decides: the run is deterministic).
-  double time_s = 0.25;              ///< Time budget per segment (s); whichever comes first.
+  double time_s = 2.0;               ///< Time budget per segment (s): a safety cap, the iterations decide.
   std::uint64_t seed = 1;            ///< Planner random seed (the run is deterministic for a seed).
 };
 
 /// How the joint trajectory is timed.
 struct TrajectoryConfig {
-  double velocity_fraction = 0.5;  ///< Of NAO's joint velocity limits, in (0, 1].
+  /// Of NAO's joint velocity limits on each keyframe interval's straight (linear) motion, in (0, 2/3]: the
+  /// interpolation NAOqi executes may be 1.5 x faster at its peak (see checkTrajectory).
+  double velocity_fraction = 0.5;
   double keyframe_spacing_m = 0.01;  ///< Hand-path spacing of the keyframes sent to the robot.
   double min_segment_s = 0.05;     ///< Shortest time between keyframes.
   double hand_close_s = 1.0;       ///< Pause while the fingers close at p2.
@@ -71,7 +73,6 @@ struct GraspConfig {
   Vec3 grasp_offset_m = Vec3::Zero();      ///< p2 = estimated object centre + this.
   double lift_height_m = 0.04;             ///< p3 = p2 + (0, 0, lift).
   Vec3 place_m = Vec3(0.18, -0.04, 0.05);  ///< p4, torso frame.
-  double exclude_margin_m = 0.015;         ///< Grown around the target box when leaving it out of the map.
   double reach_voxel_m = 0.01;             ///< Reachability map voxel (used to report unreachable targets).
   GraspPlannerConfig planner;
   TrajectoryConfig trajectory;
@@ -81,12 +82,23 @@ struct GraspConfig {
   void validate() const;
 };
 
-/// The defaults (right arm, start pose `defaultStartJoints`).
+/// The defaults: the shipped, tested configuration `grasp/grasp.yaml` (with its `collision.yaml`), for
+/// either arm (the left mirrors the start joints and the place point). A test keeps the two equal.
 GraspConfig defaultGraspConfig(kinematics::Side side = kinematics::Side::kRight);
-/// A relaxed arm pose in front of the body, clear of the torso and of a table below the shoulder.
+/// The capture-time arm pose of the shipped configuration: hand out to the side, above the table.
 JointVector defaultStartJoints(kinematics::Side side);
-/// Loads a grasp config; unknown keys rejected; sub-config paths relative to the file.
+/// Loads a grasp config; unknown keys rejected; sub-config paths relative to the file. The top-level
+/// `exclude_margin_m` is a shorthand for the map config's `exclude_margin_m` (it wins over map_config).
 /// Throws IoError / ConfigError naming the file and key.
 GraspConfig loadGraspConfig(const std::string& path);
+
+/// The effective configuration as files that loadGraspConfig reads back to the same values: the grasp
+/// file (`main`) refers to the three sub-config files by the given relative names.
+struct GraspConfigFiles {
+  std::string main, perception, map, collision;
+};
+GraspConfigFiles toYaml(const GraspConfig& config, const std::string& perception_name = "config_perception.yaml",
+                        const std::string& map_name = "config_map.yaml",
+                        const std::string& collision_name = "config_collision.yaml");
 
 }  // namespace naograsp::grasp

@@ -1,12 +1,15 @@
 #pragma once
 /// \file The whole grasp run (paper sec. IV.II): capture -> target centre (perception) -> torso frame
 /// (calibration) -> occupancy map without the target and the arm -> reachability of the grasp point ->
-/// waypoints p0 (current hand), p1 (pre-grasp), p2 (grasp), p3 (lift), p4 (place) -> each segment straight
-/// where free, else planned by the improved RRT* in hand space with the whole arm checked -> IK conversion
-/// with continuity -> timing under NAO's velocity limits -> an independent exact re-check.
+/// waypoints p0 (hand at the capture-time pose), p1 (pre-grasp), p2 (grasp), p3 (lift), p4 (place) -> the
+/// move from the robot's current joints to p0 (joint space), then each segment straight where free, else
+/// planned by the improved RRT* in hand space with the whole arm checked; from p2 to the release at p4 the
+/// held object's box is attached to the hand and checked with the arm -> IK conversion with continuity ->
+/// timing under NAO's velocity limits -> an independent exact re-check of the straight and the sent motion.
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +42,13 @@ struct SegmentResult {
   double time_ms = 0.0;             ///< Straight check + planning + IK conversion.
 };
 
+/// Where the robot is when the trajectory starts.
+struct RobotState {
+  std::optional<JointVector> arm;       ///< Current arm joints (4, rad); unset: assumed at config.start_joints.
+  std::optional<double> wrist_yaw_rad;  ///< Current wrist yaw; unset: unknown (its first keyframe allows a
+                                        ///< full-range move at the velocity fraction).
+};
+
 /// One stage's wall time.
 struct StageTiming {
   std::string stage;
@@ -58,7 +68,10 @@ struct GraspRun {
   double reach_distance_m = 0.0;             ///< Distance of p2 from the reachable set (0 = reachable).
   std::vector<Waypoint> waypoints;
   std::vector<SegmentResult> segments;
-  JointVector start_joints;
+  JointVector start_joints;                  ///< The trajectory's first state: the current joints.
+  bool current_joints_assumed = true;        ///< No current joints were given: the capture-time pose assumed.
+  bool wrist_yaw_assumed = true;             ///< No current wrist yaw was given.
+  mapping::HeldObject held;                  ///< The object attached to the hand from p2 to the release.
   JointTrajectory trajectory;
   TrajectoryCheck check;
   double final_hand_error_m = 0.0;           ///< |FK(joints at p2) - p2|.
@@ -66,12 +79,15 @@ struct GraspRun {
   double total_ms = 0.0;
 };
 
-/// Runs the grasp pipeline on one capture (camera optical frame) with `T_torso_camera`. Expected failures
-/// come back as a status: kNotFound (no target), kUnreachable (p2 or another waypoint out of reach; the
-/// message gives the distance to the reachable set), kInvalidInput (start configuration or a waypoint in
-/// collision), kTimeout (no collision-free path within the budget), kFailed (the independent check
-/// rejected the trajectory), kCancelled (`cancel` returned true).
+/// Runs the grasp pipeline on one capture (camera optical frame) with `T_torso_camera`, the robot at
+/// `current`. Expected failures come back as a status: perception's own (kNotFound: no target;
+/// kInvalidInput: no table plane or an unusable cloud), kUnreachable (p2 or another waypoint out of reach;
+/// the message gives the distance to the reachable set), kInvalidInput (start or current configuration or
+/// a waypoint in collision, or a planning problem the planner refuses), kTimeout (no collision-free path
+/// within the budget), kFailed (IK conversion or the independent check rejected the trajectory: nothing
+/// may be sent), kCancelled (`cancel` returned true).
 Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
-                          const GraspConfig& config, const std::function<bool()>& cancel = {});
+                          const GraspConfig& config, const RobotState& current = {},
+                          const std::function<bool()>& cancel = {});
 
 }  // namespace naograsp::grasp

@@ -1,7 +1,10 @@
 #pragma once
-/// \file A timed joint trajectory for NAOqi's ALMotion.angleInterpolation (names, per-joint angle lists and
-/// absolute time lists) with hand open/close events, its time parameterisation under joint velocity limits,
-/// and an independent validation (limits, velocities, exact collision checks between keyframes).
+/// \file A timed joint trajectory for NAOqi's ALMotion (names, per-joint angle lists and absolute time lists):
+/// the arm's joints, the wrist yaw held at the value the 4-DOF model assumes, and the hand (RHand/LHand,
+/// 1 open, 0 closed) as a joint of its own; its time parameterisation under joint velocity limits, and an
+/// independent validation (limits, velocities, exact collision checks between keyframes) of both the
+/// straight joint-space motion between keyframes and the motion the robot is sent: a monotone cubic through
+/// the keyframes (see interpolate()), written out as angleInterpolationBezier control points.
 
 #include <string>
 #include <vector>
@@ -19,13 +22,25 @@ struct HandEvent {
   std::string label;  ///< Waypoint it belongs to ("p2", "p4").
 };
 
+/// A keyframe of the hand joint (RHand/LHand): 1 open, 0 closed.
+struct HandKey {
+  double time_s = 0.0;
+  double value = 1.0;
+};
+
 /// Keyframes: times (s, strictly increasing, first > 0 as angleInterpolation requires) and joints.
 struct JointTrajectory {
   std::vector<std::string> joint_names;
   std::vector<double> times_s;
   std::vector<JointVector> joints;
   std::vector<std::string> labels;  ///< Per keyframe: "" or the waypoint reached there ("p1", ...).
+  std::vector<char> carrying;       ///< Per keyframe: the interval ending here is travelled holding the object.
   std::vector<HandEvent> hand_events;
+  std::string wrist_name;           ///< "RWristYaw" / "LWristYaw": commanded, held at `wrist_yaw_rad`.
+  double wrist_yaw_rad = 0.0;       ///< The value the 4-DOF arm model assumes.
+  double wrist_first_s = 0.0;       ///< Time of the wrist's first keyframe (it moves there from where it is).
+  std::string hand_name;            ///< "RHand" / "LHand".
+  std::vector<HandKey> hand_keys;   ///< Strictly increasing times.
 
   std::size_t size() const { return times_s.size(); }
   double duration() const { return times_s.empty() ? 0.0 : times_s.back(); }
@@ -44,22 +59,42 @@ struct TrajectoryCheck {
   bool within_velocity = true;
   bool collision_free = true;
   double max_velocity_ratio = 0.0;  ///< Largest |dq/dt| / limit over all joints and intervals.
-  std::size_t exact_checks = 0;     ///< FCL state checks run.
+  std::size_t exact_checks = 0;     ///< FCL state checks run (straight motion and the sent motion).
+  double max_sent_velocity_ratio = 0.0;  ///< Largest |dq/dt| / limit of the sent (cubic) motion.
+  bool sent_motion_checked = false;      ///< The sent motion was sampled and checked too.
+  double max_check_spacing_rad = 0.0;  ///< Largest joint step (max-norm) between two checked states.
   std::string first_problem;        ///< Empty when everything passed.
   bool ok() const { return within_limits && within_velocity && collision_free; }
 };
 
-/// Re-checks every keyframe and interval: joint limits, velocity limits (linear interpolation), and the
-/// exact FCL arm checker at `resolution_rad` along each interval (states interpolated in joint space).
+/// The motion sent to the robot between keyframes, per joint: the cubic Hermite through the keyframes
+/// (time 0 holding `start`) whose tangent is 0 at the first and last keyframe, at a keyframe where the joint
+/// stops or turns, and otherwise the smaller adjacent secant slope times 1.5 at most (with the harmonic mean
+/// of the two as the default, Fritsch-Butland). Hence on every interval the joint is monotone, stays
+/// between its two keyframes (no overshoot) and moves at most 1.5 x the interval's mean speed.
+/// Returns the tangents (rad/s) at time 0 and at each keyframe (size + 1 vectors).
+std::vector<JointVector> sentTangents(const JointTrajectory& traj, const JointVector& start);
+/// The sent motion at time t in [0, duration]: joints and their velocities.
+void interpolate(const JointTrajectory& traj, const JointVector& start, const std::vector<JointVector>& tangents,
+                 double t, JointVector& q, JointVector& dq);
+
+/// Re-checks every keyframe and interval: joint limits, velocity limits, and the exact FCL arm checker
+/// at `resolution_rad` (max-norm joint step) along each interval, twice: along the straight joint-space
+/// segment, and along the sent motion (interpolate()), whose velocities are checked as well. Intervals
+/// marked `carrying` are checked with `carrying_exact` (the arm holding the object) when given.
 /// `start` is the state before the first keyframe (time 0).
 TrajectoryCheck checkTrajectory(const JointTrajectory& traj, const JointVector& start,
                                 const kinematics::ArmModel& arm, const mapping::FclArmChecker& exact,
-                                double resolution_rad);
+                                double resolution_rad, const mapping::FclArmChecker* carrying_exact = nullptr);
 
 /// The trajectory as the JSON document NAOqi's angleInterpolation(names, angleLists, timeLists, True)
-/// takes, plus "hand" events and "start_joints_rad".
+/// takes (arm joints, wrist yaw, hand), plus "bezier": {names, times, controlPoints} for
+/// angleInterpolationBezier(names, times, controlPoints), which executes exactly the checked sent motion,
+/// "hand" events and "start_joints_rad".
 std::string trajectoryToJson(const JointTrajectory& traj, const JointVector& start);
-/// CSV: time_s, then one column per joint (rad); a first row at t = 0 with the start state.
+/// CSV: time_s, then one column per arm joint, the wrist yaw and the hand; a first row at t = 0 with the
+/// start state (the hand's and wrist's values there are the first commanded ones); a row at every arm
+/// and hand keyframe time, each joint linearly interpolated between its own keyframes.
 std::string trajectoryToCsv(const JointTrajectory& traj, const JointVector& start);
 
 }  // namespace naograsp::grasp

@@ -38,6 +38,14 @@ enum class CollisionKind { kNone, kJointLimits, kSelf, kTable, kStaticBox, kMap 
 /// "none", "joint_limits", "self", "table", "static_box", "map".
 const char* toString(CollisionKind kind);
 
+/// An object held in the hand (MoveIt's "attached object"): a box fixed in the hand link frame. Checked with
+/// the arm against the scene and the robot's body; not against the hand holding it.
+struct HeldObject {
+  bool attached = false;
+  Pose T_hand_object = Pose::Identity();  ///< Box pose in the hand link frame.
+  Vec3 half_extents = Vec3::Zero();
+};
+
 /// Geometry of the arm and of the robot's body, torso frame (m). Defaults are for the right arm; see
 /// defaultArmCollisionConfig() for either side.
 struct ArmCollisionConfig {
@@ -56,6 +64,7 @@ struct ArmCollisionConfig {
   HalfSpace table;                     ///< Solid below the table top (normal up), when has_table.
   std::vector<Box> static_boxes;       ///< Further known obstacles (e.g. the table as a box).
   int field_subdivision = 2;           ///< Distance-field cells per map voxel edge (1..4).
+  HeldObject held;                     ///< The object carried by the hand (set by the grasp run, not in YAML).
 
   /// Throws ConfigError "<source>: <field> = <value> (<rule>)" for the first bad field.
   void validate(const std::string& source = "arm collision config") const;
@@ -70,6 +79,13 @@ ArmCollisionConfig defaultArmCollisionConfig(kinematics::Side side);
 /// `table_height_m: h` (a half-space below z = h), `static_boxes: [{center, half_extents}, ...]`.
 /// Unknown keys are rejected. Throws IoError / ConfigError naming the file and key.
 ArmCollisionConfig loadArmCollisionConfig(const std::string& path, kinematics::Side side);
+/// The config as YAML that loadArmCollisionConfig reads back to the same values (17 significant digits).
+/// Boxes are written axis-aligned (centre and half extents) and the table as its height, as the loader
+/// reads them; the held object is not part of the file.
+std::string toYaml(const ArmCollisionConfig& config);
+
+/// The held object's box in the torso frame when the hand link is at `T_torso_hand`.
+Box heldBox(const HeldObject& held, const Pose& T_torso_hand);
 
 /// The arm's capsules at `q` (radii include the safety margin), in ArmPart order. Uses `data` as the FK
 /// workspace (left holding the link frames of q).
@@ -115,15 +131,22 @@ class FastArmChecker {
   const kinematics::ArmModel& arm() const { return arm_; }
   const ArmCollisionConfig& config() const { return config_; }
   const DistanceField* field() const { return field_.get(); }
+  const std::shared_ptr<const DistanceField>& sharedField() const { return field_; }
 
  private:
   bool sphereHitsBody(const Vec3& c, double r) const;
   bool sphereHitsScene(const Vec3& c, double r, CollisionKind& kind) const;
+  /// The held object's cover at hand pose T: kNone, or what one of its spheres hits (body: kSelf).
+  CollisionKind heldHit(const Pose& T_torso_hand) const;
   kinematics::ArmModel arm_;
   ArmCollisionConfig config_;
   std::shared_ptr<const DistanceField> field_;
   std::array<int, kNumArmParts> n_spheres_{};
   std::array<double, kNumArmParts> sphere_radius_{};
+  std::vector<Vec3> held_centers_;  ///< Sphere cover of the held box, hand frame (empty when not held).
+  double held_radius_ = 0.0;        ///< Their radius.
+  Vec3 held_center_ = Vec3::Zero();  ///< Bounding sphere of the held box, hand frame.
+  double held_bound_ = 0.0;
 };
 
 /// Exact checker through FCL. Thread-safe; each check allocates a little inside FCL.
@@ -169,6 +192,8 @@ class ArmStateChecker final : public planning::StateChecker {
   /// over `map` (may be null: no scene obstacles). Calls config.validate().
   ArmStateChecker(const kinematics::ArmModel& arm, const ArmCollisionConfig& config,
                   std::shared_ptr<const OccupancyMap> map, CheckMode mode = CheckMode::kFastThenExact);
+  /// The same checker (map, distance field, mode) for the arm holding `held` (MoveIt's attached object).
+  ArmStateChecker(const ArmStateChecker& base, const HeldObject& held);
   ~ArmStateChecker() override;
 
   /// In joint limits (q.size() == arm dof) and collision-free.

@@ -32,6 +32,8 @@ struct MapConfig {
 /// Loads a MapConfig from YAML (keys as the field names; unknown keys rejected; missing keys keep defaults).
 /// Throws IoError if unreadable, ConfigError for a bad key or value.
 MapConfig loadMapConfig(const std::string& path);
+/// The config as YAML that loadMapConfig reads back to the same values (17 significant digits).
+std::string toYaml(const MapConfig& config);
 
 /// Ray-casting method for insertScan.
 enum class InsertMethod {
