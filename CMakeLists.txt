@@ -69,25 +69,26 @@ if(orocos_kdl_FOUND)
 endif()
 message(STATUS "naograsp peers: OMPL=${NAOGRASP_HAVE_OMPL} urdfdom=${NAOGRASP_HAVE_URDF} KDL=${NAOGRASP_HAVE_KDL}")
 
-# naograsp_peers: the optional peer libraries (none have imported targets we can rely on), for tests and
-# benchmarks only; the library itself never depends on them. Defines NAOGRASP_HAVE_OMPL/URDF/KDL (0 or 1).
-add_library(naograsp_peers INTERFACE)
+# naograsp_peer_deps: the optional peer libraries (none have imported targets we can rely on), for the peers
+# module (src/peers: the runners of OMPL and stock PCL beside ours), tests and benchmarks; the library itself
+# never depends on them. Defines NAOGRASP_HAVE_OMPL/URDF/KDL (0 or 1).
+add_library(naograsp_peer_deps INTERFACE)
 if(NAOGRASP_HAVE_OMPL)
-  target_include_directories(naograsp_peers SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
-  target_link_libraries(naograsp_peers INTERFACE ${OMPL_LIBRARIES})
+  target_include_directories(naograsp_peer_deps SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
+  target_link_libraries(naograsp_peer_deps INTERFACE ${OMPL_LIBRARIES})
 endif()
 if(NAOGRASP_HAVE_URDF)
-  target_link_libraries(naograsp_peers INTERFACE urdfdom::urdfdom_model)
+  target_link_libraries(naograsp_peer_deps INTERFACE urdfdom::urdfdom_model)
 endif()
 if(NAOGRASP_HAVE_KDL)
-  target_include_directories(naograsp_peers SYSTEM INTERFACE ${orocos_kdl_INCLUDE_DIRS})
-  target_link_libraries(naograsp_peers INTERFACE ${orocos_kdl_LIBRARIES})
+  target_include_directories(naograsp_peer_deps SYSTEM INTERFACE ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(naograsp_peer_deps INTERFACE ${orocos_kdl_LIBRARIES})
 endif()
 foreach(_p OMPL URDF KDL)
   if(NAOGRASP_HAVE_${_p})
-    target_compile_definitions(naograsp_peers INTERFACE NAOGRASP_HAVE_${_p}=1)
+    target_compile_definitions(naograsp_peer_deps INTERFACE NAOGRASP_HAVE_${_p}=1)
   else()
-    target_compile_definitions(naograsp_peers INTERFACE NAOGRASP_HAVE_${_p}=0)
+    target_compile_definitions(naograsp_peer_deps INTERFACE NAOGRASP_HAVE_${_p}=0)
   endif()
 endforeach()
 
@@ -98,7 +99,8 @@ set(NAOGRASP_SOURCE_DIR "${CMAKE_SOURCE_DIR}")
 include(cmake/naograsp_module.cmake)
 
 # Modules in dependency order; each src/<module>/CMakeLists.txt declares its own dependencies.
-set(NAOGRASP_MODULES core kinematics calibration perception planning mapping grasp)
+# peers: the side-by-side baselines (OMPL's planners, stock PCL) that apps, tests and benchmarks link.
+set(NAOGRASP_MODULES core kinematics calibration perception planning mapping grasp workflow peers)
 foreach(m IN LISTS NAOGRASP_MODULES)
   if(EXISTS "${CMAKE_SOURCE_DIR}/src/${m}/CMakeLists.txt")
     add_subdirectory(src/${m})

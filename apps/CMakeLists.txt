@@ -11,13 +11,13 @@ foreach(_f IN LISTS _cmd_sources)
 endforeach()
 file(CONFIGURE OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/naograsp_commands.inc" CONTENT "${_inc}")
 
-# apps/app_*.cpp: the command's shared pieces (error handling, drawing, the OMPL runner, the arm scenario
-# checker) as a library, so tests and benchmarks can use them too.
+# apps/app_*.cpp: the commands' shared pieces (error handling, option helpers, drawing, report formatting).
+# Workflows live in the library (src/workflow), peers in src/peers: tests and benchmarks never link this.
 file(GLOB _app_support CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/app_*.cpp")
 naograsp_all_modules(_mods)
 add_library(naograsp_app_support STATIC ${_app_support})
 target_include_directories(naograsp_app_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(naograsp_app_support PUBLIC ${_mods} CLI11::CLI11 nlohmann_json::nlohmann_json naograsp_peers
+target_link_libraries(naograsp_app_support PUBLIC ${_mods} CLI11::CLI11 nlohmann_json::nlohmann_json naograsp_peer_deps
                                                   opencv_core opencv_imgproc opencv_imgcodecs)
 add_executable(naograsp main.cpp ${_cmd_sources})
 target_include_directories(naograsp PRIVATE "${CMAKE_CURRENT_BINARY_DIR}")

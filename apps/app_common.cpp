@@ -108,14 +108,6 @@ void installStopHandlers() {
   std::signal(SIGTERM, onSignal);
 }
 
-void keepFreedMemory() {
-#if defined(__GLIBC__)
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's maximum
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  mallopt(M_TOP_PAD, 64 << 20);
-#endif
-}
-
 void installAbortOnStop(const char* message) {
   g_abort_message = message;
   std::signal(SIGINT, onSignalAbort);

@@ -79,11 +79,6 @@ void installStopHandlers();
 /// must outlive the handler (a string literal). Call installStopHandlers() before writing outputs.
 void installAbortOnStop(const char* message);
 
-/// For benchmarks that compare planners run one after another: freed memory stays in the process (glibc
-/// would otherwise hand a big run's arrays back to the kernel, and whatever runs next pays page faults for
-/// fresh pages), so every contender, ours and the peers', runs on the same warm heap. No-op without glibc.
-void keepFreedMemory();
-
 /// A one-line progress bar on stderr (only when stderr is a terminal, or when forced).
 class Progress {
  public:

@@ -4,13 +4,15 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
+#include <optional>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
 
 #include "app_common.hpp"
-#include "app_plan_arm.hpp"
 #include "naograsp/core/atomic_file.hpp"
+#include "naograsp/kinematics/forward.hpp"
 
 namespace naograsp::app {
 
@@ -18,32 +20,8 @@ using planning::Obstacle;
 using planning::PlanResult;
 using planning::Scenario;
 
-OurPlanner parseOurPlanner(const std::string& name, const std::string& option) {
-  if (name == "rrt") return OurPlanner::kRrt;
-  if (name == "rrtstar") return OurPlanner::kRrtStar;
-  if (name == "irrtstar") return OurPlanner::kImprovedRrtStar;
-  badOption(option, "unknown planner '" + name + "' (must be rrt, rrtstar or irrtstar)");
-}
-
-const char* plannerLabel(OurPlanner p) {
-  switch (p) {
-    case OurPlanner::kRrt: return "RRT";
-    case OurPlanner::kRrtStar: return "RRT*";
-    case OurPlanner::kImprovedRrtStar: return "improved RRT*";
-  }
-  return "?";
-}
-
-PlanResult runOurPlanner(OurPlanner p, const Scenario& s, const planning::StateChecker& checker, std::uint64_t seed,
-                         const planning::StopCondition& stop, const PlanOptions& o) {
-  Rng rng(seed);
-  if (p == OurPlanner::kRrt) {
-    planning::RrtSettings st;
-    st.step = s.step;
-    st.record_trees = o.record_trees;
-    return planning::planRrt(s.problem, checker, st, rng, stop);
-  }
-  planning::ImprovedRrtStarSettings st;
+planning::PlannerSettings scenarioPlannerSettings(const Scenario& s, const PlanOptions& o) {
+  planning::PlannerSettings st;
   st.step = s.step;
   st.use_grid = o.grid;
   st.lazy = o.lazy;
@@ -52,19 +30,13 @@ PlanResult runOurPlanner(OurPlanner p, const Scenario& s, const planning::StateC
     st.radius_mode = planning::RadiusMode::kFixed;
     st.fixed_radius = s.neighbor_radius;
   }
-  if (p == OurPlanner::kRrtStar) return planning::planRrtStar(s.problem, checker, st, rng, stop);
   st.informed = o.informed;
   st.shortcut = o.shortcut;
   st.connect_first = o.connect_first;
   st.prune = o.prune;
   st.seed_trees = o.seed_trees;
   st.tighten = o.tighten;
-  return planning::planImprovedRrtStar(s.problem, checker, st, rng, stop);
-}
-
-std::unique_ptr<planning::StateChecker> makeChecker(const Scenario& s) {
-  if (s.robot.empty()) return std::make_unique<planning::ScenarioChecker>(s);
-  return std::make_unique<ArmScenarioChecker>(s);
+  return st;
 }
 
 nlohmann::json resultJson(const PlanResult& r) {
@@ -91,20 +63,33 @@ nlohmann::json resultJson(const PlanResult& r) {
   return j;
 }
 
+namespace {
+/// Shoulder, elbow, wrist and hand points (torso frame) of the right arm at q.
+std::array<Vec3, 4> armLinkPoints(const kinematics::ArmModel& model, const JointVector& q) {
+  kinematics::ArmData data(model);
+  kinematics::forwardKinematics(model, q, data);
+  using kinematics::ArmLink;
+  return {data.T_torso_link[static_cast<int>(ArmLink::kShoulder)].translation(),
+          data.T_torso_link[static_cast<int>(ArmLink::kElbow)].translation(),
+          data.T_torso_link[static_cast<int>(ArmLink::kWrist)].translation(),
+          data.T_torso_link[static_cast<int>(ArmLink::kHand)].translation()};
+}
+}  // namespace
+
 std::string pathCsv(const Scenario& s, const PlanResult& r) {
   std::ostringstream ss;
   ss.precision(10);
   for (int i = 0; i < s.dim(); ++i) ss << (i ? "," : "") << "q" << i;
-  std::unique_ptr<ArmScenarioChecker> arm;
+  std::optional<kinematics::ArmModel> arm;
   if (!s.robot.empty()) {
-    arm = std::make_unique<ArmScenarioChecker>(s);
+    arm = kinematics::ArmModel::nao(kinematics::Side::kRight, s.dim());
     ss << ",hand_x_m,hand_y_m,hand_z_m";
   }
   ss << "\n";
   for (const auto& q : r.path) {
     for (int i = 0; i < s.dim(); ++i) ss << (i ? "," : "") << q[i];
     if (arm) {
-      const Vec3 h = arm->linkPoints(q)[3];
+      const Vec3 h = armLinkPoints(*arm, q)[3];
       ss << "," << h.x() << "," << h.y() << "," << h.z();
     }
     ss << "\n";
@@ -203,9 +188,9 @@ void drawPlanPng(const std::string& path, const Scenario& s, const PlanResult& r
   }
   if (!s.robot.empty()) {
     // The hand's path through the workspace among the torso and the boxes (torso frame, m).
-    ArmScenarioChecker arm(s);
+    const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, s.dim());
     std::vector<std::array<Vec3, 4>> links;
-    for (const auto& q : r.path) links.push_back(arm.linkPoints(q));
+    for (const auto& q : r.path) links.push_back(armLinkPoints(arm, q));
     for (const auto& [ax, ay] : std::vector<std::pair<int, int>>{{0, 2}, {0, 1}}) {
       Panel p = makePanel(size, -0.25, 0.35, ax == 0 && ay == 2 ? -0.25 : -0.45, ax == 0 && ay == 2 ? 0.35 : 0.15,
                           ax, ay, std::string("hand path, torso frame ") + names[ax] + "-" + names[ay] + " (m)");

@@ -9,18 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "naograsp/planning/planner.hpp"
+#include "naograsp/planning/plan.hpp"
 #include "naograsp/planning/scenario.hpp"
 
 namespace naograsp::app {
-
-/// Our three planners.
-enum class OurPlanner { kRrt, kRrtStar, kImprovedRrtStar };
-
-/// Parses rrt | rrtstar | irrtstar; throws CommandError(2) naming `option` otherwise.
-OurPlanner parseOurPlanner(const std::string& name, const std::string& option);
-/// Report label: "RRT", "RRT*", "improved RRT*".
-const char* plannerLabel(OurPlanner p);
 
 /// Knobs exposed on the command line (the improved RRT*'s options are measured by switching them).
 struct PlanOptions {
@@ -36,13 +28,8 @@ struct PlanOptions {
   bool record_trees = false;  ///< Copy the trees into the result (drawings).
 };
 
-/// Runs one of our planners on `scenario` with its step, a seeded Rng and `stop`.
-planning::PlanResult runOurPlanner(OurPlanner p, const planning::Scenario& scenario,
-                                   const planning::StateChecker& checker, std::uint64_t seed,
-                                   const planning::StopCondition& stop, const PlanOptions& options);
-
-/// The checker for a scenario: exact point-robot checker, or the arm checker for robot scenarios.
-std::unique_ptr<planning::StateChecker> makeChecker(const planning::Scenario& scenario);
+/// The planner settings for `scenario` (its step and neighbour radius) with the command-line knobs.
+planning::PlannerSettings scenarioPlannerSettings(const planning::Scenario& scenario, const PlanOptions& options);
 
 /// Result as JSON (status, cost, path, statistics, cost history).
 nlohmann::json resultJson(const planning::PlanResult& r);

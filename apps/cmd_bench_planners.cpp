@@ -9,7 +9,9 @@
 
 #include "app_common.hpp"
 #include "app_plan_common.hpp"
-#include "app_plan_ompl.hpp"
+#include "naograsp/workflow/scenario_checker.hpp"
+#include "naograsp/core/memory.hpp"
+#include "naograsp/peers/ompl_runner.hpp"
 #include "naograsp/core/atomic_file.hpp"
 
 namespace naograsp::app {
@@ -33,7 +35,7 @@ struct BenchArgs {
 struct Entry {
   std::string label;
   bool ours = true;
-  OurPlanner planner = OurPlanner::kRrt;
+  planning::PlannerKind planner = planning::PlannerKind::kRrt;
   PlanOptions options;
   std::vector<planning::PlanResult> runs;
 };
@@ -83,21 +85,21 @@ void register_bench_planners(CLI::App& root) {
     if (!(a->time_s > 0.0 && std::isfinite(a->time_s))) badOption("--time-s", "must be > 0");
     if (a->iterations != -1 && a->iterations <= 0) badOption("--iterations", "must be > 0");
     const planning::Scenario s = planning::loadScenario(a->scenario);
-    const auto checker = makeChecker(s);
+    const auto checker = workflow::makeScenarioChecker(s);
     const std::string out = a->out.empty() ? "bench-" + s.name : a->out;
     installStopHandlers();
 
     std::vector<Entry> entries;
     PlanOptions base;
     base.fixed_radius = a->fixed_radius;
-    entries.push_back({"RRT", true, OurPlanner::kRrt, base, {}});
-    entries.push_back({"RRT*", true, OurPlanner::kRrtStar, base, {}});
-    entries.push_back({"improved RRT*", true, OurPlanner::kImprovedRrtStar, base, {}});
+    entries.push_back({"RRT", true, planning::PlannerKind::kRrt, base, {}});
+    entries.push_back({"RRT*", true, planning::PlannerKind::kRrtStar, base, {}});
+    entries.push_back({"improved RRT*", true, planning::PlannerKind::kImprovedRrtStar, base, {}});
     if (a->ablations) {
       // The improved RRT* with each of its options off in turn (and RRT* without the grid).
       PlanOptions o = base;
       o.grid = false;
-      entries.push_back({"RRT* (no grid)", true, OurPlanner::kRrtStar, o, {}});
+      entries.push_back({"RRT* (no grid)", true, planning::PlannerKind::kRrtStar, o, {}});
       struct Off {
         const char* label;
         bool PlanOptions::*flag;
@@ -111,18 +113,18 @@ void register_bench_planners(CLI::App& root) {
                              Off{"improved RRT* -tighten", &PlanOptions::tighten}}) {
         o = base;
         o.*off.flag = false;
-        entries.push_back({off.label, true, OurPlanner::kImprovedRrtStar, o, {}});
+        entries.push_back({off.label, true, planning::PlannerKind::kImprovedRrtStar, o, {}});
       }
       o = base;
       o.seed_trees = true;
-      entries.push_back({"improved RRT* +seed", true, OurPlanner::kImprovedRrtStar, o, {}});
+      entries.push_back({"improved RRT* +seed", true, planning::PlannerKind::kImprovedRrtStar, o, {}});
       o = base;
       o.informed = o.shortcut = o.connect_first = o.prune = o.seed_trees = o.tighten = false;
-      entries.push_back({"improved RRT* plain", true, OurPlanner::kImprovedRrtStar, o, {}});
+      entries.push_back({"improved RRT* plain", true, planning::PlannerKind::kImprovedRrtStar, o, {}});
     }
     if (!a->no_ompl) {
-      seedOmpl(a->seed);
-      for (const auto& l : omplPlannerLabels()) entries.push_back({l, false, OurPlanner::kRrt, base, {}});
+      peers::seedOmpl(a->seed);
+      for (const auto& l : peers::omplPlannerLabels()) entries.push_back({l, false, planning::PlannerKind::kRrt, base, {}});
     }
     if (!a->only.empty()) {
       for (const auto& l : a->only)
@@ -141,7 +143,7 @@ void register_bench_planners(CLI::App& root) {
     stop.cancel = []() { return g_stop_requested.load(); };
 
     // Every planner, ours and OMPL's, runs on the same warm heap whatever ran before it.
-    keepFreedMemory();
+    naograsp::keepFreedMemory();
     // Runs interleave the planners, so machine load drifts affect all of them alike. On SIGINT/SIGTERM the
     // running planner stops at its next poll; the unfinished round is dropped, the complete ones are kept.
     Progress progress("bench planners", static_cast<std::size_t>(a->runs) * entries.size());
@@ -150,8 +152,10 @@ void register_bench_planners(CLI::App& root) {
     for (int run = 0; run < a->runs && !g_stop_requested; ++run) {
       for (auto& e : entries) {
         if (g_stop_requested) break;
-        planning::PlanResult r = e.ours ? runOurPlanner(e.planner, s, *checker, a->seed + run, stop, e.options)
-                                        : runOmplPlanner(e.label, s, *checker, stop);
+        Rng rng(a->seed + run);
+        planning::PlanResult r =
+            e.ours ? planning::plan(e.planner, s.problem, *checker, scenarioPlannerSettings(s, e.options), rng, stop)
+                   : peers::runOmplPlanner(e.label, s, *checker, stop);
         if (r.status == Status::kInvalidInput) throw CommandError(kExitBadInput, a->scenario + ": " + r.message);
         r.path.shrink_to_fit();
         e.runs.push_back(std::move(r));
@@ -275,7 +279,7 @@ void register_bench_planners(CLI::App& root) {
         }
 
     nlohmann::json j = {{"scenario", s.name}, {"file", a->scenario}, {"runs", complete}, {"seed", a->seed},
-                        {"time_budget_s", a->time_s}, {"ompl", haveOmpl() && !a->no_ompl},
+                        {"time_budget_s", a->time_s}, {"ompl", peers::haveOmpl() && !a->no_ompl},
                         {"target_cost", num(target)},
                         {"target_rule", have_opt ? "1.01 x reference.optimum_cost" : "1.02 x best cost found"},
                         {"best_cost_found", num(best_any)}, {"planners", jp}, {"ratios", ratios}};

@@ -11,7 +11,7 @@
 #include <optional>
 #include <sstream>
 
-#include "app_calib_captures.hpp"
+#include "naograsp/workflow/capture_calibration.hpp"
 #include "app_common.hpp"
 #include "naograsp/calibration/calibrate.hpp"
 #include "naograsp/calibration/joint_log.hpp"
@@ -151,7 +151,7 @@ void register_calibrate(CLI::App& root) {
                   "[,wrist_yaw_deg] (each joint column _deg or _rad; header required)");
   sub->add_option("--marker-offset", a->marker_offset, "marker centre in the hand frame: x,y,z (m)")->capture_default_str();
   sub->add_option("--marker-hsv", a->marker_hsv,
-                  std::string("marker colour H1:H2,S1:S2,V1:V2 (OpenCV units; default ") + kDefaultMarkerHsv +
+                  std::string("marker colour H1:H2,S1:S2,V1:V2 (OpenCV units; default ") + workflow::kDefaultMarkerHsv +
                       ", or color.range of --perception when its color.mode is range)");
   sub->add_option("--marker-radius", a->marker_radius_m, "marker sphere radius (m)")->capture_default_str();
   sub->add_option("--arm", a->arm, "arm holding the marker: right or left")->capture_default_str();
@@ -210,7 +210,7 @@ void register_calibrate(CLI::App& root) {
       if (!(a->marker_radius_m > 0 && a->marker_radius_m <= 0.5))
         badOption("--marker-radius", std::to_string(a->marker_radius_m) + " (must be in (0, 0.5] m)");
       if (a->min_captures < 3) badOption("--min-captures", std::to_string(a->min_captures) + " (must be >= 3)");
-      CaptureSetInput in;
+      workflow::CaptureSetInput in;
       in.folder = a->captures;
       in.joints_path = a->joints;
       in.marker_offset_hand_m = parseTriple(a->marker_offset, "--marker-offset");
@@ -223,11 +223,19 @@ void register_calibrate(CLI::App& root) {
       else if (!a->perception.empty() && in.marker.perception.color.mode == "range")
         in.marker.hsv = in.marker.perception.color.range;
       else
-        in.marker.hsv = perception::parseHsvRange(kDefaultMarkerHsv, "default marker colour");
+        in.marker.hsv = perception::parseHsvRange(workflow::kDefaultMarkerHsv, "default marker colour");
       in.log = calibration::readJointLog(a->joints);
       installStopHandlers();
       sw.restart();
-      CaptureSet cs = collectCaptures(in, g_stop_requested);
+      Progress bar("calibrate", in.log.entries.size());
+      auto collected = workflow::collectCaptures(
+          in, [] { return g_stop_requested.load(); },
+          [&bar](std::size_t done, std::size_t, const std::string& item) { bar.update(done, item); });
+      bar.finish();
+      if (!collected)
+        throw CommandError(collected.status() == Status::kCancelled ? kExitInterrupted : kExitBadInput,
+                           collected.message() + " (nothing written)");
+      workflow::CaptureSet cs = std::move(collected).value();
       capture_ms = sw.elapsedMs();
       pairs = std::move(cs.pairs);
       captures = std::move(cs.report);

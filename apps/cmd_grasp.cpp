@@ -13,7 +13,7 @@
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/validate.hpp"
-#include "naograsp/grasp/grasp_run.hpp"
+#include "naograsp/workflow/grasp_run.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 
@@ -35,8 +35,8 @@ json boxJson(const mapping::Box& b) {
           {"size_m", toJson(Vec3(2.0 * b.half_extents))}};
 }
 
-json reportJson(const GraspOptions& o, const grasp::GraspConfig& c, const grasp::GraspRun& r,
-               const calibration::UsableCalibration& calib, const grasp::RobotState& current) {
+json reportJson(const GraspOptions& o, const grasp::GraspConfig& c, const workflow::GraspRun& r,
+               const calibration::UsableCalibration& calib, const workflow::RobotState& current) {
   json j;
   j["inputs"] = {{"capture", o.capture}, {"calib", o.calib}, {"config", o.config.empty() ? "defaults" : o.config},
                  {"effective_config", "config.yaml"}};
@@ -56,7 +56,7 @@ json reportJson(const GraspOptions& o, const grasp::GraspConfig& c, const grasp:
                                           {"size_m", toJson(Vec3(2.0 * r.held.half_extents))}}}};
   j["seed"] = c.planner.seed;
   j["arm"] = kinematics::toString(c.side);
-  j["planner"] = {{"name", grasp::toString(c.planner.kind)}, {"space", grasp::toString(c.planner.space)},
+  j["planner"] = {{"name", planning::toString(c.planner.kind)}, {"space", grasp::toString(c.planner.space)},
                   {"iterations", c.planner.iterations}, {"time_s", c.planner.time_s}};
   j["target"] = {{"center_camera_m", toJson(r.target_center_camera)},
                  {"center_torso_m", toJson(r.target_center_torso)},
@@ -116,7 +116,7 @@ struct View {
   }
 };
 
-std::vector<unsigned char> drawScene(const grasp::GraspConfig& c, const grasp::GraspRun& r) {
+std::vector<unsigned char> drawScene(const grasp::GraspConfig& c, const workflow::GraspRun& r) {
   const int W = 560, H = 560, pad = 30;
   cv::Mat img(H + 2 * pad, 2 * W + 3 * pad, CV_8UC3, cv::Scalar(255, 255, 255));
   // Top view: x up the page, y to the left (as seen from above, robot facing up). Side view: x right, z up.
@@ -196,7 +196,7 @@ std::vector<unsigned char> drawScene(const grasp::GraspConfig& c, const grasp::G
   return png;
 }
 
-std::string sceneToPly(const grasp::GraspRun& r) {
+std::string sceneToPly(const workflow::GraspRun& r) {
   const auto leaves = r.map->occupiedLeaves();
   std::vector<Vec3> path;
   for (const auto& s : r.segments)
@@ -230,7 +230,7 @@ int runGraspCommand(const GraspOptions& o) {
     config.validate();
     config.source = src;
   }
-  grasp::RobotState current;
+  workflow::RobotState current;
   if (!o.joints_deg.empty()) {
     requireFinite("--joints-deg", o.joints_deg);
     if (o.joints_deg.size() != 4 && o.joints_deg.size() != 5)
@@ -257,7 +257,7 @@ int runGraspCommand(const GraspOptions& o) {
   const auto calib = loadCalibOption(o.calib, o.allow_rejected_calib);
   const auto cloud = perception::loadPcd(o.capture);
   installStopHandlers();
-  auto result = grasp::runGrasp(cloud, calib.T_torso_camera, config, current, [] { return g_stop_requested.load(); });
+  auto result = workflow::runGrasp(cloud, calib.T_torso_camera, config, current, [] { return g_stop_requested.load(); });
   if (!result.ok()) {
     int code = kExitBadInput;  // not found, unreachable, in collision, refused input: expected failures
     std::string what = result.message();

@@ -15,6 +15,8 @@
 #include "naograsp/mapping/occupancy_map.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/perception/pipeline.hpp"
+#include "naograsp/core/validate.hpp"
+#include "naograsp/workflow/map_from_captures.hpp"
 
 namespace naograsp::app {
 
@@ -37,6 +39,112 @@ struct MapArgs {
 };
 
 nlohmann::json boundsJson(const Vec3& lo, const Vec3& hi) { return {{"min_m", toJson(lo)}, {"max_m", toJson(hi)}}; }
+
+nlohmann::json reportJson(const MapArgs& a, const workflow::MapFromCapturesInput& in, const workflow::MapFromCaptures& m,
+                          const calibration::UsableCalibration& calib, double total_ms);
+
+int runMap(const MapArgs& a) {
+  Stopwatch total;
+  // ---- Everything is read and checked before anything is written.
+  workflow::MapFromCapturesInput in;
+  in.captures = a.captures;
+  if (!a.config.empty()) in.map = mapping::loadMapConfig(a.config);
+  if (!std::isnan(a.resolution_m)) {
+    requireFinite("--resolution", {a.resolution_m});
+    in.map.resolution_m = a.resolution_m;
+  }
+  in.map.validate(a.config.empty() ? "option --resolution" : a.config);
+  if (a.method == "stock") in.method = mapping::InsertMethod::kStock;
+  else if (a.method != "fast") badOption("--method", "'" + a.method + "' (must be fast or stock)");
+  if (!a.out.empty()) {
+    const std::filesystem::path p(a.out);
+    if (p.extension() != ".bt") badOption("--out", "'" + a.out + "' must end in .bt");
+    const auto dir = p.parent_path();
+    if (!dir.empty() && !std::filesystem::is_directory(dir)) badOption("--out", "folder '" + dir.string() + "' does not exist");
+  }
+  if (!a.perception_config.empty() && !a.exclude_target) badOption("--perception", "only used with --exclude-target");
+  requireFinite("--target-box", a.target_box);
+  requireFinite("--joints-deg", a.joints_deg);
+  const auto calib = loadCalibOption(a.calib, a.allow_rejected_calib);
+  in.T_torso_camera = calib.T_torso_camera;
+  in.exclude_target = a.exclude_target;
+  if (!a.perception_config.empty()) in.perception = perception::loadPerceptionConfig(a.perception_config);
+  if (!a.target_box.empty()) {
+    const auto& b = a.target_box;
+    for (int i = 3; i < 6; ++i)
+      if (b[i] <= 0) badOption("--target-box", "size " + std::to_string(i - 2) + " = " + fmtNumber(b[i]) + " (must be > 0)");
+    mapping::Box box;
+    box.T_torso_box.translation() = Vec3(b[0], b[1], b[2]);
+    box.half_extents = Vec3(b[3], b[4], b[5]) / 2;
+    in.exclude_boxes.push_back(box);
+  }
+  if (!a.joints_deg.empty()) {
+    try {
+      in.side = kinematics::parseSide(a.arm, "option --arm");
+    } catch (const ConfigError&) {
+      badOption("--arm", "unknown arm '" + a.arm + "' (must be right or left)");
+    }
+    const auto arm = kinematics::ArmModel::nao(in.side, static_cast<int>(a.joints_deg.size()));
+    JointVector q(arm.dof());
+    for (int i = 0; i < arm.dof(); ++i) q[i] = degToRad(a.joints_deg[i]);
+    if (!arm.withinLimits(q, 1e-9)) badOption("--joints-deg", "outside the " + a.arm + " arm's joint limits");
+    in.arm_joints = q;
+  }
+  // SIGINT/SIGTERM: a map of part of the captures would silently lack obstacles: nothing is written.
+  installStopHandlers();
+  auto built = workflow::buildMapFromCaptures(in, [] { return g_stop_requested.load(); });
+  if (!built)
+    throw CommandError(built.status() == Status::kCancelled ? kExitInterrupted : kExitBadInput,
+                       built.message() + (built.status() == Status::kCancelled ? "; nothing written" : ""));
+  const nlohmann::json j = reportJson(a, in, *built, calib, total.elapsedMs());
+  if (!a.out.empty()) {
+    built->map->writeBinary(a.out);
+    writeFileAtomic(std::filesystem::path(a.out).replace_extension(".json").string(), j.dump(2) + "\n");
+  }
+  if (a.json) {
+    printJson(j);
+  } else {
+    const auto sum = built->map->summary();
+    std::printf("map: %zu capture(s), resolution %.3f m, %zu occupied / %zu free voxels, insert %.1f ms%s%s\n",
+                built->captures.size(), sum.resolution_m, sum.occupied_voxels, sum.free_voxels, built->insert_ms,
+                a.out.empty() ? "" : ", wrote ", a.out.c_str());
+  }
+  return kExitOk;
+}
+
+nlohmann::json reportJson(const MapArgs& a, const workflow::MapFromCapturesInput& in, const workflow::MapFromCaptures& m,
+                          const calibration::UsableCalibration& calib, double total_ms) {
+  nlohmann::json jscans = nlohmann::json::array();
+  for (const auto& s : m.captures)
+    jscans.push_back({{"path", s.path}, {"points", s.points}, {"finite_points", s.finite},
+                      {"target_points", s.target_points}, {"excluded_points", s.excluded},
+                      {"inserted_points", s.inserted}, {"hit_voxels", s.hit_voxels}, {"insert_ms", s.insert_ms}});
+  const mapping::MapSummary sum = m.map->summary();
+  const auto& cfg = in.map;
+  nlohmann::json j = {
+      {"captures", jscans},
+      {"resolution_m", sum.resolution_m},
+      {"method", a.method},
+      {"occupied_leaves", sum.occupied_leaves},
+      {"free_leaves", sum.free_leaves},
+      {"occupied_voxels", sum.occupied_voxels},
+      {"free_voxels", sum.free_voxels},
+      {"nodes", sum.nodes},
+      {"memory_bytes", sum.memory_bytes},
+      {"bounds", boundsJson(sum.min_m, sum.max_m)},
+      {"occupied_bounds", boundsJson(sum.occupied_min_m, sum.occupied_max_m)},
+      {"sensor_origin_m", toJson(in.T_torso_camera.translation)},
+      {"config",
+       {{"resolution_m", cfg.resolution_m}, {"max_range_m", cfg.max_range_m}, {"prob_hit", cfg.prob_hit},
+        {"prob_miss", cfg.prob_miss}, {"clamp_min", cfg.clamp_min}, {"clamp_max", cfg.clamp_max},
+        {"occupancy_threshold", cfg.occupancy_threshold}, {"exclude_margin_m", cfg.exclude_margin_m},
+        {"calib", a.calib}, {"exclude_target", a.exclude_target}}},
+  };
+  j["calibration"] = calibrationJson(calib);
+  if (!a.out.empty()) j["out"] = a.out;
+  j["timing_ms"] = {{"load_and_filter", m.load_ms}, {"insert", m.insert_ms}, {"total", total_ms}};
+  return j;
+}
 
 }  // namespace
 
@@ -65,172 +173,7 @@ void register_map(CLI::App& root) {
   sub->add_option("--out", a->out, "write the map here (.bt) and a JSON report beside it (.json)");
   sub->add_flag("--json", a->json, "print the report as JSON on stdout");
 
-  setCommand(sub, "map", [a]() {
-    Stopwatch total;
-    // ---- Everything is read and checked before anything is written.
-    mapping::MapConfig cfg;
-    if (!a->config.empty()) cfg = mapping::loadMapConfig(a->config);
-    if (!std::isnan(a->resolution_m)) {
-      if (!std::isfinite(a->resolution_m) || a->resolution_m <= 0)
-        badOption("--resolution", "= " + std::to_string(a->resolution_m) + " (must be > 0)");
-      cfg.resolution_m = a->resolution_m;
-    }
-    cfg.validate(a->config.empty() ? "map config" : a->config);
-    mapping::InsertMethod method = mapping::InsertMethod::kFast;
-    if (a->method == "stock")
-      method = mapping::InsertMethod::kStock;
-    else if (a->method != "fast")
-      badOption("--method", "'" + a->method + "' (must be fast or stock)");
-    if (!a->out.empty()) {
-      const std::filesystem::path p(a->out);
-      if (p.extension() != ".bt") badOption("--out", "'" + a->out + "' must end in .bt");
-      const auto dir = p.parent_path();
-      if (!dir.empty() && !std::filesystem::is_directory(dir))
-        badOption("--out", "folder '" + dir.string() + "' does not exist");
-    }
-    if (!a->perception_config.empty() && !a->exclude_target)
-      badOption("--perception", "only used with --exclude-target");
-    requireFinite("--target-box", a->target_box);
-    requireFinite("--joints-deg", a->joints_deg);
-    const auto calib = loadCalibOption(a->calib, a->allow_rejected_calib);
-    const calibration::Similarity T_torso_camera = calib.T_torso_camera;
-    perception::PerceptionConfig pcfg;
-    if (!a->perception_config.empty()) pcfg = perception::loadPerceptionConfig(a->perception_config);
-
-    mapping::ExclusionRegions fixed;
-    fixed.margin_m = cfg.exclude_margin_m;
-    if (!a->target_box.empty()) {
-      const auto& b = a->target_box;
-      for (int i = 3; i < 6; ++i)
-        if (b[i] <= 0) badOption("--target-box", "size " + std::to_string(i - 2) + " = " + std::to_string(b[i]) + " (must be > 0)");
-      mapping::Box box;
-      box.T_torso_box.translation() = Vec3(b[0], b[1], b[2]);
-      box.half_extents = Vec3(b[3], b[4], b[5]) / 2;
-      fixed.boxes.push_back(box);
-    }
-    if (!a->joints_deg.empty()) {
-      kinematics::Side side;
-      try {
-        side = kinematics::parseSide(a->arm, "option --arm");
-      } catch (const ConfigError&) {
-        badOption("--arm", "unknown arm '" + a->arm + "' (must be right or left)");
-      }
-      const auto arm = kinematics::ArmModel::nao(side, static_cast<int>(a->joints_deg.size()));
-      JointVector q(arm.dof());
-      for (int i = 0; i < arm.dof(); ++i) q[i] = degToRad(a->joints_deg[i]);
-      const auto caps = mapping::armCapsules(arm, mapping::defaultArmCollisionConfig(side), q);
-      fixed.capsules.assign(caps.begin(), caps.end());
-    }
-
-    struct Prepared {
-      std::string path;
-      std::size_t points = 0, finite = 0, target_points = 0, excluded = 0;
-      std::vector<Vec3> kept;
-    };
-    std::vector<Prepared> scans;
-    const Vec3 origin = T_torso_camera.translation;
-    // SIGINT/SIGTERM: a map of part of the captures would silently lack obstacles, so an interrupted run
-    // writes nothing; the loops below poll between captures.
-    installStopHandlers();
-    const auto stopIfRequested = [&](std::size_t done, const char* stage) {
-      if (g_stop_requested)
-        throw CommandError(kExitInterrupted, "interrupted while " + std::string(stage) + " (" + std::to_string(done) +
-                                                 " of " + std::to_string(a->captures.size()) +
-                                                 " captures done); nothing written");
-    };
-    Stopwatch load_watch;
-    for (const std::string& path : a->captures) {
-      stopIfRequested(scans.size(), "loading");
-      const perception::Cloud cloud = perception::loadPcd(path);
-      Prepared s;
-      s.path = path;
-      s.points = cloud.size();
-      mapping::ExclusionRegions ex = fixed;
-      std::vector<std::uint8_t> is_target(cloud.size(), 0);
-      if (a->exclude_target) {
-        const auto res = perception::runPipeline(cloud, pcfg);
-        if (!res.ok()) throw CommandError(kExitBadInput, path + ": --exclude-target: " + res.message());
-        for (int i : res->target.indices) is_target[static_cast<std::size_t>(i)] = 1;
-        s.target_points = res->target.indices.size();
-        // The estimated whole-object box, camera -> torso.
-        const auto& ob = res->target.box;
-        mapping::Box box;
-        box.T_torso_box.linear() = T_torso_camera.rotationMatrix() * ob.axes;
-        box.T_torso_box.translation() = T_torso_camera.apply(ob.center);
-        box.half_extents = T_torso_camera.scale * ob.size_m / 2;
-        ex.boxes.push_back(box);
-      }
-      std::vector<Vec3> pts;
-      pts.reserve(cloud.size());
-      for (std::size_t i = 0; i < cloud.size(); ++i) {
-        if (!cloud.xyz[i].finite()) continue;
-        ++s.finite;
-        if (is_target[i]) continue;
-        pts.push_back(T_torso_camera.apply(cloud.xyz[i].vec()));
-      }
-      std::size_t removed = 0;
-      s.kept = mapping::excludePoints(pts, ex, &removed);
-      s.excluded = removed + (s.finite - pts.size());
-      if (s.kept.empty())
-        throw CommandError(kExitBadInput, path + ": no points left after filtering (" + std::to_string(s.finite) +
-                                              " finite, " + std::to_string(s.excluded) + " excluded)");
-      scans.push_back(std::move(s));
-    }
-    const double load_ms = load_watch.elapsedMs();
-
-    // ---- Build.
-    mapping::OccupancyMap map(cfg);
-    nlohmann::json jscans = nlohmann::json::array();
-    double insert_ms = 0;
-    for (auto& s : scans) {
-      stopIfRequested(jscans.size(), "inserting");
-      const auto st = map.insertScan(s.kept, origin, method);
-      insert_ms += st.elapsed_ms;
-      jscans.push_back({{"path", s.path}, {"points", s.points}, {"finite_points", s.finite},
-                        {"target_points", s.target_points}, {"excluded_points", s.excluded},
-                        {"inserted_points", s.kept.size()}, {"hit_voxels", st.endpoint_voxels},
-                        {"insert_ms", st.elapsed_ms}});
-    }
-    const mapping::MapSummary sum = map.summary();
-    nlohmann::json j = {
-        {"captures", jscans},
-        {"resolution_m", sum.resolution_m},
-        {"method", a->method},
-        {"occupied_leaves", sum.occupied_leaves},
-        {"free_leaves", sum.free_leaves},
-        {"occupied_voxels", sum.occupied_voxels},
-        {"free_voxels", sum.free_voxels},
-        {"nodes", sum.nodes},
-        {"memory_bytes", sum.memory_bytes},
-        {"bounds", boundsJson(sum.min_m, sum.max_m)},
-        {"occupied_bounds", boundsJson(sum.occupied_min_m, sum.occupied_max_m)},
-        {"sensor_origin_m", toJson(origin)},
-        {"config",
-         {{"resolution_m", cfg.resolution_m}, {"max_range_m", cfg.max_range_m}, {"prob_hit", cfg.prob_hit},
-          {"prob_miss", cfg.prob_miss}, {"clamp_min", cfg.clamp_min}, {"clamp_max", cfg.clamp_max},
-          {"occupancy_threshold", cfg.occupancy_threshold}, {"exclude_margin_m", cfg.exclude_margin_m},
-          {"calib", a->calib}, {"exclude_target", a->exclude_target}}},
-    };
-    j["calibration"] = calibrationJson(calib);
-    if (!a->out.empty()) j["out"] = a->out;
-    j["timing_ms"] = {{"load_and_filter", load_ms}, {"insert", insert_ms}, {"total", total.elapsedMs()}};
-
-    // ---- Write (atomically: a temporary name, then rename).
-    stopIfRequested(scans.size(), "building");
-    if (!a->out.empty()) {
-      map.writeBinary(a->out);
-      const std::string report = std::filesystem::path(a->out).replace_extension(".json").string();
-      writeFileAtomic(report, j.dump(2) + "\n");
-    }
-    if (a->json) {
-      printJson(j);
-    } else {
-      std::printf("map: %zu capture(s), resolution %.3f m, %zu occupied / %zu free voxels, insert %.1f ms%s%s\n",
-                  scans.size(), sum.resolution_m, sum.occupied_voxels, sum.free_voxels, insert_ms,
-                  a->out.empty() ? "" : ", wrote ", a->out.c_str());
-    }
-    return 0;
-  });
+  setCommand(sub, "map", [a]() { return runMap(*a); });
 }
 
 }  // namespace naograsp::app

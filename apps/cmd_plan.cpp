@@ -4,6 +4,7 @@
 
 #include "app_common.hpp"
 #include "app_plan_common.hpp"
+#include "naograsp/workflow/scenario_checker.hpp"
 #include "naograsp/core/atomic_file.hpp"
 
 namespace naograsp::app {
@@ -51,12 +52,12 @@ void register_plan(CLI::App& root) {
   sub->add_flag("--seed-trees", a->seed_trees, "improved RRT*: feed improved paths back into the start tree");
   sub->add_flag("--no-tighten", a->no_tighten, "improved RRT*: no corner-cutting tightening of improved paths");
   setCommand(sub, "plan", [a]() {
-    const OurPlanner p = parseOurPlanner(a->planner, "--planner");
+    const planning::PlannerKind p = planning::parsePlannerKind(a->planner, "--planner");
     if (a->iterations != -1 && a->iterations <= 0) badOption("--iterations", "must be > 0");
     if (a->time_s != -1.0 && !(a->time_s > 0.0 && std::isfinite(a->time_s))) badOption("--time-s", "must be > 0");
     if (a->iterations > 0 && a->time_s > 0) badOption("--time-s", "give either --iterations or --time-s, not both");
     const planning::Scenario s = planning::loadScenario(a->scenario);
-    const auto checker = makeChecker(s);
+    const auto checker = workflow::makeScenarioChecker(s);
     planning::StopCondition stop;
     if (a->time_s > 0) stop.max_time_s = a->time_s;
     else stop.max_iterations = a->iterations > 0 ? static_cast<std::uint64_t>(a->iterations) : s.iterations;
@@ -73,7 +74,8 @@ void register_plan(CLI::App& root) {
     o.seed_trees = a->seed_trees;
     o.tighten = !a->no_tighten;
     o.record_trees = true;
-    const planning::PlanResult r = runOurPlanner(p, s, *checker, a->seed, stop, o);
+    Rng rng(a->seed);
+    const planning::PlanResult r = planning::plan(p, s.problem, *checker, scenarioPlannerSettings(s, o), rng, stop);
     if (r.status == Status::kInvalidInput) throw CommandError(kExitBadInput, a->scenario + ": " + r.message);
 
     ensureDirectory(a->out);
@@ -87,7 +89,7 @@ void register_plan(CLI::App& root) {
     else cfg["iterations"] = stop.max_iterations;
     nlohmann::json j = resultJson(r);
     j["scenario"] = s.name;
-    j["planner"] = plannerLabel(p);
+    j["planner"] = planning::label(p);
     j["seed"] = a->seed;
     if (std::isfinite(s.optimum_cost)) j["optimum_cost"] = s.optimum_cost;
     writeFileAtomic(a->out + "/config.json", cfg.dump(2) + "\n");
@@ -98,11 +100,11 @@ void register_plan(CLI::App& root) {
       printJson(j);
     } else {
       if (r.solved())
-        std::cout << plannerLabel(p) << " on " << s.name << ": cost " << r.cost << ", " << r.path.size()
+        std::cout << planning::label(p) << " on " << s.name << ": cost " << r.cost << ", " << r.path.size()
                   << " points, " << r.iterations << " iterations, " << r.nodes << " nodes, first path after "
                   << r.first_solution_time_s * 1e3 << " ms, total " << r.time_s * 1e3 << " ms\n";
       else
-        std::cout << plannerLabel(p) << " on " << s.name << ": " << r.message << "\n";
+        std::cout << planning::label(p) << " on " << s.name << ": " << r.message << "\n";
       std::cout << "wrote " << a->out << "/{result.json,config.json,plan.png" << (r.solved() ? ",path.csv" : "")
                 << "}\n";
     }

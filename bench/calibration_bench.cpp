@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "app_calib_captures.hpp"
+#include "naograsp/workflow/capture_calibration.hpp"
 #include "naograsp/calibration/calibrate.hpp"
 #include "naograsp/calibration/joint_log.hpp"
 #include "naograsp/perception/pcd_io.hpp"
@@ -16,7 +16,7 @@ namespace {
 using naograsp::Rng;
 using naograsp::Vec3;
 using namespace naograsp::calibration;
-namespace app = naograsp::app;
+namespace workflow = naograsp::workflow;
 namespace perception = naograsp::perception;
 namespace calibration = naograsp::calibration;
 
@@ -92,32 +92,31 @@ BENCHMARK(BM_Umeyama)->Arg(20)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecon
 // the marker search (colour, mask, clusters, sphere fit); and the whole set (all captures, FK, then LTLS + Ceres).
 const std::string kCaptureDir = std::string(NAOGRASP_SOURCE_DIR) + "/calib/captures";
 
-app::CaptureSetInput shippedInput() {
-  app::CaptureSetInput in;
+workflow::CaptureSetInput shippedInput() {
+  workflow::CaptureSetInput in;
   in.folder = kCaptureDir;
   in.joints_path = kCaptureDir + "/joints.csv";
   in.log = calibration::readJointLog(in.joints_path);
   in.marker_offset_hand_m = Vec3(0.03, 0, 0);
   in.marker.radius_m = 0.02;
-  in.marker.hsv = perception::parseHsvRange(app::kDefaultMarkerHsv, "bench");
+  in.marker.hsv = perception::parseHsvRange(workflow::kDefaultMarkerHsv, "bench");
   return in;
 }
 
 void BM_FindMarker(benchmark::State& st) {
-  const app::CaptureSetInput in = shippedInput();
+  const workflow::CaptureSetInput in = shippedInput();
   const perception::Cloud cloud = perception::loadPcd(kCaptureDir + "/" + in.log.entries.front().capture);
   for (auto _ : st) {
-    auto fit = app::findMarker(cloud, in.marker);
+    auto fit = workflow::findMarker(cloud, in.marker);
     benchmark::DoNotOptimize(fit);
   }
 }
 BENCHMARK(BM_FindMarker)->Unit(benchmark::kMillisecond);
 
 void BM_CaptureSetCalibration(benchmark::State& st) {
-  const app::CaptureSetInput in = shippedInput();
-  std::atomic<bool> stop{false};
+  const workflow::CaptureSetInput in = shippedInput();
   for (auto _ : st) {
-    const app::CaptureSet cs = app::collectCaptures(in, stop);
+    const workflow::CaptureSet cs = workflow::collectCaptures(in).value();
     auto rep = calibration::calibrate(cs.pairs);
     benchmark::DoNotOptimize(rep);
   }

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "naograsp/calibration/similarity.hpp"
-#include "naograsp/grasp/grasp_run.hpp"
+#include "naograsp/workflow/grasp_run.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 
 namespace {
@@ -27,7 +27,7 @@ void runScene(benchmark::State& state, const std::string& scene, grasp::Planning
     state.PauseTiming();
     const auto cloud = perception::loadPcd(repo("clouds/" + scene + ".pcd"));  // loading is timed apart below
     state.ResumeTiming();
-    auto r = grasp::runGrasp(cloud, T, config, {});
+    auto r = workflow::runGrasp(cloud, T, config, {});
     if (!r.ok()) {
       state.SkipWithError(r.message().c_str());
       return;

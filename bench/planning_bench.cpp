@@ -6,8 +6,8 @@
 
 #include <vector>
 
-#include "app_common.hpp"
-#include "app_plan_ompl.hpp"
+#include "naograsp/core/memory.hpp"
+#include "naograsp/peers/ompl_runner.hpp"
 #include "naograsp/planning/planner.hpp"
 #include "naograsp/planning/scenario.hpp"
 #include "naograsp/planning/spatial_grid.hpp"
@@ -108,11 +108,11 @@ BENCHMARK_CAPTURE(BM_OursImproved, box3d, "box3d_four_spheres.yaml")->Unit(bench
 void BM_OmplRrtStar(benchmark::State& st, const char* file, const char* label) {
   const Scenario s = loadScenario(scen(file));
   ScenarioChecker chk(s);
-  naograsp::app::seedOmpl(1);
+  naograsp::peers::seedOmpl(1);
   double cost = 0, iters = 0;
   for (auto _ : st) {
     const PlanResult r =
-        naograsp::app::runOmplPlanner(label, s, chk, StopCondition::iterations(static_cast<std::uint64_t>(s.iterations)));
+        naograsp::peers::runOmplPlanner(label, s, chk, StopCondition::iterations(static_cast<std::uint64_t>(s.iterations)));
     cost += r.cost;
     iters += static_cast<double>(r.iterations);
     benchmark::DoNotOptimize(r.cost);
@@ -131,7 +131,7 @@ BENCHMARK_CAPTURE(BM_OmplRrtStar, box3d_radius, "box3d_four_spheres.yaml", "OMPL
 }  // namespace
 
 int main(int argc, char** argv) {
-  naograsp::app::keepFreedMemory();  // the same warm heap for our planners and OMPL's
+  naograsp::keepFreedMemory();  // the same warm heap for our planners and OMPL's
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

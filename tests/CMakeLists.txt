@@ -7,13 +7,12 @@ foreach(_t IN LISTS _tests)
   get_filename_component(_n "${_t}" NAME_WE)
   add_executable(${_n} ${_t} test_support.cpp)
   target_include_directories(${_n} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
-  target_link_libraries(${_n} PRIVATE ${_mods} GTest::gtest GTest::gtest_main naograsp_peers yaml-cpp
+  target_link_libraries(${_n} PRIVATE ${_mods} GTest::gtest GTest::gtest_main naograsp_peer_deps yaml-cpp
                                       nlohmann_json::nlohmann_json)
   target_compile_definitions(${_n} PRIVATE NAOGRASP_SHARED_DIR="${NAOGRASP_SHARED_DIR}"
                                            NAOGRASP_SOURCE_DIR="${NAOGRASP_SOURCE_DIR}"
                                            NAOGRASP_BINARY_DIR="${CMAKE_BINARY_DIR}")
   if(TARGET naograsp)
-    target_link_libraries(${_n} PRIVATE naograsp_app_support)
     add_dependencies(${_n} naograsp)
     target_compile_definitions(${_n} PRIVATE NAOGRASP_APP="$<TARGET_FILE:naograsp>")
   endif()

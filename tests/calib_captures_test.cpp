@@ -11,8 +11,7 @@
 #include <fstream>
 #include <regex>
 
-#include "app_calib_captures.hpp"
-#include "app_common.hpp"
+#include "naograsp/workflow/capture_calibration.hpp"
 #include "naograsp/calibration/calibrate.hpp"
 #include "naograsp/calibration/joint_log.hpp"
 #include "naograsp/calibration/similarity.hpp"
@@ -237,15 +236,15 @@ TEST(CaptureMode, MarkerPlacedAtFkPlusOffsetIsFoundThereAndThePoseRecovered) {
 TEST(CaptureMode, FoundCentreIsTheSphereCentreNotTheVisibleCentroid) {
   // Seeded marker positions in front of a camera: the fit is within 2 mm of the truth; the visible centroid is
   // about 2/3 r (13 mm) nearer the camera, so the test tells the two apart.
-  app::MarkerSettings ms;
+  workflow::MarkerSettings ms;
   ms.radius_m = kRadius;
-  ms.hsv = perception::parseHsvRange(app::kDefaultMarkerHsv, "test");
+  ms.hsv = perception::parseHsvRange(workflow::kDefaultMarkerHsv, "test");
   Rng rng(3);
   const Pose T = perception::lookAtCamera(Vec3(0.80, -0.10, 0.40), Vec3(0.17, -0.10, -0.02));
   for (int i = 0; i < 20; ++i) {
     const Vec3 p(rng.uniform(0.08, 0.25), rng.uniform(-0.28, 0.05), rng.uniform(0.0, 0.25));
     const perception::Capture cap = perception::renderScene(markerScene(T, p), rng);
-    const auto fit = app::findMarker(cap.cloud, ms);
+    const auto fit = workflow::findMarker(cap.cloud, ms);
     ASSERT_TRUE(fit.ok()) << fit.message();
     const Vec3 truth = T.inverse() * p;
     EXPECT_LT((fit->center - truth).norm(), 0.002) << i;
@@ -388,23 +387,25 @@ TEST(CaptureMode, BadInputExitsWith2NamingFileAndLineAndWritesNothing) {
 
 TEST(CaptureMode, StopRequestEndsCleanlyWithNothingPartial) {
   const RenderedSet set = renderSet("calcap_stop", Vec3(0.8, -0.1, 0.4), Vec3(0.03, 0, 0), 4, false, 9);
-  app::CaptureSetInput in;
+  workflow::CaptureSetInput in;
   in.folder = set.dir;
   in.joints_path = set.joints;
   in.log = calibration::readJointLog(set.joints);
   in.marker_offset_hand_m = Vec3(0.03, 0, 0);
-  in.marker.hsv = perception::parseHsvRange(app::kDefaultMarkerHsv, "test");
-  std::atomic<bool> stop{true};
-  try {
-    app::collectCaptures(in, stop);
-    ADD_FAILURE() << "no CommandError on a stop request";
-  } catch (const app::CommandError& e) {
-    EXPECT_EQ(e.code(), app::kExitInterrupted);
-    EXPECT_NE(std::string(e.what()).find("nothing written"), std::string::npos);
-  }
-  stop = false;
-  const app::CaptureSet cs = app::collectCaptures(in, stop);
-  EXPECT_EQ(cs.pairs.size(), 4u);
+  in.marker.hsv = perception::parseHsvRange(workflow::kDefaultMarkerHsv, "test");
+  const auto stopped = workflow::collectCaptures(in, [] { return true; });
+  ASSERT_FALSE(stopped.ok());
+  EXPECT_EQ(stopped.status(), Status::kCancelled);
+  EXPECT_NE(stopped.message().find("0 of 4"), std::string::npos) << stopped.message();
+  // Progress is reported once per capture and once at the end.
+  std::vector<std::size_t> seen;
+  const auto cs = workflow::collectCaptures(in, {}, [&](std::size_t done, std::size_t total, const std::string&) {
+    EXPECT_EQ(total, 4u);
+    seen.push_back(done);
+  });
+  ASSERT_TRUE(cs.ok()) << cs.message();
+  EXPECT_EQ(cs->pairs.size(), 4u);
+  EXPECT_EQ(seen, (std::vector<std::size_t>{0, 1, 2, 3, 4}));
   fs::remove_all(set.dir);
 }
 

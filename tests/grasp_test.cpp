@@ -9,7 +9,7 @@
 
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
-#include "naograsp/grasp/grasp_run.hpp"
+#include "naograsp/workflow/grasp_run.hpp"
 #include "naograsp/grasp/hand_space.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/mapping/geometry.hpp"
@@ -62,8 +62,8 @@ class GraspRunTest : public ::testing::Test {
     c.planner.time_s = 600.0;
     return c;
   }
-  static Result<grasp::GraspRun> run(const std::string& scene, const grasp::GraspConfig& c) {
-    return grasp::runGrasp(perception::loadPcd(repo("clouds/" + scene + ".pcd")),
+  static Result<workflow::GraspRun> run(const std::string& scene, const grasp::GraspConfig& c) {
+    return workflow::runGrasp(perception::loadPcd(repo("clouds/" + scene + ".pcd")),
                            calibration::loadCalibration(repo("calib/calib.yaml")), c);
   }
 };

@@ -8,7 +8,9 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "app_plan_arm.hpp"
+#include "naograsp/kinematics/forward.hpp"
+#include "naograsp/mapping/arm_collision.hpp"
+#include "naograsp/workflow/scenario_checker.hpp"
 #include "naograsp/core/csv.hpp"
 #include "naograsp/planning/scenario.hpp"
 #include "test_support.hpp"
@@ -127,9 +129,26 @@ TEST(BenchPlannersCli, SmallRunWritesTableJsonAndPlot) {
   fs::remove_all(out);
 }
 
+// An independent re-check of arm scenario states: the scenario's bounds, then FCL alone (the planner's
+// checker runs the fast sphere cover first).
+struct ExactArm {
+  explicit ExactArm(const planning::Scenario& s)
+      : scenario(s),
+        model(kinematics::ArmModel::nao(kinematics::Side::kRight, s.dim())),
+        exact(model, workflow::scenarioArmConfig(s), nullptr) {}
+  bool isValid(const JointVector& q) const {
+    for (int i = 0; i < q.size(); ++i)
+      if (q[i] < scenario.problem.low[i] || q[i] > scenario.problem.high[i]) return false;
+    return exact.isFree(q);
+  }
+  const planning::Scenario& scenario;
+  kinematics::ArmModel model;
+  mapping::FclArmChecker exact;
+};
+
 // The `path` of a `naograsp plan --json` result on the arm scenario: it starts at the start, ends in the goal
-// region, and every edge re-validates with the scenario's checker at a 4x finer joint step than the planner's.
-void expectArmPathRevalidates(const nlohmann::json& j, const planning::Scenario& s, const app::ArmScenarioChecker& arm,
+// region, and every edge re-validates with an exact checker at a 4x finer joint step than the planner's.
+void expectArmPathRevalidates(const nlohmann::json& j, const planning::Scenario& s, const ExactArm& arm,
                               std::vector<JointVector>& path) {
   path.clear();
   for (const auto& q : j["path"]) {
@@ -150,13 +169,18 @@ void expectArmPathRevalidates(const nlohmann::json& j, const planning::Scenario&
 
 TEST(ArmScenario, StraightJointPathCollidesAndPlannedPathRevalidates) {
   const planning::Scenario s = planning::loadScenario(scen("nao_right_arm_box.yaml"));
-  const app::ArmScenarioChecker arm(s);
+  const ExactArm arm(s);
+  const auto checker = workflow::makeScenarioChecker(s);
   ASSERT_TRUE(arm.isValid(s.problem.start));
   ASSERT_TRUE(arm.isValid(s.problem.goal));
-  EXPECT_FALSE(arm.isMotionValid(s.problem.start, s.problem.goal)) << "the box must block the straight joint path";
-  // The hand point of the checker's FK agrees with the documented zero pose (218.70, -113.00, 87.69) mm.
-  const auto zero = arm.linkPoints(JointVector::Zero(4));
-  EXPECT_NEAR((zero[3] - Vec3(0.21870, -0.11300, 0.08769)).norm(), 0.0, 1e-4);
+  EXPECT_FALSE(checker->isMotionValid(s.problem.start, s.problem.goal)) << "the box must block the straight joint path";
+  bool blocked = false;  // ... and the exact checker agrees: some state on it collides
+  for (int k = 0; k <= 400; ++k)
+    blocked |= !arm.isValid(s.problem.start + (s.problem.goal - s.problem.start) * (k / 400.0));
+  EXPECT_TRUE(blocked);
+  // The hand point of the model's FK agrees with the documented zero pose (218.70, -113.00, 87.69) mm.
+  EXPECT_NEAR((kinematics::handPosition(arm.model, JointVector::Zero(4)) - Vec3(0.21870, -0.11300, 0.08769)).norm(),
+              0.0, 1e-4);
 
   const std::string out = test::makeTempDir("planarm");
   const auto r = test::runApp("plan --scenario '" + scen("nao_right_arm_box.yaml") +
@@ -211,7 +235,7 @@ TEST(BenchPlannersCli, AblationsRunEveryVariantAndTheFilterKeepsOnlyNamedPlanner
 
 TEST(ArmScenario, EveryImprovedRrtStarOptionGivesPathsThatRevalidateFiner) {
   const planning::Scenario s = planning::loadScenario(scen("nao_right_arm_box.yaml"));
-  const app::ArmScenarioChecker arm(s);
+  const ExactArm arm(s);
   for (const char* flags : {"--no-connect", "--no-prune", "--seed-trees", "--no-informed --no-shortcut"}) {
     SCOPED_TRACE(flags);
     const std::string out = test::makeTempDir("planarmopt");
@@ -222,23 +246,6 @@ TEST(ArmScenario, EveryImprovedRrtStarOptionGivesPathsThatRevalidateFiner) {
     std::vector<JointVector> path;
     expectArmPathRevalidates(nlohmann::json::parse(r.out), s, arm, path);
     fs::remove_all(out);
-  }
-}
-
-TEST(ArmScenario, SegmentBoxDistanceMatchesDenseSampling) {
-  Rng rng(4);
-  const Vec3 lo(-0.1, -0.2, 0.0), hi(0.1, 0.0, 0.3);
-  for (int i = 0; i < 2000; ++i) {
-    const Vec3 a(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
-    const Vec3 b(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
-    double dense = 1e9;
-    for (int k = 0; k <= 4000; ++k) {
-      const Vec3 p = a + (b - a) * (k / 4000.0);
-      dense = std::min(dense, (p - p.cwiseMax(lo).cwiseMin(hi)).norm());
-    }
-    const double d = app::segmentBoxDistance(a, b, lo, hi);
-    ASSERT_LE(d, dense + 1e-9);
-    ASSERT_GE(d, dense - (b - a).norm() / 4000.0 - 1e-9);
   }
 }
 

@@ -16,7 +16,7 @@
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/sampling.hpp"
 #include "naograsp/grasp/grasp_config.hpp"
-#include "naograsp/grasp/grasp_run.hpp"
+#include "naograsp/workflow/grasp_run.hpp"
 #include "naograsp/grasp/hand_space.hpp"
 #include "naograsp/grasp/trajectory.hpp"
 #include "naograsp/kinematics/forward.hpp"
@@ -152,7 +152,7 @@ TEST(EdgeSampling, TheIndependentCheckSamplesAtItsResolutionOnTheRealRun) {
   c.planner.time_s = 600;
   for (const double res : {0.001, 0.0037, 0.01, 0.1}) {
     c.check.resolution_rad = res;
-    const auto r = grasp::runGrasp(perception::loadPcd(repo("clouds/grasp_clear.pcd")),
+    const auto r = workflow::runGrasp(perception::loadPcd(repo("clouds/grasp_clear.pcd")),
                                    calibration::loadCalibration(repo("calib/calib.yaml")), c);
     ASSERT_TRUE(r.ok()) << r.message();
     EXPECT_LE(r->check.max_check_spacing_rad, res * (1 + 1e-9)) << res;
@@ -294,7 +294,7 @@ TEST(HeldObject, TheObjectCollidesWhereTheArmAloneDoesNotAndFastNeverSaysFreeWhe
 TEST(HeldObject, TheGraspRunCarriesTheObjectFromGraspToRelease) {
   auto c = grasp::loadGraspConfig(repo("grasp/grasp.yaml"));
   c.planner.time_s = 600;
-  const auto r = grasp::runGrasp(perception::loadPcd(repo("clouds/grasp_obstacle.pcd")),
+  const auto r = workflow::runGrasp(perception::loadPcd(repo("clouds/grasp_obstacle.pcd")),
                                  calibration::loadCalibration(repo("calib/calib.yaml")), c);
   ASSERT_TRUE(r.ok()) << r.message();
   ASSERT_TRUE(r->held.attached);
@@ -482,7 +482,7 @@ TEST(GraspStatus, PerceptionFailuresKeepTheirOwnStatus) {
   const auto c = grasp::defaultGraspConfig();
   const auto direct = perception::runPipeline(cloud, c.perception);
   ASSERT_FALSE(direct.ok());
-  const auto r = grasp::runGrasp(cloud, calibration::loadCalibration(repo("calib/calib.yaml")), c);
+  const auto r = workflow::runGrasp(cloud, calibration::loadCalibration(repo("calib/calib.yaml")), c);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status(), direct.status());
   EXPECT_NE(r.message().find(direct.message()), std::string::npos);

@@ -9,15 +9,6 @@
 
 namespace naograsp::grasp {
 
-const char* toString(PlannerKind k) {
-  switch (k) {
-    case PlannerKind::kRrt: return "rrt";
-    case PlannerKind::kRrtStar: return "rrtstar";
-    case PlannerKind::kImprovedRrtStar: return "irrtstar";
-  }
-  return "irrtstar";
-}
-
 const char* toString(PlanningSpace s) { return s == PlanningSpace::kJoint ? "joint" : "cartesian"; }
 
 JointVector defaultStartJoints(kinematics::Side side) {
@@ -152,12 +143,7 @@ GraspConfig loadGraspConfig(const std::string& path) {
   if (m.has("planner")) {
     YamlMap p = m.map("planner");
     std::string name;
-    if (p.get("name", name)) {
-      if (name == "rrt") c.planner.kind = PlannerKind::kRrt;
-      else if (name == "rrtstar") c.planner.kind = PlannerKind::kRrtStar;
-      else if (name == "irrtstar") c.planner.kind = PlannerKind::kImprovedRrtStar;
-      else p.fail("name", "= '" + name + "' (must be rrt, rrtstar or irrtstar)");
-    }
+    if (p.get("name", name)) c.planner.kind = planning::parsePlannerKind(name, path + ": planner.name");
     std::string space;
     if (p.get("space", space)) {
       if (space == "cartesian") c.planner.space = PlanningSpace::kCartesian;
@@ -215,7 +201,7 @@ GraspConfigFiles toYaml(const GraspConfig& c, const std::string& perception_name
     << "\nlift_height_m: " << c.lift_height_m << "\nplace_m: " << v3(c.place_m) << "\nreach_voxel_m: " << c.reach_voxel_m
     << "\n";
   const auto& p = c.planner;
-  s << "planner:\n  name: " << toString(p.kind) << "\n  space: " << toString(p.space) << "\n  step_m: " << p.step_m
+  s << "planner:\n  name: " << planning::toString(p.kind) << "\n  space: " << toString(p.space) << "\n  step_m: " << p.step_m
     << "\n  step_rad: " << p.step_rad << "\n  goal_radius_m: " << p.goal_radius_m << "\n  goal_radius_rad: "
     << p.goal_radius_rad << "\n  resolution_m: " << p.resolution_m << "\n  max_joint_jump_rad: " << p.max_joint_jump_rad
     << "\n  stop_at_first: " << (p.stop_at_first ? "true" : "false") << "\n  iterations: " << p.iterations

@@ -74,6 +74,7 @@ const char* toString(CollisionKind kind) {
     case CollisionKind::kTable: return "table";
     case CollisionKind::kStaticBox: return "static_box";
     case CollisionKind::kMap: return "map";
+    case CollisionKind::kStaticSphere: return "static_sphere";
   }
   return "?";
 }
@@ -287,8 +288,9 @@ CollisionKind FastArmChecker::heldHit(const Pose& T) const {
 
 bool FastArmChecker::sphereHitsBody(const Vec3& c, double r) const {
   if (distancePointBox(c, config_.torso) <= r + kEps) return true;
-  if ((c - config_.head.center).norm() <= r + config_.head.radius + kEps) return true;
-  if ((c - config_.other_shoulder.center).norm() <= r + config_.other_shoulder.radius + kEps) return true;
+  if (config_.has_head && (c - config_.head.center).norm() <= r + config_.head.radius + kEps) return true;
+  if (config_.has_other_shoulder && (c - config_.other_shoulder.center).norm() <= r + config_.other_shoulder.radius + kEps)
+    return true;
   return false;
 }
 
@@ -300,6 +302,11 @@ bool FastArmChecker::sphereHitsScene(const Vec3& c, double r, CollisionKind& kin
   for (const Box& b : config_.static_boxes)
     if (distancePointBox(c, b) <= r + kEps) {
       kind = CollisionKind::kStaticBox;
+      return true;
+    }
+  for (const Sphere& s : config_.static_spheres)
+    if ((c - s.center).norm() <= r + s.radius + kEps) {
+      kind = CollisionKind::kStaticSphere;
       return true;
     }
   if (field_ && field_->lowerBound(c) <= r + kEps) {
@@ -358,13 +365,17 @@ FastVerdict FastArmChecker::classify(const JointVector& q) const {
       };
       if (near_body) {
         if (test(distancePointBox(c, config_.torso))) return FastVerdict::kCollision;
-        if (test((c - config_.head.center).norm() - config_.head.radius)) return FastVerdict::kCollision;
-        if (test((c - config_.other_shoulder.center).norm() - config_.other_shoulder.radius))
+        if (config_.has_head && test((c - config_.head.center).norm() - config_.head.radius))
+          return FastVerdict::kCollision;
+        if (config_.has_other_shoulder &&
+            test((c - config_.other_shoulder.center).norm() - config_.other_shoulder.radius))
           return FastVerdict::kCollision;
       }
       if (config_.has_table && test(signedDistance(config_.table, c))) return FastVerdict::kCollision;
       for (const Box& b : config_.static_boxes)
         if (test(distancePointBox(c, b))) return FastVerdict::kCollision;
+      for (const Sphere& sp : config_.static_spheres)
+        if (test((c - sp.center).norm() - sp.radius)) return FastVerdict::kCollision;
       if (field_) {
         const double lb = field_->lowerBound(c);
         if (lb <= r + kEps) {

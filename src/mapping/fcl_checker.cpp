@@ -72,7 +72,8 @@ struct FclArmChecker::Impl {
   std::shared_ptr<fcl::OcTreed> tree;  // null without a map
   std::array<std::shared_ptr<fcl::Capsuled>, kNumArmParts> capsules;
   std::vector<Placed> body;    // torso, head, other shoulder
-  std::vector<Placed> scene;   // static boxes
+  std::vector<Placed> scene;   // static boxes, then static spheres
+  std::size_t scene_boxes = 0;
   std::shared_ptr<fcl::Halfspaced> table;
   std::shared_ptr<fcl::Boxd> held;  // the held object, when attached
   explicit Impl(const kinematics::ArmModel& a) : arm(a) {}
@@ -80,8 +81,9 @@ struct FclArmChecker::Impl {
   CollisionKind sceneHit(const fcl::CollisionGeometryd* g, const fcl::Transform3d& tf) const {
     const fcl::Transform3d id = fcl::Transform3d::Identity();
     if (table && collide(g, tf, table.get(), id)) return CollisionKind::kTable;
-    for (const Placed& p : scene)
-      if (collide(g, tf, p.geom.get(), p.tf)) return CollisionKind::kStaticBox;
+    for (std::size_t i = 0; i < scene.size(); ++i)
+      if (collide(g, tf, scene[i].geom.get(), scene[i].tf))
+        return i < scene_boxes ? CollisionKind::kStaticBox : CollisionKind::kStaticSphere;
     if (tree && collide(g, tf, tree.get(), id)) return CollisionKind::kMap;
     return CollisionKind::kNone;
   }
@@ -102,8 +104,12 @@ FclArmChecker::FclArmChecker(const kinematics::ArmModel& arm, const ArmCollision
     impl_->capsules[p] = std::make_shared<fcl::Capsuled>(caps[p].radius, (caps[p].b - caps[p].a).norm());
     impl_->capsules[p]->computeLocalAABB();
   }
-  impl_->body = {placedBox(config.torso), placedSphere(config.head), placedSphere(config.other_shoulder)};
+  impl_->body = {placedBox(config.torso)};
+  if (config.has_head) impl_->body.push_back(placedSphere(config.head));
+  if (config.has_other_shoulder) impl_->body.push_back(placedSphere(config.other_shoulder));
   for (const Box& b : config.static_boxes) impl_->scene.push_back(placedBox(b));
+  impl_->scene_boxes = impl_->scene.size();
+  for (const Sphere& s : config.static_spheres) impl_->scene.push_back(placedSphere(s));
   if (config.held.attached) {
     impl_->held = std::make_shared<fcl::Boxd>(2 * config.held.half_extents);
     impl_->held->computeLocalAABB();

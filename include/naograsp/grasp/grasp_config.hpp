@@ -12,14 +12,10 @@
 #include "naograsp/mapping/arm_collision.hpp"
 #include "naograsp/mapping/occupancy_map.hpp"
 #include "naograsp/perception/pipeline.hpp"
-#include "naograsp/planning/planner.hpp"
+#include "naograsp/planning/plan.hpp"
 
 namespace naograsp::grasp {
 
-/// Which planner plans the free-space segments.
-enum class PlannerKind { kRrt, kRrtStar, kImprovedRrtStar };
-/// "rrt", "rrtstar", "irrtstar".
-const char* toString(PlannerKind k);
 /// Space the planner searches.
 enum class PlanningSpace {
   kCartesian,  ///< 3-D hand position; every state through position IK and the whole-arm checker (default).
@@ -29,7 +25,7 @@ const char* toString(PlanningSpace s);
 
 /// Planner settings for every planned segment.
 struct GraspPlannerConfig {
-  PlannerKind kind = PlannerKind::kImprovedRrtStar;
+  planning::PlannerKind kind = planning::PlannerKind::kImprovedRrtStar;  ///< Plans the free-space segments.
   PlanningSpace space = PlanningSpace::kCartesian;
   double step_m = 0.02;              ///< Extension step in hand space (joint space: step_rad).
   double step_rad = 0.15;            ///< Extension step in joint space.

@@ -20,7 +20,7 @@
 #include "naograsp/kinematics/arm_model.hpp"
 #include "naograsp/mapping/distance_field.hpp"
 #include "naograsp/mapping/geometry.hpp"
-#include "naograsp/planning/state_checker.hpp"
+#include "naograsp/core/state_checker.hpp"
 
 namespace naograsp::mapping {
 
@@ -34,8 +34,8 @@ inline constexpr int kNumArmParts = 3;
 const char* toString(ArmPart part);
 
 /// What a state collides with (the first one found, cheapest test first).
-enum class CollisionKind { kNone, kJointLimits, kSelf, kTable, kStaticBox, kMap };
-/// "none", "joint_limits", "self", "table", "static_box", "map".
+enum class CollisionKind { kNone, kJointLimits, kSelf, kTable, kStaticBox, kMap, kStaticSphere };
+/// "none", "joint_limits", "self", "table", "static_box", "map", "static_sphere".
 const char* toString(CollisionKind kind);
 
 /// An object held in the hand (MoveIt's "attached object"): a box fixed in the hand link frame. Checked with
@@ -60,9 +60,12 @@ struct ArmCollisionConfig {
   Box torso;                           ///< The torso as a box.
   Sphere head;                         ///< The head as a sphere.
   Sphere other_shoulder;               ///< The other arm's shoulder as a sphere.
+  bool has_head = true;                ///< Whether `head` is part of the body (planning scenarios give only a torso).
+  bool has_other_shoulder = true;      ///< Whether `other_shoulder` is.
   bool has_table = false;              ///< Whether `table` is used.
   HalfSpace table;                     ///< Solid below the table top (normal up), when has_table.
   std::vector<Box> static_boxes;       ///< Further known obstacles (e.g. the table as a box).
+  std::vector<Sphere> static_spheres;  ///< Further known obstacles as spheres (planning scenarios).
   int field_subdivision = 2;           ///< Distance-field cells per map voxel edge (1..4).
   HeldObject held;                     ///< The object carried by the hand (set by the grasp run, not in YAML).
 
@@ -186,7 +189,7 @@ CheckMode parseCheckMode(const std::string& text, const std::string& what = "che
 
 /// The planning interface over the arm model and the map (plus Cartesian helpers for the grasp run).
 /// Thread-safe.
-class ArmStateChecker final : public planning::StateChecker {
+class ArmStateChecker final : public StateChecker {
  public:
   /// Builds the distance field (for kFast, kFastThenExact) and FCL objects (for kExact, kFastThenExact)
   /// over `map` (may be null: no scene obstacles). Calls config.validate().

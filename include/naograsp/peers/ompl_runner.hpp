@@ -10,7 +10,7 @@
 #include "naograsp/planning/planner.hpp"
 #include "naograsp/planning/scenario.hpp"
 
-namespace naograsp::app {
+namespace naograsp::peers {
 
 /// True if this build has OMPL.
 bool haveOmpl();
@@ -25,4 +25,4 @@ void seedOmpl(std::uint64_t seed);
 planning::PlanResult runOmplPlanner(const std::string& label, const planning::Scenario& scenario,
                                     const planning::StateChecker& checker, const planning::StopCondition& stop);
 
-}  // namespace naograsp::app
+}  // namespace naograsp::peers

@@ -15,13 +15,18 @@
 
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/progress.hpp"
 #include "naograsp/grasp/grasp_config.hpp"
 #include "naograsp/grasp/trajectory.hpp"
 #include "naograsp/mapping/occupancy_map.hpp"
 #include "naograsp/perception/cloud.hpp"
 #include "naograsp/perception/pipeline.hpp"
 
-namespace naograsp::grasp {
+namespace naograsp::workflow {
+
+using grasp::GraspConfig;
+using grasp::JointTrajectory;
+using grasp::TrajectoryCheck;
 
 /// A named hand position (torso frame, m).
 struct Waypoint {
@@ -79,6 +84,39 @@ struct GraspRun {
   double total_ms = 0.0;
 };
 
+// ---- The stages, in the order runGrasp calls them. Each returns a Result; runGrasp stops at the first
+// failure and passes its status on.
+
+/// The target found in the capture, in the camera and the torso frame.
+struct PerceivedTarget {
+  perception::PerceptionResult perception;
+  Vec3 center_camera = Vec3::Zero();
+  Vec3 center_torso = Vec3::Zero();
+  Vec3 centroid_torso = Vec3::Zero();
+  mapping::Box box_torso;
+};
+/// Stage 1, perceive target: perception's pipeline, then the torso frame. Perception's own status on failure.
+Result<PerceivedTarget> perceiveTarget(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
+                                       const perception::PerceptionConfig& config);
+
+/// The occupancy map of the capture without the target and the arm.
+struct ObstacleMap {
+  std::shared_ptr<mapping::OccupancyMap> map;
+  std::size_t points = 0;    ///< Capture points inserted.
+  std::size_t excluded = 0;  ///< Left out (target box and the arm at capture time, grown by the margin).
+};
+/// Stage 2, build obstacle map.
+Result<ObstacleMap> buildObstacleMap(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
+                                     const mapping::Box& target_box_torso, const GraspConfig& config);
+
+/// Stage 3, check waypoints: p0 .. p4 from the target and the config; every one reachable (exact IK; the
+/// message gives the distance to the reachable set otherwise), and `reach_distance_m` set for p2.
+Result<std::vector<Waypoint>> checkWaypoints(const Vec3& target_center_torso, const GraspConfig& config,
+                                             double* reach_distance_m = nullptr);
+
+/// Stage 4, plan segments; stage 5, convert and time; stage 6, verify: see runGrasp (they need the
+/// checkers of the run and are internal to it).
+
 /// Runs the grasp pipeline on one capture (camera optical frame) with `T_torso_camera`, the robot at
 /// `current`. Expected failures come back as a status: perception's own (kNotFound: no target;
 /// kInvalidInput: no table plane or an unusable cloud), kUnreachable (p2 or another waypoint out of reach;
@@ -90,4 +128,4 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
                           const GraspConfig& config, const RobotState& current = {},
                           const std::function<bool()>& cancel = {});
 
-}  // namespace naograsp::grasp
+}  // namespace naograsp::workflow

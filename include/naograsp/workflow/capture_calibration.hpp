@@ -3,21 +3,21 @@
 /// marker sphere held in the NAO's hand, plus the joint log (naograsp/calibration/joint_log.hpp). For each
 /// capture the marker's centre is found in the cloud (camera frame) and forward kinematics of the logged joints
 /// plus the marker offset gives the same point in the torso frame; the pairs then go to the usual LTLS ->
-/// Ceres calibration. Lives in the app layer because it joins perception, kinematics and calibration.
+/// Ceres calibration. A workflow: it joins perception, kinematics and calibration.
 
-#include <atomic>
 #include <string>
 #include <vector>
 
 #include "naograsp/calibration/calibrate.hpp"
 #include "naograsp/calibration/joint_log.hpp"
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/progress.hpp"
 #include "naograsp/core/types.hpp"
 #include "naograsp/kinematics/arm_model.hpp"
 #include "naograsp/perception/cloud.hpp"
 #include "naograsp/perception/pipeline.hpp"
 
-namespace naograsp::app {
+namespace naograsp::workflow {
 
 /// The default marker colour: a saturated green (OpenCV HSV units), absent from skin, wood and the NAO.
 inline constexpr const char* kDefaultMarkerHsv = "40:80,120:255,40:255";
@@ -76,9 +76,11 @@ struct CaptureSet {
 
 /// Validates the input first (folder exists, every capture named in the log exists, joint count 4 or 5,
 /// joints within the limits + tolerance), then processes the captures in log order. Captures without a
-/// usable marker are recorded as skipped with the reason. Polls `stop` before each capture.
+/// usable marker are recorded as skipped with the reason. Polls `cancel` before each capture (kCancelled,
+/// the message says how many were done; nothing partial is returned) and reports each to `progress`.
 /// Throws ConfigError/IoError (naming the file and line) for bad input, including fewer than min_captures
-/// usable captures, and CommandError(kExitInterrupted) when stopped; returns nothing partial.
-CaptureSet collectCaptures(const CaptureSetInput& input, const std::atomic<bool>& stop);
+/// usable captures.
+Result<CaptureSet> collectCaptures(const CaptureSetInput& input, const CancelFn& cancel = {},
+                                   const ProgressFn& progress = {});
 
-}  // namespace naograsp::app
+}  // namespace naograsp::workflow

@@ -1,4 +1,4 @@
-#include "app_plan_ompl.hpp"
+#include "naograsp/peers/ompl_runner.hpp"
 
 #include <atomic>
 #include <algorithm>
@@ -24,7 +24,7 @@
 #include <ompl/util/RandomNumbers.h>
 #endif
 
-namespace naograsp::app {
+namespace naograsp::peers {
 
 #if NAOGRASP_HAVE_OMPL
 namespace ob = ompl::base;
@@ -271,4 +271,4 @@ planning::PlanResult runOmplPlanner(const std::string& label, const planning::Sc
 
 #endif
 
-}  // namespace naograsp::app
+}  // namespace naograsp::peers

@@ -1,4 +1,4 @@
-#include "naograsp/grasp/grasp_run.hpp"
+#include "naograsp/workflow/grasp_run.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,13 +10,19 @@
 #include "naograsp/core/validate.hpp"
 #include "naograsp/core/timer.hpp"
 #include "naograsp/grasp/hand_space.hpp"
+#include "naograsp/workflow/frames.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/kinematics/inverse.hpp"
 #include "naograsp/kinematics/workspace.hpp"
 #include "naograsp/mapping/arm_collision.hpp"
 #include "naograsp/planning/planner.hpp"
 
-namespace naograsp::grasp {
+namespace naograsp::workflow {
+
+using grasp::GraspPlannerConfig;
+using grasp::HandIkMap;
+using grasp::HandSpaceChecker;
+using grasp::PlanningSpace;
 namespace {
 
 std::string fmt(const Vec3& p) {
@@ -63,26 +69,10 @@ planning::PlanResult runPlanner(const GraspPlannerConfig& pc, const planning::Pl
   stop.max_iterations = pc.iterations;
   stop.max_time_s = pc.time_s;
   stop.cancel = cancel;
-  switch (pc.kind) {
-    case PlannerKind::kRrt: {
-      planning::RrtSettings s;
-      s.step = step;
-      return planning::planRrt(problem, checker, s, rng, stop);
-    }
-    case PlannerKind::kRrtStar: {
-      planning::RrtStarSettings s;
-      s.step = step;
-      s.stop_at_first = pc.stop_at_first;
-      return planning::planRrtStar(problem, checker, s, rng, stop);
-    }
-    case PlannerKind::kImprovedRrtStar: {
-      planning::ImprovedRrtStarSettings s;
-      s.step = step;
-      s.stop_at_first = pc.stop_at_first;
-      return planning::planImprovedRrtStar(problem, checker, s, rng, stop);
-    }
-  }
-  return {};
+  planning::PlannerSettings s;
+  s.step = step;
+  s.stop_at_first = pc.stop_at_first;
+  return planning::plan(pc.kind, problem, checker, s, rng, stop);
 }
 
 struct Stages {
@@ -136,7 +126,7 @@ SegR jointSegment(const std::string& from, const std::string& to, const JointVec
   std::vector<JointVector> jpath{qa, qb};
   if (!seg.straight_free) {
     seg.planned = true;
-    seg.planner = toString(config.planner.kind);
+    seg.planner = planning::toString(config.planner.kind);
     seg.plan = runPlanner(config.planner, problem, joints, config.planner.step_rad, rng, cancel);
     if (!seg.plan.solved()) return plannerFailure(seg, "joint");
     jpath = seg.plan.path;
@@ -180,7 +170,7 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
     problem.goal = asState(b);
     problem.goal_radius = config.planner.goal_radius_m;
     seg.planned = true;
-    seg.planner = toString(config.planner.kind);
+    seg.planner = planning::toString(config.planner.kind);
     seg.plan = runPlanner(config.planner, problem, ph.hand, config.planner.step_m, rng, cancel);
     if (!seg.plan.solved()) return plannerFailure(seg, "hand");
     for (const auto& st : seg.plan.path) seg.hand_path.push_back(asPoint(st));
@@ -223,7 +213,149 @@ Result<JointVector> waypointJoints(const Waypoint& w, const Phase& ph, const Han
                                                                  "is in collision (nearest to the start: " + why + ")");
 }
 
+/// Stage 5, convert and time: keyframes every keyframe_spacing_m of hand travel (a dense sample is dropped
+/// only when the joint motion across it is itself valid), timed under the velocity limits; the wrist held at
+/// the model's value (the arm waits for it), the hand opened before the approach, closed at p2, opened at p4.
+JointTrajectory convertAndTime(const GraspRun& run, const GraspConfig& config, const RobotState& current,
+                               const mapping::ArmStateChecker& joints, const mapping::ArmStateChecker& carry_joints) {
+  const auto arm = kinematics::ArmModel::nao(config.side, 4);
+  JointTrajectory traj;
+  traj.joint_names = arm.jointNames();
+  const std::string prefix = config.side == kinematics::Side::kRight ? "R" : "L";
+  traj.wrist_name = prefix + "WristYaw";
+  traj.hand_name = prefix + "Hand";
+  traj.wrist_yaw_rad = 0.0;
+  const auto wrist = kinematics::ArmModel::nao(config.side, 5);
+  const double wrist_vmax = config.trajectory.velocity_fraction * wrist.velocityLimits()[4];
+  const double wrist_move = current.wrist_yaw_rad ? std::abs(*current.wrist_yaw_rad - traj.wrist_yaw_rad)
+                                                  : std::max(std::abs(wrist.lowerLimits()[4]), std::abs(wrist.upperLimits()[4]));
+  traj.wrist_first_s = std::max(config.trajectory.min_segment_s, wrist_move / wrist_vmax);
+  double t = 0.0;
+  JointVector q_cur = run.start_joints;
+  auto hold = [&](double until, const std::string& label, bool carrying) {
+    traj.times_s.push_back(until);
+    traj.joints.push_back(q_cur);
+    traj.labels.push_back(label);
+    traj.carrying.push_back(carrying);
+    t = until;
+  };
+  // The arm waits for the wrist to reach the model's value when it has to move (or its value is unknown).
+  if (wrist_move > 1e-9) hold(traj.wrist_first_s, "wrist_set", false);
+  traj.hand_keys.push_back({config.trajectory.hand_open_s, 1.0});
+  traj.hand_events.push_back({0.0, "open", "start"});
+  bool carrying = false;
+  for (const auto& seg : run.segments) {
+    const mapping::ArmStateChecker& chk = carrying ? carry_joints : joints;
+    if (seg.to == "p2" && t < config.trajectory.hand_open_s) hold(config.trajectory.hand_open_s, seg.from + "_hand_open", false);
+    // Keyframes are executed as joint-space interpolations, so a dense sample is skipped only when the
+    // joint segment from the last keyframe to the next kept one is itself valid.
+    std::vector<JointVector> keys;
+    JointVector last = q_cur;
+    Vec3 last_hand = kinematics::handPosition(arm, q_cur);
+    for (std::size_t i = 0; i < seg.joints.size(); ++i) {
+      const bool final_sample = i + 1 == seg.joints.size();
+      const Vec3 next_hand =
+          final_sample ? Vec3::Constant(1e9) : kinematics::handPosition(arm, seg.joints[i + 1]);
+      const bool next_too_far = (next_hand - last_hand).norm() > config.trajectory.keyframe_spacing_m + 1e-12;
+      if (final_sample || next_too_far || !chk.isMotionValid(last, seg.joints[i + 1])) {
+        keys.push_back(seg.joints[i]);
+        last = seg.joints[i];
+        last_hand = kinematics::handPosition(arm, last);
+      }
+    }
+    t = appendTimed(traj, arm, q_cur, t, keys, config.trajectory.velocity_fraction, config.trajectory.min_segment_s,
+                    seg.to);
+    traj.carrying.resize(traj.size(), carrying);
+    if (!keys.empty()) q_cur = keys.back();
+    if (seg.to == "p2") {
+      traj.hand_events.push_back({t, "close", "p2"});
+      hold(t + config.trajectory.hand_close_s, "p2_closed", false);
+      traj.hand_keys.push_back({t, 0.0});  // closed when the arm leaves p2
+      carrying = true;
+    }
+  }
+  traj.hand_events.push_back({t, "open", "p4"});
+  traj.hand_keys.push_back({t + config.trajectory.hand_open_s, 1.0});
+  hold(t + config.trajectory.hand_open_s, "p4_open", true);
+  return traj;
+}
+
+/// Stage 6, verify: limits, velocities, exact FCL collision along every keyframe interval (straight and as
+/// sent), the held object with the arm while carried. It uses half the planning margin: planning validated
+/// states at discrete steps with the full margin, so the robot's continuous motion between them stays clear
+/// of the other half.
+TrajectoryCheck verify(const GraspRun& run, const GraspConfig& config) {
+  const auto arm = kinematics::ArmModel::nao(config.side, 4);
+  mapping::ArmCollisionConfig check_collision = config.collision;
+  check_collision.safety_margin_m *= 0.5;
+  const mapping::FclArmChecker exact(arm, check_collision, run.map.get());
+  mapping::ArmCollisionConfig carry_collision = check_collision;
+  carry_collision.held = run.held;
+  const mapping::FclArmChecker carry_exact(arm, carry_collision, run.map.get());
+  return grasp::checkTrajectory(run.trajectory, run.start_joints, arm, exact, config.check.resolution_rad, &carry_exact);
+}
+
 }  // namespace
+
+Result<PerceivedTarget> perceiveTarget(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
+                                       const perception::PerceptionConfig& config) {
+  auto perceived = perception::runPipeline(capture, config);
+  if (!perceived.ok()) return Result<PerceivedTarget>::failure(perceived.status(), "perception: " + perceived.message());
+  PerceivedTarget t;
+  t.perception = std::move(perceived).value();
+  const auto& target = t.perception.target;
+  t.center_camera = target.center;
+  t.center_torso = T_torso_camera.apply(target.center);
+  t.centroid_torso = T_torso_camera.apply(target.centroid);
+  t.box_torso = boxToTorso(target.box, T_torso_camera);
+  return t;
+}
+
+Result<ObstacleMap> buildObstacleMap(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
+                                     const mapping::Box& target_box_torso, const GraspConfig& config) {
+  const auto arm = kinematics::ArmModel::nao(config.side, 4);
+  std::vector<Vec3> points;
+  points.reserve(capture.size());
+  for (const auto& p : capture.xyz)
+    if (p.finite()) points.push_back(T_torso_camera.apply(p.vec()));
+  mapping::ExclusionRegions exclude;
+  exclude.boxes.push_back(target_box_torso);
+  const auto capsules = mapping::armCapsules(arm, config.collision, config.start_joints);
+  exclude.capsules.assign(capsules.begin(), capsules.end());
+  exclude.margin_m = config.map.exclude_margin_m;
+  ObstacleMap m;
+  points = mapping::excludePoints(points, exclude, &m.excluded);
+  m.points = points.size();
+  m.map = std::make_shared<mapping::OccupancyMap>(config.map);
+  m.map->insertScan(points, T_torso_camera.translation);
+  return m;
+}
+
+Result<std::vector<Waypoint>> checkWaypoints(const Vec3& target_center_torso, const GraspConfig& config,
+                                             double* reach_distance_m) {
+  using R = Result<std::vector<Waypoint>>;
+  const auto arm = kinematics::ArmModel::nao(config.side, 4);
+  const Vec3 p0 = kinematics::handPosition(arm, config.start_joints);
+  const Vec3 p2 = target_center_torso + config.grasp_offset_m;
+  const Vec3 p1 = p2 + config.approach_distance_m * config.approach_direction;
+  const Vec3 p3 = p2 + Vec3(0, 0, config.lift_height_m);
+  const Vec3 p4 = config.place_m;
+  std::vector<Waypoint> w = {{"p0", p0}, {"p1", p1}, {"p2", p2}, {"p3", p3}, {"p4", p4}};
+  // Exact IK decides reachability (the voxel map is quantised); the reachability map is built only to say
+  // how far an unreachable waypoint is from the reachable set.
+  const HandIkMap reach_ik(arm, config.start_joints);
+  for (const auto& wp : w) {
+    if (reach_ik.reachable(wp.position)) continue;
+    const auto reach = kinematics::ReachabilityMap::build(arm, config.reach_voxel_m);
+    const double d = std::max(reach.distanceToReachable(wp.position), config.reach_voxel_m);
+    if (wp.label == "p2" && reach_distance_m) *reach_distance_m = d;
+    return R::failure(Status::kUnreachable,
+                      (wp.label == "p2" ? "grasp point p2 " : "waypoint " + wp.label + " ") + fmt(wp.position) +
+                          " m (torso) is unreachable for the " + kinematics::toString(config.side) + " arm: about " +
+                          fmtNumber(d) + " m from its reachable set");
+  }
+  return w;
+}
 
 Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
                           const GraspConfig& config, const RobotState& current, const std::function<bool()>& cancel) {
@@ -239,58 +371,31 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
     return R::failure(Status::kInvalidInput, "current joints are outside the arm's joint limits");
 
   // 1. Target in the camera frame, then in the torso frame.
-  auto perceived = perception::runPipeline(capture, config.perception);
-  if (!perceived.ok()) return R::failure(perceived.status(), "perception: " + perceived.message());
-  run.perception = std::move(perceived).value();
-  const auto& target = run.perception.target;
-  run.target_center_camera = target.center;
-  run.target_center_torso = T_torso_camera.apply(target.center);
-  run.target_centroid_torso = T_torso_camera.apply(target.centroid);
-  run.target_box_torso.T_torso_box.linear() = T_torso_camera.rotationMatrix() * target.box.axes;
-  run.target_box_torso.T_torso_box.translation() = T_torso_camera.apply(target.box.center);
-  run.target_box_torso.half_extents = 0.5 * T_torso_camera.scale * target.box.size_m;
+  auto target = perceiveTarget(capture, T_torso_camera, config.perception);
+  if (!target) return R::failure(target.status(), target.message());
+  run.perception = std::move(target->perception);
+  run.target_center_camera = target->center_camera;
+  run.target_center_torso = target->center_torso;
+  run.target_centroid_torso = target->centroid_torso;
+  run.target_box_torso = target->box_torso;
   stages.mark("perception");
 
   // 2. Occupancy map from the same capture, without the target and without the arm at its capture state.
-  std::vector<Vec3> points;
-  points.reserve(capture.size());
-  for (const auto& p : capture.xyz)
-    if (p.finite()) points.push_back(T_torso_camera.apply(p.vec()));
-  mapping::ExclusionRegions exclude;
-  exclude.boxes.push_back(run.target_box_torso);
-  const auto capsules = mapping::armCapsules(arm, config.collision, config.start_joints);
-  exclude.capsules.assign(capsules.begin(), capsules.end());
-  exclude.margin_m = config.map.exclude_margin_m;
-  std::size_t removed = 0;
-  points = mapping::excludePoints(points, exclude, &removed);
-  run.excluded_points = removed;
-  run.map_points = points.size();
-  auto map = std::make_shared<mapping::OccupancyMap>(config.map);
-  map->insertScan(points, T_torso_camera.translation);
-  run.map = map;
+  auto obstacles = buildObstacleMap(capture, T_torso_camera, run.target_box_torso, config);
+  if (!obstacles) return R::failure(obstacles.status(), obstacles.message());
+  run.map = obstacles->map;
+  run.map_points = obstacles->points;
+  run.excluded_points = obstacles->excluded;
+  const auto& map = run.map;
   stages.mark("map");
   if (cancel && cancel()) return R::failure(Status::kCancelled, "cancelled after mapping");
 
   // 3. Waypoints and reachability.
-  const Vec3 p0 = kinematics::handPosition(arm, config.start_joints);
-  const Vec3 p2 = run.target_center_torso + config.grasp_offset_m;
-  const Vec3 p1 = p2 + config.approach_distance_m * config.approach_direction;
-  const Vec3 p3 = p2 + Vec3(0, 0, config.lift_height_m);
-  const Vec3 p4 = config.place_m;
-  run.waypoints = {{"p0", p0}, {"p1", p1}, {"p2", p2}, {"p3", p3}, {"p4", p4}};
-  // Exact IK decides reachability (the voxel map is quantised); the reachability map is built only to say
-  // how far an unreachable waypoint is from the reachable set.
+  auto waypoints = checkWaypoints(run.target_center_torso, config, &run.reach_distance_m);
+  if (!waypoints) return R::failure(waypoints.status(), waypoints.message());
+  run.waypoints = std::move(waypoints).value();
+  const Vec3 p2 = run.waypoints[2].position;
   const HandIkMap reach_ik(arm, config.start_joints);
-  for (const auto& w : run.waypoints) {
-    if (reach_ik.reachable(w.position)) continue;
-    const auto reach = kinematics::ReachabilityMap::build(arm, config.reach_voxel_m);
-    const double d = std::max(reach.distanceToReachable(w.position), config.reach_voxel_m);
-    if (w.label == "p2") run.reach_distance_m = d;
-    return R::failure(Status::kUnreachable,
-                      (w.label == "p2" ? "grasp point p2 " : "waypoint " + w.label + " ") + fmt(w.position) +
-                          " m (torso) is unreachable for the " + kinematics::toString(config.side) + " arm: about " +
-                          fmtNumber(d) + " m from its reachable set");
-  }
   stages.mark("reachability");
 
   // 4. The arm checker over the map; the capture-time and the current state and the waypoints must be free.
@@ -368,79 +473,13 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   if (auto fail = leg(3, 4, carry_phase)) return *fail;
   stages.mark("planning");
 
-  // 6. Keyframes every keyframe_spacing_m of hand travel, timed under the velocity limits; the wrist held
-  // at the model's value, the hand opened before the approach, closed at p2, opened at p4.
-  JointTrajectory& traj = run.trajectory;
-  traj.joint_names = arm.jointNames();
-  const std::string prefix = config.side == kinematics::Side::kRight ? "R" : "L";
-  traj.wrist_name = prefix + "WristYaw";
-  traj.hand_name = prefix + "Hand";
-  traj.wrist_yaw_rad = 0.0;
-  const auto wrist = kinematics::ArmModel::nao(config.side, 5);
-  const double wrist_vmax = config.trajectory.velocity_fraction * wrist.velocityLimits()[4];
-  const double wrist_move = current.wrist_yaw_rad ? std::abs(*current.wrist_yaw_rad - traj.wrist_yaw_rad)
-                                                  : std::max(std::abs(wrist.lowerLimits()[4]), std::abs(wrist.upperLimits()[4]));
-  traj.wrist_first_s = std::max(config.trajectory.min_segment_s, wrist_move / wrist_vmax);
-  double t = 0.0;
-  JointVector q_cur = run.start_joints;
-  auto hold = [&](double until, const std::string& label, bool carrying) {
-    traj.times_s.push_back(until);
-    traj.joints.push_back(q_cur);
-    traj.labels.push_back(label);
-    traj.carrying.push_back(carrying);
-    t = until;
-  };
-  // The arm waits for the wrist to reach the model's value when it has to move (or its value is unknown).
-  if (wrist_move > 1e-9) hold(traj.wrist_first_s, "wrist_set", false);
-  traj.hand_keys.push_back({config.trajectory.hand_open_s, 1.0});
-  traj.hand_events.push_back({0.0, "open", "start"});
-  bool carrying = false;
-  for (const auto& seg : run.segments) {
-    const mapping::ArmStateChecker& chk = carrying ? carry_joints : joints;
-    if (seg.to == "p2" && t < config.trajectory.hand_open_s) hold(config.trajectory.hand_open_s, seg.from + "_hand_open", false);
-    // Keyframes are executed as joint-space interpolations, so a dense sample is skipped only when the
-    // joint segment from the last keyframe to the next kept one is itself valid.
-    std::vector<JointVector> keys;
-    JointVector last = q_cur;
-    Vec3 last_hand = kinematics::handPosition(arm, q_cur);
-    for (std::size_t i = 0; i < seg.joints.size(); ++i) {
-      const bool final_sample = i + 1 == seg.joints.size();
-      const Vec3 next_hand =
-          final_sample ? Vec3::Constant(1e9) : kinematics::handPosition(arm, seg.joints[i + 1]);
-      const bool next_too_far = (next_hand - last_hand).norm() > config.trajectory.keyframe_spacing_m + 1e-12;
-      if (final_sample || next_too_far || !chk.isMotionValid(last, seg.joints[i + 1])) {
-        keys.push_back(seg.joints[i]);
-        last = seg.joints[i];
-        last_hand = kinematics::handPosition(arm, last);
-      }
-    }
-    t = appendTimed(traj, arm, q_cur, t, keys, config.trajectory.velocity_fraction, config.trajectory.min_segment_s,
-                    seg.to);
-    traj.carrying.resize(traj.size(), carrying);
-    if (!keys.empty()) q_cur = keys.back();
-    if (seg.to == "p2") {
-      traj.hand_events.push_back({t, "close", "p2"});
-      hold(t + config.trajectory.hand_close_s, "p2_closed", false);
-      traj.hand_keys.push_back({t, 0.0});  // closed when the arm leaves p2
-      carrying = true;
-    }
-  }
-  traj.hand_events.push_back({t, "open", "p4"});
-  traj.hand_keys.push_back({t + config.trajectory.hand_open_s, 1.0});
-  hold(t + config.trajectory.hand_open_s, "p4_open", true);
+  // 6. Keyframes, timing, wrist and hand.
+  run.trajectory = convertAndTime(run, config, current, joints, carry_joints);
   stages.mark("trajectory");
 
-  // 7. Independent check: limits, velocities, exact FCL collision along every keyframe interval (straight
-  // and as sent), the held object with the arm while carried, and the hand at the grasp point.
-  // The check uses half the planning margin: planning validated states at discrete steps with the full
-  // margin, so the robot's continuous motion between them stays clear of the other half.
-  mapping::ArmCollisionConfig check_collision = config.collision;
-  check_collision.safety_margin_m *= 0.5;
-  const mapping::FclArmChecker exact(arm, check_collision, map.get());
-  mapping::ArmCollisionConfig carry_collision = check_collision;
-  carry_collision.held = run.held;
-  const mapping::FclArmChecker carry_exact(arm, carry_collision, map.get());
-  run.check = checkTrajectory(traj, run.start_joints, arm, exact, config.check.resolution_rad, &carry_exact);
+  // 7. The independent check, and the hand at the grasp point.
+  run.check = verify(run, config);
+  const JointTrajectory& traj = run.trajectory;
   for (std::size_t k = 0; k < traj.size(); ++k)
     if (traj.labels[k] == "p2") run.final_hand_error_m = (kinematics::handPosition(arm, traj.joints[k]) - p2).norm();
   stages.mark("check");
@@ -454,4 +493,4 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   return run;
 }
 
-}  // namespace naograsp::grasp
+}  // namespace naograsp::workflow

@@ -1,5 +1,5 @@
 // The capture mode of `naograsp calibrate`: marker centres from the clouds, torso points from FK.
-#include "app_calib_captures.hpp"
+#include "naograsp/workflow/capture_calibration.hpp"
 
 #include <Eigen/Cholesky>
 
@@ -9,11 +9,10 @@
 #include <limits>
 #include <sstream>
 
-#include "app_common.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 
-namespace naograsp::app {
+namespace naograsp::workflow {
 namespace fs = std::filesystem;
 
 namespace {
@@ -130,9 +129,9 @@ Vec3 markerTorsoPoint(const kinematics::ArmModel& model, const JointVector& q, c
   return kinematics::handPose(model, q) * offset_hand_m;
 }
 
-CaptureSet collectCaptures(const CaptureSetInput& in, const std::atomic<bool>& stop) {
+Result<CaptureSet> collectCaptures(const CaptureSetInput& in, const CancelFn& cancel, const ProgressFn& progress) {
   std::error_code ec;
-  if (!fs::is_directory(in.folder, ec)) throw ConfigError(in.folder + ": not a folder (option --captures)");
+  if (!fs::is_directory(in.folder, ec)) throw ConfigError(in.folder + ": not a folder");
   if (in.min_captures < 3) throw ConfigError("min_captures = " + std::to_string(in.min_captures) + " (must be >= 3)");
   const calibration::JointLog& log = in.log;
   if (log.dof() != 4 && log.dof() != 5)
@@ -167,13 +166,12 @@ CaptureSet collectCaptures(const CaptureSetInput& in, const std::atomic<bool>& s
   rep.marker_offset_hand_m = in.marker_offset_hand_m;
   rep.marker_radius_m = in.marker.radius_m;
   rep.marker_hsv = in.marker.hsv.toString();
-  Progress progress("calibrate", log.entries.size());
   for (std::size_t k = 0; k < log.entries.size(); ++k) {
-    if (stop)
-      throw CommandError(kExitInterrupted, "interrupted after " + std::to_string(k) + " of " +
-                                               std::to_string(log.entries.size()) + " captures (nothing written)");
+    if (cancelled(cancel))
+      return Result<CaptureSet>::failure(Status::kCancelled, "interrupted after " + std::to_string(k) + " of " +
+                                                                 std::to_string(log.entries.size()) + " captures");
     const calibration::JointLogEntry& e = log.entries[k];
-    progress.update(k, e.capture);
+    if (progress) progress(k, log.entries.size(), e.capture);
     calibration::CaptureRecord c;
     c.file = e.capture;
     c.line = e.line;
@@ -195,7 +193,7 @@ CaptureSet collectCaptures(const CaptureSetInput& in, const std::atomic<bool>& s
     }
     rep.captures.push_back(std::move(c));
   }
-  progress.finish();
+  if (progress) progress(log.entries.size(), log.entries.size(), "");
   if (static_cast<int>(out.pairs.size()) < in.min_captures) {
     std::ostringstream o;
     o << in.folder << ": only " << out.pairs.size() << " of " << log.entries.size()
@@ -210,4 +208,4 @@ CaptureSet collectCaptures(const CaptureSetInput& in, const std::atomic<bool>& s
   return out;
 }
 
-}  // namespace naograsp::app
+}  // namespace naograsp::workflow

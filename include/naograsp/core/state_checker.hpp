@@ -1,0 +1,24 @@
+#pragma once
+/// \file The validity interface (after OMPL's split of state validity from motion validity). It lives in
+/// core so that the modules implementing it (mapping: the OctoMap + FCL arm model) and the one using it
+/// (planning) need not know each other; planning re-exports it as planning::StateChecker.
+
+#include "naograsp/core/types.hpp"
+
+namespace naograsp {
+
+/// Decides whether states and straight motions between them are collision-free.
+/// Implementations must be thread-safe: const methods, no hidden mutable state.
+class StateChecker {
+ public:
+  virtual ~StateChecker() = default;
+  /// True if `q` lies inside the bounds and outside every obstacle.
+  virtual bool isValid(const JointVector& q) const = 0;
+  /// True if the whole straight segment from `a` to `b` is valid (both ends included).
+  virtual bool isMotionValid(const JointVector& a, const JointVector& b) const = 0;
+  /// True if isMotionValid is exact (a continuous test), false if it samples the segment. Path
+  /// tightening, which drives edges onto obstacle boundaries where samples miss contacts, needs exact.
+  virtual bool exactMotions() const { return false; }
+};
+
+}  // namespace naograsp

@@ -1,0 +1,78 @@
+#include "naograsp/workflow/map_from_captures.hpp"
+
+#include "naograsp/core/timer.hpp"
+#include "naograsp/mapping/arm_collision.hpp"
+#include "naograsp/perception/pcd_io.hpp"
+#include "naograsp/workflow/frames.hpp"
+
+namespace naograsp::workflow {
+
+Result<MapFromCaptures> buildMapFromCaptures(const MapFromCapturesInput& in, const CancelFn& cancel,
+                                             const ProgressFn& progress) {
+  using R = Result<MapFromCaptures>;
+  in.map.validate();
+  mapping::ExclusionRegions fixed;
+  fixed.margin_m = in.map.exclude_margin_m;
+  fixed.boxes = in.exclude_boxes;
+  if (in.arm_joints) {
+    const auto arm = kinematics::ArmModel::nao(in.side, static_cast<int>(in.arm_joints->size()));
+    const auto caps = mapping::armCapsules(arm, mapping::defaultArmCollisionConfig(in.side), *in.arm_joints);
+    fixed.capsules.assign(caps.begin(), caps.end());
+  }
+  const std::size_t n = in.captures.size();
+  auto stopped = [&](std::size_t done, const char* stage) {
+    return R::failure(Status::kCancelled, "interrupted while " + std::string(stage) + " (" + std::to_string(done) +
+                                              " of " + std::to_string(n) + " captures done)");
+  };
+  MapFromCaptures out;
+  std::vector<std::vector<Vec3>> kept;
+  Stopwatch load_watch;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (cancelled(cancel)) return stopped(k, "loading");
+    const std::string& path = in.captures[k];
+    if (progress) progress(k, 2 * n, path);
+    const perception::Cloud cloud = perception::loadPcd(path);
+    CaptureInsertion s;
+    s.path = path;
+    s.points = cloud.size();
+    mapping::ExclusionRegions ex = fixed;
+    std::vector<std::uint8_t> is_target(cloud.size(), 0);
+    if (in.exclude_target) {
+      const auto res = perception::runPipeline(cloud, in.perception);
+      if (!res.ok()) return R::failure(Status::kInvalidInput, path + ": target to leave out: " + res.message());
+      for (int i : res->target.indices) is_target[static_cast<std::size_t>(i)] = 1;
+      s.target_points = res->target.indices.size();
+      ex.boxes.push_back(boxToTorso(res->target.box, in.T_torso_camera));
+    }
+    std::vector<Vec3> pts;
+    pts.reserve(cloud.size());
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      if (!cloud.xyz[i].finite()) continue;
+      ++s.finite;
+      if (is_target[i]) continue;
+      pts.push_back(in.T_torso_camera.apply(cloud.xyz[i].vec()));
+    }
+    std::size_t removed = 0;
+    kept.push_back(mapping::excludePoints(pts, ex, &removed));
+    s.excluded = removed + (s.finite - pts.size());
+    s.inserted = kept.back().size();
+    if (kept.back().empty())
+      return R::failure(Status::kInvalidInput, path + ": no points left after filtering (" + std::to_string(s.finite) +
+                                                   " finite, " + std::to_string(s.excluded) + " excluded)");
+    out.captures.push_back(std::move(s));
+  }
+  out.load_ms = load_watch.elapsedMs();
+  out.map = std::make_shared<mapping::OccupancyMap>(in.map);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (cancelled(cancel)) return stopped(k, "inserting");
+    if (progress) progress(n + k, 2 * n, in.captures[k]);
+    const auto st = out.map->insertScan(kept[k], in.T_torso_camera.translation, in.method);
+    out.insert_ms += st.elapsed_ms;
+    out.captures[k].hit_voxels = st.endpoint_voxels;
+    out.captures[k].insert_ms = st.elapsed_ms;
+  }
+  if (cancelled(cancel)) return stopped(n, "building");
+  return out;
+}
+
+}  // namespace naograsp::workflow
