@@ -225,10 +225,7 @@ int runGraspCommand(const GraspOptions& o) {
   if (!o.capture_joints_deg.empty()) {
     requireFinite("--capture-joints-deg", o.capture_joints_deg);
     for (int i = 0; i < 4; ++i) config.start_joints[i] = degToRad(o.capture_joints_deg[i]);
-    const std::string src = config.source;
-    config.source = "option --capture-joints-deg";
-    config.validate();
-    config.source = src;
+    config.validate("option --capture-joints-deg");
   }
   workflow::RobotState current;
   if (!o.joints_deg.empty()) {

@@ -22,3 +22,5 @@ endforeach()
 if(TARGET crash_safety_test)
   target_link_libraries(crash_safety_test PRIVATE opencv_imgcodecs)
 endif()
+# The layering rules of DEVELOPERS.md over the #include lines (which module may include which).
+add_test(NAME layering COMMAND bash "${NAOGRASP_SOURCE_DIR}/scripts/check-layering.sh" "${NAOGRASP_SOURCE_DIR}")

@@ -10,14 +10,10 @@
 
 namespace naograsp::calibration {
 
-void CalibrationSettings::validate() const {
-  ltls.validate();
-  refine.validate();
-  if (!(accept_rms_m > 0.0)) {
-    std::ostringstream ss;
-    ss << "accept_rms_m = " << accept_rms_m << " (must be > 0)";
-    throw ConfigError(ss.str());
-  }
+void CalibrationSettings::validate(const std::string& source) const {
+  ltls.validate(source);
+  refine.validate(source);
+  checkField(source, "accept_rms_m", accept_rms_m > 0.0 && accept_rms_m < 1.0, accept_rms_m, "must be in (0, 1) m");
 }
 
 Result<CalibrationReport> calibrate(const PointPairs& pairs, const CalibrationSettings& settings) {

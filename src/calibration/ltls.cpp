@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "naograsp/calibration/calibrate.hpp"
+#include "naograsp/core/validate.hpp"
 
 namespace naograsp::calibration {
 
@@ -114,13 +115,9 @@ std::optional<std::string> findDegeneracy(const PointPairs& pairs) {
   return std::nullopt;
 }
 
-void LtlsSettings::validate() const {
-  auto need = [](bool ok, const char* field, double v, const char* rule) {
-    if (!ok) {
-      std::ostringstream ss;
-      ss << "ltls." << field << " = " << v << " (" << rule << ")";
-      throw ConfigError(ss.str());
-    }
+void LtlsSettings::validate(const std::string& source) const {
+  auto need = [&](bool ok, const char* field, double v, const char* rule) {
+    checkField(source, std::string("ltls.") + field, ok, v, rule);
   };
   need(max_iterations >= 1, "max_iterations", max_iterations, "must be >= 1");
   need(step_tolerance > 0.0, "step_tolerance", step_tolerance, "must be > 0");

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "naograsp/calibration/calibrate.hpp"
+#include "naograsp/core/validate.hpp"
 
 namespace naograsp::calibration {
 
@@ -32,13 +33,9 @@ double DepthNoiseModel::cameraSigma(double depth_m) const {
   return sigma0_m + k_m * d * d;
 }
 
-void RefineSettings::validate() const {
-  auto need = [](bool ok, const char* field, double v, const char* rule) {
-    if (!ok) {
-      std::ostringstream ss;
-      ss << "refine." << field << " = " << v << " (" << rule << ")";
-      throw ConfigError(ss.str());
-    }
+void RefineSettings::validate(const std::string& source) const {
+  auto need = [&](bool ok, const char* field, double v, const char* rule) {
+    checkField(source, std::string("refine.") + field, ok, v, rule);
   };
   need(loss_scale > 0.0, "loss_scale", loss_scale, "must be > 0");
   need(noise.sigma0_m > 0.0, "noise.sigma0_m", noise.sigma0_m, "must be > 0");

@@ -40,7 +40,8 @@ GraspConfig defaultGraspConfig(kinematics::Side side) {
   return c;
 }
 
-void GraspConfig::validate() const {
+void GraspConfig::validate(const std::string& source_override) const {
+  const std::string& source = source_override.empty() ? this->source : source_override;
   auto fail = [&](const std::string& key, double v, const std::string& rule) { checkField(source, key, false, v, rule); };
   auto range = [&](const std::string& key, double v, double lo, double hi) {
     checkField(source, key, inRange(v, lo, hi), v, "must be in [" + fmtNumber(lo) + ", " + fmtNumber(hi) + "]");
@@ -83,9 +84,9 @@ void GraspConfig::validate() const {
   range("trajectory.hand_open_s", t.hand_open_s, 0.1, 10);
   range("check.resolution_rad", check.resolution_rad, 0.001, 0.1);
   range("check.final_tolerance_m", check.final_tolerance_m, 1e-6, 0.05);
-  perception.validate(source);
-  map.validate(source);
-  collision.validate(source);
+  perception.validate(perception_source);
+  map.validate(map_source);
+  collision.validate(collision_source);
 }
 
 namespace {
@@ -119,9 +120,18 @@ GraspConfig loadGraspConfig(const std::string& path) {
     if (start_deg.size() > 7) m.fail("start_joints_deg", "has " + std::to_string(start_deg.size()) + " values (expected 4)");
   }
   std::string sub;
-  if (m.get("perception_config", sub)) c.perception = perception::loadPerceptionConfig(resolve(path, sub));
-  if (m.get("map_config", sub)) c.map = mapping::loadMapConfig(resolve(path, sub));
-  if (m.get("collision_config", sub)) c.collision = mapping::loadArmCollisionConfig(resolve(path, sub), c.side);
+  if (m.get("perception_config", sub)) {
+    c.perception_source = resolve(path, sub);
+    c.perception = perception::loadPerceptionConfig(c.perception_source);
+  }
+  if (m.get("map_config", sub)) {
+    c.map_source = resolve(path, sub);
+    c.map = mapping::loadMapConfig(c.map_source);
+  }
+  if (m.get("collision_config", sub)) {
+    c.collision_source = resolve(path, sub);
+    c.collision = mapping::loadArmCollisionConfig(c.collision_source, c.side);
+  }
   std::string hsv;
   if (m.get("target_hsv", hsv)) {
     c.perception.color.mode = "range";
@@ -138,7 +148,7 @@ GraspConfig loadGraspConfig(const std::string& path) {
   c.grasp_offset_m = readVec3(m, "grasp_offset_m", c.grasp_offset_m);
   m.get("lift_height_m", c.lift_height_m);
   c.place_m = readVec3(m, "place_m", c.place_m);
-  m.get("exclude_margin_m", c.map.exclude_margin_m);
+  if (m.get("exclude_margin_m", c.map.exclude_margin_m)) c.map_source = path + " (exclude_margin_m)";
   m.get("reach_voxel_m", c.reach_voxel_m);
   if (m.has("planner")) {
     YamlMap p = m.map("planner");

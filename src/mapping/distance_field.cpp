@@ -58,7 +58,7 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
     throw ConfigError("distance field: subdivision = " + std::to_string(params.subdivision) + " (must be 1..4)");
   if (!params.min_m.allFinite() || !params.max_m.allFinite() || (params.max_m.array() <= params.min_m.array()).any())
     throw ConfigError("distance field: region is empty or not finite (need max > min on every axis)");
-  const auto* tree = static_cast<const octomap::OcTree*>(map.octreeHandle());
+  const auto* tree = map.octree();
   const double res = tree->getResolution();
   cell_ = res / params.subdivision;
   inv_cell_ = 1.0 / cell_;

@@ -95,8 +95,7 @@ FclArmChecker::FclArmChecker(const kinematics::ArmModel& arm, const ArmCollision
   config.validate();
   impl_->config = config;
   if (map) {
-    auto octree = std::static_pointer_cast<const octomap::OcTree>(map->sharedOctree());
-    impl_->tree = std::make_shared<fcl::OcTreed>(octree);
+    impl_->tree = std::make_shared<fcl::OcTreed>(map->sharedOctree());
     impl_->tree->computeLocalAABB();
   }
   const auto caps = armCapsules(arm, config, JointVector::Zero(arm.dof()));

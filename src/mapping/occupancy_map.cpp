@@ -184,11 +184,9 @@ OccupancyMap::~OccupancyMap() = default;
 OccupancyMap::OccupancyMap(OccupancyMap&&) noexcept = default;
 OccupancyMap& OccupancyMap::operator=(OccupancyMap&&) noexcept = default;
 
-const void* OccupancyMap::octreeHandle() const { return impl_->tree.get(); }
+const octomap::OcTree* OccupancyMap::octree() const { return impl_->tree.get(); }
 
-std::shared_ptr<const void> OccupancyMap::sharedOctree() const {
-  return std::shared_ptr<const void>(impl_->tree, impl_->tree.get());
-}
+std::shared_ptr<const octomap::OcTree> OccupancyMap::sharedOctree() const { return impl_->tree; }
 
 InsertStats OccupancyMap::insertScan(const std::vector<Vec3>& points_torso, const Vec3& sensor_origin_torso,
                                      InsertMethod method) {

@@ -22,7 +22,6 @@ namespace {
 class InformedSampler {
  public:
   InformedSampler(const PlanProblem& pb) : dim_(pb.dim()) {
-    a_ = pb.start;
     const JointVector d = pb.goal - pb.start;
     cmin_ = d.norm();
     centre_ = 0.5 * (pb.start + pb.goal);
@@ -67,7 +66,7 @@ class InformedSampler {
  private:
   int dim_;
   double cmin_;
-  JointVector a_, centre_, v_;
+  JointVector centre_, v_;
   double vv_;
 };
 

@@ -1,5 +1,7 @@
 #include "naograsp/planning/planner.hpp"
 
+#include "naograsp/core/validate.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -10,29 +12,28 @@
 namespace naograsp::planning {
 
 namespace {
-[[noreturn]] void badSetting(const std::string& field, double value, const std::string& rule) {
-  std::ostringstream ss;
-  ss << "planner setting " << field << " = " << value << " (" << rule << ")";
-  throw ConfigError(ss.str());
+[[noreturn]] void badSetting(const std::string& source, const std::string& field, double value, const std::string& rule) {
+  checkField(source, field, false, value, rule);
+  throw ConfigError(source);  // not reached
 }
 }  // namespace
 
-void PlanProblem::validate() const {
+void PlanProblem::validate(const std::string& source) const {
   const auto n = start.size();
-  if (n < 2 || n > 7) throw ConfigError("plan problem: dimension " + std::to_string(n) + " (must be 2..7)");
+  if (n < 2 || n > 7) throw ConfigError(source + ": dimension " + std::to_string(n) + " (must be 2..7)");
   auto same = [&](const JointVector& v, const char* what) {
     if (v.size() != n)
-      throw ConfigError(std::string("plan problem: ") + what + " has " + std::to_string(v.size()) +
+      throw ConfigError(source + ": " + what + " has " + std::to_string(v.size()) +
                         " values (expected " + std::to_string(n) + ")");
-    if (!v.allFinite()) throw ConfigError(std::string("plan problem: ") + what + " is not finite");
+    if (!v.allFinite()) throw ConfigError(source + ": " + what + " is not finite");
   };
   same(low, "low bounds");
   same(high, "high bounds");
   same(goal, "goal");
   same(start, "start");
   for (Eigen::Index i = 0; i < n; ++i)
-    if (!(low[i] < high[i])) throw ConfigError("plan problem: bounds axis " + std::to_string(i) + " has low >= high");
-  if (!(goal_radius >= 0.0) || !std::isfinite(goal_radius)) badSetting("goal_radius", goal_radius, "must be >= 0");
+    if (!(low[i] < high[i])) throw ConfigError(source + ": bounds axis " + std::to_string(i) + " has low >= high");
+  if (!(goal_radius >= 0.0) || !std::isfinite(goal_radius)) badSetting(source, "goal_radius", goal_radius, "must be >= 0");
 }
 
 StopCondition StopCondition::iterations(std::uint64_t n) {
@@ -47,22 +48,22 @@ StopCondition StopCondition::seconds(double t) {
   return s;
 }
 
-void RrtSettings::validate() const {
-  if (!(step > 0.0) || !std::isfinite(step)) badSetting("step", step, "must be > 0");
-  if (!(goal_bias >= 0.0 && goal_bias < 1.0)) badSetting("goal_bias", goal_bias, "must be in [0, 1)");
+void RrtSettings::validate(const std::string& source) const {
+  if (!(step > 0.0) || !std::isfinite(step)) badSetting(source, "step", step, "must be > 0");
+  if (!(goal_bias >= 0.0 && goal_bias < 1.0)) badSetting(source, "goal_bias", goal_bias, "must be in [0, 1)");
 }
 
-void RrtStarSettings::validate() const {
-  if (!(step > 0.0) || !std::isfinite(step)) badSetting("step", step, "must be > 0");
-  if (!(goal_bias >= 0.0 && goal_bias < 1.0)) badSetting("goal_bias", goal_bias, "must be in [0, 1)");
-  if (!(fixed_radius > 0.0) || !std::isfinite(fixed_radius)) badSetting("fixed_radius", fixed_radius, "must be > 0");
-  if (!(grid_cell >= 0.0) || !std::isfinite(grid_cell)) badSetting("grid_cell", grid_cell, "must be >= 0");
+void RrtStarSettings::validate(const std::string& source) const {
+  if (!(step > 0.0) || !std::isfinite(step)) badSetting(source, "step", step, "must be > 0");
+  if (!(goal_bias >= 0.0 && goal_bias < 1.0)) badSetting(source, "goal_bias", goal_bias, "must be in [0, 1)");
+  if (!(fixed_radius > 0.0) || !std::isfinite(fixed_radius)) badSetting(source, "fixed_radius", fixed_radius, "must be > 0");
+  if (!(grid_cell >= 0.0) || !std::isfinite(grid_cell)) badSetting(source, "grid_cell", grid_cell, "must be >= 0");
 }
 
-void ImprovedRrtStarSettings::validate() const {
-  RrtStarSettings::validate();
-  if (shortcut_attempts < 0) badSetting("shortcut_attempts", shortcut_attempts, "must be >= 0");
-  if (tighten_sweeps < 1) badSetting("tighten_sweeps", tighten_sweeps, "must be >= 1");
+void ImprovedRrtStarSettings::validate(const std::string& source) const {
+  RrtStarSettings::validate(source);
+  if (shortcut_attempts < 0) badSetting(source, "shortcut_attempts", shortcut_attempts, "must be >= 0");
+  if (tighten_sweeps < 1) badSetting(source, "tighten_sweeps", tighten_sweeps, "must be >= 1");
 }
 
 double PlanResult::costAtTime(double t_s) const {

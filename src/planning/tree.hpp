@@ -206,15 +206,13 @@ class Context {
   Stopwatch watch;
 };
 
-/// OMPL's RRT* radius rule: r = min(step, 1.1 * (2 (1 + 1/d) mu / zeta_d)^(1/d) * (log n / n)^(1/d)),
-/// with mu the volume of the bounds and zeta_d the unit-ball volume.
+/// The gamma of OMPL's RRT* radius rule r = min(step, gamma * (log n / n)^(1/d)):
+/// gamma = 1.1 * (2 (1 + 1/d) mu / zeta_d)^(1/d), with mu the volume of the bounds and zeta_d the unit-ball volume.
 double karamanFrazzoliGamma(const PlanProblem& pb);
 
 /// Validates start and goal before planning; fills `r` and returns false if planning cannot start.
 bool checkEndpoints(Context& ctx, PlanResult& r);
 
-/// Records `path` (cut at its entry into the goal ball) as the new best path if it is cheaper than the
-/// current one: cost, first-solution statistics and the cost history.
 /// Nodes to reserve per tree for a stop condition: the iteration budget (plus root and goal) up to a cap
 /// (reservation is address space only, pages are touched as the tree grows).
 inline std::size_t reservedNodes(const StopCondition& stop) {
@@ -223,6 +221,8 @@ inline std::size_t reservedNodes(const StopCondition& stop) {
   return static_cast<std::size_t>(stop.max_iterations + 2);
 }
 
+/// Records `path` (cut at its entry into the goal ball) as the new best path if it is cheaper than the
+/// current one: cost, first-solution statistics and the cost history.
 void offerPath(Context& ctx, PlanResult& r, std::vector<JointVector> path, std::uint64_t it);
 
 /// Fills the statistics shared by all planners at the end of a run.

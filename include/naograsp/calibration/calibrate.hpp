@@ -60,8 +60,8 @@ struct LtlsSettings {
   double max_rotation_step_rad = 0.35;       ///< Per-iteration cap on |eps| (keeps large-angle starts stable).
   double rigid_phase_rad = 0.1;              ///< While |eps| exceeds this, lambda is held at 0 (6 parameters).
   bool use_weights = true;                   ///< Use PointPairs::weight as the weight matrix P (paper: P = E).
-  /// Throws ConfigError naming the field if a value is out of range.
-  void validate() const;
+  /// Throws ConfigError "<source>: <field> = <value> (<rule>)" if a value is out of range.
+  void validate(const std::string& source = "calibration settings") const;
 };
 
 /// Outcome of LTLS.
@@ -124,8 +124,8 @@ struct RefineSettings {
   int max_rejection_rounds = 5;     ///< Solve-reject rounds.
   int max_iterations = 100;         ///< Ceres iterations per solve.
   bool covariance = true;           ///< Compute standard deviations with ceres::Covariance.
-  /// Throws ConfigError naming the field if a value is out of range.
-  void validate() const;
+  /// Throws ConfigError "<source>: <field> = <value> (<rule>)" if a value is out of range.
+  void validate(const std::string& source = "calibration settings") const;
 };
 
 /// A point excluded by outlier rejection.
@@ -181,8 +181,8 @@ struct CalibrationSettings {
   RefineSettings refine;
   bool refine_with_ceres = true;  ///< false: the result is LTLS alone (the paper's method).
   double accept_rms_m = 0.01;     ///< The paper's acceptance: transformed points within 1 cm.
-  /// Throws ConfigError naming the field if a value is out of range.
-  void validate() const;
+  /// Throws ConfigError "<source>: <field> = <value> (<rule>)" if a value is out of range.
+  void validate(const std::string& source = "calibration settings") const;
 };
 
 /// Everything a calibration run reports.

@@ -59,6 +59,9 @@ struct CheckConfig {
 /// Everything a grasp run needs besides the capture and the calibration.
 struct GraspConfig {
   std::string source;                      ///< The file this came from ("defaults" otherwise).
+  std::string perception_source = "defaults";  ///< Where `perception` came from (its file, for messages).
+  std::string map_source = "defaults";         ///< Where `map` came from.
+  std::string collision_source = "defaults";   ///< Where `collision` came from.
   kinematics::Side side = kinematics::Side::kRight;
   JointVector start_joints;                ///< The arm's joints at capture time (rad); p0 = FK of these.
   perception::PerceptionConfig perception; ///< From `perception_config` (a path) or the defaults.
@@ -74,8 +77,9 @@ struct GraspConfig {
   TrajectoryConfig trajectory;
   CheckConfig check;
 
-  /// Throws ConfigError "<source>: <key> = <value> (<rule>)" for the first bad field.
-  void validate() const;
+  /// Throws ConfigError "<file>: <key> = <value> (<rule>)" for the first bad field, naming the file the
+  /// value came from: `source` (empty: this->source) for the grasp keys, the sub-config's own file for its.
+  void validate(const std::string& source = "") const;
 };
 
 /// The defaults: the shipped, tested configuration `grasp/grasp.yaml` (with its `collision.yaml`), for

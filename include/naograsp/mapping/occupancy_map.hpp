@@ -12,6 +12,10 @@
 #include "naograsp/core/types.hpp"
 #include "naograsp/mapping/geometry.hpp"
 
+namespace octomap {
+class OcTree;
+}  // namespace octomap
+
 namespace naograsp::mapping {
 
 /// How a scan is put into the octree. OctoMap's own defaults are in brackets.
@@ -113,11 +117,11 @@ class OccupancyMap {
 
   const MapConfig& config() const { return config_; }
 
-  /// Internal (opaque to users): the OctoMap tree, as `const octomap::OcTree*` behind a void pointer,
-  /// for the FCL adapter in src/mapping.
-  const void* octreeHandle() const;
-  /// Internal: a shared_ptr<const octomap::OcTree> behind a shared_ptr<const void> (aliasing) for FCL.
-  std::shared_ptr<const void> sharedOctree() const;
+  /// The OctoMap tree (declared, not included, here: only src/mapping includes OctoMap), for the
+  /// distance field and the FCL adapter.
+  const octomap::OcTree* octree() const;
+  /// The same, shared (FCL's OcTree keeps it alive).
+  std::shared_ptr<const octomap::OcTree> sharedOctree() const;
 
  private:
   struct Impl;

@@ -36,8 +36,8 @@ struct PlanProblem {
 
   /// Dimension n.
   int dim() const { return static_cast<int>(start.size()); }
-  /// Throws ConfigError unless sizes agree, 2 <= n <= 7, low < high, and all values are finite.
-  void validate() const;
+  /// Throws ConfigError "<source>: ..." unless sizes agree, 2 <= n <= 7, low < high, and all values are finite.
+  void validate(const std::string& source = "plan problem") const;
   /// True if `q` lies in the closed goal ball.
   bool inGoal(const JointVector& q) const { return (q - goal).norm() <= goal_radius; }
 };
@@ -66,8 +66,8 @@ struct RrtSettings {
   double step = 1.0;            ///< Maximum extension length (> 0).
   double goal_bias = 0.05;      ///< Probability of sampling the goal centre, in [0, 1).
   bool record_trees = false;    ///< Copy the tree(s) into the result (for drawings).
-  /// Throws ConfigError naming the field if a value is out of range.
-  void validate() const;
+  /// Throws ConfigError "<source>: <field> = <value> (<rule>)" if a value is out of range.
+  void validate(const std::string& source = "planner settings") const;
 };
 
 /// RRT* settings (also the base of the improved RRT*'s).
@@ -81,8 +81,8 @@ struct RrtStarSettings {
   bool lazy = true;                            ///< Check parent candidates in cost order only until one is valid.
   bool stop_at_first = false;                  ///< Return at the first solution instead of improving.
   bool record_trees = false;                   ///< Copy the tree(s) into the result (for drawings).
-  /// Throws ConfigError naming the field if a value is out of range.
-  void validate() const;
+  /// Throws ConfigError "<source>: <field> = <value> (<rule>)" if a value is out of range.
+  void validate(const std::string& source = "planner settings") const;
 };
 
 /// Improved RRT* settings: RRT* plus two trees, informed sampling and shortcutting.
@@ -106,8 +106,8 @@ struct ImprovedRrtStarSettings : RrtStarSettings {
   /// obstacles between samples (a finer re-check finds contacts).
   bool tighten = true;
   int tighten_sweeps = 30;  ///< Sweeps of tightenPath per improved path (>= 1).
-  /// Throws ConfigError naming the field if a value is out of range.
-  void validate() const;
+  /// Throws ConfigError "<source>: <field> = <value> (<rule>)" if a value is out of range.
+  void validate(const std::string& source = "planner settings") const;
 };
 
 /// One point of the best-cost-over-time curve (recorded at every improvement).
