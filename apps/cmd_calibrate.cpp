@@ -138,6 +138,164 @@ nlohmann::json summaryJson(const calibration::CalibrationReport& rep, const cali
   return j;
 }
 
+/// The calibration settings from the options (validated).
+calibration::CalibrationSettings settingsFrom(const CalibrateArgs& a) {
+  calibration::CalibrationSettings s;
+  s.ltls.pre_rotation = calibration::preRotationByName(a.pre_rotation, "option --pre-rotation");
+  s.refine.loss = calibration::lossByName(a.loss, "option --loss");
+  s.refine.loss_scale = a.loss_scale;
+  s.refine.depth_weights = !a.no_depth_weights;
+  s.refine.outlier_sigmas = a.outlier_sigmas;
+  s.refine_with_ceres = !a.ltls_only;
+  s.accept_rms_m = a.accept_rms_m;
+  s.validate("options");
+
+  return s;
+}
+
+/// The point pairs and where they came from: a pairs CSV, or the capture set (markers + joint log).
+struct CalibrationInputs {
+  calibration::PointPairs pairs;
+  std::vector<std::string> inputs;
+  std::optional<calibration::CaptureSetReport> captures;
+  std::string source;
+  double capture_ms = 0;
+};
+
+CalibrationInputs readInputs(const CalibrateArgs& a, bool capture_mode) {
+  CalibrationInputs ci;
+  ci.source = a.pairs;
+  Stopwatch sw;
+  if (capture_mode) {
+    requireFinite("--marker-radius", {a.marker_radius_m});
+    if (!(a.marker_radius_m > 0 && a.marker_radius_m <= 0.5))
+      badOption("--marker-radius", std::to_string(a.marker_radius_m) + " (must be in (0, 0.5] m)");
+    if (a.min_captures < 3) badOption("--min-captures", std::to_string(a.min_captures) + " (must be >= 3)");
+    workflow::CaptureSetInput in;
+    in.folder = a.captures;
+    in.joints_path = a.joints;
+    in.marker_offset_hand_m = parseTriple(a.marker_offset, "--marker-offset");
+    in.side = kinematics::parseSide(a.arm, "option --arm");
+    in.min_captures = a.min_captures;
+    in.marker.radius_m = a.marker_radius_m;
+    if (!a.perception.empty()) in.marker.perception = perception::loadPerceptionConfig(a.perception);
+    if (!a.marker_hsv.empty())
+      in.marker.hsv = perception::parseHsvRange(a.marker_hsv, "option --marker-hsv");
+    else if (!a.perception.empty() && in.marker.perception.color.mode == "range")
+      in.marker.hsv = in.marker.perception.color.range;
+    else
+      in.marker.hsv = perception::parseHsvRange(workflow::kDefaultMarkerHsv, "default marker colour");
+    in.log = calibration::readJointLog(a.joints);
+    installStopHandlers();
+    sw.restart();
+    Progress bar("calibrate", in.log.entries.size());
+    auto collected = workflow::collectCaptures(
+        in, [] { return g_stop_requested.load(); },
+        [&bar](std::size_t done, std::size_t, const std::string& item) { bar.update(done, item); });
+    bar.finish();
+    if (!collected)
+      throw CommandError(collected.status() == Status::kCancelled ? kExitInterrupted : kExitBadInput,
+                         collected.message() + " (nothing written)");
+    workflow::CaptureSet cs = std::move(collected).value();
+    ci.capture_ms = sw.elapsedMs();
+    ci.pairs = std::move(cs.pairs);
+    ci.captures = std::move(cs.report);
+    ci.source = a.joints;
+    ci.inputs.push_back(a.joints);
+    for (const auto& e : in.log.entries) ci.inputs.push_back((std::filesystem::path(a.captures) / e.capture).string());
+    if (!a.perception.empty()) ci.inputs.push_back(a.perception);
+  } else {
+    ci.pairs = calibration::readPairsCsv(a.pairs);
+    ci.inputs.push_back(a.pairs);
+  }
+  return ci;
+}
+
+/// The human-readable summary on stdout.
+void printSummary(const CalibrateArgs& a, const calibration::CalibrationSettings& s, const CalibrationInputs& ci,
+                  const calibration::CalibrationReport& r, double ms, const std::string& target) {
+  const auto& T = r.T_torso_camera;
+  const Vec3 rpy = rpyFromRotation(T.rotationMatrix());
+  std::ostringstream o;
+  o.precision(6);
+  o << "T_torso_camera (" << r.method_chain.front();
+  for (std::size_t i = 1; i < r.method_chain.size(); ++i) o << " -> " << r.method_chain[i];
+  o << ", " << ci.pairs.size() << " points, " << ms << " ms)\n";
+  if (ci.captures) {
+    o << "  captures: " << ci.pairs.size() << " of " << ci.captures->captures.size() << " used, markers found in "
+      << ci.capture_ms << " ms\n";
+    for (const auto& c : ci.captures->captures)
+      if (!c.used) o << "  skipped " << c.file << " (" << a.joints << ":" << c.line << "): " << c.reason << "\n";
+  }
+  o << "  scale " << T.scale << "\n  translation_m " << T.translation.transpose() << "\n  rpy_deg "
+    << radToDeg(rpy.x()) << " " << radToDeg(rpy.y()) << " " << radToDeg(rpy.z()) << "\n";
+  o << "  residual RMS " << 1e3 * r.residuals.rms_m << " mm, max " << 1e3 * r.residuals.max_m << " mm ("
+    << (r.accepted ? "accepted" : "NOT accepted") << ", limit " << 1e3 * s.accept_rms_m << " mm)\n";
+  o << "  LTLS RMS " << 1e3 * r.ltls_residuals.rms_m << " mm in " << r.ltls.iterations
+    << " iterations; Umeyama RMS " << 1e3 * r.umeyama_residuals.rms_m << " mm (all points)\n";
+  if (r.refine)
+    for (const auto& r : r.refine->rejected) o << "  rejected " << r.reason << "\n";
+  if (r.refine && r.refine->std_dev.available) {
+    const auto& d = r.refine->std_dev;
+    o << "  std dev: rotation_deg " << radToDeg(d.rotation_rad.x()) << " " << radToDeg(d.rotation_rad.y()) << " "
+      << radToDeg(d.rotation_rad.z()) << ", translation_mm " << 1e3 * d.translation_m.transpose() << ", scale "
+      << d.scale << "\n";
+  }
+  if (!target.empty()) o << "  written " << target << "\n";
+  std::cout << o.str();
+}
+
+int runCalibrate(const CalibrateArgs& a) {
+  const bool capture_mode = !a.captures.empty() || !a.joints.empty();
+  if (capture_mode && !a.pairs.empty()) badOption("--pairs", "give either --pairs or --captures/--joints, not both");
+  if (capture_mode && a.captures.empty()) badOption("--captures", "is required with --joints (folder of captures)");
+  if (capture_mode && a.joints.empty()) badOption("--joints", "is required with --captures (joint log CSV)");
+  if (!capture_mode && a.pairs.empty())
+    badOption("--pairs", "is required (CSV of common points), or give --captures DIR --joints FILE.csv");
+  requireFinite("--loss-scale", {a.loss_scale});
+  requireFinite("--outlier-sigmas", {a.outlier_sigmas});
+  requireFinite("--accept-rms-m", {a.accept_rms_m});
+  if (!(a.loss_scale > 0)) badOption("--loss-scale", std::to_string(a.loss_scale) + " (must be > 0)");
+  if (a.outlier_sigmas != 0 && !(a.outlier_sigmas >= 1))
+    badOption("--outlier-sigmas", std::to_string(a.outlier_sigmas) + " (must be 0 for off, or >= 1)");
+  if (!(a.accept_rms_m > 0)) badOption("--accept-rms-m", std::to_string(a.accept_rms_m) + " (must be > 0)");
+
+  const calibration::CalibrationSettings s = settingsFrom(a);
+  CalibrationInputs ci = readInputs(a, capture_mode);
+  const auto& pairs = ci.pairs;
+  const auto& source = ci.source;
+  Stopwatch sw;
+  auto rep = calibration::calibrate(pairs, s);
+  const double ms = sw.elapsedMs();
+  if (!rep) throw CommandError(kExitBadInput, source + ": " + rep.message());
+  // A rejected calibration never replaces a good one: it goes only where the user asked for rejects.
+  const std::string& target = rep->accepted ? a.out : a.rejected_out;
+  if (!target.empty())
+    writeFileAtomic(target, calibration::calibrationYaml(rep.value(), pairs, s, ci.inputs, ci.captures ? &*ci.captures : nullptr));
+
+  if (a.json) {
+    nlohmann::json j = summaryJson(rep.value(), pairs, ms, target);
+    j["inputs"] = ci.inputs;
+    if (ci.captures) {
+      j["captures"] = capturesJson(*ci.captures, rep.value());
+      j["captures_ms"] = ci.capture_ms;
+    }
+    printJson(j);
+  } else {
+    printSummary(a, s, ci, rep.value(), ms, target);
+  }
+  if (!rep->accepted) {
+    std::ostringstream m;
+    m << source << ": " << rep->rejection << " (calibration not accepted; "
+      << (a.out.empty() ? "" : a.out + " left untouched; ")
+      << (a.rejected_out.empty() ? "--rejected-out FILE keeps it for inspection"
+                                  : "written to " + a.rejected_out + " with accepted: false")
+      << ")";
+    throw CommandError(kExitBadInput, m.str());
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 void register_calibrate(CLI::App& root) {
@@ -174,138 +332,8 @@ void register_calibrate(CLI::App& root) {
   sub->add_option("--accept-rms-m", a->accept_rms_m, "accept the calibration if the residual RMS is below (m)")
       ->capture_default_str();
 
-  setCommand(sub, "calibrate", [a]() {
-    const bool capture_mode = !a->captures.empty() || !a->joints.empty();
-    if (capture_mode && !a->pairs.empty()) badOption("--pairs", "give either --pairs or --captures/--joints, not both");
-    if (capture_mode && a->captures.empty()) badOption("--captures", "is required with --joints (folder of captures)");
-    if (capture_mode && a->joints.empty()) badOption("--joints", "is required with --captures (joint log CSV)");
-    if (!capture_mode && a->pairs.empty())
-      badOption("--pairs", "is required (CSV of common points), or give --captures DIR --joints FILE.csv");
-    requireFinite("--loss-scale", {a->loss_scale});
-    requireFinite("--outlier-sigmas", {a->outlier_sigmas});
-    requireFinite("--accept-rms-m", {a->accept_rms_m});
-    if (!(a->loss_scale > 0)) badOption("--loss-scale", std::to_string(a->loss_scale) + " (must be > 0)");
-    if (a->outlier_sigmas != 0 && !(a->outlier_sigmas >= 1))
-      badOption("--outlier-sigmas", std::to_string(a->outlier_sigmas) + " (must be 0 for off, or >= 1)");
-    if (!(a->accept_rms_m > 0)) badOption("--accept-rms-m", std::to_string(a->accept_rms_m) + " (must be > 0)");
-
-    calibration::CalibrationSettings s;
-    s.ltls.pre_rotation = calibration::preRotationByName(a->pre_rotation, "option --pre-rotation");
-    s.refine.loss = calibration::lossByName(a->loss, "option --loss");
-    s.refine.loss_scale = a->loss_scale;
-    s.refine.depth_weights = !a->no_depth_weights;
-    s.refine.outlier_sigmas = a->outlier_sigmas;
-    s.refine_with_ceres = !a->ltls_only;
-    s.accept_rms_m = a->accept_rms_m;
-    s.validate();
-
-    calibration::PointPairs pairs;
-    std::vector<std::string> inputs;
-    std::optional<calibration::CaptureSetReport> captures;
-    std::string source = a->pairs;
-    Stopwatch sw;
-    double capture_ms = 0;
-    if (capture_mode) {
-      requireFinite("--marker-radius", {a->marker_radius_m});
-      if (!(a->marker_radius_m > 0 && a->marker_radius_m <= 0.5))
-        badOption("--marker-radius", std::to_string(a->marker_radius_m) + " (must be in (0, 0.5] m)");
-      if (a->min_captures < 3) badOption("--min-captures", std::to_string(a->min_captures) + " (must be >= 3)");
-      workflow::CaptureSetInput in;
-      in.folder = a->captures;
-      in.joints_path = a->joints;
-      in.marker_offset_hand_m = parseTriple(a->marker_offset, "--marker-offset");
-      in.side = kinematics::parseSide(a->arm, "option --arm");
-      in.min_captures = a->min_captures;
-      in.marker.radius_m = a->marker_radius_m;
-      if (!a->perception.empty()) in.marker.perception = perception::loadPerceptionConfig(a->perception);
-      if (!a->marker_hsv.empty())
-        in.marker.hsv = perception::parseHsvRange(a->marker_hsv, "option --marker-hsv");
-      else if (!a->perception.empty() && in.marker.perception.color.mode == "range")
-        in.marker.hsv = in.marker.perception.color.range;
-      else
-        in.marker.hsv = perception::parseHsvRange(workflow::kDefaultMarkerHsv, "default marker colour");
-      in.log = calibration::readJointLog(a->joints);
-      installStopHandlers();
-      sw.restart();
-      Progress bar("calibrate", in.log.entries.size());
-      auto collected = workflow::collectCaptures(
-          in, [] { return g_stop_requested.load(); },
-          [&bar](std::size_t done, std::size_t, const std::string& item) { bar.update(done, item); });
-      bar.finish();
-      if (!collected)
-        throw CommandError(collected.status() == Status::kCancelled ? kExitInterrupted : kExitBadInput,
-                           collected.message() + " (nothing written)");
-      workflow::CaptureSet cs = std::move(collected).value();
-      capture_ms = sw.elapsedMs();
-      pairs = std::move(cs.pairs);
-      captures = std::move(cs.report);
-      source = a->joints;
-      inputs.push_back(a->joints);
-      for (const auto& e : in.log.entries) inputs.push_back((std::filesystem::path(a->captures) / e.capture).string());
-      if (!a->perception.empty()) inputs.push_back(a->perception);
-    } else {
-      pairs = calibration::readPairsCsv(a->pairs);
-      inputs.push_back(a->pairs);
-    }
-    sw.restart();
-    auto rep = calibration::calibrate(pairs, s);
-    const double ms = sw.elapsedMs();
-    if (!rep) throw CommandError(kExitBadInput, source + ": " + rep.message());
-    // A rejected calibration never replaces a good one: it goes only where the user asked for rejects.
-    const std::string& target = rep->accepted ? a->out : a->rejected_out;
-    if (!target.empty())
-      writeFileAtomic(target, calibration::calibrationYaml(rep.value(), pairs, s, inputs, captures ? &*captures : nullptr));
-
-    if (a->json) {
-      nlohmann::json j = summaryJson(rep.value(), pairs, ms, target);
-      j["inputs"] = inputs;
-      if (captures) {
-        j["captures"] = capturesJson(*captures, rep.value());
-        j["captures_ms"] = capture_ms;
-      }
-      printJson(j);
-    } else {
-      const auto& T = rep->T_torso_camera;
-      const Vec3 rpy = rpyFromRotation(T.rotationMatrix());
-      std::ostringstream o;
-      o.precision(6);
-      o << "T_torso_camera (" << rep->method_chain.front();
-      for (std::size_t i = 1; i < rep->method_chain.size(); ++i) o << " -> " << rep->method_chain[i];
-      o << ", " << pairs.size() << " points, " << ms << " ms)\n";
-      if (captures) {
-        o << "  captures: " << pairs.size() << " of " << captures->captures.size() << " used, markers found in "
-          << capture_ms << " ms\n";
-        for (const auto& c : captures->captures)
-          if (!c.used) o << "  skipped " << c.file << " (" << a->joints << ":" << c.line << "): " << c.reason << "\n";
-      }
-      o << "  scale " << T.scale << "\n  translation_m " << T.translation.transpose() << "\n  rpy_deg "
-        << radToDeg(rpy.x()) << " " << radToDeg(rpy.y()) << " " << radToDeg(rpy.z()) << "\n";
-      o << "  residual RMS " << 1e3 * rep->residuals.rms_m << " mm, max " << 1e3 * rep->residuals.max_m << " mm ("
-        << (rep->accepted ? "accepted" : "NOT accepted") << ", limit " << 1e3 * s.accept_rms_m << " mm)\n";
-      o << "  LTLS RMS " << 1e3 * rep->ltls_residuals.rms_m << " mm in " << rep->ltls.iterations
-        << " iterations; Umeyama RMS " << 1e3 * rep->umeyama_residuals.rms_m << " mm (all points)\n";
-      if (rep->refine)
-        for (const auto& r : rep->refine->rejected) o << "  rejected " << r.reason << "\n";
-      if (rep->refine && rep->refine->std_dev.available) {
-        const auto& d = rep->refine->std_dev;
-        o << "  std dev: rotation_deg " << radToDeg(d.rotation_rad.x()) << " " << radToDeg(d.rotation_rad.y()) << " "
-          << radToDeg(d.rotation_rad.z()) << ", translation_mm " << 1e3 * d.translation_m.transpose() << ", scale "
-          << d.scale << "\n";
-      }
-      if (!target.empty()) o << "  written " << target << "\n";
-      std::cout << o.str();
-    }
-    if (!rep->accepted) {
-      std::ostringstream m;
-      m << source << ": " << rep->rejection << " (calibration not accepted; "
-        << (a->out.empty() ? "" : a->out + " left untouched; ")
-        << (a->rejected_out.empty() ? "--rejected-out FILE keeps it for inspection"
-                                    : "written to " + a->rejected_out + " with accepted: false")
-        << ")";
-      throw CommandError(kExitBadInput, m.str());
-    }
-    return kExitOk;
-  });
+  setCommand(sub, "calibrate", [a]() { return runCalibrate(*a); });
 }
+
 
 }  // namespace naograsp::app

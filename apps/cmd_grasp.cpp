@@ -219,57 +219,9 @@ std::string sceneToPly(const workflow::GraspRun& r) {
   return s.str();
 }
 
-int runGraspCommand(const GraspOptions& o) {
-  grasp::GraspConfig config = o.config.empty() ? grasp::defaultGraspConfig() : grasp::loadGraspConfig(o.config);
-  const auto arm = kinematics::ArmModel::nao(config.side, 4);
-  if (!o.capture_joints_deg.empty()) {
-    requireFinite("--capture-joints-deg", o.capture_joints_deg);
-    for (int i = 0; i < 4; ++i) config.start_joints[i] = degToRad(o.capture_joints_deg[i]);
-    config.validate("option --capture-joints-deg");
-  }
-  workflow::RobotState current;
-  if (!o.joints_deg.empty()) {
-    requireFinite("--joints-deg", o.joints_deg);
-    if (o.joints_deg.size() != 4 && o.joints_deg.size() != 5)
-      badOption("--joints-deg", "expected 4 arm joint angles (deg), or 5 with the wrist yaw, got " +
-                                    std::to_string(o.joints_deg.size()));
-    JointVector q(4);
-    for (int i = 0; i < 4; ++i) q[i] = degToRad(o.joints_deg[i]);
-    for (int i = 0; i < 4; ++i)
-      if (!(q[i] >= arm.lowerLimits()[i] - 1e-9 && q[i] <= arm.upperLimits()[i] + 1e-9))
-        badOption("--joints-deg", "value " + std::to_string(i + 1) + " = " + fmtNumber(o.joints_deg[i]) +
-                                      " deg is outside the " + arm.jointNames()[i] + " limits " +
-                                      fmtNumber(radToDeg(arm.lowerLimits()[i])) + ".." +
-                                      fmtNumber(radToDeg(arm.upperLimits()[i])) + " deg");
-    current.arm = q;
-    if (o.joints_deg.size() == 5) {
-      const auto arm5 = kinematics::ArmModel::nao(config.side, 5);
-      const double w = degToRad(o.joints_deg[4]);
-      if (!(w >= arm5.lowerLimits()[4] - 1e-9 && w <= arm5.upperLimits()[4] + 1e-9))
-        badOption("--joints-deg", "value 5 (wrist yaw) = " + fmtNumber(o.joints_deg[4]) + " deg is outside its limits");
-      current.wrist_yaw_rad = w;
-    }
-  }
-  if (o.seed >= 0) config.planner.seed = static_cast<std::uint64_t>(o.seed);
-  const auto calib = loadCalibOption(o.calib, o.allow_rejected_calib);
-  const auto cloud = perception::loadPcd(o.capture);
-  installStopHandlers();
-  auto result = workflow::runGrasp(cloud, calib.T_torso_camera, config, current, [] { return g_stop_requested.load(); });
-  if (!result.ok()) {
-    int code = kExitBadInput;  // not found, unreachable, in collision, refused input: expected failures
-    std::string what = result.message();
-    switch (result.status()) {
-      case Status::kTimeout: code = kExitNoPath; break;
-      case Status::kCancelled: code = kExitInterrupted; break;
-      case Status::kFailed:
-        code = kExitRefused;
-        what = "refused, not safe to send: " + what;
-        break;
-      default: break;
-    }
-    throw CommandError(code, o.capture + ": " + what + " (nothing written)");
-  }
-  const auto& run = result.value();
+/// Writes the output set: every file computed first, then written atomically, report.json last.
+json writeOutputs(const GraspOptions& o, const grasp::GraspConfig& config, const workflow::GraspRun& run,
+                  const calibration::UsableCalibration& calib, const workflow::RobotState& current) {
   // Everything is computed before the first file is written.
   const std::string traj_json = grasp::trajectoryToJson(run.trajectory, run.start_joints);
   const std::string traj_csv = grasp::trajectoryToCsv(run.trajectory, run.start_joints);
@@ -291,6 +243,67 @@ int runGraspCommand(const GraspOptions& o) {
   writeFileAtomic(path("config_collision.yaml"), cfg.collision);
   writeFileAtomic(path("config.yaml"), cfg.main);
   writeFileAtomic(path("report.json"), report_text);  // last: its presence marks a complete output set
+  return report;
+}
+
+/// The robot's current state from --joints-deg (4 arm joints, or 5 with the wrist yaw), checked against the limits.
+workflow::RobotState currentState(const GraspOptions& o, const kinematics::ArmModel& arm) {
+  workflow::RobotState current;
+  if (!o.joints_deg.empty()) {
+    requireFinite("--joints-deg", o.joints_deg);
+    if (o.joints_deg.size() != 4 && o.joints_deg.size() != 5)
+      badOption("--joints-deg", "expected 4 arm joint angles (deg), or 5 with the wrist yaw, got " +
+                                    std::to_string(o.joints_deg.size()));
+    JointVector q(4);
+    for (int i = 0; i < 4; ++i) q[i] = degToRad(o.joints_deg[i]);
+    for (int i = 0; i < 4; ++i)
+      if (!(q[i] >= arm.lowerLimits()[i] - 1e-9 && q[i] <= arm.upperLimits()[i] + 1e-9))
+        badOption("--joints-deg", "value " + std::to_string(i + 1) + " = " + fmtNumber(o.joints_deg[i]) +
+                                      " deg is outside the " + arm.jointNames()[i] + " limits " +
+                                      fmtNumber(radToDeg(arm.lowerLimits()[i])) + ".." +
+                                      fmtNumber(radToDeg(arm.upperLimits()[i])) + " deg");
+    current.arm = q;
+    if (o.joints_deg.size() == 5) {
+      const auto arm5 = kinematics::ArmModel::nao(arm.side(), 5);
+      const double w = degToRad(o.joints_deg[4]);
+      if (!(w >= arm5.lowerLimits()[4] - 1e-9 && w <= arm5.upperLimits()[4] + 1e-9))
+        badOption("--joints-deg", "value 5 (wrist yaw) = " + fmtNumber(o.joints_deg[4]) + " deg is outside its limits");
+      current.wrist_yaw_rad = w;
+    }
+  }
+  return current;
+}
+
+int runGraspCommand(const GraspOptions& o) {
+  grasp::GraspConfig config = o.config.empty() ? grasp::defaultGraspConfig() : grasp::loadGraspConfig(o.config);
+  const auto arm = kinematics::ArmModel::nao(config.side, 4);
+  if (!o.capture_joints_deg.empty()) {
+    requireFinite("--capture-joints-deg", o.capture_joints_deg);
+    for (int i = 0; i < 4; ++i) config.start_joints[i] = degToRad(o.capture_joints_deg[i]);
+    config.validate("option --capture-joints-deg");
+  }
+  workflow::RobotState current = currentState(o, arm);
+  if (o.seed >= 0) config.planner.seed = static_cast<std::uint64_t>(o.seed);
+  const auto calib = loadCalibOption(o.calib, o.allow_rejected_calib);
+  const auto cloud = perception::loadPcd(o.capture);
+  installStopHandlers();
+  auto result = workflow::runGrasp(cloud, calib.T_torso_camera, config, current, [] { return g_stop_requested.load(); });
+  if (!result.ok()) {
+    int code = kExitBadInput;  // not found, unreachable, in collision, refused input: expected failures
+    std::string what = result.message();
+    switch (result.status()) {
+      case Status::kTimeout: code = kExitNoPath; break;
+      case Status::kCancelled: code = kExitInterrupted; break;
+      case Status::kFailed:
+        code = kExitRefused;
+        what = "refused, not safe to send: " + what;
+        break;
+      default: break;
+    }
+    throw CommandError(code, o.capture + ": " + what + " (nothing written)");
+  }
+  const auto& run = result.value();
+  const json report = writeOutputs(o, config, run, calib, current);
   if (o.json) {
     printJson(report);
   } else {
