@@ -5,35 +5,54 @@
 #include <malloc.h>
 #endif
 
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/validate.hpp"
 
 namespace naograsp::app {
 
 std::atomic<bool> g_stop_requested{false};
 
+namespace {
+/// Every message is one printable line, whatever bytes the input it echoes holds.
+void say(const std::string& who, const std::string& what) { std::cerr << who << printableLine(what) << "\n"; }
+
+/// stdout must have taken everything the command printed (a full disk, a closed pipe: exit 2, not 0).
+int checkStdout(const std::string& who, int rc) {
+  std::cout.flush();
+  const bool failed = !std::cout.good() || std::fflush(stdout) != 0 || std::ferror(stdout);
+  if (!failed) return rc;
+  const int err = errno;
+  say(who, std::string("cannot write standard output (") + (err ? std::strerror(err) : "write error") +
+               "); its output is incomplete");
+  return rc == 0 ? static_cast<int>(kExitBadInput) : rc;
+}
+}  // namespace
+
 int guarded(const std::string& command, const std::function<int()>& body) {
   const std::string who = "naograsp " + command + ": ";
   try {
-    return body();
+    return checkStdout(who, body());
   } catch (const CommandError& e) {
-    std::cerr << who << e.what() << "\n";
-    return e.code();
+    say(who, e.what());
+    return checkStdout(who, e.code());
   } catch (const ConfigError& e) {
-    std::cerr << who << e.what() << "\n";
-    return kExitBadInput;
+    say(who, e.what());
+    return checkStdout(who, kExitBadInput);
   } catch (const IoError& e) {
-    std::cerr << who << e.what() << "\n";
-    return kExitBadInput;
+    say(who, e.what());
+    return checkStdout(who, kExitBadInput);
   } catch (const std::bad_alloc&) {
-    std::cerr << who << "out of memory (input too large?)\n";
+    say(who, "out of memory (input too large?)");
     return kExitFailure;
   } catch (const std::exception& e) {
-    std::cerr << who << "internal error: " << e.what() << "\n";
+    say(who, std::string("internal error: ") + e.what());
     return kExitFailure;
   }
 }
@@ -104,14 +123,13 @@ void onSignal(int sig) {
 }  // namespace
 
 void installStopHandlers() {
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
+  // A hang-up (closed terminal, ssh session gone) stops a run like SIGTERM does.
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) std::signal(sig, onSignal);
 }
 
 void installAbortOnStop(const char* message) {
   g_abort_message = message;
-  std::signal(SIGINT, onSignalAbort);
-  std::signal(SIGTERM, onSignalAbort);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) std::signal(sig, onSignalAbort);
 }
 
 Progress::Progress(std::string label, std::size_t total)

@@ -1,6 +1,8 @@
 // Tests of the core module: angle helpers, CSV and YAML strictness, atomic writes.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -9,6 +11,7 @@
 #include "naograsp/core/error.hpp"
 #include "naograsp/core/rng.hpp"
 #include "naograsp/core/types.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/core/yaml_util.hpp"
 #include "test_support.hpp"
 
@@ -121,6 +124,57 @@ TEST(AtomicFile, WritesAndReplacesWithoutLeavingTemporaries) {
   EXPECT_THROW(readFile(dir + "/missing"), IoError);
   EXPECT_THROW(writeFileAtomic(dir + "/no/such/dir/x", "x"), IoError);
   fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace naograsp
+
+namespace naograsp {
+namespace {
+
+TEST(PrintableLine, KeepsUtf8EscapesControlAndInvalidBytesAndCutsLongText) {
+  EXPECT_EQ(printableLine("plain text"), "plain text");
+  EXPECT_EQ(printableLine("caf\xC3\xA9 \xE2\x82\xAC"), "caf\xC3\xA9 \xE2\x82\xAC");  // UTF-8 kept
+  EXPECT_EQ(printableLine(std::string("a\nb\0c\x1b", 6)), "a\\x0Ab\\x00c\\x1B");
+  EXPECT_EQ(printableLine("\xFF\xC3"), "\\xFF\\xC3");  // not UTF-8, truncated sequence
+  EXPECT_EQ(printableLine("\xC0\xAF"), "\\xC0\\xAF");  // overlong encoding
+  const std::string big(10'000'000, 'x');
+  const std::string cut = printableLine(big, 400);
+  EXPECT_LT(cut.size(), 450u);
+  EXPECT_NE(cut.find("more bytes"), std::string::npos);
+  // Property: the result is always printable ASCII or valid UTF-8, never a control byte.
+  Rng rng(3);
+  for (int t = 0; t < 2000; ++t) {
+    std::string s;
+    const int n = static_cast<int>(rng.uniform(0, 40));
+    for (int i = 0; i < n; ++i) s.push_back(static_cast<char>(static_cast<int>(rng.uniform(0, 256))));
+    for (const unsigned char c : printableLine(s)) EXPECT_FALSE(c < 0x20 || c == 0x7F) << int(c);
+  }
+}
+
+TEST(Streams, AFullStdoutIsAnErrorWithOneLine) {
+#ifdef NAOGRASP_APP
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full here";
+  const std::string dir = test::makeTempDir("full");
+  const std::string cmd = std::string("'") + NAOGRASP_APP + "' fk --deg 0 0 0 30 --json >/dev/full 2>'" + dir + "/err'";
+  const int st = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 2);
+  std::ifstream in(dir + "/err");
+  const std::string err((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(err.find("cannot write standard output"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+#else
+  GTEST_SKIP() << "the naograsp app was not built";
+#endif
+}
+
+TEST(Streams, OctoMapPrintsNothingOfItsOwn) {
+  const std::string dir = test::makeTempDir("quiet_map");
+  const auto r = test::runApp("map '" + test::sourceDir() + "/clouds/grasp_clear.pcd' --calib '" + test::sourceDir() +
+                              "/calib/calib.yaml' --out '" + dir + "/m.bt'");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "") << "stderr: " << r.err;
 }
 
 }  // namespace

@@ -269,8 +269,10 @@ TEST_P(StopCleanly, FolderRunFinishesTheCurrentCaptureAndNamesWhatWasNotDone) {
   fs::remove_all(work);
 }
 
-INSTANTIATE_TEST_SUITE_P(Signals, StopCleanly, ::testing::Values(SIGINT, SIGTERM),
-                         [](const auto& info) { return info.param == SIGINT ? "SIGINT" : "SIGTERM"; });
+// SIGHUP (a closed terminal) stops a run like SIGTERM.
+INSTANTIATE_TEST_SUITE_P(Signals, StopCleanly, ::testing::Values(SIGINT, SIGTERM, SIGHUP), [](const auto& info) {
+  return info.param == SIGINT ? "SIGINT" : info.param == SIGTERM ? "SIGTERM" : "SIGHUP";
+});
 
 // Runs `naograsp args...` with stdout/stderr in work/o and work/e, waits until its handler for `sig` is
 // installed, lets it run `settle_ms` more, sends `sig` and waits for the exit. rc is -1 (and the process

@@ -2,6 +2,11 @@
 #include "naograsp/mapping/occupancy_map.hpp"
 
 #include <octomap/OcTree.h>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cstdio>
 #include <octomap/octomap.h>
 
 #include <algorithm>
@@ -435,10 +440,39 @@ std::vector<OccupiedLeaf> OccupancyMap::occupiedLeaves() const {
   return out;
 }
 
+namespace {
+/// OctoMap's binary I/O prints progress (" done.") with fprintf(stderr): silenced around those calls so
+/// that a command's stderr carries only its own one-line messages.
+class QuietStderr {
+ public:
+  QuietStderr() {
+    std::fflush(stderr);
+    saved_ = ::dup(STDERR_FILENO);
+    const int null_fd = ::open("/dev/null", O_WRONLY);
+    if (null_fd >= 0) {
+      ::dup2(null_fd, STDERR_FILENO);
+      ::close(null_fd);
+    }
+  }
+  ~QuietStderr() {
+    if (saved_ < 0) return;
+    std::fflush(stderr);
+    ::dup2(saved_, STDERR_FILENO);
+    ::close(saved_);
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  int saved_ = -1;
+};
+}  // namespace
+
 void OccupancyMap::writeBinary(const std::string& path) const {
   writeAtomicVia(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) return false;
+    const QuietStderr quiet;
     // writeBinaryConst: the tree is converted to maximum-likelihood on the fly, without pruning our copy.
     if (!impl_->tree->writeBinaryConst(out)) return false;
     out.flush();
@@ -455,6 +489,7 @@ OccupancyMap OccupancyMap::readBinary(const std::string& path, const MapConfig& 
     throw IoError(path + ": not an OctoMap binary tree (.bt): first line is not '# Octomap OcTree binary file'");
   in.seekg(0);
   auto tree = std::make_shared<octomap::OcTree>(config.resolution_m);
+  const QuietStderr quiet;
   if (!tree->readBinary(in)) throw IoError(path + ": cannot read the OctoMap binary tree (corrupt or truncated)");
   MapConfig c = config;
   c.resolution_m = tree->getResolution();
