@@ -162,49 +162,4 @@ std::vector<int> filterMask(const Cloud& cloud, std::vector<std::uint8_t>& mask,
   return out;
 }
 
-std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, const std::vector<int>& allowed,
-                            const HsvRange& range, const GrowParams& p, const std::vector<std::uint8_t>* pre) {
-  if (!p.enabled || !cloud.organized() || !cloud.hasColor() || seed.empty()) return seed;
-  const std::vector<std::uint8_t> own = pre ? std::vector<std::uint8_t>() : hsvOfPoints(cloud, allowed);
-  const std::vector<std::uint8_t>& hsv = pre ? *pre : own;
-  // 0: not allowed (or conflicting colour), 1: may join, 2: in the target.
-  std::vector<std::uint8_t> state(cloud.size(), 0);
-  for (std::size_t k = 0; k < allowed.size(); ++k) {
-    const std::uint8_t* v = &hsv[3 * k];
-    const bool hue_in = range.h_lo <= range.h_hi ? (v[0] >= range.h_lo && v[0] <= range.h_hi)
-                                                 : (v[0] >= range.h_lo || v[0] <= range.h_hi);
-    const bool conflict = v[1] >= p.conflict_saturation && v[2] >= range.v_lo && !hue_in;
-    if (!conflict) state[std::size_t(allowed[k])] = 1;
-  }
-  const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
-  const float tol2 = float(p.tolerance_m * p.tolerance_m);
-  std::vector<int> out, stack;
-  int lo = int(cloud.size()), hi = -1;  // index range of the grown set, scanned in order at the end
-  for (int i : seed) {
-    if (state[std::size_t(i)] == 2) continue;
-    state[std::size_t(i)] = 2;
-    stack.push_back(i);
-  }
-  while (!stack.empty()) {
-    const int i = stack.back();
-    stack.pop_back();
-    lo = std::min(lo, i), hi = std::max(hi, i);
-    const int x = i % W, y = i / W;
-    const Xyz& a = cloud.xyz[std::size_t(i)];
-    for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
-      for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) {
-        const int j = yy * W + xx;
-        if (state[std::size_t(j)] != 1) continue;
-        const Xyz& b = cloud.xyz[std::size_t(j)];
-        const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
-        if (dx * dx + dy * dy + dz * dz > tol2) continue;
-        state[std::size_t(j)] = 2;
-        stack.push_back(j);
-      }
-  }
-  for (int i = lo; i <= hi; ++i)
-    if (state[std::size_t(i)] == 2) out.push_back(i);
-  return out;
-}
-
 }  // namespace naograsp::perception

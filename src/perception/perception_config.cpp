@@ -85,6 +85,10 @@ void PerceptionConfig::validate(const std::string& src) const {
   if (grow.window_px < 1 || grow.window_px > 5) failAt(src, "grow.window_px", grow.window_px, "must be 1..5");
   if (grow.conflict_saturation < 0 || grow.conflict_saturation > 255)
     failAt(src, "grow.conflict_saturation", grow.conflict_saturation, "must be 0..255");
+  if (!(grow.min_height_m >= 0 && grow.min_height_m <= above.min_height_m))
+    failAt(src, "grow.min_height_m", grow.min_height_m, "must be in [0, above.min_height_m]");
+  if (grow.baseline_px < 1 || grow.baseline_px > 20) failAt(src, "grow.baseline_px", grow.baseline_px, "must be 1..20");
+  if (!(grow.concave_ratio > 0)) failAt(src, "grow.concave_ratio", grow.concave_ratio, "must be > 0");
   if (!(center.edge_percentile >= 0 && center.edge_percentile < 0.5))
     failAt(src, "center.edge_percentile", center.edge_percentile, "must be in [0, 0.5)");
   if (!(center.grasp_height_fraction >= 0 && center.grasp_height_fraction <= 1))
@@ -177,6 +181,9 @@ PerceptionConfig perceptionConfigFromYaml(const YAML::Node& node, const std::str
     m.get("tolerance_m", c.grow.tolerance_m);
     m.get("window_px", c.grow.window_px);
     m.get("conflict_saturation", c.grow.conflict_saturation);
+    m.get("min_height_m", c.grow.min_height_m);
+    m.get("baseline_px", c.grow.baseline_px);
+    m.get("concave_ratio", c.grow.concave_ratio);
     m.finish();
   }
   if (top.has("center")) {
@@ -224,7 +231,9 @@ std::string toYaml(const PerceptionConfig& c) {
   if (c.target.use_hint) s << "hint_m: " << arr(c.target.hint_m) << ", ";
   s << "ambiguity_ratio: " << c.target.ambiguity_ratio << ", min_points: " << c.target.min_points << "}\n";
   s << "grow: {enabled: " << b(c.grow.enabled) << ", tolerance_m: " << c.grow.tolerance_m << ", window_px: "
-    << c.grow.window_px << ", conflict_saturation: " << c.grow.conflict_saturation << "}\n";
+    << c.grow.window_px << ", conflict_saturation: " << c.grow.conflict_saturation << ", min_height_m: "
+    << c.grow.min_height_m << ", baseline_px: " << c.grow.baseline_px << ", concave_ratio: " << c.grow.concave_ratio
+    << "}\n";
   s << "center: {edge_percentile: " << c.center.edge_percentile << ", grasp_height_fraction: "
     << c.center.grasp_height_fraction << "}\n";
   return s.str();

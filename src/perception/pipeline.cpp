@@ -9,6 +9,7 @@
 #include <limits>
 #include <memory>
 #include <numeric>
+#include <cstdio>
 
 #include "naograsp/core/timer.hpp"
 
@@ -482,11 +483,76 @@ Result<int> selectTarget(const Cloud& cloud, const std::vector<std::vector<int>>
   return ok[0];
 }
 
+namespace {
+// The selection rule in words, for the report: which rule decided, and by how much.
+std::string selectionReason(const Cloud& cloud, const std::vector<std::vector<int>>& c, int pick, const TargetParams& p) {
+  std::size_t n_ok = 0;
+  for (const auto& k : c) n_ok += int(k.size()) >= p.min_points ? 1 : 0;
+  const std::size_t mine = c[std::size_t(pick)].size();
+  char buf[256];
+  if (p.use_hint) {
+    Vec3 m = Vec3::Zero();
+    for (int i : c[std::size_t(pick)]) m += cloud.xyz[std::size_t(i)].vec();
+    m /= double(mine);
+    const double d = (m - Vec3(p.hint_m[0], p.hint_m[1], p.hint_m[2])).norm();
+    std::snprintf(buf, sizeof buf, "hint: nearest of %zu candidates to the hint (%.0f mm away, %zu colour points)", n_ok,
+                  1000 * d, mine);
+  } else if (n_ok <= 1) {
+    std::snprintf(buf, sizeof buf, "only candidate of the colour (%zu points)", mine);
+  } else {
+    std::size_t next = 0;
+    for (std::size_t k = 0; k < c.size(); ++k)
+      if (int(k) != pick && int(c[k].size()) >= p.min_points) next = std::max(next, c[k].size());
+    std::snprintf(buf, sizeof buf, "largest of %zu candidates of the colour (%zu points; next %zu = %.0f %%, ambiguous "
+                  "from %.0f %%)", n_ok, mine, next, 100.0 * double(next) / double(mine), 100.0 * p.ambiguity_ratio);
+  }
+  return buf;
+}
+}  // namespace
+
+namespace {
+
+// Algebraic circle fit (Kasa 1976) to 2-D points: centre, radius and RMS radial residual.
+bool fitCircle(const std::vector<Eigen::Vector2d>& p, Eigen::Vector2d& c, double& r, double& rms) {
+  if (p.size() < 6) return false;
+  Eigen::Vector2d m = Eigen::Vector2d::Zero();
+  for (const auto& q : p) m += q;
+  m /= double(p.size());
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (const auto& q0 : p) {
+    const Eigen::Vector2d q = q0 - m;
+    const Eigen::Vector3d row(q.x(), q.y(), 1.0);
+    const double z = q.squaredNorm();
+    A += row * row.transpose();
+    b += row * z;
+  }
+  const Eigen::Vector3d s = A.ldlt().solve(b);
+  if (!s.allFinite()) return false;
+  c = Eigen::Vector2d(0.5 * s.x(), 0.5 * s.y());
+  const double r2 = s.z() + c.squaredNorm();
+  if (!(r2 > 0)) return false;
+  r = std::sqrt(r2);
+  double ss = 0;
+  for (const auto& q : p) {
+    const double e = (q - m - c).norm() - r;
+    ss += e * e;
+  }
+  rms = std::sqrt(ss / double(p.size()));
+  c += m;
+  return true;
+}
+
+}  // namespace
+
 TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, const PlaneFit& plane,
                               const CenterParams& p) {
   TargetEstimate t;
   t.indices = idx;
-  if (idx.empty()) return t;
+  if (idx.empty()) {
+    t.center_reason = "no target points";
+    return t;
+  }
   for (int i : idx) t.centroid += cloud.xyz[i].vec();
   t.centroid /= double(idx.size());
   // Plane frame: n up, dv the viewing direction along the plane, lat across it.
@@ -503,7 +569,23 @@ TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, c
     b.push_back(lat.dot(q));
     h.push_back(plane.height(q));
   }
-  // Footprint covariance first: the percentiles below reorder a and b.
+  // The visible front of the footprint: per 5 mm lateral bin, the point nearest the sensor (before the
+  // percentiles below reorder a and b). A round object's front is an arc, a box's a line or an L.
+  std::vector<Eigen::Vector2d> front;
+  {
+    double bmin = *std::min_element(b.begin(), b.end()), bmax = *std::max_element(b.begin(), b.end());
+    const double bin = 0.005;
+    const int nb = std::min(400, int((bmax - bmin) / bin) + 1);
+    std::vector<double> amin(std::size_t(nb), std::numeric_limits<double>::infinity());
+    std::vector<int> cnt(std::size_t(nb), 0);
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      const int q = std::clamp(int((b[k] - bmin) / bin), 0, nb - 1);
+      amin[std::size_t(q)] = std::min(amin[std::size_t(q)], a[k]);
+      cnt[std::size_t(q)]++;
+    }
+    for (int q = 1; q + 1 < nb; ++q)  // the outermost bins hold silhouette noise
+      if (cnt[std::size_t(q)] >= 3) front.emplace_back(bmin + (q + 0.5) * bin, amin[std::size_t(q)]);
+  }
   Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
   double ma = 0, mb = 0;
   for (std::size_t k = 0; k < a.size(); ++k) ma += a[k], mb += b[k];
@@ -516,14 +598,76 @@ TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, c
   const double a_lo = percentile(a, q0), a_hi = percentile(a, q1);
   const double b_lo = percentile(b, q0), b_hi = percentile(b, q1);
   const double h_top = std::max(0.0, percentile(h, q1));
+  const double h_bottom = std::max(0.0, percentile(h, q0));
   const double width = b_hi - b_lo;
-  const double a_c = (a_hi - a_lo) < width ? a_lo + 0.5 * width : 0.5 * (a_lo + a_hi);
-  const double b_c = 0.5 * (b_lo + b_hi);
   t.height_m = h_top;
-  const double h_c = 0.5 * h_top;
-  // n.p + d = h  ->  component along n is h - d.
-  t.center = a_c * dv + b_c * lat + (h_c - plane.d) * n;
-  t.grasp_point = t.center + (p.grasp_height_fraction * h_top - h_c) * n;
+  auto fallback = [&](const std::string& why) {
+    t.center = t.centroid;
+    t.center_model = "visible_centroid";
+    t.center_reason = why;
+  };
+  // The bottom: an object standing on the plane has lost only its lowest band (below above.min_height_m);
+  // one resting on something else (a stacked box) or with its foot hidden starts where it is first seen.
+  const bool on_plane = h_bottom < 0.03;
+  const double h_base = on_plane ? 0.0 : h_bottom;
+  const double h_c = 0.5 * (h_base + h_top);
+  double a_c = 0, b_c = 0;
+  if (idx.size() < 30 || width < 0.01 || h_top - h_base < 0.01) {
+    fallback("shape unclear: " + std::to_string(idx.size()) + " points, " + std::to_string(int(1000 * width)) +
+             " mm wide, " + std::to_string(int(1000 * (h_top - h_base))) + " mm tall");
+  } else {
+    // Cylinder: the front is an arc of a circle whose diameter is the visible width and whose centre lies
+    // behind the arc. Otherwise a box: the hidden extent along the view is the observed extent, or the
+    // lateral width when the observed depth is shorter (the top face was not seen to its back edge).
+    Eigen::Vector2d cc;
+    double r = 0, rms = 0;
+    double mean_front = 0;
+    for (const auto& f : front) mean_front += f.y();
+    if (!front.empty()) mean_front /= double(front.size());
+    const bool circle = fitCircle(front, cc, r, rms);
+    const bool cylinder = circle && front.size() >= 8 && std::abs(2 * r - width) < 0.2 * width &&
+                          rms < std::max(0.002, 0.06 * r) && cc.y() > mean_front;
+    // A box's front face (a straight line) or corner (an L) fits a line or two far better than an arc;
+    // compare with the best straight line, so a box seen face-on is never taken for a big cylinder.
+    double line_rms = std::numeric_limits<double>::infinity();
+    if (front.size() >= 3) {
+      Eigen::Vector2d m = Eigen::Vector2d::Zero();
+      for (const auto& f : front) m += f;
+      m /= double(front.size());
+      Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+      for (const auto& f : front) S += (f - m) * (f - m).transpose();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(S);
+      line_rms = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / double(front.size()));
+    }
+    if (cylinder && rms < 0.5 * line_rms) {
+      b_c = cc.x(), a_c = cc.y();
+      t.center_model = "cylinder";
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "front is an arc: radius %.1f mm (visible width %.1f mm), arc RMS %.1f mm vs "
+                    "line RMS %.1f mm", 1000 * r, 1000 * width, 1000 * rms, 1000 * line_rms);
+      t.center_reason = buf;
+    } else {
+      a_c = (a_hi - a_lo) < width ? a_lo + 0.5 * width : 0.5 * (a_lo + a_hi);
+      b_c = 0.5 * (b_lo + b_hi);
+      t.center_model = "box";
+      t.center_reason = (a_hi - a_lo) < width ? "box: hidden depth taken as the visible width (square footprint)"
+                                              : "box: footprint seen to its back (observed extents)";
+    }
+    if (!on_plane) t.center_reason += "; bottom not on the plane (rests on something or hidden): from its lowest visible point";
+    // Sanity: the centre lies behind the visible front and no farther than the farthest plausible extent.
+    const double far = a_lo + std::max(width, a_hi - a_lo);
+    if (a_c < a_lo - 1e-3 || a_c > far + 1e-3 || b_c < b_lo - 1e-3 || b_c > b_hi + 1e-3) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "%s centre outside the plausible footprint (depth %.0f mm behind the front, "
+                    "allowed 0..%.0f): shape unclear", t.center_model.c_str(), 1000 * (a_c - a_lo), 1000 * (far - a_lo));
+      fallback(buf);
+    } else {
+      // n.p + d = h  ->  component along n is h - d.
+      t.center = a_c * dv + b_c * lat + (h_c - plane.d) * n;
+    }
+  }
+  const double hc_used = plane.height(t.center);
+  t.grasp_point = t.center + (h_base + p.grasp_height_fraction * (h_top - h_base) - hc_used) * n;
   // Oriented box: footprint principal axes in the plane, extents mirrored about the estimated centre.
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
   const Eigen::Vector2d e1 = es.eigenvectors().col(1);
@@ -539,7 +683,7 @@ TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, c
   t.box.axes.col(0) = ax1;
   t.box.axes.col(1) = ax2;
   t.box.axes.col(2) = n;
-  t.box.size_m = Vec3(2 * percentile(u1, q1), 2 * percentile(u2, q1), h_top);
+  t.box.size_m = Vec3(2 * percentile(u1, q1), 2 * percentile(u2, q1), h_top - h_base);
   return t;
 }
 
@@ -584,6 +728,7 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
   lap("clusters");
   res.used_color = cfg.color.mode != "none";
   std::vector<std::uint8_t> hsv;  // of the above-plane points, computed once for all colour stages
+  GrowDomain domain;               // where the target may grow, with the object boundaries
   if (!res.used_color) {
     res.candidates = res.clusters;
   } else {
@@ -605,13 +750,41 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
       lap("mask_filter");
     }
     if (sel.empty()) return fail(Status::kNotFound, "color", "no above-plane point has a colour in " + res.hsv.toString());
+    if (cfg.grow.enabled) {
+      // Object boundaries first: colour candidates never span a concave crease (a box of the same hue
+      // resting on the target's top, a can on a bowl).
+      domain = buildGrowDomain(cloud, above, hsv, &res.plane, cfg.grow);
+      lap("boundaries");
+    }
     res.candidates = euclideanClusters(cloud, sel, cfg.cluster);
     lap("color_clusters");
   }
   auto pick = selectTarget(cloud, res.candidates, cfg.target);
   if (!pick) return stageFail("target", pick);
   std::vector<int> chosen = res.candidates[std::size_t(pick.value())];
-  if (res.used_color) chosen = growTarget(cloud, chosen, above, res.hsv, cfg.grow, &hsv);
+  res.selection_reason = selectionReason(cloud, res.candidates, pick.value(), cfg.target);
+  if (res.used_color && cfg.grow.enabled) {
+    if (cloud.organized()) {
+      const std::vector<int> parts = occludedParts(cloud, res.candidates, pick.value(), cfg.target.min_points);
+      for (int k : parts) chosen.insert(chosen.end(), res.candidates[std::size_t(k)].begin(), res.candidates[std::size_t(k)].end());
+      if (!parts.empty())
+        res.selection_reason += "; joined " + std::to_string(parts.size()) + " part(s) of the colour seen beyond an occluder";
+    }
+    if (domain.crease.size() == cloud.size()) {
+      // The seed never spans an object boundary: of the chosen colour region cut at the concave creases,
+      // the largest piece (a box of a similar hue resting on the target's top stays out).
+      std::vector<int> cut;
+      for (int i : chosen)
+        if (!domain.crease[std::size_t(i)]) cut.push_back(i);
+      std::sort(cut.begin(), cut.end());
+      ClusterParams one = cfg.cluster;
+      one.min_points = 1;
+      const auto pieces = euclideanClusters(cloud, cut, one);
+      if (!pieces.empty() && int(pieces[0].size()) >= cfg.target.min_points) chosen = pieces[0];
+    }
+    const double neighbour = cloud.organized() || !cfg.voxel.enabled ? 0.0 : 1.5 * cfg.voxel.leaf_size_m;
+    chosen = growTarget(cloud, chosen, domain, res.hsv, cfg.grow, neighbour);
+  }
   res.target = estimateTarget(cloud, chosen, res.plane, cfg.center);
   lap("target");
   res.total_ms = total.elapsedMs();

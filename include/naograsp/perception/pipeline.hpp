@@ -111,6 +111,14 @@ struct GrowParams {
   double tolerance_m = 0.01;     ///< 3-D distance between neighbouring pixels that connects them.
   int window_px = 1;             ///< Neighbour pixels within this Chebyshev distance.
   int conflict_saturation = 100; ///< A pixel at least this saturated with a hue outside the range blocks.
+  /// Organized clouds: the growth may go down to this height above the plane (below above.min_height_m), so
+  /// an object's bottom band joins it; concave creases keep the growth off the table.
+  double min_height_m = 0.004;
+  int baseline_px = 5;           ///< Half-baseline (pixels) of the concavity test.
+  /// A pixel lies on a concave crease (object/table or object/object contact, after LCCP's convexity
+  /// criterion) when the surface there lies behind the chord of its neighbours +-baseline_px by more than
+  /// this fraction of the chord length, in any of four directions. Growth never crosses such pixels.
+  double concave_ratio = 0.2;
 };
 /// True-centre estimation and grasp point.
 struct CenterParams {
@@ -167,6 +175,8 @@ struct TargetEstimate {
   OrientedBox box;                  ///< Estimated object box.
   Vec3 grasp_point = Vec3::Zero();  ///< Suggested grasp point.
   double height_m = 0;              ///< Height of the top above the plane.
+  std::string center_model = "visible_centroid";  ///< The centre's assumption: "box", "cylinder", "visible_centroid".
+  std::string center_reason;        ///< Why that model (and, for the fallback, why no shape model was used).
 };
 
 /// One stage's wall time.
@@ -186,6 +196,7 @@ struct PerceptionResult {
   std::vector<std::vector<int>> clusters;     ///< Euclidean clusters of the above-plane points, largest first.
   std::vector<std::vector<int>> candidates;   ///< Colour clusters (target candidates), largest first.
   TargetEstimate target;
+  std::string selection_reason;               ///< Why the target won among the candidates (for the report).
   std::vector<StageTime> timing;              ///< Per stage, in order.
   double total_ms = 0;
 };
@@ -230,10 +241,41 @@ std::vector<std::vector<int>> euclideanClusters(const Cloud& cloud, const std::v
                                                 const ClusterParams& p);
 /// Stage 10: index of the chosen cluster, or kNotFound (none big enough) / kInvalidInput (ambiguous).
 Result<int> selectTarget(const Cloud& cloud, const std::vector<std::vector<int>>& clusters, const TargetParams& p);
-/// Stage 10b: grows `seed` over the connected pixels of `allowed` that do not conflict with `range` (see
-/// GrowParams). Returns sorted indices; unorganized clouds (or disabled) return `seed`.
+/// Where the target may grow (organized clouds): the above-plane points plus, with a plane, the finite
+/// pixels of their rectangle down to grow.min_height_m (an object's bottom band), their HSV, and the concave
+/// crease map (1 = crease) over them.
+struct GrowDomain {
+  std::vector<int> idx;              ///< Domain pixels (the `above` points first).
+  std::vector<std::uint8_t> hsv;     ///< HSV of idx (3 bytes each).
+  std::vector<std::uint8_t> crease;  ///< Per pixel of the cloud; empty for unorganized clouds.
+};
+/// Builds the domain from the above-plane points `above` (with `hsv_above` = hsvOfPoints(cloud, above)).
+GrowDomain buildGrowDomain(const Cloud& cloud, const std::vector<int>& above, const std::vector<std::uint8_t>& hsv_above,
+                           const PlaneFit* plane, const GrowParams& p);
+/// Stage 10b: grows `seed` over the connected points of the domain that do not conflict with `range` (see
+/// GrowParams) and do not cross an object boundary. Organized clouds: neighbours are pixels; the growth
+/// stops at depth discontinuities (grow.tolerance_m) and concave creases; enclosed pixels of another colour
+/// (print) are filled in. Unorganized clouds: neighbours within grow.tolerance_m (at least `neighbour_m`,
+/// e.g. 1.5 voxel leaves) through a hash grid, and a link is cut where the PCA normals of its ends face each
+/// other (LCCP's concavity: Stein et al., "Object Partitioning using Local Convexity", CVPR 2014). Returns
+/// sorted indices; disabled (or without colour) returns `seed`.
+std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, const GrowDomain& domain,
+                            const HsvRange& range, const GrowParams& p, double neighbour_m = 0);
+/// As above, building the domain from `allowed` (its HSV computed when `hsv` is null).
 std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, const std::vector<int>& allowed,
-                            const HsvRange& range, const GrowParams& p, const std::vector<std::uint8_t>* hsv = nullptr);
+                            const HsvRange& range, const GrowParams& p, const std::vector<std::uint8_t>* hsv = nullptr,
+                            const PlaneFit* plane = nullptr, double neighbour_m = 0);
+/// Per pixel of an organized cloud (width x height, 1 = crease) for the pixels `idx`: the concavity test of
+/// GrowParams (baseline_px, concave_ratio) on 3x3-averaged positions in four directions, thinned to the
+/// ridge of the valley measure along its direction (as Canny's non-maximum suppression) and dilated by one
+/// pixel so that the line has no diagonal gaps.
+std::vector<std::uint8_t> concaveCreases(const Cloud& cloud, const std::vector<int>& idx, const GrowParams& p);
+/// Occlusion: other candidates of the target colour that are parts of the same object seen on both sides of
+/// something in front of it. A candidate joins when the image segment between its nearest pixels and the
+/// target's crosses only pixels at least 2 cm nearer the sensor (or invalid ones) and the two ends lie at
+/// similar depth (within max(3 cm, their gap / 2)). Returns the indices of the candidates that join.
+std::vector<int> occludedParts(const Cloud& cloud, const std::vector<std::vector<int>>& candidates, int target,
+                               int min_points);
 /// Stage 11: centroid, estimated centre and box, grasp point of the target points standing on `plane`.
 /// The camera sees the front half only; the footprint's hidden extent along the viewing direction is
 /// taken as the observed extent, or the lateral width when the observed depth is shorter (round or

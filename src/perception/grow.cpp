@@ -1,0 +1,404 @@
+// Target growth that respects geometry: colour growth over the unsaturated parts of the target that stops at
+// depth discontinuities and concave creases (where one object meets another or the table). Organized clouds
+// test concavity on the image (a second difference along four directions, our cheap stand-in for PCL's
+// OrganizedEdgeDetection with integral-image normals); unorganized clouds test it on PCA normals of the
+// link's ends, as LCCP does for supervoxel adjacency.
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "naograsp/perception/pipeline.hpp"
+
+namespace naograsp::perception {
+
+namespace {
+
+float dist2(const Xyz& a, const Xyz& b) {
+  const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+  return dx * dx + dy * dy + dz * dz;
+}
+
+bool hueIn(int h, const HsvRange& r) { return r.h_lo <= r.h_hi ? (h >= r.h_lo && h <= r.h_hi) : (h >= r.h_lo || h <= r.h_hi); }
+
+bool conflicts(const std::uint8_t* v, const HsvRange& r, const GrowParams& p) {
+  return v[1] >= p.conflict_saturation && v[2] >= r.v_lo && !hueIn(v[0], r);
+}
+
+struct Rect {
+  int x0, y0, x1, y1;  // inclusive-exclusive
+};
+
+Rect boundingRect(const Cloud& c, const std::vector<int>& idx, int margin) {
+  const int W = int(c.width), H = int(c.height);
+  Rect r{W, H, 0, 0};
+  for (int i : idx) {
+    const int x = i % W, y = i / W;
+    r.x0 = std::min(r.x0, x), r.y0 = std::min(r.y0, y), r.x1 = std::max(r.x1, x + 1), r.y1 = std::max(r.y1, y + 1);
+  }
+  r.x0 = std::max(0, r.x0 - margin), r.y0 = std::max(0, r.y0 - margin);
+  r.x1 = std::min(W, r.x1 + margin), r.y1 = std::min(H, r.y1 + margin);
+  return r;
+}
+
+// Sorted hash grid over a point subset (cell = search radius), neighbours from the 27 cells around a point.
+class Grid {
+ public:
+  Grid(const Cloud& c, const std::vector<int>& idx, double cell) : inv_(1.0 / cell) {
+    e_.reserve(idx.size());
+    for (int i : idx) e_.push_back({key(c.xyz[std::size_t(i)]), i});
+    std::sort(e_.begin(), e_.end(), [](const E& a, const E& b) { return a.k < b.k || (a.k == b.k && a.i < b.i); });
+  }
+  template <class F>
+  void forNeighbours(const Xyz& p, F&& f) const {
+    const std::int64_t cx = coord(p.x), cy = coord(p.y), cz = coord(p.z);
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+          const std::uint64_t k = pack(cx + dx, cy + dy, cz + dz);
+          auto it = std::lower_bound(e_.begin(), e_.end(), k, [](const E& a, std::uint64_t v) { return a.k < v; });
+          for (; it != e_.end() && it->k == k; ++it) f(it->i);
+        }
+  }
+
+ private:
+  struct E {
+    std::uint64_t k;
+    int i;
+  };
+  std::int64_t coord(float v) const { return static_cast<std::int64_t>(std::floor(double(v) * inv_)); }
+  static std::uint64_t pack(std::int64_t x, std::int64_t y, std::int64_t z) {
+    const std::uint64_t m = (1u << 21) - 1;
+    return ((std::uint64_t(x) & m) << 42) | ((std::uint64_t(y) & m) << 21) | (std::uint64_t(z) & m);
+  }
+  std::uint64_t key(const Xyz& p) const { return pack(coord(p.x), coord(p.y), coord(p.z)); }
+  double inv_;
+  std::vector<E> e_;
+};
+
+std::vector<int> growUnorganized(const Cloud& cloud, const std::vector<int>& seed, const std::vector<int>& allowed,
+                                 const HsvRange& range, const GrowParams& p, const std::vector<std::uint8_t>& hsv,
+                                 double neighbour_m) {
+  const double r = std::max(p.tolerance_m, neighbour_m);
+  const double r2 = r * r;
+  const Grid grid(cloud, allowed, r);
+  // Slot of each allowed point; normals from the covariance of the neighbours within 2r (a wider support
+  // than the link length keeps them calm on voxelised data).
+  std::vector<int> slot(cloud.size(), -1);
+  for (std::size_t k = 0; k < allowed.size(); ++k) slot[std::size_t(allowed[k])] = int(k);
+  const Grid wide(cloud, allowed, 2 * r);
+  std::vector<Eigen::Vector3f> normal(allowed.size(), Eigen::Vector3f::Zero());
+  for (std::size_t k = 0; k < allowed.size(); ++k) {
+    const Xyz& q = cloud.xyz[std::size_t(allowed[k])];
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+    int n = 0;
+    wide.forNeighbours(q, [&](int j) {
+      const Xyz& b = cloud.xyz[std::size_t(j)];
+      const Eigen::Vector3d v(b.x - q.x, b.y - q.y, b.z - q.z);
+      if (v.squaredNorm() > 4 * r2) return;
+      m += v, S += v * v.transpose(), ++n;
+    });
+    if (n < 5) continue;
+    m /= n;
+    const Eigen::Matrix3d C = S / n - m * m.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+    Eigen::Vector3f nn = es.eigenvectors().col(0).cast<float>();
+    if (nn.dot(Eigen::Vector3f(q.x, q.y, q.z)) > 0) nn = -nn;  // toward the sensor at the origin
+    normal[k] = nn;
+  }
+  std::vector<std::uint8_t> state(allowed.size(), 0);  // 0 may join, 1 blocked (colour), 2 in target
+  for (std::size_t k = 0; k < allowed.size(); ++k)
+    if (conflicts(&hsv[3 * k], range, p)) state[k] = 1;
+  std::vector<int> stack;
+  for (int i : seed) {
+    const int k = slot[std::size_t(i)];
+    if (k < 0) continue;
+    if (state[std::size_t(k)] != 2) state[std::size_t(k)] = 2, stack.push_back(k);
+  }
+  const float cut = float(p.concave_ratio) * 1.5f;  // two normals, each tilting by about the ratio
+  while (!stack.empty()) {
+    const int k = stack.back();
+    stack.pop_back();
+    const Xyz& a = cloud.xyz[std::size_t(allowed[std::size_t(k)])];
+    grid.forNeighbours(a, [&](int j) {
+      const int m = slot[std::size_t(j)];
+      if (m < 0 || state[std::size_t(m)] != 0) return;
+      const Xyz& b = cloud.xyz[std::size_t(j)];
+      const Eigen::Vector3f d(b.x - a.x, b.y - a.y, b.z - a.z);
+      const float len2 = d.squaredNorm();
+      if (len2 > float(r2)) return;
+      // Concave link: the normals face each other along it (n_a . d > 0 > n_b . d).
+      if (len2 > 0) {
+        const Eigen::Vector3f u = d / std::sqrt(len2);
+        if (normal[std::size_t(k)].dot(u) - normal[std::size_t(m)].dot(u) > cut) return;
+      }
+      state[std::size_t(m)] = 2;
+      stack.push_back(m);
+    });
+  }
+  std::vector<int> out;
+  for (std::size_t k = 0; k < allowed.size(); ++k)
+    if (state[k] == 2) out.push_back(allowed[k]);
+  for (int i : seed)
+    if (slot[std::size_t(i)] < 0) out.push_back(i);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> concaveCreases(const Cloud& cloud, const std::vector<int>& idx, const GrowParams& p) {
+  std::vector<std::uint8_t> crease(cloud.size(), 0);
+  if (!cloud.organized() || idx.empty()) return crease;
+  const int W = int(cloud.width), s = p.baseline_px;
+  const Rect r = boundingRect(cloud, idx, s + 2);
+  const int rw = r.x1 - r.x0, rh = r.y1 - r.y0;
+  // 3x3 means of the finite pixels of the rectangle (noise of a single Kinect depth is ~ the second
+  // difference we look for): separable sums with counts.
+  const std::size_t npx = std::size_t(rw) * std::size_t(rh);
+  std::vector<float> sx(npx, 0), sy(npx, 0), sz(npx, 0);
+  std::vector<std::uint8_t> cnt(npx, 0);
+  {
+    std::vector<float> hx(npx, 0), hy(npx, 0), hz(npx, 0);
+    std::vector<std::uint8_t> hc(npx, 0);
+    for (int y = 0; y < rh; ++y) {
+      const Xyz* row = &cloud.xyz[std::size_t(r.y0 + y) * W + std::size_t(r.x0)];
+      for (int x = 0; x < rw; ++x) {
+        float ax = 0, ay = 0, az = 0;
+        std::uint8_t c = 0;
+        for (int xx = std::max(0, x - 1); xx <= std::min(rw - 1, x + 1); ++xx) {
+          const Xyz& q = row[xx];
+          if (!q.finite()) continue;
+          ax += q.x, ay += q.y, az += q.z, ++c;
+        }
+        const std::size_t o = std::size_t(y) * rw + x;
+        hx[o] = ax, hy[o] = ay, hz[o] = az, hc[o] = c;
+      }
+    }
+    for (int y = 0; y < rh; ++y)
+      for (int x = 0; x < rw; ++x) {
+        float ax = 0, ay = 0, az = 0;
+        int c = 0;
+        for (int yy = std::max(0, y - 1); yy <= std::min(rh - 1, y + 1); ++yy) {
+          const std::size_t o = std::size_t(yy) * rw + x;
+          ax += hx[o], ay += hy[o], az += hz[o], c += hc[o];
+        }
+        const std::size_t o = std::size_t(y) * rw + x;
+        if (c >= 5) sx[o] = ax / c, sy[o] = ay / c, sz[o] = az / c, cnt[o] = 1;
+      }
+  }
+  const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+  // The valley measure of pixel (x, y) along direction d: how far the surface lies behind the chord of its
+  // neighbours at +-s, along the viewing ray, as a fraction of the chord length (0 when unknown).
+  auto valley = [&](int x, int y, int dk) -> float {
+    if (x < 0 || y < 0 || x >= rw || y >= rh) return 0.0f;
+    const std::size_t c = std::size_t(y) * rw + x;
+    if (!cnt[c]) return 0.0f;
+    const int ax = x - s * dirs[dk][0], ay = y - s * dirs[dk][1], bx = x + s * dirs[dk][0], by = y + s * dirs[dk][1];
+    if (ax < 0 || ay < 0 || bx < 0 || by < 0 || ax >= rw || bx >= rw || ay >= rh || by >= rh) return 0.0f;
+    const std::size_t a = std::size_t(ay) * rw + ax, b = std::size_t(by) * rw + bx;
+    if (!cnt[a] || !cnt[b]) return 0.0f;
+    const float cx = sx[c], cy = sy[c], cz = sz[c];
+    const float inv = 1.0f / std::sqrt(cx * cx + cy * cy + cz * cz);
+    const float mx = 0.5f * (sx[a] + sx[b]) - cx, my = 0.5f * (sy[a] + sy[b]) - cy, mz = 0.5f * (sz[a] + sz[b]) - cz;
+    const float behind = -(mx * cx + my * cy + mz * cz) * inv;
+    const float ex = sx[b] - sx[a], ey = sy[b] - sy[a], ez = sz[b] - sz[a];
+    const float chord = std::sqrt(ex * ex + ey * ey + ez * ez);
+    return chord > 0 ? behind / chord : 0.0f;
+  };
+  const float ratio = float(p.concave_ratio);
+  std::vector<std::uint8_t> thin(npx, 0);
+  for (int i : idx) {
+    const int x = i % W - r.x0, y = i / W - r.y0;
+    for (int dk = 0; dk < 4; ++dk) {
+      const float v = valley(x, y, dk);
+      if (v <= ratio) continue;
+      // Non-maximum suppression along the direction: only the bottom of the valley is the crease.
+      if (v < valley(x - dirs[dk][0], y - dirs[dk][1], dk) || v < valley(x + dirs[dk][0], y + dirs[dk][1], dk)) continue;
+      thin[std::size_t(y) * rw + x] = 1;
+      break;
+    }
+  }
+  for (int y = 0; y < rh; ++y)
+    for (int x = 0; x < rw; ++x) {
+      if (!thin[std::size_t(y) * rw + x]) continue;
+      for (int yy = std::max(0, y - 1); yy <= std::min(rh - 1, y + 1); ++yy)
+        for (int xx = std::max(0, x - 1); xx <= std::min(rw - 1, x + 1); ++xx)
+          crease[std::size_t(r.y0 + yy) * W + std::size_t(r.x0 + xx)] = 1;
+    }
+  return crease;
+}
+
+GrowDomain buildGrowDomain(const Cloud& cloud, const std::vector<int>& above, const std::vector<std::uint8_t>& hsv_above,
+                           const PlaneFit* plane, const GrowParams& p) {
+  GrowDomain d;
+  d.idx = above;
+  d.hsv = hsv_above;
+  if (!cloud.organized() || above.empty()) return d;
+  const int W = int(cloud.width);
+  if (plane) {
+    float lowest = std::numeric_limits<float>::infinity();
+    const float nx = float(plane->normal.x()), ny = float(plane->normal.y()), nz = float(plane->normal.z()), fd = float(plane->d);
+    for (int i : above) {
+      const Xyz& q = cloud.xyz[std::size_t(i)];
+      lowest = std::min(lowest, nx * q.x + ny * q.y + nz * q.z + fd);
+    }
+    const Rect r = boundingRect(cloud, above, 2);
+    std::vector<int> extra;
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x) {
+        const Xyz& q = cloud.xyz[std::size_t(y * W + x)];
+        if (!q.finite()) continue;
+        const float h = nx * q.x + ny * q.y + nz * q.z + fd;
+        if (h > float(p.min_height_m) && h < lowest) extra.push_back(y * W + x);
+      }
+    if (!extra.empty() && cloud.hasColor()) {
+      const std::vector<std::uint8_t> eh = hsvOfPoints(cloud, extra);
+      d.idx.insert(d.idx.end(), extra.begin(), extra.end());
+      d.hsv.insert(d.hsv.end(), eh.begin(), eh.end());
+    }
+  }
+  d.crease = concaveCreases(cloud, d.idx, p);
+  return d;
+}
+
+std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, const std::vector<int>& allowed,
+                            const HsvRange& range, const GrowParams& p, const std::vector<std::uint8_t>* pre,
+                            const PlaneFit* plane, double neighbour_m) {
+  if (!p.enabled || !cloud.hasColor() || seed.empty()) return seed;
+  const std::vector<std::uint8_t> own = pre ? std::vector<std::uint8_t>() : hsvOfPoints(cloud, allowed);
+  return growTarget(cloud, seed, buildGrowDomain(cloud, allowed, pre ? *pre : own, plane, p), range, p, neighbour_m);
+}
+
+std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, const GrowDomain& domain,
+                            const HsvRange& range, const GrowParams& p, double neighbour_m) {
+  if (!p.enabled || !cloud.hasColor() || seed.empty()) return seed;
+  if (!cloud.organized()) return growUnorganized(cloud, seed, domain.idx, range, p, domain.hsv, neighbour_m);
+  const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
+  const std::vector<std::uint8_t>& crease = domain.crease;
+  const bool have_crease = crease.size() == cloud.size();
+  // 0: not in the domain, 1: may join, 2: in the target, 3: crease pixel, 4: another colour.
+  std::vector<std::uint8_t> state(cloud.size(), 0);
+  for (std::size_t k = 0; k < domain.idx.size(); ++k) {
+    const std::size_t i = std::size_t(domain.idx[k]);
+    state[i] = conflicts(&domain.hsv[3 * k], range, p) ? 4 : have_crease && crease[i] ? 3 : 1;
+  }
+  const float tol2 = float(p.tolerance_m * p.tolerance_m);
+  std::vector<int> stack, grown;
+  for (int i : seed) {
+    if (state[std::size_t(i)] == 2) continue;
+    state[std::size_t(i)] = 2;
+    stack.push_back(i);
+  }
+  auto near = [&](int i, int j) {
+    const Xyz& a = cloud.xyz[std::size_t(i)];
+    const Xyz& b = cloud.xyz[std::size_t(j)];
+    const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+    return dx * dx + dy * dy + dz * dz <= tol2;
+  };
+  auto spread = [&](int i, std::uint8_t from, std::vector<int>* next) {
+    const int x = i % W, y = i / W;
+    for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
+      for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) {
+        const int j = yy * W + xx;
+        if (state[std::size_t(j)] != from || !near(i, j)) continue;
+        state[std::size_t(j)] = 2;
+        next->push_back(j);
+      }
+  };
+  while (!stack.empty()) {
+    const int i = stack.back();
+    stack.pop_back();
+    grown.push_back(i);
+    spread(i, 1, &stack);
+  }
+  // The crease pixels next to the target belong to one side or the other: take those it touches (one step,
+  // so the crease still separates the two sides).
+  std::vector<int> border;
+  for (int i : grown) spread(i, 3, &border);
+  grown.insert(grown.end(), border.begin(), border.end());
+  // Print of another colour enclosed by the target: a pixel of another colour with at least 5 of its 8
+  // neighbours in the target (and near them) joins; two rounds fill holes up to ~4 pixels across, while a
+  // neighbouring object of another colour is touched along a line only (at most 3 of 8).
+  for (int round = 0; round < 2; ++round) {
+    std::vector<int> add;
+    for (int i : grown) {
+      const int x = i % W, y = i / W;
+      for (int yy = std::max(1, y - 1); yy <= std::min(H - 2, y + 1); ++yy)
+        for (int xx = std::max(1, x - 1); xx <= std::min(W - 2, x + 1); ++xx) {
+          const int j = yy * W + xx;
+          if (state[std::size_t(j)] != 4) continue;
+          int in = 0;
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int q = j + dy * W + dx;
+              in += q != j && state[std::size_t(q)] == 2 && near(j, q) ? 1 : 0;
+            }
+          if (in >= 5) state[std::size_t(j)] = 5, add.push_back(j);
+        }
+    }
+    for (int j : add) state[std::size_t(j)] = 2;
+    grown.insert(grown.end(), add.begin(), add.end());
+    if (add.empty()) break;
+  }
+  std::sort(grown.begin(), grown.end());
+  return grown;
+}
+
+std::vector<int> occludedParts(const Cloud& cloud, const std::vector<std::vector<int>>& candidates, int target,
+                               int min_points) {
+  std::vector<int> out;
+  if (!cloud.organized() || target < 0 || target >= int(candidates.size())) return out;
+  const int W = int(cloud.width);
+  auto sample = [&](const std::vector<int>& c) {
+    std::vector<int> s;
+    const std::size_t step = std::max<std::size_t>(1, c.size() / 400);
+    for (std::size_t k = 0; k < c.size(); k += step) s.push_back(c[k]);
+    return s;
+  };
+  const std::vector<int> ts = sample(candidates[std::size_t(target)]);
+  for (int k = 0; k < int(candidates.size()); ++k) {
+    if (k == target || int(candidates[std::size_t(k)].size()) < min_points) continue;
+    const std::vector<int> cs = sample(candidates[std::size_t(k)]);
+    // Nearest pixel pair in the image.
+    int bi = -1, bj = -1;
+    long best = std::numeric_limits<long>::max();
+    for (int i : ts)
+      for (int j : cs) {
+        const long dx = i % W - j % W, dy = i / W - j / W, d = dx * dx + dy * dy;
+        if (d < best) best = d, bi = i, bj = j;
+      }
+    if (bi < 0) continue;
+    const Xyz& a = cloud.xyz[std::size_t(bi)];
+    const Xyz& b = cloud.xyz[std::size_t(bj)];
+    const double gap = std::sqrt(double(dist2(a, b)));
+    const double da = std::sqrt(double(a.x) * a.x + double(a.y) * a.y + double(a.z) * a.z);
+    const double db = std::sqrt(double(b.x) * b.x + double(b.y) * b.y + double(b.z) * b.z);
+    if (gap > 0.3 || std::abs(da - db) > std::max(0.03, 0.5 * gap)) continue;
+    // Walk the segment: every valid pixel on it must be an occluder (>= 2 cm nearer than the ends' range).
+    const int x0 = bi % W, y0 = bi / W, x1 = bj % W, y1 = bj / W;
+    const int steps = std::max(std::abs(x1 - x0), std::abs(y1 - y0));
+    int occluders = 0, valid = 0;
+    bool ok = steps >= 2;
+    for (int t = 1; t < steps && ok; ++t) {
+      const double f = double(t) / steps;
+      const int x = int(std::lround(x0 + f * (x1 - x0))), y = int(std::lround(y0 + f * (y1 - y0)));
+      const Xyz& q = cloud.xyz[std::size_t(y * W + x)];
+      if (!q.finite()) continue;
+      ++valid;
+      const double dq = std::sqrt(double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z);
+      const double dl = da + f * (db - da);
+      if (dq < dl - 0.02) ++occluders;
+    }
+    // Tolerate a few mixed pixels at the occluder's silhouette.
+    // Tolerate the target's own rim pixels at both ends of the segment (not in the colour region).
+    if (ok && valid > 0 && valid - occluders <= std::max(6, valid / 4) && occluders >= std::max(3, steps / 3))
+      out.push_back(k);
+  }
+  return out;
+}
+
+}  // namespace naograsp::perception
