@@ -377,26 +377,33 @@ std::vector<int> occludedParts(const Cloud& cloud, const std::vector<std::vector
     const double gap = std::sqrt(double(dist2(a, b)));
     const double da = std::sqrt(double(a.x) * a.x + double(a.y) * a.y + double(a.z) * a.z);
     const double db = std::sqrt(double(b.x) * b.x + double(b.y) * b.y + double(b.z) * b.z);
-    if (gap > 0.3 || std::abs(da - db) > std::max(0.03, 0.5 * gap)) continue;
-    // Walk the segment: every valid pixel on it must be an occluder (>= 2 cm nearer than the ends' range).
+    if (gap > 0.3 || std::abs(da - db) > 0.03 + 0.15 * gap) continue;
+    // Walk the segment. Between the two parts there must be something in front: a jump nearer by >= 2 cm
+    // leaving the target, a jump back by >= 2 cm reaching the part, and only nearer pixels in between. (A
+    // part on the occluder itself -- a touching object nearer the sensor -- has no jump back.)
     const int x0 = bi % W, y0 = bi / W, x1 = bj % W, y1 = bj / W;
     const int steps = std::max(std::abs(x1 - x0), std::abs(y1 - y0));
-    int occluders = 0, valid = 0;
-    bool ok = steps >= 2;
-    for (int t = 1; t < steps && ok; ++t) {
+    if (steps < 2) continue;
+    std::vector<double> rng{da}, line{da};
+    for (int t = 1; t < steps; ++t) {
       const double f = double(t) / steps;
       const int x = int(std::lround(x0 + f * (x1 - x0))), y = int(std::lround(y0 + f * (y1 - y0)));
       const Xyz& q = cloud.xyz[std::size_t(y * W + x)];
       if (!q.finite()) continue;
-      ++valid;
-      const double dq = std::sqrt(double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z);
-      const double dl = da + f * (db - da);
-      if (dq < dl - 0.02) ++occluders;
+      rng.push_back(std::sqrt(double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z));
+      line.push_back(da + f * (db - da));
     }
-    // Tolerate a few mixed pixels at the occluder's silhouette.
-    // Tolerate the target's own rim pixels at both ends of the segment (not in the colour region).
-    if (ok && valid > 0 && valid - occluders <= std::max(6, valid / 4) && occluders >= std::max(3, steps / 3))
-      out.push_back(k);
+    rng.push_back(db), line.push_back(db);
+    int in = -1, back = -1;
+    for (std::size_t m = 1; m < rng.size(); ++m) {
+      if (in < 0 && rng[m] < rng[m - 1] - 0.02) in = int(m);
+      if (rng[m] > rng[m - 1] + 0.02) back = int(m);
+    }
+    if (in < 0 || back <= in) continue;
+    int nearer = 0;
+    for (int m = in; m < back; ++m) nearer += rng[std::size_t(m)] < line[std::size_t(m)] - 0.02 ? 1 : 0;
+    const int span = back - in;
+    if (nearer >= span - std::max(1, span / 10)) out.push_back(k);
   }
   return out;
 }

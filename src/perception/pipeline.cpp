@@ -764,12 +764,6 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
   std::vector<int> chosen = res.candidates[std::size_t(pick.value())];
   res.selection_reason = selectionReason(cloud, res.candidates, pick.value(), cfg.target);
   if (res.used_color && cfg.grow.enabled) {
-    if (cloud.organized()) {
-      const std::vector<int> parts = occludedParts(cloud, res.candidates, pick.value(), cfg.target.min_points);
-      for (int k : parts) chosen.insert(chosen.end(), res.candidates[std::size_t(k)].begin(), res.candidates[std::size_t(k)].end());
-      if (!parts.empty())
-        res.selection_reason += "; joined " + std::to_string(parts.size()) + " part(s) of the colour seen beyond an occluder";
-    }
     if (domain.crease.size() == cloud.size()) {
       // The seed never spans an object boundary: of the chosen colour region cut at the concave creases,
       // the largest piece (a box of a similar hue resting on the target's top stays out).
@@ -781,6 +775,12 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
       one.min_points = 1;
       const auto pieces = euclideanClusters(cloud, cut, one);
       if (!pieces.empty() && int(pieces[0].size()) >= cfg.target.min_points) chosen = pieces[0];
+    }
+    if (cloud.organized()) {
+      const std::vector<int> parts = occludedParts(cloud, res.candidates, pick.value(), cfg.target.min_points);
+      for (int k : parts) chosen.insert(chosen.end(), res.candidates[std::size_t(k)].begin(), res.candidates[std::size_t(k)].end());
+      if (!parts.empty())
+        res.selection_reason += "; joined " + std::to_string(parts.size()) + " part(s) of the colour seen beyond an occluder";
     }
     const double neighbour = cloud.organized() || !cfg.voxel.enabled ? 0.0 : 1.5 * cfg.voxel.leaf_size_m;
     chosen = growTarget(cloud, chosen, domain, res.hsv, cfg.grow, neighbour);

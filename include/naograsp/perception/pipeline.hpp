@@ -273,7 +273,7 @@ std::vector<std::uint8_t> concaveCreases(const Cloud& cloud, const std::vector<i
 /// Occlusion: other candidates of the target colour that are parts of the same object seen on both sides of
 /// something in front of it. A candidate joins when the image segment between its nearest pixels and the
 /// target's crosses only pixels at least 2 cm nearer the sensor (or invalid ones) and the two ends lie at
-/// similar depth (within max(3 cm, their gap / 2)). Returns the indices of the candidates that join.
+/// similar range from the sensor (within 3 cm + 15 % of their gap). Returns the indices of the candidates that join.
 std::vector<int> occludedParts(const Cloud& cloud, const std::vector<std::vector<int>>& candidates, int target,
                                int min_points);
 /// Stage 11: centroid, estimated centre and box, grasp point of the target points standing on `plane`.
