@@ -207,6 +207,11 @@ std::vector<std::uint8_t> concaveCreases(const Cloud& cloud, const std::vector<i
     const float behind = -(mx * cx + my * cy + mz * cz) * inv;
     const float ex = sx[b] - sx[a], ey = sy[b] - sy[a], ez = sz[b] - sz[a];
     const float chord = std::sqrt(ex * ex + ey * ey + ez * ez);
+    // A crease joins two continuous surfaces: both half-chords of similar length. At an occluding edge one
+    // half jumps to the occluder (its length is the depth gap), which is a discontinuity, not a crease.
+    const float la = std::sqrt((sx[a] - cx) * (sx[a] - cx) + (sy[a] - cy) * (sy[a] - cy) + (sz[a] - cz) * (sz[a] - cz));
+    const float lb = std::sqrt((sx[b] - cx) * (sx[b] - cx) + (sy[b] - cy) * (sy[b] - cy) + (sz[b] - cz) * (sz[b] - cz));
+    if (la > 3.0f * lb || lb > 3.0f * la) return 0.0f;
     return chord > 0 ? behind / chord : 0.0f;
   };
   const float ratio = float(p.concave_ratio);
@@ -320,29 +325,60 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
   std::vector<int> border;
   for (int i : grown) spread(i, 3, &border);
   grown.insert(grown.end(), border.begin(), border.end());
-  // Print of another colour enclosed by the target: a pixel of another colour with at least 5 of its 8
-  // neighbours in the target (and near them) joins; two rounds fill holes up to ~4 pixels across, while a
-  // neighbouring object of another colour is touched along a line only (at most 3 of 8).
-  for (int round = 0; round < 2; ++round) {
-    std::vector<int> add;
-    for (int i : grown) {
-      const int x = i % W, y = i / W;
-      for (int yy = std::max(1, y - 1); yy <= std::min(H - 2, y + 1); ++yy)
-        for (int xx = std::max(1, x - 1); xx <= std::min(W - 2, x + 1); ++xx) {
-          const int j = yy * W + xx;
-          if (state[std::size_t(j)] != 4) continue;
-          int in = 0;
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int q = j + dy * W + dx;
-              in += q != j && state[std::size_t(q)] == 2 && near(j, q) ? 1 : 0;
-            }
-          if (in >= 5) state[std::size_t(j)] = 5, add.push_back(j);
+  // Holes: regions not in the target that it encloses (print of another colour, specular spots, crease
+  // specks on a face). A 4-connected region of the target's rectangle that does not reach the rectangle's
+  // edge joins, as far as its pixels are in the domain and at the range of the target around them (a hole
+  // through which the background shows stays out). A neighbouring object is never enclosed.
+  if (!grown.empty()) {
+    int x0 = W, y0 = H, x1 = -1, y1 = -1;
+    for (int i : grown) x0 = std::min(x0, i % W), x1 = std::max(x1, i % W), y0 = std::min(y0, i / W), y1 = std::max(y1, i / W);
+    const int rw = x1 - x0 + 1, rh = y1 - y0 + 1;
+    std::vector<int> comp(std::size_t(rw) * std::size_t(rh), -1);  // -1 unvisited, -2 target
+    for (int i : grown) comp[std::size_t(i / W - y0) * rw + std::size_t(i % W - x0)] = -2;
+    std::vector<int> stack2, members;
+    for (int start = 0; start < rw * rh; ++start) {
+      if (comp[std::size_t(start)] != -1) continue;
+      members.clear();
+      bool open = false;
+      double ring_sum = 0, hole_sum = 0;
+      int ring_n = 0, hole_n = 0;
+      comp[std::size_t(start)] = start;
+      stack2.assign(1, start);
+      while (!stack2.empty()) {
+        const int q = stack2.back();
+        stack2.pop_back();
+        members.push_back(q);
+        const int qx = q % rw, qy = q / rw;
+        if (qx == 0 || qy == 0 || qx == rw - 1 || qy == rh - 1) open = true;
+        const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+        for (const auto& d : nb) {
+          const int nx = qx + d[0], ny = qy + d[1];
+          if (nx < 0 || ny < 0 || nx >= rw || ny >= rh) continue;
+          const int o = ny * rw + nx;
+          if (comp[std::size_t(o)] == -2) {
+            const Xyz& t = cloud.xyz[std::size_t((y0 + ny) * W + x0 + nx)];
+            ring_sum += std::sqrt(double(t.x) * t.x + double(t.y) * t.y + double(t.z) * t.z), ++ring_n;
+          } else if (comp[std::size_t(o)] == -1) {
+            comp[std::size_t(o)] = start;
+            stack2.push_back(o);
+          }
         }
+      }
+      if (open || members.size() > grown.size() / 4) continue;
+      for (int q : members) {
+        const std::size_t i = std::size_t((y0 + q / rw) * W + x0 + q % rw);
+        if (state[i] == 0) continue;
+        const Xyz& t = cloud.xyz[i];
+        hole_sum += std::sqrt(double(t.x) * t.x + double(t.y) * t.y + double(t.z) * t.z), ++hole_n;
+      }
+      if (hole_n == 0 || ring_n == 0 || std::abs(hole_sum / hole_n - ring_sum / ring_n) > 2 * p.tolerance_m) continue;
+      for (int q : members) {
+        const int i = (y0 + q / rw) * W + x0 + q % rw;
+        if (state[std::size_t(i)] == 0) continue;
+        state[std::size_t(i)] = 2;
+        grown.push_back(i);
+      }
     }
-    for (int j : add) state[std::size_t(j)] = 2;
-    grown.insert(grown.end(), add.begin(), add.end());
-    if (add.empty()) break;
   }
   std::sort(grown.begin(), grown.end());
   return grown;
