@@ -325,6 +325,41 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
   std::vector<int> border;
   for (int i : grown) spread(i, 3, &border);
   grown.insert(grown.end(), border.begin(), border.end());
+  // Print of another colour at the target's edge (a picture on its side): a connected region of such
+  // pixels reached from the target without crossing a crease joins when it is small beside the target
+  // (at most a quarter); a neighbouring object of another colour is as large as an object.
+  {
+    std::vector<std::uint8_t> seen(cloud.size(), 0);
+    std::vector<int> comp, st;
+    const std::size_t n0 = grown.size();
+    for (std::size_t g = 0; g < n0; ++g) {
+      const int i = grown[g];
+      const int x = i % W, y = i / W;
+      for (int yy = std::max(0, y - 1); yy <= std::min(H - 1, y + 1); ++yy)
+        for (int xx = std::max(0, x - 1); xx <= std::min(W - 1, x + 1); ++xx) {
+          const int j0 = yy * W + xx;
+          if (state[std::size_t(j0)] != 4 || seen[std::size_t(j0)] || !near(i, j0)) continue;
+          comp.clear();
+          st.assign(1, j0);
+          seen[std::size_t(j0)] = 1;
+          while (!st.empty()) {
+            const int q = st.back();
+            st.pop_back();
+            comp.push_back(q);
+            const int qx = q % W, qy = q / W;
+            for (int y2 = std::max(0, qy - 1); y2 <= std::min(H - 1, qy + 1); ++y2)
+              for (int x2 = std::max(0, qx - 1); x2 <= std::min(W - 1, qx + 1); ++x2) {
+                const int r2 = y2 * W + x2;
+                if (state[std::size_t(r2)] != 4 || seen[std::size_t(r2)] || !near(q, r2)) continue;
+                seen[std::size_t(r2)] = 1;
+                st.push_back(r2);
+              }
+          }
+          if (4 * comp.size() <= n0)
+            for (int q : comp) state[std::size_t(q)] = 2, grown.push_back(q);
+        }
+    }
+  }
   // Holes: regions not in the target that it encloses (print of another colour, specular spots, crease
   // specks on a face). A 4-connected region of the target's rectangle that does not reach the rectangle's
   // edge joins, as far as its pixels are in the domain and at the range of the target around them (a hole
