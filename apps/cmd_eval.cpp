@@ -57,6 +57,7 @@ nlohmann::json scoreJson(const ObjectScore& s) {
     j["iou"] = s.iou >= 0 ? nlohmann::json(s.iou) : nlohmann::json(nullptr);
     j["plane_angle_deg"] = s.plane_angle_deg >= 0 ? nlohmann::json(s.plane_angle_deg) : nlohmann::json(nullptr);
     j["center_model"] = s.center_model;
+    j["center_reason"] = s.center_reason;
     j["centroid_camera_m"] = toJson(s.centroid);
     j["center_camera_m"] = toJson(s.center);
     j["selection"] = s.message;

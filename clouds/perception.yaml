@@ -22,5 +22,5 @@ color:
 mask: {median_ksize: 5, open_ksize: 3, close_ksize: 7}
 cluster: {tolerance_m: 0.02, window_px: 1, min_points: 30, max_points: 1000000}
 target: {ambiguity_ratio: 0.9, min_points: 30}   # add hint_m: [x, y, z] to pick the nearest candidate
-grow: {enabled: true, tolerance_m: 0.01, window_px: 1, conflict_saturation: 100}
+grow: {enabled: true, tolerance_m: 0.01, window_px: 1, conflict_saturation: 100, min_height_m: 0.004, baseline_px: 5, concave_ratio: 0.2}
 center: {edge_percentile: 0.02, grasp_height_fraction: 0.5}

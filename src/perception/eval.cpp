@@ -240,11 +240,18 @@ FrameEval evaluateFrame(const Cloud& cloud, const std::string& path, const Frame
     s.centroid_error_mm = 1000.0 * (t.centroid - o.centroid).norm();
     s.center_to_centroid_mm = 1000.0 * (t.center - o.centroid).norm();
     s.center_model = t.center_model;
+    s.center_reason = t.center_reason;
     s.found_indices = t.indices;
     if (!truth.object_of_point.empty()) {
+      // Unorganized clouds are voxelised first: the truth is then the labelled points the pipeline kept.
+      std::size_t labelled = o.points;
+      if (!cloud.organized()) {
+        labelled = 0;
+        for (int i : r->filtered) labelled += truth.object_of_point[std::size_t(i)] == o.object ? 1 : 0;
+      }
       std::size_t inter = 0;
       for (int i : t.indices) inter += truth.object_of_point[std::size_t(i)] == o.object ? 1 : 0;
-      s.iou = double(inter) / double(std::max<std::size_t>(1, o.points + t.indices.size() - inter));
+      s.iou = double(inter) / double(std::max<std::size_t>(1, labelled + t.indices.size() - inter));
     }
     if (truth.table_normal) {
       const double c = std::clamp(std::abs(r->plane.normal.dot(*truth.table_normal)), 0.0, 1.0);

@@ -616,7 +616,7 @@ TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, c
     fallback("shape unclear: " + std::to_string(idx.size()) + " points, " + std::to_string(int(1000 * width)) +
              " mm wide, " + std::to_string(int(1000 * (h_top - h_base))) + " mm tall");
   } else {
-    // Cylinder: the front is an arc of a circle whose diameter is the visible width and whose centre lies
+    // Cylinder: the front is an arc of a circle about as wide as the visible width whose centre lies
     // behind the arc. Otherwise a box: the hidden extent along the view is the observed extent, or the
     // lateral width when the observed depth is shorter (the top face was not seen to its back edge).
     Eigen::Vector2d cc;
@@ -625,8 +625,10 @@ TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, c
     for (const auto& f : front) mean_front += f.y();
     if (!front.empty()) mean_front /= double(front.size());
     const bool circle = fitCircle(front, cc, r, rms);
-    const bool cylinder = circle && front.size() >= 8 && std::abs(2 * r - width) < 0.2 * width &&
-                          rms < std::max(0.002, 0.06 * r) && cc.y() > mean_front;
+    // The diameter may exceed the visible width (the arc near the silhouette is seen edge-on and lost),
+    // never fall much below it.
+    const bool cylinder = circle && front.size() >= 8 && 2 * r > 0.8 * width && 2 * r < 1.5 * width &&
+                          rms < std::max(0.002, 0.03 * r) && cc.y() > mean_front;
     // A box's front face (a straight line) or corner (an L) fits a line or two far better than an arc;
     // compare with the best straight line, so a box seen face-on is never taken for a big cylinder.
     double line_rms = std::numeric_limits<double>::infinity();
@@ -652,6 +654,14 @@ TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, c
       t.center_model = "box";
       t.center_reason = (a_hi - a_lo) < width ? "box: hidden depth taken as the visible width (square footprint)"
                                               : "box: footprint seen to its back (observed extents)";
+      char buf[200];
+      if (circle)
+        std::snprintf(buf, sizeof buf, "; not a cylinder: front arc radius %.1f mm for a visible width of %.1f mm, arc "
+                      "RMS %.1f mm vs line RMS %.1f mm over %zu bins", 1000 * r, 1000 * width, 1000 * rms,
+                      1000 * line_rms, front.size());
+      else
+        std::snprintf(buf, sizeof buf, "; not a cylinder: no arc fits the front (%zu bins)", front.size());
+      t.center_reason += buf;
     }
     if (!on_plane) t.center_reason += "; bottom not on the plane (rests on something or hidden): from its lowest visible point";
     // Sanity: the centre lies behind the visible front and no farther than the farthest plausible extent.
