@@ -11,3 +11,9 @@ foreach(_b IN LISTS _benches)
   target_compile_definitions(${_n} PRIVATE NAOGRASP_SHARED_DIR="${NAOGRASP_SHARED_DIR}"
                                            NAOGRASP_SOURCE_DIR="${NAOGRASP_SOURCE_DIR}")
 endforeach()
+
+# The stock PCL tutorial pipeline as a standalone program (PCL only, nothing of naograsp): the yardstick
+# for the in-project PCL reference in perception_bench.
+add_executable(pcl_tutorial_standalone pcl_tutorial_standalone.cpp)
+target_link_libraries(pcl_tutorial_standalone PRIVATE pcl_common pcl_io pcl_filters pcl_segmentation pcl_search
+                                                      pcl_kdtree pcl_sample_consensus)

@@ -4,9 +4,11 @@
 // (ms, mean over the iterations). Frames: the shared mOSD captures and the PCL tutorial scene.
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 
+#include "app_common.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/perception/pcl_reference.hpp"
 #include "naograsp/perception/pipeline.hpp"
@@ -51,12 +53,20 @@ void BM_OursPipeline(benchmark::State& state) {
   state.SetLabel(kFrames[state.range(0)]);
 }
 
+// The cloud as a PCL user has it: loaded once by pcl::io::loadPCDFile (bench/pcl_tutorial_standalone.cpp
+// times the same stages in a program of its own, and must agree with this).
+const PclCloud& pclFrame(int k) {
+  static std::map<int, PclCloud> cache;
+  auto it = cache.find(k);
+  if (it == cache.end()) it = cache.emplace(k, PclCloud::load(framePath(k))).first;
+  return it->second;
+}
+
 void BM_PclTutorialPipeline(benchmark::State& state) {
   if (!haveFrames(state)) return;
-  const Cloud& c = frame(int(state.range(0)));
+  const PclCloud& c = pclFrame(int(state.range(0)));
   double nan = 0, vox = 0, plane = 0, ex = 0, cl = 0, n = 0;
   for (auto _ : state) {
-    // Includes the copy into PCL's type (~1 ms); the per-stage counters exclude it.
     const PclTutorialResult r = runPclTutorialPipeline(c);
     nan += r.ms_remove_nan, vox += r.ms_voxel, plane += r.ms_plane, ex += r.ms_extract, cl += r.ms_cluster, n += 1;
     benchmark::DoNotOptimize(r.plane_inliers);
@@ -67,6 +77,22 @@ void BM_PclTutorialPipeline(benchmark::State& state) {
   state.counters["ms_extract"] = ex / n;
   state.counters["ms_cluster"] = cl / n;
   state.counters["ms_stages_sum"] = (nan + vox + plane + ex + cl) / n;
+  state.SetLabel(kFrames[state.range(0)]);
+}
+
+// The old, wrong baseline kept for the record: converting into PCL's type inside every call (fresh 2 x 10 MB
+// each time, handed back to the kernel after the call) inflated removeNaNFromPointCloud from ~1 ms to 9-27 ms
+// (page faults of its never-touched output). Not the figure to publish; see BM_PclTutorialPipeline.
+void BM_PclTutorialConvertingEachCall(benchmark::State& state) {
+  if (!haveFrames(state)) return;
+  const Cloud& c = frame(int(state.range(0)));
+  double nan = 0, n = 0;
+  for (auto _ : state) {
+    const PclTutorialResult r = runPclTutorialPipeline(c);
+    nan += r.ms_remove_nan, n += 1;
+    benchmark::DoNotOptimize(r.plane_inliers);
+  }
+  state.counters["ms_remove_nan"] = nan / n;
   state.SetLabel(kFrames[state.range(0)]);
 }
 
@@ -86,6 +112,7 @@ void BM_LoadPcl(benchmark::State& state) {
 
 BENCHMARK(BM_OursPipeline)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_PclTutorialPipeline)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_PclTutorialConvertingEachCall)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadOurs)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadPcl)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 
@@ -96,6 +123,9 @@ using naograsp::perception::setImageThreads;
 int main(int argc, char** argv) {
   // One core: OpenCV's worker threads would otherwise hide work from the per-thread CPU time.
   setImageThreads(1);
+  // Contenders run one after another on the same warm heap (DEVELOPERS.md): no page faults for whoever
+  // runs after a big run. NAOGRASP_BENCH_COLD_HEAP=1 leaves glibc's defaults (to show the effect).
+  if (!std::getenv("NAOGRASP_BENCH_COLD_HEAP")) naograsp::app::keepFreedMemory();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

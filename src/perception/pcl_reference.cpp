@@ -68,10 +68,36 @@ Cloud loadPcdWithPcl(const std::string& path, bool with_label) {
   return fromPcl(c);
 }
 
+struct PclCloud::Impl {
+  pcl::PointCloud<pcl::PointXYZRGBA>::Ptr cloud;
+};
+
+PclCloud::PclCloud(const Cloud& in) {
+  auto m = std::make_shared<Impl>();
+  m->cloud.reset(new pcl::PointCloud<pcl::PointXYZRGBA>(toPcl(in)));
+  impl = m;
+}
+
+PclCloud PclCloud::load(const std::string& path) {
+  auto m = std::make_shared<Impl>();
+  m->cloud.reset(new pcl::PointCloud<pcl::PointXYZRGBA>);
+  if (pcl::io::loadPCDFile(path, *m->cloud) != 0) throw IoError(path + ": PCL cannot load it");
+  PclCloud c;
+  c.impl = m;
+  return c;
+}
+
+std::size_t PclCloud::size() const { return impl->cloud->size(); }
+bool PclCloud::isDense() const { return impl->cloud->is_dense; }
+
 PclTutorialResult runPclTutorialPipeline(const Cloud& in, const PclTutorialParams& prm) {
+  return runPclTutorialPipeline(PclCloud(in), prm);
+}
+
+PclTutorialResult runPclTutorialPipeline(const PclCloud& in, const PclTutorialParams& prm) {
   using PointT = pcl::PointXYZRGBA;
   PclTutorialResult r;
-  pcl::PointCloud<PointT>::Ptr cloud(new pcl::PointCloud<PointT>(toPcl(in)));
+  const pcl::PointCloud<PointT>::ConstPtr cloud = in.impl->cloud;
   Stopwatch sw;
   pcl::PointCloud<PointT>::Ptr finite(new pcl::PointCloud<PointT>);
   pcl::Indices idx;

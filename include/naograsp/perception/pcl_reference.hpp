@@ -2,6 +2,7 @@
 /// \file PCL used as the reference peer (tests cross-check against it, the benchmark times it beside our
 /// pipeline). Our types only in this header; PCL stays inside src/perception/pcl_reference.cpp.
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,7 +35,28 @@ struct PclTutorialParams {
   int max_cluster_size = 25000;        ///< Largest cluster kept (tutorial value).
 };
 
-/// Runs the tutorial pipeline on a copy of `in` converted to PCL (conversion not timed).
+/// A cloud held in PCL's own type (pcl::PointCloud<PointXYZRGBA>, opaque here), made once: what a PCL
+/// user has in hand after pcl::io::loadPCDFile. The benchmark times the tutorial pipeline on it, so the
+/// timed stages never include our conversion or its fresh, never-touched memory (converting inside the
+/// timed call made removeNaNFromPointCloud look 10-25x slower than in a standalone PCL program).
+class PclCloud {
+ public:
+  /// Converts `in` (NaN points kept, is_dense = false when any is NaN, as loadPCDFile sets it).
+  explicit PclCloud(const Cloud& in);
+  /// pcl::io::loadPCDFile as PointXYZRGBA. Throws IoError when PCL fails.
+  static PclCloud load(const std::string& path);
+  std::size_t size() const;
+  bool isDense() const;
+  struct Impl;
+  std::shared_ptr<const Impl> impl;  ///< The PCL cloud.
+
+ private:
+  PclCloud() = default;
+};
+
+/// Runs the tutorial pipeline on `in` (each stage timed as in bench/pcl_tutorial_standalone.cpp).
+PclTutorialResult runPclTutorialPipeline(const PclCloud& in, const PclTutorialParams& params = {});
+/// As above on a conversion of `in` (conversion not timed; convert once with PclCloud when timing).
 PclTutorialResult runPclTutorialPipeline(const Cloud& in, const PclTutorialParams& params = {});
 
 }  // namespace naograsp::perception
