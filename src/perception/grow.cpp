@@ -150,90 +150,130 @@ std::vector<int> growUnorganized(const Cloud& cloud, const std::vector<int>& see
 
 }  // namespace
 
-std::vector<std::uint8_t> concaveCreases(const Cloud& cloud, const std::vector<int>& idx, const GrowParams& p) {
-  std::vector<std::uint8_t> crease(cloud.size(), 0);
-  if (!cloud.organized() || idx.empty()) return crease;
-  const int W = int(cloud.width), s = p.baseline_px;
-  const Rect r = boundingRect(cloud, idx, s + 2);
-  const int rw = r.x1 - r.x0, rh = r.y1 - r.y0;
-  // 3x3 means of the finite pixels of the rectangle (noise of a single Kinect depth is ~ the second
-  // difference we look for): separable sums with counts.
-  const std::size_t npx = std::size_t(rw) * std::size_t(rh);
-  std::vector<float> sx(npx, 0), sy(npx, 0), sz(npx, 0);
-  std::vector<std::uint8_t> cnt(npx, 0);
-  {
-    std::vector<float> hx(npx, 0), hy(npx, 0), hz(npx, 0);
-    std::vector<std::uint8_t> hc(npx, 0);
-    for (int y = 0; y < rh; ++y) {
-      const Xyz* row = &cloud.xyz[std::size_t(r.y0 + y) * W + std::size_t(r.x0)];
-      for (int x = 0; x < rw; ++x) {
-        float ax = 0, ay = 0, az = 0;
-        std::uint8_t c = 0;
-        for (int xx = std::max(0, x - 1); xx <= std::min(rw - 1, x + 1); ++xx) {
-          const Xyz& q = row[xx];
+// The lazy boundary test of an organized cloud: 3x3 means of finite pixels and the thinned valley measure,
+// each computed on first use.
+struct GrowDomain::Cache {
+  const Cloud* cloud = nullptr;
+  GrowParams p;
+  int W = 0, H = 0;
+  std::vector<std::int32_t> slot;       // per pixel: index into idx/hsv (above points), -1 otherwise
+  bool band = false;                    // the bottom band below the above points is allowed
+  float nx = 0, ny = 0, nz = 0, d = 0, lo = 0, hi = 0;  // band: lo < height < hi
+  int rx0 = 0, ry0 = 0, rx1 = 0, ry1 = 0;                // band only inside the above points' rectangle
+  std::vector<std::uint8_t> mean_state;  // 0 unknown, 1 valid, 2 invalid
+  std::unique_ptr<float[]> mean;         // 3 floats per pixel, written when first needed
+  std::vector<std::uint8_t> thin;        // 0 unknown, 1 no, 2 crease (thinned)
+
+  bool meanAt(int x, int y, float* out) {
+    if (x < 0 || y < 0 || x >= W || y >= H) return false;
+    const std::size_t i = std::size_t(y) * W + x;
+    if (mean_state[i] == 0) {
+      float ax = 0, ay = 0, az = 0;
+      int c = 0;
+      for (int yy = std::max(0, y - 1); yy <= std::min(H - 1, y + 1); ++yy)
+        for (int xx = std::max(0, x - 1); xx <= std::min(W - 1, x + 1); ++xx) {
+          const Xyz& q = cloud->xyz[std::size_t(yy) * W + xx];
           if (!q.finite()) continue;
           ax += q.x, ay += q.y, az += q.z, ++c;
         }
-        const std::size_t o = std::size_t(y) * rw + x;
-        hx[o] = ax, hy[o] = ay, hz[o] = az, hc[o] = c;
+      if (c >= 5) {
+        mean[3 * i] = ax / c, mean[3 * i + 1] = ay / c, mean[3 * i + 2] = az / c;
+        mean_state[i] = 1;
+      } else {
+        mean_state[i] = 2;
       }
     }
-    for (int y = 0; y < rh; ++y)
-      for (int x = 0; x < rw; ++x) {
-        float ax = 0, ay = 0, az = 0;
-        int c = 0;
-        for (int yy = std::max(0, y - 1); yy <= std::min(rh - 1, y + 1); ++yy) {
-          const std::size_t o = std::size_t(yy) * rw + x;
-          ax += hx[o], ay += hy[o], az += hz[o], c += hc[o];
-        }
-        const std::size_t o = std::size_t(y) * rw + x;
-        if (c >= 5) sx[o] = ax / c, sy[o] = ay / c, sz[o] = az / c, cnt[o] = 1;
-      }
+    if (mean_state[i] != 1) return false;
+    out[0] = mean[3 * i], out[1] = mean[3 * i + 1], out[2] = mean[3 * i + 2];
+    return true;
   }
-  const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
-  // The valley measure of pixel (x, y) along direction d: how far the surface lies behind the chord of its
-  // neighbours at +-s, along the viewing ray, as a fraction of the chord length (0 when unknown).
-  auto valley = [&](int x, int y, int dk) -> float {
-    if (x < 0 || y < 0 || x >= rw || y >= rh) return 0.0f;
-    const std::size_t c = std::size_t(y) * rw + x;
-    if (!cnt[c]) return 0.0f;
-    const int ax = x - s * dirs[dk][0], ay = y - s * dirs[dk][1], bx = x + s * dirs[dk][0], by = y + s * dirs[dk][1];
-    if (ax < 0 || ay < 0 || bx < 0 || by < 0 || ax >= rw || bx >= rw || ay >= rh || by >= rh) return 0.0f;
-    const std::size_t a = std::size_t(ay) * rw + ax, b = std::size_t(by) * rw + bx;
-    if (!cnt[a] || !cnt[b]) return 0.0f;
-    const float cx = sx[c], cy = sy[c], cz = sz[c];
-    const float inv = 1.0f / std::sqrt(cx * cx + cy * cy + cz * cz);
-    const float mx = 0.5f * (sx[a] + sx[b]) - cx, my = 0.5f * (sy[a] + sy[b]) - cy, mz = 0.5f * (sz[a] + sz[b]) - cz;
-    const float behind = -(mx * cx + my * cy + mz * cz) * inv;
-    const float ex = sx[b] - sx[a], ey = sy[b] - sy[a], ez = sz[b] - sz[a];
+  // How far the surface at (x, y) lies behind the chord of its neighbours at +-s along direction dk, along
+  // the viewing ray, as a fraction of the chord length (0 when unknown).
+  float valley(int x, int y, int dk) {
+    static const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+    const int s = p.baseline_px;
+    float c[3], a[3], b[3];
+    if (!meanAt(x, y, c) || !meanAt(x - s * dirs[dk][0], y - s * dirs[dk][1], a) ||
+        !meanAt(x + s * dirs[dk][0], y + s * dirs[dk][1], b))
+      return 0.0f;
+    const float inv = 1.0f / std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+    const float mx = 0.5f * (a[0] + b[0]) - c[0], my = 0.5f * (a[1] + b[1]) - c[1], mz = 0.5f * (a[2] + b[2]) - c[2];
+    const float behind = -(mx * c[0] + my * c[1] + mz * c[2]) * inv;
+    if (behind <= 0) return 0.0f;
+    const float ex = b[0] - a[0], ey = b[1] - a[1], ez = b[2] - a[2];
     const float chord = std::sqrt(ex * ex + ey * ey + ez * ez);
     // A crease joins two continuous surfaces: both half-chords of similar length. At an occluding edge one
-    // half jumps to the occluder (its length is the depth gap), which is a discontinuity, not a crease.
-    const float la = std::sqrt((sx[a] - cx) * (sx[a] - cx) + (sy[a] - cy) * (sy[a] - cy) + (sz[a] - cz) * (sz[a] - cz));
-    const float lb = std::sqrt((sx[b] - cx) * (sx[b] - cx) + (sy[b] - cy) * (sy[b] - cy) + (sz[b] - cz) * (sz[b] - cz));
-    if (la > 3.0f * lb || lb > 3.0f * la) return 0.0f;
+    // half jumps to the occluder (its length is the depth gap): a discontinuity, not a crease.
+    const float la2 = (a[0] - c[0]) * (a[0] - c[0]) + (a[1] - c[1]) * (a[1] - c[1]) + (a[2] - c[2]) * (a[2] - c[2]);
+    const float lb2 = (b[0] - c[0]) * (b[0] - c[0]) + (b[1] - c[1]) * (b[1] - c[1]) + (b[2] - c[2]) * (b[2] - c[2]);
+    if (la2 > 9.0f * lb2 || lb2 > 9.0f * la2) return 0.0f;
     return chord > 0 ? behind / chord : 0.0f;
-  };
-  const float ratio = float(p.concave_ratio);
-  std::vector<std::uint8_t> thin(npx, 0);
-  for (int i : idx) {
-    const int x = i % W - r.x0, y = i / W - r.y0;
-    for (int dk = 0; dk < 4; ++dk) {
-      const float v = valley(x, y, dk);
-      if (v <= ratio) continue;
-      // Non-maximum suppression along the direction: only the bottom of the valley is the crease.
-      if (v < valley(x - dirs[dk][0], y - dirs[dk][1], dk) || v < valley(x + dirs[dk][0], y + dirs[dk][1], dk)) continue;
-      thin[std::size_t(y) * rw + x] = 1;
-      break;
-    }
   }
-  for (int y = 0; y < rh; ++y)
-    for (int x = 0; x < rw; ++x) {
-      if (!thin[std::size_t(y) * rw + x]) continue;
-      for (int yy = std::max(0, y - 1); yy <= std::min(rh - 1, y + 1); ++yy)
-        for (int xx = std::max(0, x - 1); xx <= std::min(rw - 1, x + 1); ++xx)
-          crease[std::size_t(r.y0 + yy) * W + std::size_t(r.x0 + xx)] = 1;
+  bool thinAt(int x, int y) {
+    if (x < 0 || y < 0 || x >= W || y >= H) return false;
+    const std::size_t i = std::size_t(y) * W + x;
+    if (thin[i] == 0) {
+      static const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+      thin[i] = 1;
+      const float ratio = float(p.concave_ratio);
+      for (int dk = 0; dk < 4; ++dk) {
+        const float v = valley(x, y, dk);
+        if (v <= ratio) continue;
+        // Non-maximum suppression along the direction: only the bottom of the valley is the crease.
+        if (v < valley(x - dirs[dk][0], y - dirs[dk][1], dk) || v < valley(x + dirs[dk][0], y + dirs[dk][1], dk)) continue;
+        thin[i] = 2;
+        break;
+      }
     }
+    return thin[i] == 2;
+  }
+  // Dilated by one pixel, so that the thinned line has no diagonal gaps.
+  bool crease(int i) {
+    const int x = i % W, y = i / W;
+    for (int yy = y - 1; yy <= y + 1; ++yy)
+      for (int xx = x - 1; xx <= x + 1; ++xx)
+        if (thinAt(xx, yy)) return true;
+    return false;
+  }
+  // In the domain: an above point, or a finite pixel of the bottom band.
+  bool inBand(int i) const {
+    if (!band) return false;
+    const int x = i % W, y = i / W;
+    if (x < rx0 || x >= rx1 || y < ry0 || y >= ry1) return false;
+    const Xyz& q = cloud->xyz[std::size_t(i)];
+    if (!q.finite()) return false;
+    const float h = nx * q.x + ny * q.y + nz * q.z + d;
+    return h > lo && h < hi;
+  }
+};
+
+bool GrowDomain::isCrease(int i) const { return cache && cache->crease(i); }
+
+namespace {
+// HSV of one packed colour in OpenCV's 8-bit convention (H 0..179, S and V 0..255), for the bottom band's
+// pixels (the above points use OpenCV's own conversion; this one may differ from it by one unit).
+void hsvOfPixel(std::uint32_t c, std::uint8_t out[3]) {
+  const int r = red(c), g = green(c), b = blue(c);
+  const int v = std::max({r, g, b}), mn = std::min({r, g, b}), diff = v - mn;
+  const int sat = v ? (diff * 255 + v / 2) / v : 0;
+  double h = 0;
+  if (diff) {
+    if (v == r) h = 60.0 * (g - b) / diff;
+    else if (v == g) h = 120.0 + 60.0 * (b - r) / diff;
+    else h = 240.0 + 60.0 * (r - g) / diff;
+    if (h < 0) h += 360.0;
+  }
+  out[0] = std::uint8_t(int(std::lround(h / 2.0)) % 180);
+  out[1] = std::uint8_t(sat);
+  out[2] = std::uint8_t(v);
+}
+}  // namespace
+
+std::vector<std::uint8_t> concaveCreases(const Cloud& cloud, const std::vector<int>& idx, const GrowParams& p) {
+  std::vector<std::uint8_t> crease(cloud.size(), 0);
+  if (!cloud.organized() || idx.empty()) return crease;
+  const GrowDomain d = buildGrowDomain(cloud, {}, {}, nullptr, p);
+  for (int i : idx) crease[std::size_t(i)] = d.isCrease(i) ? 1 : 0;
   return crease;
 }
 
@@ -242,31 +282,30 @@ GrowDomain buildGrowDomain(const Cloud& cloud, const std::vector<int>& above, co
   GrowDomain d;
   d.idx = above;
   d.hsv = hsv_above;
-  if (!cloud.organized() || above.empty()) return d;
-  const int W = int(cloud.width);
-  if (plane) {
+  if (!cloud.organized()) return d;
+  auto c = std::make_shared<GrowDomain::Cache>();
+  c->cloud = &cloud;
+  c->p = p;
+  c->W = int(cloud.width), c->H = int(cloud.height);
+  c->slot.assign(cloud.size(), -1);
+  for (std::size_t k = 0; k < above.size(); ++k) c->slot[std::size_t(above[k])] = std::int32_t(k);
+  c->mean_state.assign(cloud.size(), 0);
+  c->mean.reset(new float[3 * cloud.size()]);
+  c->thin.assign(cloud.size(), 0);
+  if (plane && !above.empty()) {
+    c->nx = float(plane->normal.x()), c->ny = float(plane->normal.y()), c->nz = float(plane->normal.z());
+    c->d = float(plane->d);
     float lowest = std::numeric_limits<float>::infinity();
-    const float nx = float(plane->normal.x()), ny = float(plane->normal.y()), nz = float(plane->normal.z()), fd = float(plane->d);
     for (int i : above) {
       const Xyz& q = cloud.xyz[std::size_t(i)];
-      lowest = std::min(lowest, nx * q.x + ny * q.y + nz * q.z + fd);
+      lowest = std::min(lowest, c->nx * q.x + c->ny * q.y + c->nz * q.z + c->d);
     }
     const Rect r = boundingRect(cloud, above, 2);
-    std::vector<int> extra;
-    for (int y = r.y0; y < r.y1; ++y)
-      for (int x = r.x0; x < r.x1; ++x) {
-        const Xyz& q = cloud.xyz[std::size_t(y * W + x)];
-        if (!q.finite()) continue;
-        const float h = nx * q.x + ny * q.y + nz * q.z + fd;
-        if (h > float(p.min_height_m) && h < lowest) extra.push_back(y * W + x);
-      }
-    if (!extra.empty() && cloud.hasColor()) {
-      const std::vector<std::uint8_t> eh = hsvOfPoints(cloud, extra);
-      d.idx.insert(d.idx.end(), extra.begin(), extra.end());
-      d.hsv.insert(d.hsv.end(), eh.begin(), eh.end());
-    }
+    c->rx0 = r.x0, c->ry0 = r.y0, c->rx1 = r.x1, c->ry1 = r.y1;
+    c->lo = float(p.min_height_m), c->hi = lowest;
+    c->band = c->hi > c->lo;
   }
-  d.crease = concaveCreases(cloud, d.idx, p);
+  d.cache = c;
   return d;
 }
 
@@ -283,14 +322,21 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
   if (!p.enabled || !cloud.hasColor() || seed.empty()) return seed;
   if (!cloud.organized()) return growUnorganized(cloud, seed, domain.idx, range, p, domain.hsv, neighbour_m);
   const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
-  const std::vector<std::uint8_t>& crease = domain.crease;
-  const bool have_crease = crease.size() == cloud.size();
-  // 0: not in the domain, 1: may join, 2: in the target, 3: crease pixel, 4: another colour.
+  GrowDomain::Cache* cache = domain.cache.get();
+  // 0: not in the domain, 1: may join, 2: in the target, 3: crease pixel, 4: another colour, 6: not yet
+  // classified (a domain pixel whose crease test has not run: the growth classifies pixels as it meets them).
   std::vector<std::uint8_t> state(cloud.size(), 0);
-  for (std::size_t k = 0; k < domain.idx.size(); ++k) {
-    const std::size_t i = std::size_t(domain.idx[k]);
-    state[i] = conflicts(&domain.hsv[3 * k], range, p) ? 4 : have_crease && crease[i] ? 3 : 1;
-  }
+  for (std::size_t k = 0; k < domain.idx.size(); ++k)
+    state[std::size_t(domain.idx[k])] = conflicts(&domain.hsv[3 * k], range, p) ? 4 : 6;
+  auto classify = [&](int j) {
+    std::uint8_t& st = state[std::size_t(j)];
+    if (st == 0 && cache && cache->inBand(j)) {
+      std::uint8_t v[3];
+      hsvOfPixel(cloud.rgba[std::size_t(j)], v);
+      st = conflicts(v, range, p) ? 4 : 6;
+    }
+    if (st == 6) st = cache && cache->crease(j) ? 3 : 1;
+  };
   const float tol2 = float(p.tolerance_m * p.tolerance_m);
   std::vector<int> stack, grown;
   for (int i : seed) {
@@ -309,6 +355,10 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
     for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
       for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) {
         const int j = yy * W + xx;
+        if (state[std::size_t(j)] == 0 || state[std::size_t(j)] == 6) {
+          if (!near(i, j)) continue;
+          classify(j);
+        }
         if (state[std::size_t(j)] != from || !near(i, j)) continue;
         state[std::size_t(j)] = 2;
         next->push_back(j);

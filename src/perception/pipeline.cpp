@@ -774,12 +774,12 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
   std::vector<int> chosen = res.candidates[std::size_t(pick.value())];
   res.selection_reason = selectionReason(cloud, res.candidates, pick.value(), cfg.target);
   if (res.used_color && cfg.grow.enabled) {
-    if (domain.crease.size() == cloud.size()) {
+    if (domain.cache) {
       // The seed never spans an object boundary: of the chosen colour region cut at the concave creases,
       // the largest piece (a box of a similar hue resting on the target's top stays out).
       std::vector<int> cut;
       for (int i : chosen)
-        if (!domain.crease[std::size_t(i)]) cut.push_back(i);
+        if (!domain.isCrease(i)) cut.push_back(i);
       std::sort(cut.begin(), cut.end());
       ClusterParams one = cfg.cluster;
       one.min_points = 1;

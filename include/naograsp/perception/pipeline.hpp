@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -241,13 +242,17 @@ std::vector<std::vector<int>> euclideanClusters(const Cloud& cloud, const std::v
                                                 const ClusterParams& p);
 /// Stage 10: index of the chosen cluster, or kNotFound (none big enough) / kInvalidInput (ambiguous).
 Result<int> selectTarget(const Cloud& cloud, const std::vector<std::vector<int>>& clusters, const TargetParams& p);
-/// Where the target may grow (organized clouds): the above-plane points plus, with a plane, the finite
-/// pixels of their rectangle down to grow.min_height_m (an object's bottom band), their HSV, and the concave
-/// crease map (1 = crease) over them.
+/// Where the target may grow: the above-plane points with their HSV and, for organized clouds with a plane,
+/// the finite pixels of their rectangle down to grow.min_height_m (an object's bottom band), plus the
+/// concave-crease test. Creases are evaluated lazily, only where the growth looks (memoised), so the cost
+/// follows the target's size, not the scene's.
 struct GrowDomain {
-  std::vector<int> idx;              ///< Domain pixels (the `above` points first).
+  std::vector<int> idx;              ///< The above-plane points.
   std::vector<std::uint8_t> hsv;     ///< HSV of idx (3 bytes each).
-  std::vector<std::uint8_t> crease;  ///< Per pixel of the cloud; empty for unorganized clouds.
+  /// True when pixel i lies on a concave crease (see concaveCreases); false for unorganized clouds.
+  bool isCrease(int i) const;
+  struct Cache;
+  std::shared_ptr<Cache> cache;      ///< Organized clouds: membership, band, memoised crease test.
 };
 /// Builds the domain from the above-plane points `above` (with `hsv_above` = hsvOfPoints(cloud, above)).
 GrowDomain buildGrowDomain(const Cloud& cloud, const std::vector<int>& above, const std::vector<std::uint8_t>& hsv_above,
