@@ -91,7 +91,7 @@ void register_eval(CLI::App& root) {
   sub->add_flag("--json", o->json, "Print the evaluation as JSON on stdout");
   setCommand(sub, "eval", [o]() {
     const PerceptionConfig cfg = o->config.empty() ? PerceptionConfig{} : loadPerceptionConfig(o->config);
-    std::map<std::string, std::vector<ObjectTruth>> csv;
+    std::map<std::string, std::vector<LabelledObject>> csv;
     if (!o->truth.empty()) {
       requireRegularFile(o->truth, "--truth");
       csv = loadCentroidCsv(o->truth);

@@ -13,6 +13,8 @@
 #include "naograsp/core/rng.hpp"
 #include "naograsp/core/yaml_util.hpp"
 #include "naograsp/perception/cloud.hpp"
+#include "naograsp/perception/eval.hpp"
+#include "naograsp/perception/simulate.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/perception/pcl_reference.hpp"
 #include "naograsp/perception/pipeline.hpp"
@@ -518,6 +520,271 @@ TEST(Pipeline, ConfigIsStrictAndRoundTrips) {
   EXPECT_NE(msg("mask: {median_ksize: 4}\n").find("mask.median_ksize"), std::string::npos);
   EXPECT_NE(msg("color: {mode: rainbow}\n").find("color.mode"), std::string::npos);
   EXPECT_NE(msg("color: {range: \"1:2\"}\n").find("color.range"), std::string::npos);
+}
+
+
+// --- Object boundaries, growth, centre models, evaluation ---
+
+// An organized cloud of a depth-image surface z(x, y) seen by a pinhole camera (fx = fy = 525), so that
+// creases can be placed exactly.
+template <class Depth>
+Cloud surfaceCloud(int w, int h, const Depth& depth) {
+  Cloud c;
+  c.resize(std::uint32_t(w), std::uint32_t(h), true);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const double u = (x - 0.5 * w) / 525.0, v = (y - 0.5 * h) / 525.0;
+      const double z = depth(u, v);
+      c.xyz[std::size_t(y * w + x)] = Xyz{float(u * z), float(v * z), float(z)};
+      c.rgba[std::size_t(y * w + x)] = packRgba(200, 200, 200);
+    }
+  return c;
+}
+
+TEST(Boundaries, ConcaveValleysAreCreasesConvexRidgesAndPlanesAreNot) {
+  // Property over seeded random folds: a surface folded along the column x = x0 by +-angle. A valley (the
+  // fold away from the camera) is a crease line near x0 and nowhere else; a ridge and a tilted plane have
+  // no crease at all.
+  Rng rng(31);
+  GrowParams p;
+  for (int trial = 0; trial < 12; ++trial) {
+    const int w = 160, h = 60;
+    const double slope = rng.uniform(0.6, 1.5);  // each half's depth slope (a 60-110 degree fold)
+    const double z0 = rng.uniform(0.6, 1.0);
+    const int x0 = int(rng.uniformInt(50, 110));
+    const double u0 = (x0 - 0.5 * w) / 525.0;
+    for (int kind = 0; kind < 3; ++kind) {
+      const Cloud c = surfaceCloud(w, h, [&](double u, double) {
+        const double du = u - u0;
+        // Valley (concave, as inside a corner): the fold is the farthest point; ridge: the nearest.
+        if (kind == 0) return z0 - slope * std::abs(du) * z0;
+        if (kind == 1) return z0 + slope * std::abs(du) * z0;
+        return z0 + slope * du * z0;  // a tilted plane
+      });
+      std::vector<int> all(c.size());
+      for (std::size_t i = 0; i < c.size(); ++i) all[i] = int(i);
+      const std::vector<std::uint8_t> cr = concaveCreases(c, all, p);
+      int on_line = 0, off_line = 0;
+      for (int y = 10; y < h - 10; ++y)
+        for (int x = 10; x < w - 10; ++x) {
+          if (!cr[std::size_t(y * w + x)]) continue;
+          (std::abs(x - x0) <= 2 ? on_line : off_line)++;
+        }
+      if (kind == 0) {
+        ASSERT_GE(on_line, h - 20) << "trial " << trial << ": the valley at x = " << x0 << " is not a full crease line";
+        ASSERT_EQ(off_line, 0) << "trial " << trial << ": crease pixels away from the valley";
+      } else {
+        ASSERT_EQ(on_line + off_line, 0) << "trial " << trial << (kind == 1 ? ": a ridge" : ": a plane") << " has creases";
+      }
+    }
+  }
+}
+
+// A simulated scene with objects given here: table, target and other objects around it.
+Scene sceneWith(const std::vector<SceneObject>& objects, const Vec3& camera_at, const Vec3& look_at) {
+  Scene s;
+  s.name = "test";
+  s.T_torso_camera = lookAtCamera(camera_at, look_at);
+  SceneObject table;
+  table.name = "table", table.role = "table";
+  table.T_torso_object.translation() = Vec3(0.2, 0, -0.045);
+  table.size_m = Vec3(0.5, 0.7, 0.05);
+  table.rgb = {205, 200, 190};
+  s.objects.push_back(table);
+  for (const auto& o : objects) s.objects.push_back(o);
+  return s;
+}
+
+SceneObject object(const std::string& name, Shape shape, const Vec3& centre, const Vec3& size, std::array<std::uint8_t, 3> rgb,
+                   bool target, double yaw = 0) {
+  SceneObject o;
+  o.name = name, o.shape = shape, o.size_m = size, o.rgb = rgb, o.target = target;
+  o.T_torso_object.linear() = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
+  o.T_torso_object.translation() = centre;
+  return o;
+}
+
+TEST(Boundaries, TargetStopsAtAWhiteBoxStackedOnItAndAtATouchingNeighbour) {
+  // A red cereal-box-sized box with a white box standing on its top and a lower grey box touching its side,
+  // set 3 cm back: colour growth alone (no saturated conflict) swallows both. Seeded camera positions and
+  // yaws. (Known limit, see the issue note: a neighbour whose face is flush and coplanar with the target's
+  // -- equal heights side by side -- has no geometric boundary; only colour separates it.)
+  Rng pose_rng(5);
+  for (int trial = 0; trial < 4; ++trial) {
+    const double yaw = pose_rng.uniform(-0.3, 0.3);
+    const Scene s = sceneWith({object("red", Shape::kBox, Vec3(0.18, -0.08, 0.04), Vec3(0.12, 0.14, 0.12), {200, 30, 30}, true, yaw),
+                               object("white_on_top", Shape::kBox, Vec3(0.18, -0.08, 0.15), Vec3(0.09, 0.09, 0.10), {235, 235, 235}, false, yaw),
+                               object("grey_side", Shape::kBox, Vec3(0.15, 0.05, 0.02), Vec3(0.12, 0.12, 0.08), {150, 150, 150}, false)},
+                              Vec3(0.85, -0.1 + pose_rng.uniform(-0.05, 0.05), 0.5), Vec3(0.18, -0.03, 0.05));
+    Rng rng(100 + std::uint64_t(trial));
+    const Capture cap = renderScene(s, rng);
+    PerceptionConfig cfg;
+    cfg.color.mode = "range";
+    cfg.color.range = parseHsvRange("170:10,100:255,50:255", "test");
+    const auto r = runPipeline(cap.cloud, cfg);
+    ASSERT_TRUE(r.ok()) << r.message();
+    const int target = cap.truth.targetIndex();
+    std::size_t own = 0;
+    for (int i : r->target.indices) own += cap.object_of_pixel[std::size_t(i)] == target ? 1 : 0;
+    std::vector<std::size_t> per(s.objects.size(), 0);
+    for (int i : r->target.indices)
+      if (cap.object_of_pixel[std::size_t(i)] >= 0) per[std::size_t(cap.object_of_pixel[std::size_t(i)])]++;
+    ASSERT_GT(double(own), 0.97 * double(r->target.indices.size()))
+        << "trial " << trial << ": the target swallowed a neighbour (points of table, red, white on top, grey at the side: "
+        << per[0] << ", " << per[1] << ", " << per[2] << ", " << per[3] << ")";
+    ASSERT_GT(double(own), 0.85 * double(cap.truth.objects[std::size_t(target)].visible_pixels)) << "trial " << trial;
+  }
+}
+
+TEST(Centre, BoxesAndCylindersKeepTheirModelAndCentreOnTheSimulator) {
+  // Property over seeded random sizes and yaws: the centre is near the truth and the model names the shape
+  // (a cylinder standing upright is "cylinder", a box "box").
+  Rng rng(77);
+  int cylinders_named = 0, cylinder_trials = 0;
+  for (int trial = 0; trial < 10; ++trial) {
+    const bool cyl = trial % 2 == 1;
+    const double d = rng.uniform(0.05, 0.08), hgt = rng.uniform(0.06, 0.12);
+    const Vec3 size = cyl ? Vec3(d, d, hgt) : Vec3(d, rng.uniform(0.04, 0.08), hgt);
+    const Vec3 centre(0.18 + rng.uniform(-0.03, 0.03), -0.05 + rng.uniform(-0.05, 0.05), -0.02 + hgt / 2);
+    const Scene s = sceneWith({object("t", cyl ? Shape::kCylinder : Shape::kBox, centre, size, {200, 30, 30}, true,
+                                      rng.uniform(-0.6, 0.6))},
+                              Vec3(0.8, -0.1, 0.4), Vec3(0.17, -0.05, -0.02));
+    Rng r2(200 + std::uint64_t(trial));
+    const Capture cap = renderScene(s, r2);
+    PerceptionConfig cfg;
+    cfg.color.mode = "range";
+    cfg.color.range = parseHsvRange("170:10,100:255,50:255", "test");
+    const auto r = runPipeline(cap.cloud, cfg);
+    ASSERT_TRUE(r.ok()) << r.message();
+    const auto& t = cap.truth.objects[std::size_t(cap.truth.targetIndex())];
+    // Cylinders within 3 mm; boxes at random yaws within 8 mm (the box model takes the footprint along the
+    // viewing direction; the shipped scenes keep 5 mm, SimulatedAccuracy in simulate_test).
+    EXPECT_LT((r->target.center - t.center_camera).norm(), cyl ? 0.003 : 0.008)
+        << "trial " << trial << " " << r->target.center_model << ": " << r->target.center_reason;
+    if (cyl) {
+      ++cylinder_trials;
+      cylinders_named += r->target.center_model == "cylinder" ? 1 : 0;
+    } else {
+      ASSERT_EQ(r->target.center_model, "box") << r->target.center_reason;
+    }
+  }
+  EXPECT_GE(cylinders_named, cylinder_trials - 1) << "upright cylinders not recognised as cylinders";
+}
+
+TEST(Centre, UnorganizedCaptureGivesASaneCentreAndHeight) {
+  // The organized capture re-stored as W x 1 (as some mOSD frames are): the centre stays within 1 cm of the
+  // truth and the height within 1 cm of the object's (the failure seen: 8 cm off, 27.6 cm for a can).
+  Rng rng(3);
+  for (int trial = 0; trial < 4; ++trial) {
+    const bool cyl = trial % 2 == 0;
+    const double hgt = rng.uniform(0.07, 0.12);
+    const Scene s = sceneWith({object("t", cyl ? Shape::kCylinder : Shape::kBox, Vec3(0.18, -0.06, -0.02 + hgt / 2),
+                                      Vec3(0.066, 0.066, hgt), {200, 30, 30}, true),
+                               object("w", Shape::kBox, Vec3(0.2, 0.06, 0.01), Vec3(0.06, 0.06, 0.06), {230, 230, 230}, false)},
+                              Vec3(0.8, -0.1, 0.4), Vec3(0.17, -0.05, -0.02));
+    Rng r2(300 + std::uint64_t(trial));
+    const Capture cap = renderScene(s, r2);
+    const Cloud flat = extractIndices(cap.cloud, removeNaN(cap.cloud));
+    ASSERT_FALSE(flat.organized());
+    PerceptionConfig cfg;
+    cfg.color.mode = "range";
+    cfg.color.range = parseHsvRange("170:10,100:255,50:255", "test");
+    const auto r = runPipeline(flat, cfg);
+    ASSERT_TRUE(r.ok()) << r.message();
+    const auto& t = cap.truth.objects[std::size_t(cap.truth.targetIndex())];
+    EXPECT_LT((r->target.center - t.center_camera).norm(), 0.01) << "trial " << trial << " " << r->target.center_reason;
+    EXPECT_NEAR(r->target.height_m, hgt, 0.01) << "trial " << trial;
+  }
+}
+
+TEST(Eval, LabelsFromTheRendererGiveSmallErrorsAndTheUniquenessRuleHolds) {
+  // Labels made from the renderer's object-of-pixel map (table 1, object k -> 10 k + 20): the red target is
+  // colour-unique, the white box is not, and the target's centroid error and IoU are what the pipeline's own
+  // target gives (checked independently here).
+  const Scene s = sceneWith({object("red", Shape::kBox, Vec3(0.18, -0.06, 0.01), Vec3(0.05, 0.06, 0.06), {200, 30, 30}, true),
+                             object("white", Shape::kBox, Vec3(0.2, 0.06, 0.01), Vec3(0.06, 0.06, 0.06), {230, 230, 230}, false)},
+                            Vec3(0.8, -0.1, 0.4), Vec3(0.17, -0.0, -0.02));
+  Rng rng(8);
+  Capture cap = renderScene(s, rng);
+  cap.cloud.label.assign(cap.cloud.size(), 0);
+  for (std::size_t i = 0; i < cap.cloud.size(); ++i) {
+    const int o = cap.object_of_pixel[i];
+    // Table: its top only (as in mOSD), not the sides of the table slab.
+    if (o == 0 && cap.cloud.xyz[i].finite() &&
+        std::abs(cap.truth.table_normal_camera.dot(cap.cloud.xyz[i].vec()) + cap.truth.table_d) < 0.005)
+      cap.cloud.label[i] = 1;
+    else if (o > 0) cap.cloud.label[i] = std::uint32_t(10 * o + 10);  // red -> 20 (object 2), white -> 30
+  }
+  const FrameTruth truth = truthFromLabels(cap.cloud, "sim");
+  ASSERT_EQ(truth.objects.size(), 2u);
+  EXPECT_TRUE(truth.objects[0].colour_unique);
+  EXPECT_FALSE(truth.objects[1].colour_unique);
+  ASSERT_TRUE(truth.table_normal.has_value());
+  EXPECT_LT(std::acos(std::min(1.0, std::abs(truth.table_normal->dot(cap.truth.table_normal_camera)))), 0.01);
+  const FrameEval f = evaluateFrame(cap.cloud, "sim/frame.pcd", truth, PerceptionConfig{});
+  ASSERT_EQ(f.scores.size(), 1u);
+  const ObjectScore& sc = f.scores[0];
+  ASSERT_TRUE(sc.found) << sc.message;
+  Vec3 m = Vec3::Zero();
+  std::size_t n = 0, inter = 0;
+  for (std::size_t i = 0; i < cap.cloud.size(); ++i)
+    if (cap.object_of_pixel[i] == 1 && cap.cloud.xyz[i].finite()) m += cap.cloud.xyz[i].vec(), ++n;
+  m /= double(n);
+  for (int i : sc.found_indices) inter += cap.object_of_pixel[std::size_t(i)] == 1 ? 1 : 0;
+  EXPECT_NEAR(sc.centroid_error_mm, 1000 * (sc.centroid - m).norm(), 1e-6);
+  EXPECT_LT(sc.centroid_error_mm, 5.0);
+  EXPECT_NEAR(sc.iou, double(inter) / double(n + sc.found_indices.size() - inter), 1e-9);
+  EXPECT_GT(sc.iou, 0.9);
+  EXPECT_LT(sc.plane_angle_deg, 0.5);
+  const EvalSummary sum = summarize({f});
+  EXPECT_EQ(sum.targets, 1u);
+  EXPECT_EQ(sum.within_10mm, 1u);
+  // The PNG decodes (a PNG signature and an IHDR of the promised width).
+  const std::string png = renderEvalPng({f});
+  ASSERT_GT(png.size(), 24u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+}
+
+TEST(Eval, UnlabelledAndBadLabelsAreIoErrorsNamingTheSource) {
+  Cloud c;
+  c.resize(8, 8, true);
+  auto msg = [](const Cloud& cl) {
+    try {
+      truthFromLabels(cl, "x.pcd");
+    } catch (const IoError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(msg(c).find("x.pcd: no label field"), std::string::npos) << msg(c);
+  c.label.assign(c.size(), 1);  // table only
+  for (auto& p : c.xyz) p = Xyz{0, 0, 1};
+  EXPECT_NE(msg(c).find("marks no object"), std::string::npos) << msg(c);
+  EXPECT_EQ(sceneCategory("learn0.pcd"), "boxes");
+  EXPECT_EQ(sceneCategory("learn24.pcd"), "stacked");
+  EXPECT_EQ(sceneCategory("learn25.pcd"), "occluded");
+  EXPECT_EQ(sceneCategory("learn44.pcd"), "cylindric");
+  EXPECT_EQ(sceneCategory("mine.pcd"), "uncategorised");
+}
+
+TEST(EvalShared, LearnSetGoalsOfIssue12) {
+  // All 45 mOSD learn frames: the colour-unique targets (our rule, that of objects.csv) at least all but one
+  // within 10 mm, all within 20 mm, median IoU >= 0.92. The real frames were never used to pick constants
+  // beyond a check that the defaults sit on a plateau (see the issue note).
+  NAOGRASP_REQUIRE_SHARED("clouds/mosd_learn/learn0.pcd");
+  std::vector<FrameEval> frames;
+  for (int k = 0; k < 45; ++k) {
+    const std::string f = shared("clouds/mosd_learn/learn" + std::to_string(k) + ".pcd");
+    const Cloud c = loadPcd(f);
+    frames.push_back(evaluateFrame(c, f, truthFromLabels(c, f), PerceptionConfig{}));
+  }
+  const EvalSummary s = summarize(frames);
+  EXPECT_GE(s.targets, 14u);
+  EXPECT_EQ(s.found, s.targets);
+  EXPECT_GE(s.within_10mm + 1, s.targets);
+  EXPECT_EQ(s.within_20mm, s.targets);
+  EXPECT_GE(s.median_iou, 0.92);
+  EXPECT_LT(s.median_plane_deg, 1.0);
 }
 
 }  // namespace

@@ -54,9 +54,9 @@ FrameTruth truthFromLabels(const Cloud& cloud, const std::string& source, const 
     auto it = slot.find(o);
     if (it == slot.end()) {
       it = slot.emplace(o, t.objects.size()).first;
-      t.objects.push_back(ObjectTruth{o, 0, Vec3::Zero(), false, std::nullopt});
+      t.objects.push_back(LabelledObject{o, 0, Vec3::Zero(), false, std::nullopt});
     }
-    ObjectTruth& ob = t.objects[it->second];
+    LabelledObject& ob = t.objects[it->second];
     ob.points++;
     ob.centroid += cloud.xyz[i].vec();
   }
@@ -122,7 +122,7 @@ FrameTruth truthFromLabels(const Cloud& cloud, const std::string& source, const 
   return t;
 }
 
-std::map<std::string, std::vector<ObjectTruth>> loadCentroidCsv(const std::string& path) {
+std::map<std::string, std::vector<LabelledObject>> loadCentroidCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw IoError(path + ": cannot open");
   std::string line;
@@ -147,7 +147,7 @@ std::map<std::string, std::vector<ObjectTruth>> loadCentroidCsv(const std::strin
   };
   const int cf = col("file", true), co = col("object", true), cx = col("cx", true), cy = col("cy", true),
             cz = col("cz", true), cb = col("hue_band", false), cu = col("colour_unique", false);
-  std::map<std::string, std::vector<ObjectTruth>> out;
+  std::map<std::string, std::vector<LabelledObject>> out;
   int lineno = 1;
   while (std::getline(in, line)) {
     ++lineno;
@@ -163,7 +163,7 @@ std::map<std::string, std::vector<ObjectTruth>> loadCentroidCsv(const std::strin
         throw IoError(where + ": column " + header[std::size_t(c)] + " = '" + cells[std::size_t(c)] + "' (not a number)");
       return v;
     };
-    ObjectTruth o;
+    LabelledObject o;
     o.object = int(num(co));
     o.centroid = Vec3(num(cx), num(cy), num(cz));
     if (cu >= 0 && cb >= 0 && cells[std::size_t(cu)] == "1") {

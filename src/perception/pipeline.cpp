@@ -219,7 +219,12 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
   // nothing), a reserved inlier list, and optionally the above-plane band from the same pass. Facing the
   // sensor, the orientation is known before the pass; facing the objects it depends on the counts, so both
   // bands are collected and one is kept.
-  const bool toward_sensor = p.normal_toward == "sensor" || (p.normal_toward == "auto" && cloud.organized());
+  // "auto": toward the sensor for organized clouds, and for unorganized ones whose origin (the sensor of a
+  // camera-frame capture) lies clearly off the plane; a cloud in a table frame (origin on the table) takes
+  // the side with more points. Counting sides in a camera-frame capture can flip the normal when the
+  // table's own sides outnumber the objects.
+  const bool toward_sensor = p.normal_toward == "sensor" ||
+                             (p.normal_toward == "auto" && (cloud.organized() || std::abs(fit.d) > 0.2));
   if (toward_sensor && fit.d < 0) fit.normal = -fit.normal, fit.d = -fit.d;
   double ss = 0;
   std::size_t above = 0, below = 0;

@@ -30,7 +30,7 @@ struct UniquenessParams {
 };
 
 /// One labelled (or CSV-given) object of a frame.
-struct ObjectTruth {
+struct LabelledObject {
   int object = 0;                 ///< label / 10 (2 = first object).
   std::size_t points = 0;         ///< Labelled points (0 for CSV truth).
   Vec3 centroid = Vec3::Zero();   ///< Visible centroid (cloud frame, m).
@@ -40,7 +40,7 @@ struct ObjectTruth {
 
 /// Truth of one frame.
 struct FrameTruth {
-  std::vector<ObjectTruth> objects;
+  std::vector<LabelledObject> objects;
   std::vector<int> object_of_point;   ///< Per point: object number, 1 table, 0 none (empty for CSV truth).
   std::optional<Vec3> table_normal;   ///< Least-squares normal of the table-labelled points (labels only).
 };
@@ -51,7 +51,7 @@ FrameTruth truthFromLabels(const Cloud& cloud, const std::string& source, const 
 
 /// Centroid truth from a CSV (header with at least file, object, cx, cy, cz; optional hue_band "H1:H2" and
 /// colour_unique 0/1). Keyed by file name (no folder). Throws IoError/ConfigError naming file, line, column.
-std::map<std::string, std::vector<ObjectTruth>> loadCentroidCsv(const std::string& path);
+std::map<std::string, std::vector<LabelledObject>> loadCentroidCsv(const std::string& path);
 
 /// mOSD scene category from a file name "learnN.pcd"/"testN.pcd" (boxes, stacked, occluded, cylindric for
 /// the learn set; mixed categories of the test set likewise), else "uncategorised".
@@ -82,7 +82,7 @@ struct FrameEval {
   std::uint32_t width = 0, height = 0;
   std::size_t objects = 0, unique_objects = 0;
   std::vector<ObjectScore> scores;
-  std::vector<ObjectTruth> truth;
+  std::vector<LabelledObject> truth;
   std::vector<int> object_of_point;  ///< As FrameTruth (empty for CSV truth).
   std::vector<std::uint32_t> rgba;   ///< Colour image, kept for the overlay (organized clouds only).
   double pipeline_ms = 0;            ///< Sum over its targets.

@@ -67,7 +67,9 @@ struct PlaneParams {
   double distance_threshold_m = 0.01;    ///< Inlier band half-width.
   int max_samples = 1500;                ///< Points RANSAC scores hypotheses on.
   double min_inlier_fraction = 0.05;     ///< Fewer inliers (of the candidates) than this: "no plane".
-  std::string normal_toward = "auto";    ///< "sensor" (origin), "objects" (side with more points), "auto".
+  /// "sensor" (origin), "objects" (side with more points), "auto" (sensor for organized clouds and for
+  /// clouds whose origin is > 0.2 m off the plane, i.e. camera-frame captures; else objects).
+  std::string normal_toward = "auto";
 };
 /// The object band above the plane.
 struct AboveParams {
