@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -116,6 +117,114 @@ TEST(CloudCli, FolderModeContinuesPastBadFilesWithASummary) {
   EXPECT_TRUE(fs::exists(dir + "/out/a_clear/report.json"));
   EXPECT_TRUE(fs::exists(dir + "/out/c_cluttered/report.json"));
   EXPECT_FALSE(fs::exists(dir + "/out/b_truncated/report.json"));
+  fs::remove_all(dir);
+}
+
+
+// --- naograsp eval ---
+
+// A labelled capture made from a simulated one: table top 1, object k -> label 10 k + 20.
+std::string labelledCapture(const std::string& dir, const std::string& name, std::uint64_t seed) {
+  const std::string raw = dir + "/" + name + ".raw.pcd";
+  EXPECT_EQ(test::runApp("simulate " + q(scene("clear")) + " --out " + q(raw) + " --seed " + std::to_string(seed)).exit_code, 0);
+  perception::Cloud c = perception::loadPcd(raw);
+  fs::remove(raw);
+  c.label.assign(c.size(), 0);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (!c.xyz[i].finite()) continue;
+    // The clear scene: red box (saturated) on a light table; colour tells them apart.
+    const std::uint32_t col = c.rgba[i];
+    const int r = (col >> 16) & 255, g = (col >> 8) & 255;
+    c.label[i] = r > 120 && g < 90 ? 20 : 1;
+  }
+  const std::string out = dir + "/" + name + ".pcd";
+  perception::savePcd(out, c);
+  return out;
+}
+
+TEST(EvalCli, LabelledFolderGivesSummaryJsonCsvAndPng) {
+  const std::string dir = test::makeTempDir("evalcli");
+  fs::create_directories(dir + "/frames");
+  labelledCapture(dir + "/frames", "a", 1);
+  labelledCapture(dir + "/frames", "b", 2);
+  const auto r = test::runApp("eval " + q(dir + "/frames") + " --json --out " + q(dir + "/out"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["summary"]["frames"], 2);
+  EXPECT_EQ(j["summary"]["targets"], 2);
+  EXPECT_EQ(j["summary"]["within_10mm"], 2);
+  EXPECT_GT(j["summary"]["median_iou"].get<double>(), 0.8);
+  EXPECT_TRUE(j["categories"].contains("uncategorised"));
+  for (const auto& o : j["objects"]) {
+    EXPECT_TRUE(o["colour_unique"].get<bool>());
+    EXPECT_TRUE(o.contains("centroid_error_mm") && o.contains("iou") && o.contains("plane_angle_deg") &&
+                o.contains("center_model") && o.contains("selection"));
+  }
+  EXPECT_EQ(readFile(dir + "/out/eval.png").substr(1, 3), "PNG");
+  EXPECT_EQ(nlohmann::json::parse(readFile(dir + "/out/eval.json"))["summary"], j["summary"]);
+  EXPECT_EQ(lines(readFile(dir + "/out/eval.csv")), 1 + 2);  // header + one row per object
+  // The centroid CSV as the alternative truth, on the same frames without their labels.
+  const auto& o = j["objects"][0];
+  perception::Cloud c = perception::loadPcd(dir + "/frames/a.pcd");
+  c.label.clear();
+  fs::create_directories(dir + "/nolabels");
+  perception::savePcd(dir + "/nolabels/a.pcd", c);
+  const auto cen = o["centroid_camera_m"];
+  writeFileAtomic(dir + "/truth.csv", "file,object,cx,cy,cz,hue_band,colour_unique\na.pcd,2," +
+                                         std::to_string(cen[0].get<double>()) + "," + std::to_string(cen[1].get<double>()) +
+                                         "," + std::to_string(cen[2].get<double>()) + ",170:10,1\n");
+  const auto rc = test::runApp("eval " + q(dir + "/nolabels") + " --truth " + q(dir + "/truth.csv") + " --json");
+  ASSERT_EQ(rc.exit_code, 0) << rc.err;
+  const auto jc = nlohmann::json::parse(rc.out);
+  EXPECT_EQ(jc["summary"]["targets"], 1);
+  EXPECT_LT(jc["objects"][0]["centroid_error_mm"].get<double>(), 1.0);
+  EXPECT_TRUE(jc["objects"][0]["iou"].is_null());
+  fs::remove_all(dir);
+}
+
+TEST(EvalCli, EveryBadInputIsOneLineNamingTheFileStatus2AndNothingWritten) {
+  const std::string dir = test::makeTempDir("evalbad");
+  const std::string good = labelledCapture(dir, "good", 3);
+  // Unlabelled cloud.
+  ASSERT_EQ(test::runApp("simulate " + q(scene("clear")) + " --out " + q(dir + "/unlabelled.pcd")).exit_code, 0);
+  // A label field of the wrong type (F 4).
+  writeFileAtomic(dir + "/floatlabel.pcd",
+                  "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z rgba label\nSIZE 4 4 4 4 4\nTYPE F F F U F\nCOUNT 1 1 1 1 1\n"
+                  "WIDTH 1\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n0 0 1 4278190080 1.5\n");
+  fs::create_directories(dir + "/empty");
+  fs::create_directories(dir + "/mixed");
+  fs::copy_file(good, dir + "/mixed/a.pcd");
+  fs::copy_file(dir + "/unlabelled.pcd", dir + "/mixed/b.pcd");
+  fs::create_directories(dir + "/dir.pcd");
+  const std::string fifo = dir + "/fifo.pcd";
+  ASSERT_EQ(std::system(("mkfifo " + q(fifo)).c_str()), 0);
+  fs::create_directories(dir + "/withfifo");
+  fs::copy_file(good, dir + "/withfifo/a.pcd");
+  ASSERT_EQ(std::system(("mkfifo " + q(dir + "/withfifo/b.pcd")).c_str()), 0);
+  struct Case {
+    std::string args, file, what;
+  };
+  const std::string out = " --out " + q(dir + "/out");
+  const std::vector<Case> cases = {
+      {"eval " + q(dir + "/unlabelled.pcd") + out, "unlabelled.pcd", "no label field"},
+      {"eval " + q(dir + "/floatlabel.pcd") + out, "floatlabel.pcd", "label"},
+      {"eval " + q(dir + "/empty") + out, "empty", "no .pcd files"},
+      {"eval " + q(dir + "/missing.pcd") + out, "missing.pcd", "no such file"},
+      {"eval " + q(dir + "/mixed") + out, "b.pcd", "no label field"},
+      {"eval " + q(fifo) + out, "fifo.pcd", "not a regular file"},
+      {"eval " + q(dir + "/withfifo") + out, "b.pcd", "not a regular file"},
+      {"eval " + q(good) + " --truth " + q(dir + "/dir.pcd") + out, "dir.pcd", "is a folder"},
+      {"eval " + q(good) + " --truth " + q(fifo) + out, "fifo.pcd", "not a regular file"},
+      {"eval " + q(good) + " --truth " + q(dir + "/floatlabel.pcd") + out, "floatlabel.pcd", "no column"},
+  };
+  for (const auto& c : cases) {
+    const auto r = test::runApp(c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
+    EXPECT_EQ(lines(r.err), 1) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.file), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.what), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir + "/out")) << c.args << " wrote outputs";
+  }
   fs::remove_all(dir);
 }
 
