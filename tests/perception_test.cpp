@@ -429,7 +429,13 @@ TEST(Plane, OnePassAboveBandEqualsAbovePlaneInBothOrientations) {
     EXPECT_EQ(plain.value().normal, fused.value().normal);
     const auto expect = abovePlane(c, idx, fused.value(), ap);
     EXPECT_EQ(fused_above, expect) << "trial " << trial << " orientation " << pp.normal_toward;
-    EXPECT_GT(expect.size(), 100u);
+    if (pp.normal_toward == "auto" && !organized) {
+      // The origin (a camera-frame capture's sensor) lies 1.2 m off the plane: auto faces it, whichever
+      // side holds more points.
+      EXPECT_GT(fused.value().d, 0.2) << "trial " << trial;
+    } else {
+      EXPECT_GT(expect.size(), 100u) << "trial " << trial;
+    }
   }
 }
 
