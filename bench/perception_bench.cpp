@@ -4,6 +4,8 @@
 // (ms, mean over the iterations). Frames: the shared mOSD captures and the PCL tutorial scene.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -52,6 +54,51 @@ void BM_OursPipeline(benchmark::State& state) {
   for (const auto& [k, v] : stage) state.counters["ms_" + k] = v / n;
   state.SetLabel(kFrames[state.range(0)]);
 }
+
+// All 45 mOSD learn frames (../shared/clouds/mosd_learn), loaded before timing; one iteration runs our
+// pipeline (default config, automatic colour) on every frame and then the PCL tutorial pipeline on every frame
+// (each converted once, outside the timing). Counters: median and max ms per frame of each, and the ratio of
+// the medians (PCL / ours), measured in the same run on the same warm heap.
+void BM_LearnSetOursVsPcl(benchmark::State& state) {
+  const std::string dir = std::string(NAOGRASP_SHARED_DIR) + "/clouds/mosd_learn";
+  if (!std::filesystem::exists(dir + "/learn0.pcd")) {
+    state.SkipWithError("../shared/clouds/mosd_learn is absent");
+    return;
+  }
+  static std::vector<Cloud> frames;
+  static std::vector<PclCloud> pcl_frames;
+  if (frames.empty())
+    for (int k = 0; k < 45; ++k) {
+      frames.push_back(loadPcd(dir + "/learn" + std::to_string(k) + ".pcd"));
+      pcl_frames.push_back(PclCloud::load(dir + "/learn" + std::to_string(k) + ".pcd"));
+    }
+  const PerceptionConfig cfg;
+  std::vector<double> ours, pcl;
+  for (auto _ : state) {
+    for (const auto& c : frames) {
+      const auto t0 = std::chrono::steady_clock::now();
+      auto r = runPipeline(c, cfg);
+      ours.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      benchmark::DoNotOptimize(r);
+    }
+    for (const auto& c : pcl_frames) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const PclTutorialResult r = runPclTutorialPipeline(c);
+      pcl.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      benchmark::DoNotOptimize(r.plane_inliers);
+    }
+  }
+  auto med = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  state.counters["ours_median_ms"] = med(ours);
+  state.counters["ours_max_ms"] = *std::max_element(ours.begin(), ours.end());
+  state.counters["pcl_median_ms"] = med(pcl);
+  state.counters["pcl_max_ms"] = *std::max_element(pcl.begin(), pcl.end());
+  state.counters["pcl_over_ours"] = med(pcl) / med(ours);
+}
+BENCHMARK(BM_LearnSetOursVsPcl)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 // The cloud as a PCL user has it: loaded once by pcl::io::loadPCDFile (bench/pcl_tutorial_standalone.cpp
 // times the same stages in a program of its own, and must agree with this).

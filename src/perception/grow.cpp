@@ -476,7 +476,7 @@ std::vector<int> occludedParts(const Cloud& cloud, const std::vector<std::vector
   const int W = int(cloud.width);
   auto sample = [&](const std::vector<int>& c) {
     std::vector<int> s;
-    const std::size_t step = std::max<std::size_t>(1, c.size() / 400);
+    const std::size_t step = std::max<std::size_t>(1, c.size() / 150);  // the nearest pair need not be exact
     for (std::size_t k = 0; k < c.size(); k += step) s.push_back(c[k]);
     return s;
   };

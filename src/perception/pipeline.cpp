@@ -800,8 +800,9 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
     const double neighbour = cloud.organized() || !cfg.voxel.enabled ? 0.0 : 1.5 * cfg.voxel.leaf_size_m;
     chosen = growTarget(cloud, chosen, domain, res.hsv, cfg.grow, neighbour);
   }
+  lap("grow");
   res.target = estimateTarget(cloud, chosen, res.plane, cfg.center);
-  lap("target");
+  lap("center");
   res.total_ms = total.elapsedMs();
   return res;
 }
