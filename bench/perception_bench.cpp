@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -57,8 +58,15 @@ void BM_OursPipeline(benchmark::State& state) {
 
 // All 45 mOSD learn frames (../shared/clouds/mosd_learn), loaded before timing; one iteration runs our
 // pipeline (default config, automatic colour) on every frame and then the PCL tutorial pipeline on every frame
-// (each converted once, outside the timing). Counters: median and max ms per frame of each, and the ratio of
+// (each converted once, outside the timing). Counters: median and max thread-CPU ms per frame of each, and the ratio of
 // the medians (PCL / ours), measured in the same run on the same warm heap.
+// Thread CPU time (ms): under load, wall time also counts the time the scheduler gave to others.
+double threadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * double(t.tv_sec) + 1e-6 * double(t.tv_nsec);
+}
+
 void BM_LearnSetOursVsPcl(benchmark::State& state) {
   const std::string dir = std::string(NAOGRASP_SHARED_DIR) + "/clouds/mosd_learn";
   if (!std::filesystem::exists(dir + "/learn0.pcd")) {
@@ -76,15 +84,15 @@ void BM_LearnSetOursVsPcl(benchmark::State& state) {
   std::vector<double> ours, pcl;
   for (auto _ : state) {
     for (const auto& c : frames) {
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = threadCpuMs();
       auto r = runPipeline(c, cfg);
-      ours.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ours.push_back(threadCpuMs() - t0);
       benchmark::DoNotOptimize(r);
     }
     for (const auto& c : pcl_frames) {
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = threadCpuMs();
       const PclTutorialResult r = runPclTutorialPipeline(c);
-      pcl.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      pcl.push_back(threadCpuMs() - t0);
       benchmark::DoNotOptimize(r.plane_inliers);
     }
   }

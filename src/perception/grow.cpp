@@ -188,7 +188,7 @@ struct GrowDomain::Cache {
     return true;
   }
   // How far the surface at (x, y) lies behind the chord of its neighbours at +-s along direction dk, along
-  // the viewing ray, as a fraction of the chord length (0 when unknown).
+  // the viewing ray, as a fraction of the chord length, squared (0 when unknown or in front).
   float valley(int x, int y, int dk) {
     static const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
     const int s = p.baseline_px;
@@ -196,18 +196,18 @@ struct GrowDomain::Cache {
     if (!meanAt(x, y, c) || !meanAt(x - s * dirs[dk][0], y - s * dirs[dk][1], a) ||
         !meanAt(x + s * dirs[dk][0], y + s * dirs[dk][1], b))
       return 0.0f;
-    const float inv = 1.0f / std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+    // Squared throughout (no square roots): the caller compares squared ratios, which orders them alike.
     const float mx = 0.5f * (a[0] + b[0]) - c[0], my = 0.5f * (a[1] + b[1]) - c[1], mz = 0.5f * (a[2] + b[2]) - c[2];
-    const float behind = -(mx * c[0] + my * c[1] + mz * c[2]) * inv;
+    const float behind = -(mx * c[0] + my * c[1] + mz * c[2]);  // times |c|
     if (behind <= 0) return 0.0f;
     const float ex = b[0] - a[0], ey = b[1] - a[1], ez = b[2] - a[2];
-    const float chord = std::sqrt(ex * ex + ey * ey + ez * ez);
+    const float chord2 = (ex * ex + ey * ey + ez * ez) * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);  // times |c|^2
     // A crease joins two continuous surfaces: both half-chords of similar length. At an occluding edge one
     // half jumps to the occluder (its length is the depth gap): a discontinuity, not a crease.
     const float la2 = (a[0] - c[0]) * (a[0] - c[0]) + (a[1] - c[1]) * (a[1] - c[1]) + (a[2] - c[2]) * (a[2] - c[2]);
     const float lb2 = (b[0] - c[0]) * (b[0] - c[0]) + (b[1] - c[1]) * (b[1] - c[1]) + (b[2] - c[2]) * (b[2] - c[2]);
     if (la2 > 9.0f * lb2 || lb2 > 9.0f * la2) return 0.0f;
-    return chord > 0 ? behind / chord : 0.0f;
+    return chord2 > 0 ? behind * behind / chord2 : 0.0f;
   }
   bool thinAt(int x, int y) {
     if (x < 0 || y < 0 || x >= W || y >= H) return false;
@@ -215,7 +215,7 @@ struct GrowDomain::Cache {
     if (thin[i] == 0) {
       static const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
       thin[i] = 1;
-      const float ratio = float(p.concave_ratio);
+      const float ratio = float(p.concave_ratio * p.concave_ratio);  // valley() returns squared ratios
       for (int dk = 0; dk < 4; ++dk) {
         const float v = valley(x, y, dk);
         if (v <= ratio) continue;
