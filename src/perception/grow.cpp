@@ -465,8 +465,14 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
       }
     }
   }
-  std::sort(grown.begin(), grown.end());
-  return grown;
+  // Sorted output by scanning the target's rows (cheaper than sorting a compact region's indices).
+  int lo = int(cloud.size()), hi = -1;
+  for (int i : grown) lo = std::min(lo, i), hi = std::max(hi, i);
+  std::vector<int> out;
+  out.reserve(grown.size());
+  for (int i = lo; i <= hi; ++i)
+    if (state[std::size_t(i)] == 2) out.push_back(i);
+  return out;
 }
 
 std::vector<int> occludedParts(const Cloud& cloud, const std::vector<std::vector<int>>& candidates, int target,
