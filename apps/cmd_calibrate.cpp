@@ -181,7 +181,7 @@ CalibrationInputs readInputs(const CalibrateArgs& a, bool capture_mode) {
     if (!a.perception.empty()) in.marker.perception = perception::loadPerceptionConfig(a.perception);
     if (!a.marker_hsv.empty())
       in.marker.hsv = perception::parseHsvRange(a.marker_hsv, "option --marker-hsv");
-    else if (!a.perception.empty() && in.marker.perception.color.mode == "range")
+    else if (!a.perception.empty() && in.marker.perception.color.mode == perception::ColorMode::kRange)
       in.marker.hsv = in.marker.perception.color.range;
     else
       in.marker.hsv = perception::parseHsvRange(workflow::kDefaultMarkerHsv, "default marker colour");

@@ -171,7 +171,7 @@ void register_cloud(CLI::App& root) {
       } catch (const ConfigError& e) {
         throw CommandError(kExitBadInput, e.what());
       }
-      cfg.color.mode = "range";
+      cfg.color.mode = perception::ColorMode::kRange;
     }
     if (!o->hint.empty()) {
       requireFinite("--hint", o->hint);

@@ -11,7 +11,7 @@
 #include <filesystem>
 #include <map>
 
-#include "app_common.hpp"
+#include "naograsp/core/memory.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/perception/pcl_reference.hpp"
 #include "naograsp/perception/pipeline.hpp"
@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
   setImageThreads(1);
   // Contenders run one after another on the same warm heap (DEVELOPERS.md): no page faults for whoever
   // runs after a big run. NAOGRASP_BENCH_COLD_HEAP=1 leaves glibc's defaults (to show the effect).
-  if (!std::getenv("NAOGRASP_BENCH_COLD_HEAP")) naograsp::app::keepFreedMemory();
+  if (!std::getenv("NAOGRASP_BENCH_COLD_HEAP")) naograsp::keepFreedMemory();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -268,7 +268,7 @@ TEST_P(MosdAccuracy, PlaneCentroidAndSegmentationMatchTheLabels) {
   ASSERT_NE(obj, nullptr);
   const int hue = int((*obj)[std::size_t(objects.column("median_hue_cv"))]);
   PerceptionConfig cfg;
-  cfg.color.mode = "range";
+  cfg.color.mode = perception::ColorMode::kRange;
   cfg.color.range = HsvRange{(hue - 12 + 180) % 180, (hue + 12) % 180, 70, 255, 40, 255};
   const auto r = runPipeline(cloud, cfg);
   ASSERT_TRUE(r.ok()) << r.message();
@@ -311,7 +311,7 @@ TEST(PipelineShared, UnorganizedIndustrialTableWorks) {
   const Cloud cloud = loadPcd(shared("clouds/industrial_training_table.pcd"));
   ASSERT_FALSE(cloud.organized());
   PerceptionConfig cfg;
-  cfg.color.mode = "none";  // the tutorial's goal: the largest object on the table
+  cfg.color.mode = perception::ColorMode::kNone;  // the tutorial's goal: the largest object on the table
   const auto r = runPipeline(cloud, cfg);
   ASSERT_TRUE(r.ok()) << r.message();
   // The shared README: plane about (-0.010, 0.025, 1.000, -0.034) in the table frame (z up).
@@ -416,7 +416,7 @@ TEST(Plane, OnePassAboveBandEqualsAbovePlaneInBothOrientations) {
     }
     const std::vector<int> idx = removeNaN(c);
     PlaneParams pp;
-    pp.normal_toward = trial % 3 == 0 ? "auto" : (trial % 3 == 1 ? "sensor" : "objects");
+    pp.normal_toward = trial % 3 == 0 ? NormalToward::kAuto : (trial % 3 == 1 ? NormalToward::kSensor : NormalToward::kObjects);
     AboveParams ap;
     ap.min_height_m = 0.01 + 0.01 * trial;
     ap.max_height_m = 0.3;
@@ -428,8 +428,8 @@ TEST(Plane, OnePassAboveBandEqualsAbovePlaneInBothOrientations) {
     EXPECT_EQ(plain.value().inliers, fused.value().inliers);
     EXPECT_EQ(plain.value().normal, fused.value().normal);
     const auto expect = abovePlane(c, idx, fused.value(), ap);
-    EXPECT_EQ(fused_above, expect) << "trial " << trial << " orientation " << pp.normal_toward;
-    if (pp.normal_toward == "auto" && !organized) {
+    EXPECT_EQ(fused_above, expect) << "trial " << trial << " orientation " << toString(pp.normal_toward);
+    if (pp.normal_toward == NormalToward::kAuto && !organized) {
       // The origin (a camera-frame capture's sensor) lies 1.2 m off the plane: auto faces it, whichever
       // side holds more points.
       EXPECT_GT(fused.value().d, 0.2) << "trial " << trial;
@@ -468,7 +468,7 @@ TEST(Pipeline, ExpectedFailuresNameTheStage) {
   EXPECT_NE(r.message().find("stage color"), std::string::npos) << r.message();
   // Without colour segmentation the block in front of the plane is the target.
   PerceptionConfig none;
-  none.color.mode = "none";
+  none.color.mode = perception::ColorMode::kNone;
   r = runPipeline(flat, none);
   ASSERT_TRUE(r.ok()) << r.message();
   EXPECT_EQ(r->target.indices.size(), 100u);
@@ -504,7 +504,7 @@ TEST(Pipeline, ShippedExampleConfigIsTheDefaults) {
 TEST(Pipeline, ConfigIsStrictAndRoundTrips) {
   PerceptionConfig c;
   c.plane.iterations = 77;
-  c.color.mode = "range";
+  c.color.mode = perception::ColorMode::kRange;
   c.color.range = HsvRange{160, 20, 90, 250, 30, 240};
   c.target.use_hint = true;
   c.target.hint_m = {0.1, 0.2, 0.7};
@@ -625,7 +625,7 @@ TEST(Boundaries, TargetStopsAtAWhiteBoxStackedOnItAndAtATouchingNeighbour) {
     Rng rng(100 + std::uint64_t(trial));
     const Capture cap = renderScene(s, rng);
     PerceptionConfig cfg;
-    cfg.color.mode = "range";
+    cfg.color.mode = perception::ColorMode::kRange;
     cfg.color.range = parseHsvRange("170:10,100:255,50:255", "test");
     const auto r = runPipeline(cap.cloud, cfg);
     ASSERT_TRUE(r.ok()) << r.message();
@@ -658,7 +658,7 @@ TEST(Centre, BoxesAndCylindersKeepTheirModelAndCentreOnTheSimulator) {
     Rng r2(200 + std::uint64_t(trial));
     const Capture cap = renderScene(s, r2);
     PerceptionConfig cfg;
-    cfg.color.mode = "range";
+    cfg.color.mode = perception::ColorMode::kRange;
     cfg.color.range = parseHsvRange("170:10,100:255,50:255", "test");
     const auto r = runPipeline(cap.cloud, cfg);
     ASSERT_TRUE(r.ok()) << r.message();
@@ -693,7 +693,7 @@ TEST(Centre, UnorganizedCaptureGivesASaneCentreAndHeight) {
     const Cloud flat = extractIndices(cap.cloud, removeNaN(cap.cloud));
     ASSERT_FALSE(flat.organized());
     PerceptionConfig cfg;
-    cfg.color.mode = "range";
+    cfg.color.mode = perception::ColorMode::kRange;
     cfg.color.range = parseHsvRange("170:10,100:255,50:255", "test");
     const auto r = runPipeline(flat, cfg);
     ASSERT_TRUE(r.ok()) << r.message();

@@ -148,7 +148,7 @@ class SimulatedAccuracy : public ::testing::TestWithParam<SceneCase> {};
 TEST_P(SimulatedAccuracy, TargetCentreWithin5mmAndPlaneNormalWithinHalfDegree) {
   const Scene s = loadScene(scenePath(GetParam().scene));
   PerceptionConfig cfg;
-  cfg.color.mode = "range";
+  cfg.color.mode = perception::ColorMode::kRange;
   cfg.color.range = parseHsvRange("170:10,100:255,50:255", "test");
   for (std::uint64_t seed = GetParam().seed; seed < GetParam().seed + 3; ++seed) {
     Rng rng(seed);
@@ -190,7 +190,7 @@ TEST(SimulatedAccuracy, NoTargetOfTheAskedColourIsAnExpectedFailure) {
   Rng rng(2);
   const Capture cap = renderScene(s, rng);
   PerceptionConfig cfg;
-  cfg.color.mode = "range";
+  cfg.color.mode = perception::ColorMode::kRange;
   cfg.color.range = parseHsvRange("50:70,100:255,50:255", "test");  // green: nothing is green
   const auto r = runPipeline(cap.cloud, cfg);
   ASSERT_FALSE(r.ok());

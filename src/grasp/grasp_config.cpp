@@ -29,7 +29,7 @@ GraspConfig defaultGraspConfig(kinematics::Side side) {
   c.source = "defaults";
   c.side = side;
   c.start_joints = defaultStartJoints(side);
-  c.perception.color.mode = "range";
+  c.perception.color.mode = perception::ColorMode::kRange;
   c.perception.color.range = perception::HsvRange{0, 10, 100, 255, 50, 255};
   c.map.exclude_margin_m = 0.015;
   c.collision = mapping::defaultArmCollisionConfig(side);
@@ -134,7 +134,7 @@ GraspConfig loadGraspConfig(const std::string& path) {
   }
   std::string hsv;
   if (m.get("target_hsv", hsv)) {
-    c.perception.color.mode = "range";
+    c.perception.color.mode = perception::ColorMode::kRange;
     c.perception.color.range = perception::parseHsvRange(hsv, path + ": target_hsv");
   }
   if (m.has("approach")) {

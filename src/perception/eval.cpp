@@ -221,7 +221,7 @@ FrameEval evaluateFrame(const Cloud& cloud, const std::string& path, const Frame
     s.file = f.file, s.category = f.category, s.object = o.object;
     s.truth_points = o.points;
     PerceptionConfig cfg = base;
-    cfg.color.mode = "range";
+    cfg.color.mode = perception::ColorMode::kRange;
     cfg.color.range = *o.band;
     s.hsv = o.band->toString();
     Stopwatch sw;

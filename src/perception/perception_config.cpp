@@ -21,6 +21,38 @@ void checkHsv(const std::string& src, const std::string& key, const HsvRange& r)
 }
 }  // namespace
 
+const char* toString(NormalToward n) {
+  switch (n) {
+    case NormalToward::kAuto: return "auto";
+    case NormalToward::kSensor: return "sensor";
+    case NormalToward::kObjects: return "objects";
+  }
+  return "auto";
+}
+
+NormalToward parseNormalToward(const std::string& text, const std::string& what) {
+  if (text == "auto") return NormalToward::kAuto;
+  if (text == "sensor") return NormalToward::kSensor;
+  if (text == "objects") return NormalToward::kObjects;
+  throw ConfigError(what + " = '" + text + "' (must be auto, sensor or objects)");
+}
+
+const char* toString(ColorMode m) {
+  switch (m) {
+    case ColorMode::kAuto: return "auto";
+    case ColorMode::kRange: return "range";
+    case ColorMode::kNone: return "none";
+  }
+  return "auto";
+}
+
+ColorMode parseColorMode(const std::string& text, const std::string& what) {
+  if (text == "auto") return ColorMode::kAuto;
+  if (text == "range") return ColorMode::kRange;
+  if (text == "none") return ColorMode::kNone;
+  throw ConfigError(what + " = '" + text + "' (must be auto, range or none)");
+}
+
 bool HsvRange::contains(int h, int s, int v) const {
   const bool hue = h_lo <= h_hi ? (h >= h_lo && h <= h_hi) : (h >= h_lo || h <= h_hi);
   return hue && s >= s_lo && s <= s_hi && v >= v_lo && v <= v_hi;
@@ -63,12 +95,8 @@ void PerceptionConfig::validate(const std::string& src) const {
   if (plane.max_samples < 3) failAt(src, "plane.max_samples", plane.max_samples, "must be >= 3");
   if (!(plane.min_inlier_fraction > 0 && plane.min_inlier_fraction <= 1))
     failAt(src, "plane.min_inlier_fraction", plane.min_inlier_fraction, "must be in (0, 1]");
-  if (plane.normal_toward != "auto" && plane.normal_toward != "sensor" && plane.normal_toward != "objects")
-    throw ConfigError(src + ": plane.normal_toward = " + plane.normal_toward + " (must be auto, sensor or objects)");
   if (!(above.min_height_m >= 0 && above.max_height_m > above.min_height_m))
     failAt(src, "above.max_height_m", above.max_height_m, "must be > above.min_height_m >= 0");
-  if (color.mode != "auto" && color.mode != "range" && color.mode != "none")
-    throw ConfigError(src + ": color.mode = " + color.mode + " (must be auto, range or none)");
   checkHsv(src, "color.range", color.range);
   if (color.min_saturation < 0 || color.min_saturation > 255) failAt(src, "color.min_saturation", color.min_saturation, "must be 0..255");
   if (color.min_value < 0 || color.min_value > 255) failAt(src, "color.min_value", color.min_value, "must be 0..255");
@@ -139,7 +167,8 @@ PerceptionConfig perceptionConfigFromYaml(const YAML::Node& node, const std::str
     m.get("distance_threshold_m", c.plane.distance_threshold_m);
     m.get("max_samples", c.plane.max_samples);
     m.get("min_inlier_fraction", c.plane.min_inlier_fraction);
-    m.get("normal_toward", c.plane.normal_toward);
+    std::string toward;
+    if (m.get("normal_toward", toward)) c.plane.normal_toward = parseNormalToward(toward, src + ": plane.normal_toward");
     m.finish();
   }
   if (top.has("above")) {
@@ -150,7 +179,8 @@ PerceptionConfig perceptionConfigFromYaml(const YAML::Node& node, const std::str
   }
   if (top.has("color")) {
     YamlMap m = top.map("color");
-    m.get("mode", c.color.mode);
+    std::string mode;
+    if (m.get("mode", mode)) c.color.mode = parseColorMode(mode, src + ": color.mode");
     hsv(m, "range", c.color.range);
     m.get("min_saturation", c.color.min_saturation);
     m.get("min_value", c.color.min_value);
@@ -224,9 +254,9 @@ std::string toYaml(const PerceptionConfig& c) {
     << ", mean_k: " << c.outliers.mean_k << ", radius_m: " << c.outliers.radius_m << ", std_mul: " << c.outliers.std_mul << "}\n";
   s << "plane: {iterations: " << c.plane.iterations << ", distance_threshold_m: " << c.plane.distance_threshold_m
     << ", max_samples: " << c.plane.max_samples << ", min_inlier_fraction: " << c.plane.min_inlier_fraction
-    << ", normal_toward: " << c.plane.normal_toward << "}\n";
+    << ", normal_toward: " << toString(c.plane.normal_toward) << "}\n";
   s << "above: {min_height_m: " << c.above.min_height_m << ", max_height_m: " << c.above.max_height_m << "}\n";
-  s << "color: {mode: " << c.color.mode << ", range: \"" << c.color.range.toString() << "\", min_saturation: "
+  s << "color: {mode: " << toString(c.color.mode) << ", range: \"" << c.color.range.toString() << "\", min_saturation: "
     << c.color.min_saturation << ", min_value: " << c.color.min_value << ", hue_bin: " << c.color.hue_bin
     << ", sat_bin: " << c.color.sat_bin << ", hue_halfwidth: " << c.color.hue_halfwidth << "}\n";
   s << "mask: {median_ksize: " << c.mask.median_ksize << ", open_ksize: " << c.mask.open_ksize

@@ -226,8 +226,8 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
   // camera-frame capture) lies clearly off the plane; a cloud in a table frame (origin on the table) takes
   // the side with more points. Counting sides in a camera-frame capture can flip the normal when the
   // table's own sides outnumber the objects.
-  const bool toward_sensor = p.normal_toward == "sensor" ||
-                             (p.normal_toward == "auto" && (cloud.organized() || std::abs(fit.d) > 0.2));
+  const bool toward_sensor = p.normal_toward == NormalToward::kSensor ||
+                             (p.normal_toward == NormalToward::kAuto && (cloud.organized() || std::abs(fit.d) > 0.2));
   if (toward_sensor && fit.d < 0) fit.normal = -fit.normal, fit.d = -fit.d;
   double ss = 0;
   std::size_t above = 0, below = 0;
@@ -744,7 +744,7 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
   res.above = above;
   res.clusters = euclideanClusters(cloud, above, cfg.cluster);
   lap("clusters");
-  res.used_color = cfg.color.mode != "none";
+  res.used_color = cfg.color.mode != ColorMode::kNone;
   std::vector<std::uint8_t> hsv;  // of the above-plane points, computed once for all colour stages
   GrowDomain domain;               // where the target may grow, with the object boundaries
   if (!res.used_color) {
@@ -754,7 +754,7 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
       return fail(Status::kInvalidInput, "color", "the cloud has no rgb/rgba field (colour segmentation asked; "
                                                   "use color.mode: none)");
     hsv = hsvOfPoints(cloud, above);
-    if (cfg.color.mode == "range") {
+    if (cfg.color.mode == ColorMode::kRange) {
       res.hsv = cfg.color.range;
     } else {
       auto r = chooseHsvRange(cloud, above, cfg.color, &hsv);

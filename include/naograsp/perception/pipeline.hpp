@@ -61,15 +61,36 @@ struct OutlierParams {
   double radius_m = 0.02;        ///< Unorganized: neighbour search radius.
   double std_mul = 3.0;          ///< Threshold in standard deviations.
 };
+/// Which way the plane normal points.
+enum class NormalToward {
+  kAuto,     ///< kSensor for organized clouds and for clouds whose origin is > 0.2 m off the plane (camera-frame
+             ///< captures); else kObjects.
+  kSensor,   ///< Toward the sensor origin.
+  kObjects,  ///< Toward the side with more points.
+};
+/// "auto", "sensor", "objects".
+const char* toString(NormalToward n);
+/// Parses auto | sensor | objects. Throws ConfigError "<what> = '<text>' (must be auto, sensor or objects)".
+NormalToward parseNormalToward(const std::string& text, const std::string& what);
+
+/// How the target's colour is chosen.
+enum class ColorMode {
+  kAuto,   ///< The H-S histogram peak.
+  kRange,  ///< ColorParams::range.
+  kNone,   ///< No colour: the above-plane clusters are the candidates.
+};
+/// "auto", "range", "none".
+const char* toString(ColorMode m);
+/// Parses auto | range | none. Throws ConfigError "<what> = '<text>' (must be auto, range or none)".
+ColorMode parseColorMode(const std::string& text, const std::string& what);
+
 /// RANSAC plane (Fischler & Bolles 1981) on a subsample, refined by least squares on all inliers.
 struct PlaneParams {
   int iterations = 60;                   ///< RANSAC hypotheses.
   double distance_threshold_m = 0.01;    ///< Inlier band half-width.
   int max_samples = 1500;                ///< Points RANSAC scores hypotheses on.
   double min_inlier_fraction = 0.05;     ///< Fewer inliers (of the candidates) than this: "no plane".
-  /// "sensor" (origin), "objects" (side with more points), "auto" (sensor for organized clouds and for
-  /// clouds whose origin is > 0.2 m off the plane, i.e. camera-frame captures; else objects).
-  std::string normal_toward = "auto";
+  NormalToward normal_toward = NormalToward::kAuto;  ///< Which way the normal points.
 };
 /// The object band above the plane.
 struct AboveParams {
@@ -78,8 +99,8 @@ struct AboveParams {
 };
 /// HSV colour segmentation.
 struct ColorParams {
-  std::string mode = "auto";  ///< "auto" (H-S histogram peak), "range" (use `range`), "none" (no colour).
-  HsvRange range;             ///< Used in "range" mode.
+  ColorMode mode = ColorMode::kAuto;  ///< How the colour is chosen.
+  HsvRange range;                     ///< Used in ColorMode::kRange.
   int min_saturation = 90;    ///< Auto: only points at least this saturated vote ...
   int min_value = 40;         ///< ... and at least this bright.
   int hue_bin = 6;            ///< Auto: histogram bin width in hue (OpenCV units).
