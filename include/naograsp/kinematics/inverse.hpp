@@ -50,15 +50,21 @@ PoseIkResult solvePoseIk(const ArmModel& model, const Pose& T_torso_hand, const 
 
 /// Options of the position-only IK.
 struct PositionIkOptions {
-  int redundancy_samples = 24;            ///< Coarse samples of the elbow yaw over its range (max 128).
+  /// Not used by solvePositionIk any more (it searches the swivel circle itself); kept for callers that
+  /// size their own sampling of the redundancy from it (grasp::HandIkMap).
+  int redundancy_samples = 24;
   double tolerance_m = 1e-9;              ///< Required FK residual.
   std::optional<double> elbow_yaw_rad;    ///< Fix the redundancy (elbow yaw) instead of searching it.
   JointVector weights;                    ///< Per-joint weights of the distance to the seed (empty: all 1).
 };
 
 /// Position-only IK for the hand point `target_torso_m`: among all in-limits solutions (a one-parameter
-/// family, parametrised by the elbow yaw) returns the one nearest to `seed` (weighted joint distance), so
-/// consecutive path points give continuous motion. The wrist yaw of a 5-DOF arm keeps the seed's value.
+/// family) returns the one nearest to `seed` (weighted squared joint distance, weights >= 0), so consecutive
+/// path points give continuous motion. The wrist yaw of a 5-DOF arm keeps the seed's value (clamped).
+/// The family is parametrised by the elbow swivel angle (the elbow centre on its circle about the
+/// shoulder-hand axis), every joint in closed form per swivel angle; the nearest member is found by a 1-D
+/// search on that circle (samples refined where joints move fast, Illinois root solves for the cost's
+/// stationary points and the limit boundaries). With options.elbow_yaw_rad the elbow yaw is fixed instead.
 /// Fails with kUnreachable (out of reach or no in-limits solution), kInvalidInput (bad seed/target).
 Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_torso_m, const JointVector& seed,
                                     const PositionIkOptions& options = {});
