@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <queue>
 #include <sstream>
 
 #include "naograsp/core/atomic_file.hpp"
@@ -244,6 +245,152 @@ std::vector<Vec3> ReachabilityMap::reachableCentres() const {
     for (int y = 0; y < dims_.y(); ++y)
       for (int x = 0; x < dims_.x(); ++x)
         if (reachable_[index(x, y, z)]) out.push_back(origin_ + voxel_m_ * Vec3(x + 0.5, y + 0.5, z + 0.5));
+  return out;
+}
+
+ReachDistance distanceToReachable(const ArmModel& model, const Vec3& p, const ReachDistanceOptions& options) {
+  const int n = model.dof();
+  ReachDistance out;
+  const JointVector mid = (model.lowerLimits() + model.upperLimits()) / 2;
+  out.nearest_q = mid;
+  if (!p.allFinite()) {
+    out.lower_bound_m = out.upper_bound_m = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  const auto inside = solvePositionIk(model, p, mid);
+  if (inside.ok()) {
+    out.nearest_q = inside.value();
+    out.nearest_point = handPosition(model, out.nearest_q);
+    out.converged = true;
+    return out;
+  }
+  // Bounds on the distance from the hand point to each joint axis (for the second derivatives).
+  std::array<double, 5> lever{};
+  lever[0] = lever[1] = model.maxReach();
+  lever[2] = lever[3] = model.handOffsetFromElbow().norm();
+  lever[4] = model.handOffsetFromWrist().norm();
+  struct Box {
+    double lb;
+    int split;  // dimension with the largest share of the bound's slack
+    std::array<double, 5> lo, hi;
+  };
+  auto cmp = [](const Box& a, const Box& b) { return a.lb > b.lb; };
+  std::vector<Box> heap;
+  heap.reserve(static_cast<std::size_t>(std::min(options.max_boxes, 1 << 16)) + 1);
+  ArmData data(model);
+  JointVector q(n);
+  double ub = std::numeric_limits<double>::infinity();
+  // Bound of one box (evaluates FK and the Jacobian at its centre, updating the upper bound) and the
+  // dimension to split.
+  auto bound = [&](Box& box) {
+    std::array<double, 5> h{};
+    for (int i = 0; i < n; ++i) {
+      q[i] = 0.5 * (box.lo[i] + box.hi[i]);
+      h[i] = 0.5 * (box.hi[i] - box.lo[i]);
+    }
+    computeJacobian(model, q, data);
+    const Vec3 x = data.T_torso_link[static_cast<int>(ArmLink::kHand)].translation();
+    const Vec3 r = p - x;
+    const double d = r.norm();
+    if (d < ub) {
+      ub = d;
+      out.nearest_q = q;
+      out.nearest_point = x;
+    }
+    const Vec3 u = d > 1e-15 ? Vec3(r / d) : Vec3::Zero();
+    // The elbow yaw's lever shrinks as the arm straightens: the hand's distance from the upper-arm axis is
+    // |(sin q4 h_x, h_z)| (wrist yaw 0; plus h_z for a wrist yaw), bounded over the box's elbow roll range.
+    std::array<double, 5> lv = lever;
+    {
+      const double a = box.lo[3], c = box.hi[3];
+      const double smax = (a <= kPi / 2 && c >= kPi / 2) || (a <= -kPi / 2 && c >= -kPi / 2)
+                              ? 1.0
+                              : std::max(std::abs(std::sin(a)), std::abs(std::sin(c)));
+      const Vec3 ho = model.handOffsetFromElbow();
+      // With a wrist yaw the offset's y and z parts are each at most |h_z|.
+      const double hz = std::abs(ho.z());
+      lv[2] = std::min(lever[2], std::hypot(smax * ho.x() + (n == 5 ? hz : 0.0), hz));
+    }
+    double first = 0.0, second = 0.0, best_w = -1.0;
+    box.split = 0;
+    for (int i = 0; i < n; ++i) {
+      const Vec3 Ji = data.jacobian.block<3, 1>(0, i);
+      const double gi = d > 1e-15 ? std::abs(u.dot(Ji)) : Ji.norm();
+      double si = 0.0;
+      for (int j = 0; j < n; ++j) si += lv[std::max(i, j)] * h[j];
+      first += gi * h[i];
+      second += 0.5 * si * h[i];
+      const double wi = h[i] * (gi + si);  // this dimension's share of the bound's slack
+      if (wi > best_w) {
+        best_w = wi;
+        box.split = i;
+      }
+    }
+    box.lb = std::max(0.0, d - first - second);
+  };
+  // A good upper bound early keeps the tree small: projected Gauss-Newton descent of |p - FK(q)| from a
+  // few in-limit starts (the box centres of a 2^n split of the limits).
+  auto descend = [&](JointVector qd) {
+    for (int it = 0; it < 30; ++it) {
+      computeJacobian(model, qd, data);
+      const Vec3 x = data.T_torso_link[static_cast<int>(ArmLink::kHand)].translation();
+      const Vec3 r = p - x;
+      if (r.norm() < ub) {
+        ub = r.norm();
+        out.nearest_q = qd;
+        out.nearest_point = x;
+      }
+      const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 5> J = data.jacobian.topRows<3>();
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 5, 5> A = J.transpose() * J;
+      A.diagonal().array() += 1e-4;
+      const JointVector step = A.ldlt().solve(J.transpose() * r);
+      const JointVector next = model.clampToLimits(qd + step);
+      if ((next - qd).norm() < 1e-9) break;
+      qd = next;
+    }
+  };
+  for (int corner = 0; corner < (1 << n); ++corner) {
+    JointVector qs(n);
+    for (int i = 0; i < n; ++i) {
+      const double lo = model.lowerLimits()[i], hi = model.upperLimits()[i];
+      qs[i] = lo + (hi - lo) * ((corner >> i & 1) ? 0.75 : 0.25);
+    }
+    descend(qs);
+  }
+  Box root;
+  for (int i = 0; i < n; ++i) {
+    root.lo[i] = model.lowerLimits()[i];
+    root.hi[i] = model.upperLimits()[i];
+  }
+  bound(root);
+  heap.push_back(root);
+  out.boxes = 1;
+  double lb = root.lb;
+  while (!heap.empty()) {
+    std::pop_heap(heap.begin(), heap.end(), cmp);
+    Box box = heap.back();
+    heap.pop_back();
+    lb = box.lb;
+    if (ub - lb <= options.tolerance_m || out.boxes >= options.max_boxes) {
+      heap.push_back(box);  // keeps the popped bound as the certified minimum
+      break;
+    }
+    const int s = box.split;
+    const double m = 0.5 * (box.lo[s] + box.hi[s]);
+    Box a = box, b = box;
+    a.hi[s] = m;
+    b.lo[s] = m;
+    for (Box* c : {&a, &b}) {
+      bound(*c);
+      ++out.boxes;
+      c->lb = std::max(c->lb, lb);  // a child's true minimum is at least its parent's bound
+      heap.push_back(*c);
+      std::push_heap(heap.begin(), heap.end(), cmp);
+    }
+  }
+  out.lower_bound_m = std::min(lb, ub);
+  out.upper_bound_m = ub;
+  out.converged = ub - out.lower_bound_m <= options.tolerance_m;
   return out;
 }
 

@@ -28,6 +28,34 @@ void writeWorkspacePly(const std::string& path, const std::vector<Vec3>& points)
 /// Chooses PCD or PLY by the extension of `path` (".pcd"/".ply"); throws ConfigError for any other.
 void writeWorkspaceCloud(const std::string& path, const std::vector<Vec3>& points);
 
+/// Options of distanceToReachable.
+struct ReachDistanceOptions {
+  double tolerance_m = 1e-3;  ///< Stop once upper_bound_m - lower_bound_m <= this (> 0).
+  int max_boxes = 20000;      ///< Budget of joint-space boxes; the bounds stay valid when it runs out.
+};
+
+/// Distance from a point to the reachable hand-point set {FK(q) : q within the limits} of `model` (all its
+/// joints, so the wrist yaw of a 5-DOF arm too).
+struct ReachDistance {
+  double lower_bound_m = 0.0;  ///< Conservative: never larger than the true distance (certified bound).
+  double upper_bound_m = 0.0;  ///< Attained: |FK(nearest_q) - p|, so never smaller than the true distance.
+  JointVector nearest_q;       ///< In-limits joints whose hand point is nearest_point.
+  Vec3 nearest_point = Vec3::Zero();  ///< Hand point of nearest_q (torso frame, m).
+  int boxes = 0;               ///< Joint-space boxes examined.
+  bool converged = false;      ///< upper_bound_m - lower_bound_m <= options.tolerance_m.
+};
+
+/// Distance (m) from `p_torso_m` to the set of hand points the arm reaches within its joint limits, as a
+/// certified interval [lower_bound_m, upper_bound_m] no wider than options.tolerance_m (unless the box
+/// budget runs out first; the bounds stay valid). Both are 0 when the position IK reaches p. Otherwise a
+/// best-first branch and bound over joint-space boxes: each box's bound is |p - FK(c)| minus the first-order
+/// motion towards p (|r . J_i| h_i at the box centre c) minus a second-order remainder (second derivatives
+/// of the hand point are bounded by the distance from the hand to the joint axes), as in Lipschitz global
+/// optimisation (Hansen, Jaumard & Lu, "Global optimization of univariate Lipschitz functions", 1992).
+/// Non-finite p gives infinite bounds, converged false. Typically well under a millisecond.
+ReachDistance distanceToReachable(const ArmModel& model, const Vec3& p_torso_m,
+                                  const ReachDistanceOptions& options = {});
+
 /// Voxel map of the reachable hand points in the torso frame. A voxel is reachable when the analytical
 /// position IK (elbow yaw sampled over its range, wrist yaw 0) finds an in-limits solution for its centre;
 /// an exact Euclidean distance transform (Felzenszwalb-Huttenlocher) is precomputed, so both queries are
