@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/error.hpp"
@@ -447,6 +448,47 @@ TEST(PositionIk, SwivelAngleIsTheRedundancy) {
   }
 }
 
+// The swivel search against an independent dense sweep of the elbow yaw (8000 values plus three zooms):
+// the answer must be the sweep's solution (within 1e-6 rad) or at least as near to the seed, on random
+// in-limit targets and random seeds, for the right and left 4-DOF arm and the 5-DOF arm (seed wrist yaw =
+// target's). The goal is the global nearest in >= 99.99 % of cases.
+TEST(PositionIk, NearestMatchesDenseElbowYawSweep) {
+  struct Config {
+    Side side;
+    int dof, cases;
+  };
+  Rng rng(2026);
+  int total = 0, worse = 0;
+  for (const Config& c : {Config{Side::kRight, 4, 1000}, Config{Side::kLeft, 4, 300}, Config{Side::kRight, 5, 300}}) {
+    const ArmModel m = ArmModel::nao(c.side, c.dof);
+    for (int k = 0; k < c.cases; ++k) {
+      const JointVector q = randomInLimits(m, rng);
+      const Vec3 p = handPosition(m, q);
+      JointVector seed = randomInLimits(m, rng);
+      if (c.dof == 5) seed[4] = q[4];
+      const auto r = solvePositionIk(m, p, seed);
+      ASSERT_TRUE(r.ok()) << "q " << q.transpose() << ": " << r.message();
+      ASSERT_TRUE(m.withinLimits(*r));
+      ASSERT_LT((handPosition(m, *r) - p).norm(), 1e-9);
+      const auto ref = solvePositionIkBySweep(m, p, seed, 8000);
+      ASSERT_TRUE(ref.ok()) << ref.message();
+      ASSERT_LT((handPosition(m, *ref) - p).norm(), 1e-9);
+      ++total;
+      const bool same = (*r - *ref).norm() <= 1e-6;
+      const bool nearer = (*r - seed).squaredNorm() <= (*ref - seed).squaredNorm() + 1e-12;
+      if (!same && !nearer) {
+        ++worse;
+        std::printf("farther than the sweep: q %s seed %s cost %.9f vs %.9f\n",
+                    testing::PrintToString(q.transpose()).c_str(), testing::PrintToString(seed.transpose()).c_str(),
+                    (*r - seed).squaredNorm(), (*ref - seed).squaredNorm());
+      }
+    }
+  }
+  std::printf("swivel search vs dense sweep: %d of %d global (%.3f %%)\n", total - worse, total,
+              100.0 * (total - worse) / total);
+  EXPECT_LE(worse, total / 10000) << "below 99.99 % global nearest";
+}
+
 TEST(NumericalIk, PositionSuccessFromRandomSeeds) {
   Rng rng(44), restarts(45);
   const ArmModel m = ArmModel::nao(Side::kRight, 4);
@@ -561,6 +603,65 @@ TEST(Workspace, ReachabilityMapQueriesAndExactDistanceTransform) {
   EXPECT_FALSE(map.isReachable(far));
   EXPECT_GE(map.distanceToReachable(far), (far - m.shoulderPosition()).norm() - m.maxReach() - voxel);
   EXPECT_THROW(ReachabilityMap::build(m, 0.0), ConfigError);
+}
+
+// distanceToReachable's interval against dense FK sampling (every sample is a reachable hand point, so the
+// sampled minimum is an upper bound on the true distance: the certified lower bound may never exceed it) and
+// against the voxel reachability map (within its voxel resolution).
+TEST(Workspace, DistanceToReachableBoundsDenseFkSamplesAndVoxelMap) {
+  for (int dof : {4, 5}) {
+    const ArmModel m = ArmModel::nao(Side::kRight, dof);
+    Rng rng(77 + dof);
+    std::vector<Vec3> fk;
+    for (int k = 0; k < 300000; ++k) fk.push_back(handPosition(m, randomInLimits(m, rng)));
+    for (const Vec3& p : sampleWorkspaceJointGrid(m, degToRad(10))) fk.push_back(p);
+    // The voxel map holds the wrist yaw at 0, so it describes the 4-DOF arm only.
+    const double voxel = 0.01;
+    const std::optional<ReachabilityMap> map =
+        dof == 4 ? std::optional<ReachabilityMap>(ReachabilityMap::build(m, voxel)) : std::nullopt;
+    const ReachDistanceOptions o;
+    int outside = 0, unconverged = 0;
+    double worst_gap = 0.0;
+    for (int k = 0; k < (dof == 4 ? 150 : 40); ++k) {
+      const Vec3 p = m.shoulderPosition() + Vec3(rng.uniform(-0.35, 0.35), rng.uniform(-0.35, 0.35), rng.uniform(-0.35, 0.35));
+      const ReachDistance d = distanceToReachable(m, p, o);
+      // The 4-DOF search closes the gap within the box budget; the 5-DOF one (a fifth dimension) usually runs
+      // out of boxes first (known limitation), and its bounds must still hold.
+      if (dof == 4) ASSERT_TRUE(d.converged) << p.transpose();
+      unconverged += d.converged ? 0 : 1;
+      ASSERT_LE(d.lower_bound_m, d.upper_bound_m);
+      if (d.converged) ASSERT_LE(d.upper_bound_m - d.lower_bound_m, o.tolerance_m + 1e-12);
+      ASSERT_TRUE(m.withinLimits(d.nearest_q));
+      ASSERT_NEAR((handPosition(m, d.nearest_q) - p).norm(), d.upper_bound_m, 1e-9);
+      double sampled = 1e9;
+      for (const Vec3& x : fk) sampled = std::min(sampled, (x - p).norm());
+      ASSERT_LE(d.lower_bound_m, sampled + 1e-12) << "lower bound above a reachable sample: " << p.transpose();
+      // The samples are dense enough to come within a few millimetres of the nearest reachable point.
+      if (d.converged) ASSERT_LE(sampled - d.lower_bound_m, 0.006) << p.transpose();
+      worst_gap = std::max(worst_gap, sampled - d.lower_bound_m);
+      // Inside its grid the map's distance is between reachable voxel centres: within a voxel diagonal of the
+      // true distance (outside the grid it adds the distance to the grid box, an overestimate).
+      const bool in_grid = map && (p - map->origin()).minCoeff() > 0.0 &&
+                           (map->origin() + voxel * map->dims().cast<double>() - p).minCoeff() > 0.0;
+      if (in_grid) ASSERT_NEAR(map->distanceToReachable(p), d.lower_bound_m, std::sqrt(3.0) * voxel + o.tolerance_m) << p.transpose();
+      outside += d.lower_bound_m > 0.0 ? 1 : 0;
+    }
+    std::printf("distanceToReachable (%d-DOF): %d points outside, %d not converged, worst sampled - lower bound "
+                "%.4f m\n", dof, outside, unconverged, worst_gap);
+    EXPECT_GT(outside, 10);
+    // Reachable points give 0 (exactly when the position IK with wrist yaw 0 reaches them); non-finite ones
+    // infinite bounds.
+    for (int k = 0; k < 200; ++k) {
+      const Vec3 p = handPosition(m, randomInLimits(m, rng));
+      const ReachDistance d = distanceToReachable(m, p);
+      ASSERT_EQ(d.lower_bound_m, 0.0);
+      if (dof == 4) ASSERT_EQ(d.upper_bound_m, 0.0);
+      ASSERT_LE(d.upper_bound_m, o.tolerance_m);
+    }
+    const ReachDistance bad = distanceToReachable(m, Vec3(std::nan(""), 0, 0));
+    EXPECT_FALSE(bad.converged);
+    EXPECT_TRUE(std::isinf(bad.lower_bound_m));
+  }
 }
 
 TEST(Workspace, PcdAndPlyExports) {

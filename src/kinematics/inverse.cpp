@@ -902,6 +902,42 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
   return best;
 }
 
+Result<JointVector> solvePositionIkBySweep(const ArmModel& model, const Vec3& target_torso_m, const JointVector& seed,
+                                           int samples) {
+  if (seed.size() != model.dof() || !seed.allFinite() || !target_torso_m.allFinite() || samples < 2)
+    return Result<JointVector>::failure(Status::kInvalidInput, "bad seed, target or sample count");
+  const double lo = model.lowerLimits()[2], hi = model.upperLimits()[2];
+  const double q5 = model.dof() == 5 ? seed[4] : 0.0;
+  double best_cost = std::numeric_limits<double>::infinity(), best_q3 = 0.0;
+  JointVector best(model.dof());
+  std::array<JointVector, 4> sols;
+  auto scan = [&](double a, double b, int count) {
+    for (int i = 0; i <= count; ++i) {
+      const double q3 = a + (b - a) * i / count;
+      if (q3 < lo || q3 > hi) continue;
+      const int ns = positionIkAtElbowYaw(model, target_torso_m, q3, q5, sols);
+      for (int k = 0; k < ns; ++k) {
+        if (!model.withinLimits(sols[k], 0.0)) continue;
+        const double c = (sols[k] - seed).squaredNorm();
+        if (c < best_cost) {
+          best_cost = c;
+          best = sols[k];
+          best_q3 = q3;
+        }
+      }
+    }
+  };
+  scan(lo, hi, samples);
+  if (!std::isfinite(best_cost))
+    return Result<JointVector>::failure(Status::kUnreachable, "no swept elbow yaw reaches the target in limits");
+  double step = (hi - lo) / samples;
+  for (int level = 0; level < 3; ++level) {
+    scan(best_q3 - 2.0 * step, best_q3 + 2.0 * step, 400);
+    step *= 4.0 / 400.0;
+  }
+  return best;
+}
+
 double elbowSwivelAngle(const ArmModel& model, const JointVector& q) {
   ArmData data(model);
   forwardKinematics(model, q, data);

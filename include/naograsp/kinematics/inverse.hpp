@@ -69,6 +69,13 @@ struct PositionIkOptions {
 Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_torso_m, const JointVector& seed,
                                     const PositionIkOptions& options = {});
 
+/// Slow reference for tests and benchmarks: the in-limits position-IK solution nearest to `seed` (unweighted)
+/// by a dense sweep of the elbow yaw over its range (`samples` values, every branch of positionIkAtElbowYaw),
+/// zoomed three times around the best value (400 values over +-2 steps each). Independent of the swivel
+/// search of solvePositionIk; no fallback, so it can miss families that touch the limits at a single point.
+Result<JointVector> solvePositionIkBySweep(const ArmModel& model, const Vec3& target_torso_m, const JointVector& seed,
+                                           int samples = 20000);
+
 /// All position-IK solutions at a given elbow yaw (and wrist yaw for 5-DOF): the elbow roll by the
 /// generalised law of cosines on the shoulder-hand distance (paper eq. 2.5-2.7, exact with ElbowOffsetY and
 /// HandOffsetZ), then shoulder roll and pitch. Writes up to 4 solutions (limits not checked); returns count.
