@@ -4,14 +4,18 @@
 //   ./build/bench/kinematics_bench --benchmark_min_time=0.5
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <vector>
 
+#include "app_common.hpp"
 #include "naograsp/core/rng.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/kinematics/inverse.hpp"
+#include "naograsp/kinematics/workspace.hpp"
 
 #if NAOGRASP_HAVE_URDF && NAOGRASP_HAVE_KDL
 #include <kdl/chain.hpp>
@@ -57,6 +61,25 @@ void report(benchmark::State& state, long solved, long tried, double max_err) {
   state.counters["max_err_m"] = max_err;
 }
 
+// Per-call wall times (the goal is on the median): each call timed alone, the median reported in us.
+struct CallTimes {
+  std::vector<double> us;
+  CallTimes() { us.reserve(1 << 20); }
+  template <class F>
+  auto time(F&& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = f();
+    const auto t1 = std::chrono::steady_clock::now();
+    if (us.size() < us.capacity()) us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    return r;
+  }
+  void report(benchmark::State& state) {
+    if (us.empty()) return;
+    std::nth_element(us.begin(), us.begin() + us.size() / 2, us.end());
+    state.counters["median_us"] = us[us.size() / 2];
+  }
+};
+
 void BM_ForwardKinematics(benchmark::State& state) {
   const Fixture& f = fixture(static_cast<int>(state.range(0)));
   ArmData data(f.model);
@@ -101,14 +124,30 @@ void BM_AnalyticalPoseIk(benchmark::State& state) {
 }
 BENCHMARK(BM_AnalyticalPoseIk)->Arg(4)->Arg(5);
 
-// Position-only IK, nearest in-limits solution to a neutral seed.
+// Position-only IK, nearest in-limits solution to a neutral seed. nearest_global: share of the targets where
+// the answer is the global nearest (within 1e-6 rad of, or at least as near to the seed as, a dense
+// elbow-yaw sweep; computed once outside the timed loop).
 void BM_PositionIk(benchmark::State& state) {
   const Fixture& f = fixture(4);
+  static const double nearest_global = [&f] {
+    int good = 0;
+    for (int k = 0; k < kTargets; ++k) {
+      const Vec3 p = f.poses[k].translation();
+      const auto r = solvePositionIk(f.model, p, f.mid);
+      const auto ref = solvePositionIkBySweep(f.model, p, f.mid);
+      if (!r.ok() || !ref.ok()) continue;
+      good += (*r - *ref).norm() <= 1e-6 ||
+              (*r - f.mid).squaredNorm() <= (*ref - f.mid).squaredNorm() + 1e-12;
+    }
+    return static_cast<double>(good) / kTargets;
+  }();
+  app::keepFreedMemory();
+  CallTimes times;
   std::size_t k = 0;
   long solved = 0, tried = 0;
   double max_err = 0.0;
   for (auto _ : state) {
-    const auto r = solvePositionIk(f.model, f.poses[k].translation(), f.mid);
+    const auto r = times.time([&] { return solvePositionIk(f.model, f.poses[k].translation(), f.mid); });
     ++tried;
     if (r.ok()) {
       ++solved;
@@ -117,8 +156,42 @@ void BM_PositionIk(benchmark::State& state) {
     k = (k + 1) % kTargets;
   }
   report(state, solved, tried, max_err);
+  times.report(state);
+  state.counters["nearest_global"] = nearest_global;
 }
 BENCHMARK(BM_PositionIk);
+
+// Distance to the reachable set for targets outside it (points 2-15 cm beyond the hand points of the
+// fixture, along the shoulder-hand direction), interval width <= 1 mm.
+void BM_DistanceToReachable(benchmark::State& state) {
+  const Fixture& f = fixture(4);
+  static const std::vector<Vec3> targets = [&f] {
+    std::vector<Vec3> out;
+    Rng rng(5);
+    for (const Pose& T : f.poses) {
+      const Vec3 d = (T.translation() - f.model.shoulderPosition()).normalized();
+      const Vec3 p = T.translation() + rng.uniform(0.02, 0.15) * d;
+      if (!solvePositionIk(f.model, p, f.mid).ok()) out.push_back(p);
+    }
+    return out;
+  }();
+  CallTimes times;
+  std::size_t k = 0;
+  long converged = 0, tried = 0;
+  double boxes = 0.0;
+  for (auto _ : state) {
+    const ReachDistance d = times.time([&] { return distanceToReachable(f.model, targets[k]); });
+    benchmark::DoNotOptimize(d.lower_bound_m);
+    ++tried;
+    converged += d.converged ? 1 : 0;
+    boxes += d.boxes;
+    k = (k + 1) % targets.size();
+  }
+  state.counters["converged_rate"] = tried ? static_cast<double>(converged) / tried : 0.0;
+  state.counters["mean_boxes"] = tried ? boxes / tried : 0.0;
+  times.report(state);
+}
+BENCHMARK(BM_DistanceToReachable)->Unit(benchmark::kMicrosecond);
 
 // Numerical IK (Levenberg-Marquardt, joint limits), from the neutral seed with random restarts.
 void BM_NumericalIk(benchmark::State& state) {
@@ -211,11 +284,13 @@ void BM_KdlLma(benchmark::State& state) {
       return;
     }
   }
+  app::keepFreedMemory();
+  CallTimes times;
   std::size_t k = 0;
   long solved = 0, tried = 0;
   double max_err = 0.0;
   for (auto _ : state) {
-    const int rc = solver.CartToJnt(seed, targets[k], out);
+    const int rc = times.time([&] { return solver.CartToJnt(seed, targets[k], out); });
     ++tried;
     JointVector q(4);
     for (int i = 0; i < 4; ++i) q[i] = out(i);
@@ -227,6 +302,7 @@ void BM_KdlLma(benchmark::State& state) {
     k = (k + 1) % kTargets;
   }
   report(state, solved, tried, max_err);
+  times.report(state);
   state.SetLabel(pose ? "pose" : "position");
 }
 BENCHMARK(BM_KdlLma)->Arg(0)->Arg(1);
