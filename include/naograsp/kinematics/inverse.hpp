@@ -50,18 +50,31 @@ PoseIkResult solvePoseIk(const ArmModel& model, const Pose& T_torso_hand, const 
 
 /// Options of the position-only IK.
 struct PositionIkOptions {
-  int redundancy_samples = 24;            ///< Coarse samples of the elbow yaw over its range (max 128).
+  /// Not used by solvePositionIk any more (it searches the swivel circle itself); kept for callers that
+  /// size their own sampling of the redundancy from it (grasp::HandIkMap).
+  int redundancy_samples = 24;
   double tolerance_m = 1e-9;              ///< Required FK residual.
   std::optional<double> elbow_yaw_rad;    ///< Fix the redundancy (elbow yaw) instead of searching it.
   JointVector weights;                    ///< Per-joint weights of the distance to the seed (empty: all 1).
 };
 
 /// Position-only IK for the hand point `target_torso_m`: among all in-limits solutions (a one-parameter
-/// family, parametrised by the elbow yaw) returns the one nearest to `seed` (weighted joint distance), so
-/// consecutive path points give continuous motion. The wrist yaw of a 5-DOF arm keeps the seed's value.
+/// family) returns the one nearest to `seed` (weighted squared joint distance, weights >= 0), so consecutive
+/// path points give continuous motion. The wrist yaw of a 5-DOF arm keeps the seed's value (clamped).
+/// The family is parametrised by the elbow swivel angle (the elbow centre on its circle about the
+/// shoulder-hand axis), every joint in closed form per swivel angle; the nearest member is found by a 1-D
+/// search on that circle (samples refined where joints move fast, Illinois root solves for the cost's
+/// stationary points and the limit boundaries). With options.elbow_yaw_rad the elbow yaw is fixed instead.
 /// Fails with kUnreachable (out of reach or no in-limits solution), kInvalidInput (bad seed/target).
 Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_torso_m, const JointVector& seed,
                                     const PositionIkOptions& options = {});
+
+/// Slow reference for tests and benchmarks: the in-limits position-IK solution nearest to `seed` (unweighted)
+/// by a dense sweep of the elbow yaw over its range (`samples` values, every branch of positionIkAtElbowYaw),
+/// zoomed three times around the best value (400 values over +-2 steps each). Independent of the swivel
+/// search of solvePositionIk; no fallback, so it can miss families that touch the limits at a single point.
+Result<JointVector> solvePositionIkBySweep(const ArmModel& model, const Vec3& target_torso_m, const JointVector& seed,
+                                           int samples = 20000);
 
 /// All position-IK solutions at a given elbow yaw (and wrist yaw for 5-DOF): the elbow roll by the
 /// generalised law of cosines on the shoulder-hand distance (paper eq. 2.5-2.7, exact with ElbowOffsetY and
