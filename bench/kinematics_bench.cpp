@@ -11,7 +11,7 @@
 #include <memory>
 #include <vector>
 
-#include "app_common.hpp"
+#include "naograsp/core/memory.hpp"
 #include "naograsp/core/rng.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/kinematics/inverse.hpp"
@@ -141,7 +141,7 @@ void BM_PositionIk(benchmark::State& state) {
     }
     return static_cast<double>(good) / kTargets;
   }();
-  app::keepFreedMemory();
+  naograsp::keepFreedMemory();
   CallTimes times;
   std::size_t k = 0;
   long solved = 0, tried = 0;
@@ -284,7 +284,7 @@ void BM_KdlLma(benchmark::State& state) {
       return;
     }
   }
-  app::keepFreedMemory();
+  naograsp::keepFreedMemory();
   CallTimes times;
   std::size_t k = 0;
   long solved = 0, tried = 0;

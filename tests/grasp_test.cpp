@@ -5,10 +5,12 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/rng.hpp"
 #include "naograsp/workflow/grasp_run.hpp"
 #include "naograsp/grasp/hand_space.hpp"
 #include "naograsp/kinematics/forward.hpp"
@@ -149,6 +151,30 @@ TEST_F(GraspRunTest, UnreachableTargetIsReportedWithItsDistance) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status(), Status::kUnreachable);
   EXPECT_NE(r.message().find("from its reachable set"), std::string::npos) << r.message();
+  // The reported distance is a lower bound: never more than the nearest of many FK samples (within limits).
+  const auto at = r.message().find("at least ");
+  ASSERT_NE(at, std::string::npos) << r.message();
+  const double lower = std::stod(r.message().substr(at + 9));
+  EXPECT_GT(lower, 0.05);
+  const auto arm = kinematics::ArmModel::nao(c.side, 4);
+  const auto target = calibration::loadCalibration(repo("calib/calib.yaml"));
+  (void)target;
+  const auto p2 = r.message().find("(");
+  ASSERT_NE(p2, std::string::npos);
+  std::istringstream in(r.message().substr(p2 + 1));
+  Vec3 p;
+  char comma;
+  in >> p.x() >> comma >> p.y() >> comma >> p.z();
+  ASSERT_TRUE(in) << r.message();
+  Rng rng(2);
+  double nearest = 1e9;
+  for (int i = 0; i < 200000; ++i) {
+    JointVector q(4);
+    for (int j = 0; j < 4; ++j) q[j] = rng.uniform(arm.lowerLimits()[j], arm.upperLimits()[j]);
+    nearest = std::min(nearest, (kinematics::handPosition(arm, q) - p).norm());
+  }
+  EXPECT_LE(lower, nearest + 1e-4) << "not a lower bound";
+  EXPECT_GT(lower, nearest - 0.01) << "far too loose";
 }
 
 TEST_F(GraspRunTest, StartInCollisionIsReportedBeforePlanning) {

@@ -341,18 +341,18 @@ Result<std::vector<Waypoint>> checkWaypoints(const Vec3& target_center_torso, co
   const Vec3 p3 = p2 + Vec3(0, 0, config.lift_height_m);
   const Vec3 p4 = config.place_m;
   std::vector<Waypoint> w = {{"p0", p0}, {"p1", p1}, {"p2", p2}, {"p3", p3}, {"p4", p4}};
-  // Exact IK decides reachability (the voxel map is quantised); the reachability map is built only to say
-  // how far an unreachable waypoint is from the reachable set.
+  // Exact IK decides reachability; an unreachable waypoint's distance to the reachable set comes from a
+  // certified branch and bound (milliseconds): a lower bound, with the nearest reachable point beside it.
   const HandIkMap reach_ik(arm, config.start_joints);
   for (const auto& wp : w) {
     if (reach_ik.reachable(wp.position)) continue;
-    const auto reach = kinematics::ReachabilityMap::build(arm, config.reach_voxel_m);
-    const double d = std::max(reach.distanceToReachable(wp.position), config.reach_voxel_m);
-    if (wp.label == "p2" && reach_distance_m) *reach_distance_m = d;
+    const auto d = kinematics::distanceToReachable(arm, wp.position);
+    if (wp.label == "p2" && reach_distance_m) *reach_distance_m = d.lower_bound_m;
     return R::failure(Status::kUnreachable,
                       (wp.label == "p2" ? "grasp point p2 " : "waypoint " + wp.label + " ") + fmt(wp.position) +
-                          " m (torso) is unreachable for the " + kinematics::toString(config.side) + " arm: about " +
-                          fmtNumber(d) + " m from its reachable set");
+                          " m (torso) is unreachable for the " + kinematics::toString(config.side) + " arm: at least " +
+                          fmtNumber(d.lower_bound_m) + " m from its reachable set (nearest reachable point " +
+                          fmt(d.nearest_point) + " m, " + fmtNumber(d.upper_bound_m) + " m away)");
   }
   return w;
 }
