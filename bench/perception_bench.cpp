@@ -13,11 +13,12 @@
 
 #include "naograsp/core/memory.hpp"
 #include "naograsp/perception/pcd_io.hpp"
-#include "naograsp/perception/pcl_reference.hpp"
+#include "naograsp/peers/pcl_reference.hpp"
 #include "naograsp/perception/pipeline.hpp"
 
 namespace {
 using namespace naograsp::perception;
+using namespace naograsp::peers;
 
 const char* kFrames[] = {"mosd_learn2.pcd", "mosd_learn43.pcd", "milk_cartoon_all_small_clorox.pcd"};
 

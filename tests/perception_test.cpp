@@ -16,12 +16,14 @@
 #include "naograsp/perception/eval.hpp"
 #include "naograsp/perception/simulate.hpp"
 #include "naograsp/perception/pcd_io.hpp"
-#include "naograsp/perception/pcl_reference.hpp"
+#include "naograsp/peers/pcl_reference.hpp"
 #include "naograsp/perception/pipeline.hpp"
 #include "test_support.hpp"
 
 namespace naograsp::perception {
 namespace {
+
+using peers::loadPcdWithPcl;
 
 std::string shared(const std::string& rel) { return test::sharedDir() + "/" + rel; }
 

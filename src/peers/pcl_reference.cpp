@@ -1,6 +1,6 @@
 // PCL as the reference: its PCD loader and the stock tutorial pipeline
 // (https://pcl.readthedocs.io/projects/tutorials/en/latest/cluster_extraction.html).
-#include "naograsp/perception/pcl_reference.hpp"
+#include "naograsp/peers/pcl_reference.hpp"
 
 #include <pcl/ModelCoefficients.h>
 #include <pcl/filters/extract_indices.h>
@@ -17,37 +17,9 @@
 #include "naograsp/core/timer.hpp"
 #include "naograsp/perception/pcl_convert.hpp"
 
-namespace naograsp::perception {
+namespace naograsp::peers {
 
-pcl::PointCloud<pcl::PointXYZRGBA> toPcl(const Cloud& in) {
-  pcl::PointCloud<pcl::PointXYZRGBA> out;
-  out.width = in.width;
-  out.height = in.height;
-  out.points.resize(in.size());
-  bool dense = true;
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    auto& p = out.points[i];
-    p.x = in.xyz[i].x, p.y = in.xyz[i].y, p.z = in.xyz[i].z;
-    p.rgba = in.hasColor() ? in.rgba[i] : 0xff000000u;
-    dense = dense && in.xyz[i].finite();
-  }
-  out.is_dense = dense;
-  return out;
-}
-
-Cloud fromPcl(const pcl::PointCloud<pcl::PointXYZRGBA>& in) {
-  Cloud out;
-  out.width = in.width;
-  out.height = in.height;
-  out.xyz.resize(in.size());
-  out.rgba.resize(in.size());
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    const auto& p = in.points[i];
-    out.xyz[i] = Xyz{p.x, p.y, p.z};
-    out.rgba[i] = p.rgba;
-  }
-  return out;
-}
+using namespace naograsp::perception;
 
 Cloud loadPcdWithPcl(const std::string& path, bool with_label) {
   if (with_label) {
@@ -158,4 +130,4 @@ PclTutorialResult runPclTutorialPipeline(const PclCloud& in, const PclTutorialPa
   return r;
 }
 
-}  // namespace naograsp::perception
+}  // namespace naograsp::peers

@@ -1,6 +1,7 @@
 #pragma once
 /// \file PCL used as the reference peer (tests cross-check against it, the benchmark times it beside our
-/// pipeline). Our types only in this header; PCL stays inside src/perception/pcl_reference.cpp.
+/// pipeline), in the peers module: measured beside ours, not part of the library. Our types only in this
+/// header; PCL stays inside src/peers/pcl_reference.cpp.
 
 #include <memory>
 #include <string>
@@ -8,7 +9,9 @@
 
 #include "naograsp/perception/cloud.hpp"
 
-namespace naograsp::perception {
+namespace naograsp::peers {
+
+using perception::Cloud;
 
 /// Loads `path` with pcl::io::loadPCDFile as PointXYZRGBA (labels as PointXYZRGBL when `with_label`).
 /// Throws IoError when PCL fails.
@@ -59,4 +62,4 @@ PclTutorialResult runPclTutorialPipeline(const PclCloud& in, const PclTutorialPa
 /// As above on a conversion of `in` (conversion not timed; convert once with PclCloud when timing).
 PclTutorialResult runPclTutorialPipeline(const Cloud& in, const PclTutorialParams& params = {});
 
-}  // namespace naograsp::perception
+}  // namespace naograsp::peers
