@@ -136,16 +136,179 @@ void writeOutputs(const std::string& dir, const Cloud& cloud, const PerceptionRe
   writeFileAtomic(dir + "/report.json", report.dump(2) + "\n");
 }
 
+struct CloudArgs {
+  std::vector<std::string> inputs;
+  std::string config, hsv, calib, out = "naograsp_cloud_out";
+  std::vector<double> hint;
+  bool json = false, allow_rejected_calib = false;
+};
+/// One capture's outcome in a folder run.
+struct Row {
+  std::string file, status, message;
+  std::size_t points = 0;
+  Vec3 center = Vec3::Zero();
+  double ms = 0;
+};
+
+/// The perception parameters from --config, --target-hsv and --hint.
+PerceptionConfig configFrom(const CloudArgs& o) {
+  PerceptionConfig cfg = o.config.empty() ? PerceptionConfig{} : loadPerceptionConfig(o.config);
+  if (!o.hsv.empty()) {
+    try {
+      cfg.color.range = parseHsvRange(o.hsv, "option --target-hsv");
+    } catch (const ConfigError& e) {
+      throw CommandError(kExitBadInput, e.what());
+    }
+    cfg.color.mode = perception::ColorMode::kRange;
+  }
+  if (!o.hint.empty()) {
+    requireFinite("--hint", o.hint);
+    cfg.target.use_hint = true;
+    cfg.target.hint_m = {o.hint[0], o.hint[1], o.hint[2]};
+  }
+  return cfg;
+}
+
+/// The captures to process: files as given, folders' *.pcd sorted. `folder_mode` when more than one input
+/// or a folder was given.
+std::vector<std::string> gatherFiles(const CloudArgs& o, bool& folder_mode) {
+  // Gather the files: folders contribute their *.pcd, sorted.
+  std::vector<std::string> files;
+  folder_mode = o.inputs.size() > 1;
+  for (const auto& in : o.inputs) {
+    std::error_code ec;
+    if (fs::is_directory(in, ec)) {
+      folder_mode = true;
+      std::vector<std::string> here;
+      for (const auto& e : fs::directory_iterator(in, ec))
+        if (e.is_regular_file() && e.path().extension() == ".pcd") here.push_back(e.path().string());
+      if (ec) throw IoError(in + ": cannot list folder (" + ec.message() + ")");
+      std::sort(here.begin(), here.end());
+      files.insert(files.end(), here.begin(), here.end());
+    } else if (fs::exists(in, ec)) {
+      files.push_back(in);
+    } else {
+      throw IoError(in + ": no such file or folder");
+    }
+  }
+  if (files.empty()) throw IoError(o.inputs[0] + ": no .pcd files found");
+  return files;
+}
+
+struct CloudRun {
+  std::vector<Row> rows;
+  nlohmann::json reports = nlohmann::json::array();
+};
+
+/// Processes the captures in order, writing each one's outputs; stops between captures on a signal.
+CloudRun processFiles(const CloudArgs& o, const std::vector<std::string>& files, bool folder_mode,
+                      const PerceptionConfig& cfg, const std::optional<calibration::Similarity>& T_torso_camera,
+                      const std::optional<calibration::UsableCalibration>& calib) {
+  // SIGINT/SIGTERM: the current capture is finished, the rest are left out and named on one line.
+  installStopHandlers();
+  CloudRun run;
+  auto& rows = run.rows;
+  auto& reports = run.reports;
+  std::set<std::string> used;
+  Progress progress("cloud", files.size());
+  for (std::size_t k = 0; k < files.size(); ++k) {
+    if (g_stop_requested) break;
+    progress.update(k, fs::path(files[k]).filename().string());
+    Row row;
+    row.file = files[k];
+    std::string stem = fs::path(files[k]).stem().string();
+    for (int n = 2; used.count(stem); ++n) stem = fs::path(files[k]).stem().string() + "_" + std::to_string(n);
+    used.insert(stem);
+    try {
+      Stopwatch sw;
+      const Cloud cloud = loadPcd(files[k]);
+      const double load_ms = sw.elapsedMs();
+      auto res = runPipeline(cloud, cfg);
+      if (!res) throw CommandError(kExitBadInput, files[k] + ": " + res.message());
+      nlohmann::json rep = reportJson(files[k], cloud, res.value(), load_ms);
+      if (T_torso_camera) {
+        addTorsoFrame(rep, res.value(), *T_torso_camera, o.calib);
+        rep["calibration_check"] = calibrationJson(*calib);
+      }
+      writeOutputs(o.out + "/" + stem, cloud, res.value(), rep);
+      row.status = "ok";
+      row.points = res->target.indices.size();
+      row.center = res->target.center;
+      row.ms = res->total_ms;
+      reports.push_back(rep);
+    } catch (const std::exception& e) {
+      if (!folder_mode) throw;
+      row.status = "failed";
+      row.message = e.what();
+      reports.push_back({{"file", files[k]}, {"status", "failed"}, {"error", row.message}});
+    }
+    rows.push_back(row);
+  }
+  progress.update(rows.size());
+  progress.finish();
+  return run;
+}
+
+/// The summary: one line for a file, a table for a folder run (stderr under --json).
+void printResults(const CloudArgs& o, const std::vector<std::string>& files, bool folder_mode, const CloudRun& run,
+                  std::size_t failed) {
+  const auto& rows = run.rows;
+  const auto& reports = run.reports;
+  if (o.json) {
+    printJson(folder_mode ? nlohmann::json{{"files", reports}, {"failed", failed},
+                                                {"not_processed", files.size() - rows.size()}} : reports[0]);
+  } else if (!folder_mode) {
+    const Row& r = rows[0];
+    std::printf("%s: target %zu points, centre (%.4f, %.4f, %.4f) m camera frame, %.2f ms; outputs in %s\n",
+                r.file.c_str(), r.points, r.center.x(), r.center.y(), r.center.z(), r.ms, o.out.c_str());
+  }
+  if (folder_mode) {
+    // Summary table (stdout unless --json, where it goes to stderr to keep stdout machine-readable).
+    FILE* s = o.json ? stderr : stdout;
+    std::fprintf(s, "%-40s %-7s %7s %27s %8s\n", "file", "status", "points", "centre_camera_m", "ms");
+    for (const auto& r : rows) {
+      if (r.status == "ok")
+        std::fprintf(s, "%-40s %-7s %7zu %8.4f %8.4f %8.4f %8.2f\n", fs::path(r.file).filename().c_str(), "ok",
+                     r.points, r.center.x(), r.center.y(), r.center.z(), r.ms);
+      else
+        std::fprintf(s, "%-40s %-7s %s\n", fs::path(r.file).filename().c_str(), "failed", r.message.c_str());
+    }
+    std::fprintf(s, "%zu files, %zu ok, %zu failed%s\n", rows.size(), rows.size() - failed, failed,
+                 rows.size() < files.size() ? " (interrupted)" : "");
+  }
+}
+
+int runCloud(const CloudArgs& o) {
+  std::optional<calibration::Similarity> T_torso_camera;
+  std::optional<calibration::UsableCalibration> calib;
+  if (!o.calib.empty()) {
+    calib = loadCalibOption(o.calib, o.allow_rejected_calib);
+    T_torso_camera = calib->T_torso_camera;
+  }
+  const PerceptionConfig cfg = configFrom(o);
+  bool folder_mode = false;
+  const std::vector<std::string> files = gatherFiles(o, folder_mode);
+  const CloudRun run = processFiles(o, files, folder_mode, cfg, T_torso_camera, calib);
+  const auto& rows = run.rows;
+  std::size_t failed = 0;
+  for (const auto& r : rows) failed += r.status == "ok" ? 0 : 1;
+  if (rows.empty()) throw CommandError(kExitInterrupted, "interrupted before " + files[0] + "; nothing written");
+  // Written only once some capture succeeded, so a failing single-file run leaves --out untouched.
+  if (failed < rows.size()) writeFileAtomic(o.out + "/perception_config.yaml", toYaml(cfg));
+  if (rows.size() < files.size())
+    std::fprintf(stderr, "naograsp cloud: interrupted: %zu of %zu files not processed (first: %s); the outputs of the %zu "
+                 "processed are complete\n", files.size() - rows.size(), files.size(), files[rows.size()].c_str(),
+                 rows.size());
+  printResults(o, files, folder_mode, run, failed);
+  if (rows.size() < files.size()) return int(kExitInterrupted);
+  return failed ? int(kExitBadInput) : 0;
+}
+
 }  // namespace
 
 void register_cloud(CLI::App& root) {
-  struct Opts {
-    std::vector<std::string> inputs;
-    std::string config, hsv, calib, out = "naograsp_cloud_out";
-    std::vector<double> hint;
-    bool json = false, allow_rejected_calib = false;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<CloudArgs>();
+
   CLI::App* sub = root.add_subcommand("cloud", "Find the table plane and the coloured target's centre in PCD "
                                                "captures (one file or folders of *.pcd)");
   sub->add_option("inputs", o->inputs, "PCD files or folders")->required();
@@ -157,128 +320,7 @@ void register_cloud(CLI::App& root) {
   addAllowRejectedCalib(sub, o->allow_rejected_calib);
   sub->add_option("--out", o->out, "Output folder")->capture_default_str();
   sub->add_flag("--json", o->json, "Print the report(s) as JSON on stdout");
-  setCommand(sub, "cloud", [o]() {
-    std::optional<calibration::Similarity> T_torso_camera;
-    std::optional<calibration::UsableCalibration> calib;
-    if (!o->calib.empty()) {
-      calib = loadCalibOption(o->calib, o->allow_rejected_calib);
-      T_torso_camera = calib->T_torso_camera;
-    }
-    PerceptionConfig cfg = o->config.empty() ? PerceptionConfig{} : loadPerceptionConfig(o->config);
-    if (!o->hsv.empty()) {
-      try {
-        cfg.color.range = parseHsvRange(o->hsv, "option --target-hsv");
-      } catch (const ConfigError& e) {
-        throw CommandError(kExitBadInput, e.what());
-      }
-      cfg.color.mode = perception::ColorMode::kRange;
-    }
-    if (!o->hint.empty()) {
-      requireFinite("--hint", o->hint);
-      cfg.target.use_hint = true;
-      cfg.target.hint_m = {o->hint[0], o->hint[1], o->hint[2]};
-    }
-    // Gather the files: folders contribute their *.pcd, sorted.
-    std::vector<std::string> files;
-    bool folder_mode = o->inputs.size() > 1;
-    for (const auto& in : o->inputs) {
-      std::error_code ec;
-      if (fs::is_directory(in, ec)) {
-        folder_mode = true;
-        std::vector<std::string> here;
-        for (const auto& e : fs::directory_iterator(in, ec))
-          if (e.is_regular_file() && e.path().extension() == ".pcd") here.push_back(e.path().string());
-        if (ec) throw IoError(in + ": cannot list folder (" + ec.message() + ")");
-        std::sort(here.begin(), here.end());
-        files.insert(files.end(), here.begin(), here.end());
-      } else if (fs::exists(in, ec)) {
-        files.push_back(in);
-      } else {
-        throw IoError(in + ": no such file or folder");
-      }
-    }
-    if (files.empty()) throw IoError(o->inputs[0] + ": no .pcd files found");
-    // SIGINT/SIGTERM: the current capture is finished, the rest are left out and named on one line.
-    installStopHandlers();
-    struct Row {
-      std::string file, status, message;
-      std::size_t points = 0;
-      Vec3 center = Vec3::Zero();
-      double ms = 0;
-    };
-    std::vector<Row> rows;
-    nlohmann::json reports = nlohmann::json::array();
-    std::set<std::string> used;
-    Progress progress("cloud", files.size());
-    for (std::size_t k = 0; k < files.size(); ++k) {
-      if (g_stop_requested) break;
-      progress.update(k, fs::path(files[k]).filename().string());
-      Row row;
-      row.file = files[k];
-      std::string stem = fs::path(files[k]).stem().string();
-      for (int n = 2; used.count(stem); ++n) stem = fs::path(files[k]).stem().string() + "_" + std::to_string(n);
-      used.insert(stem);
-      try {
-        Stopwatch sw;
-        const Cloud cloud = loadPcd(files[k]);
-        const double load_ms = sw.elapsedMs();
-        auto res = runPipeline(cloud, cfg);
-        if (!res) throw CommandError(kExitBadInput, files[k] + ": " + res.message());
-        nlohmann::json rep = reportJson(files[k], cloud, res.value(), load_ms);
-        if (T_torso_camera) {
-          addTorsoFrame(rep, res.value(), *T_torso_camera, o->calib);
-          rep["calibration_check"] = calibrationJson(*calib);
-        }
-        writeOutputs(o->out + "/" + stem, cloud, res.value(), rep);
-        row.status = "ok";
-        row.points = res->target.indices.size();
-        row.center = res->target.center;
-        row.ms = res->total_ms;
-        reports.push_back(rep);
-      } catch (const std::exception& e) {
-        if (!folder_mode) throw;
-        row.status = "failed";
-        row.message = e.what();
-        reports.push_back({{"file", files[k]}, {"status", "failed"}, {"error", row.message}});
-      }
-      rows.push_back(row);
-    }
-    progress.update(rows.size());
-    progress.finish();
-    std::size_t failed = 0;
-    for (const auto& r : rows) failed += r.status == "ok" ? 0 : 1;
-    if (rows.empty()) throw CommandError(kExitInterrupted, "interrupted before " + files[0] + "; nothing written");
-    // Written only once some capture succeeded, so a failing single-file run leaves --out untouched.
-    if (failed < rows.size()) writeFileAtomic(o->out + "/perception_config.yaml", toYaml(cfg));
-    if (rows.size() < files.size())
-      std::fprintf(stderr, "naograsp cloud: interrupted: %zu of %zu files not processed (first: %s); the outputs of the %zu "
-                   "processed are complete\n", files.size() - rows.size(), files.size(), files[rows.size()].c_str(),
-                   rows.size());
-    if (o->json) {
-      printJson(folder_mode ? nlohmann::json{{"files", reports}, {"failed", failed},
-                                                  {"not_processed", files.size() - rows.size()}} : reports[0]);
-    } else if (!folder_mode) {
-      const Row& r = rows[0];
-      std::printf("%s: target %zu points, centre (%.4f, %.4f, %.4f) m camera frame, %.2f ms; outputs in %s\n",
-                  r.file.c_str(), r.points, r.center.x(), r.center.y(), r.center.z(), r.ms, o->out.c_str());
-    }
-    if (folder_mode) {
-      // Summary table (stdout unless --json, where it goes to stderr to keep stdout machine-readable).
-      FILE* s = o->json ? stderr : stdout;
-      std::fprintf(s, "%-40s %-7s %7s %27s %8s\n", "file", "status", "points", "centre_camera_m", "ms");
-      for (const auto& r : rows) {
-        if (r.status == "ok")
-          std::fprintf(s, "%-40s %-7s %7zu %8.4f %8.4f %8.4f %8.2f\n", fs::path(r.file).filename().c_str(), "ok",
-                       r.points, r.center.x(), r.center.y(), r.center.z(), r.ms);
-        else
-          std::fprintf(s, "%-40s %-7s %s\n", fs::path(r.file).filename().c_str(), "failed", r.message.c_str());
-      }
-      std::fprintf(s, "%zu files, %zu ok, %zu failed%s\n", rows.size(), rows.size() - failed, failed,
-                   rows.size() < files.size() ? " (interrupted)" : "");
-    }
-    if (rows.size() < files.size()) return int(kExitInterrupted);
-    return failed ? int(kExitBadInput) : 0;
-  });
+  setCommand(sub, "cloud", [o]() { return runCloud(*o); });
 }
 
 }  // namespace naograsp::app
