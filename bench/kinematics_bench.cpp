@@ -17,11 +17,9 @@
 #include "naograsp/kinematics/inverse.hpp"
 #include "naograsp/kinematics/workspace.hpp"
 
+#include "naograsp/peers/kdl_arm.hpp"
+
 #if NAOGRASP_HAVE_URDF && NAOGRASP_HAVE_KDL
-#include <kdl/chain.hpp>
-#include <kdl/chainfksolverpos_recursive.hpp>
-#include <kdl/chainiksolverpos_lma.hpp>
-#include <urdf_parser/urdf_parser.h>
 #define NAOGRASP_BENCH_KDL 1
 #else
 #define NAOGRASP_BENCH_KDL 0
@@ -31,6 +29,7 @@ namespace {
 
 using namespace naograsp;
 using namespace naograsp::kinematics;
+namespace peers = naograsp::peers;
 
 constexpr int kTargets = 1000;
 
@@ -218,82 +217,32 @@ void BM_NumericalIk(benchmark::State& state) {
 BENCHMARK(BM_NumericalIk)->Arg(0)->Arg(1);
 
 #if NAOGRASP_BENCH_KDL
-// KDL chain torso -> r_gripper from the URDF (joint origins and axes); the wrist yaw is fixed for the 4-DOF
-// arm and the gripper joint is fixed; HandOffsetZ taken as 12.31 mm as ../shared/nao/README.md explains.
-std::unique_ptr<KDL::Chain> kdlChain(int dof) {
-  const auto model = urdf::parseURDFFile(std::string(NAOGRASP_SHARED_DIR) + "/nao/nao_V50.urdf");
-  if (!model) return nullptr;
-  std::vector<urdf::JointConstSharedPtr> joints;
-  for (auto link = model->getLink("r_gripper"); link && link->parent_joint;
-       link = model->getLink(link->parent_joint->parent_link_name))
-    joints.push_back(link->parent_joint);
-  auto chain = std::make_unique<KDL::Chain>();
-  for (auto it = joints.rbegin(); it != joints.rend(); ++it) {
-    const urdf::Joint& j = **it;
-    const urdf::Pose& o = j.parent_to_joint_origin_transform;
-    double x, y, z, w;
-    o.rotation.getQuaternion(x, y, z, w);
-    KDL::Vector p(o.position.x, o.position.y, o.position.z);
-    if (j.name == "RHand") p.z(-0.01231);
-    const KDL::Frame F(KDL::Rotation::Quaternion(x, y, z, w), p);
-    const bool moving = j.type == urdf::Joint::REVOLUTE && j.name != "RHand" && !(dof == 4 && j.name == "RWristYaw");
-    if (moving) {
-      const KDL::Vector axis = F.M * KDL::Vector(j.axis.x, j.axis.y, j.axis.z);
-      chain->addSegment(KDL::Segment(j.child_link_name, KDL::Joint(j.name, F.p, axis, KDL::Joint::RotAxis), F));
-    } else {
-      chain->addSegment(KDL::Segment(j.child_link_name, KDL::Joint(j.name, KDL::Joint::None), F));
-    }
-  }
-  return chain;
-}
 
 // KDL's LMA solver on the same targets, same seed; eps 1e-10 to match our accuracy. range(0): 0 position-only
 // (weights 1,1,1,0,0,0), 1 full pose (KDL's default rotation weight 0.01).
 void BM_KdlLma(benchmark::State& state) {
   const bool pose = state.range(0) != 0;
   const Fixture& f = fixture(4);
-  const auto chain = kdlChain(4);
-  if (!chain || chain->getNrOfJoints() != 4) {
+  const auto arm = peers::KdlArm::fromUrdf(std::string(NAOGRASP_SHARED_DIR) + "/nao/nao_V50.urdf", 4);
+  if (!arm) {
     state.SkipWithError("cannot build the KDL chain from ../shared/nao/nao_V50.urdf");
     return;
   }
-  Eigen::Matrix<double, 6, 1> L;
-  L << 1, 1, 1, pose ? 0.01 : 0.0, pose ? 0.01 : 0.0, pose ? 0.01 : 0.0;
-  KDL::ChainIkSolverPos_LMA solver(*chain, L, 1e-10, 500, 1e-15);
-  KDL::ChainFkSolverPos_recursive fk(*chain);
-  KDL::JntArray seed(4), out(4);
-  for (int i = 0; i < 4; ++i) seed(i) = f.mid[i];
-  std::vector<KDL::Frame> targets;
-  for (const Pose& T : f.poses) {
-    KDL::Frame F;
-    for (int r = 0; r < 3; ++r) {
-      F.p(r) = T.translation()[r];
-      for (int c = 0; c < 3; ++c) F.M(r, c) = T.linear()(r, c);
-    }
-    targets.push_back(F);
-  }
   // Sanity: KDL's FK of a configuration equals ours.
-  {
-    KDL::JntArray q(4);
-    for (int i = 0; i < 4; ++i) q(i) = f.joints[0][i];
-    KDL::Frame F;
-    fk.JntToCart(q, F);
-    const Vec3 p(F.p.x(), F.p.y(), F.p.z());
-    if ((p - f.poses[0].translation()).norm() > 1e-9) {
-      state.SkipWithError("KDL chain disagrees with our FK");
-      return;
-    }
+  if ((arm->handPosition(f.joints[0]) - f.poses[0].translation()).norm() > 1e-9) {
+    state.SkipWithError("KDL chain disagrees with our FK");
+    return;
   }
+  JointVector out(4);
   naograsp::keepFreedMemory();
   CallTimes times;
   std::size_t k = 0;
   long solved = 0, tried = 0;
   double max_err = 0.0;
   for (auto _ : state) {
-    const int rc = times.time([&] { return solver.CartToJnt(seed, targets[k], out); });
+    const int rc = times.time([&] { return arm->solveLma(f.mid, f.poses[k], !pose, out); });
     ++tried;
-    JointVector q(4);
-    for (int i = 0; i < 4; ++i) q[i] = out(i);
+    const JointVector& q = out;
     const double err = (handPosition(f.model, q) - f.poses[k].translation()).norm();
     if (rc >= 0 && err < 1e-6) {
       ++solved;
