@@ -64,12 +64,13 @@ double dist2(const Xyz& a, const Xyz& b) {
   return dx * dx + dy * dy + dz * dz;
 }
 
-// The q-quantile of v; reorders v (a permutation, so several quantiles may be taken in turn).
+// Squared distance in float (the inner loops' precision).
 float dist2f(const Xyz& a, const Xyz& b) {
   const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
   return dx * dx + dy * dy + dz * dz;
 }
 
+// The q-quantile of v; reorders v (a permutation, so several quantiles may be taken in turn).
 double percentile(std::vector<double>& v, double q) {
   if (v.empty()) return 0;
   const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * double(v.size() - 1) + 0.5));
