@@ -7,25 +7,15 @@
 #include <cstring>
 
 #include "naograsp/perception/pipeline.hpp"
+#include "perception/pixel_rect.hpp"
 
 namespace naograsp::perception {
 
 namespace {
 
-struct Roi {
-  int x0, y0, x1, y1;  // inclusive-exclusive
-};
-
-Roi boundingRoi(const Cloud& c, const std::vector<int>& idx, int margin) {
-  const int W = int(c.width), H = int(c.height);
-  Roi r{W, H, 0, 0};
-  for (int i : idx) {
-    const int x = i % W, y = i / W;
-    r.x0 = std::min(r.x0, x), r.y0 = std::min(r.y0, y), r.x1 = std::max(r.x1, x + 1), r.y1 = std::max(r.y1, y + 1);
-  }
-  r.x0 = std::max(0, r.x0 - margin), r.y0 = std::max(0, r.y0 - margin);
-  r.x1 = std::min(W, r.x1 + margin), r.y1 = std::min(H, r.y1 + margin);
-  return r;
+using Roi = detail::PixelRect;
+inline Roi boundingRoi(const Cloud& c, const std::vector<int>& idx, int margin) {
+  return detail::boundingRect(c, idx, margin);
 }
 
 }  // namespace

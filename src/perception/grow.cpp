@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "naograsp/perception/pipeline.hpp"
+#include "perception/pixel_rect.hpp"
 
 namespace naograsp::perception {
 
@@ -26,21 +27,8 @@ bool conflicts(const std::uint8_t* v, const HsvRange& r, const GrowParams& p) {
   return v[1] >= p.conflict_saturation && v[2] >= r.v_lo && !hueIn(v[0], r);
 }
 
-struct Rect {
-  int x0, y0, x1, y1;  // inclusive-exclusive
-};
-
-Rect boundingRect(const Cloud& c, const std::vector<int>& idx, int margin) {
-  const int W = int(c.width), H = int(c.height);
-  Rect r{W, H, 0, 0};
-  for (int i : idx) {
-    const int x = i % W, y = i / W;
-    r.x0 = std::min(r.x0, x), r.y0 = std::min(r.y0, y), r.x1 = std::max(r.x1, x + 1), r.y1 = std::max(r.y1, y + 1);
-  }
-  r.x0 = std::max(0, r.x0 - margin), r.y0 = std::max(0, r.y0 - margin);
-  r.x1 = std::min(W, r.x1 + margin), r.y1 = std::min(H, r.y1 + margin);
-  return r;
-}
+using detail::boundingRect;
+using Rect = detail::PixelRect;
 
 // Sorted hash grid over a point subset (cell = search radius), neighbours from the 27 cells around a point.
 class Grid {
@@ -67,7 +55,10 @@ class Grid {
     std::uint64_t k;
     int i;
   };
-  std::int64_t coord(float v) const { return static_cast<std::int64_t>(std::floor(double(v) * inv_)); }
+  // Clamped before the cast (a far or huge coordinate must not overflow; the exact distance test decides).
+  std::int64_t coord(float v) const {
+    return static_cast<std::int64_t>(std::clamp(std::floor(double(v) * inv_), -4.0e18, 4.0e18));
+  }
   static std::uint64_t pack(std::int64_t x, std::int64_t y, std::int64_t z) {
     const std::uint64_t m = (1u << 21) - 1;
     return ((std::uint64_t(x) & m) << 42) | ((std::uint64_t(y) & m) << 21) | (std::uint64_t(z) & m);
