@@ -10,6 +10,7 @@
 #include <cstring>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include "naograsp/core/error.hpp"
@@ -152,6 +153,26 @@ void Progress::finish() {
   finished_ = true;
   std::fprintf(stderr, "\n");
 }
+
+namespace {
+CLI::Validator numberCheck(bool strictly_positive) {
+  return CLI::Validator(
+      [strictly_positive](std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v))
+          return "'" + printableLine(text, 40) + "' is not a finite number";
+        if (strictly_positive ? !(v > 0) : !(v >= 0))
+          return printableLine(text, 40) + (strictly_positive ? " must be > 0" : " must be >= 0");
+        return "";
+      },
+      strictly_positive ? "POSITIVE" : "NONNEGATIVE");
+}
+}  // namespace
+
+CLI::Validator nonNegativeNumber() { return numberCheck(false); }
+CLI::Validator positiveNumber() { return numberCheck(true); }
 
 void addAllowRejectedCalib(CLI::App* sub, bool& flag) {
   sub->add_flag(kAllowRejectedCalib, flag,

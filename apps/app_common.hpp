@@ -57,6 +57,11 @@ nlohmann::json toJsonRowMajor(const Mat3& m);
 /// Prints `j` as one JSON document on stdout.
 void printJson(const nlohmann::json& j);
 
+/// Option checks with short messages ("-1 must be >= 0"; CLI11's own range checks print 300-digit bounds).
+/// A number that does not parse is refused too.
+CLI::Validator nonNegativeNumber();
+CLI::Validator positiveNumber();
+
 /// The option that lets a consumer use a calibration `naograsp calibrate` rejected, or one with an
 /// implausible scale.
 inline constexpr const char* kAllowRejectedCalib = "--allow-rejected-calib";

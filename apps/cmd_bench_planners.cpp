@@ -261,10 +261,10 @@ void register_bench_planners(CLI::App& root) {
       "planners", "RRT, RRT*, improved RRT* and OMPL's planners on one scenario (paper Tables 4.1-4.3)");
   sub->add_option("--scenario", a->scenario, "scenario YAML")->required();
   sub->add_option("--runs", a->runs, "runs per planner (seeds seed, seed+1, ...)")->capture_default_str();
-  sub->add_option("--time-s", a->time_s, "time budget per run (s)")->capture_default_str();
+  sub->add_option("--time-s", a->time_s, "time budget per run (s)")->capture_default_str()->check(positiveNumber());
   sub->add_option("--iterations", a->iterations,
                   "iteration budget per run instead (OMPL: termination-condition polls); time stays a cap");
-  sub->add_option("--seed", a->seed, "first seed")->capture_default_str();
+  sub->add_option("--seed", a->seed, "first seed")->capture_default_str()->check(nonNegativeNumber());
   sub->add_option("--out", a->out, "folder for bench.json and cost_vs_time.png (default bench-<scenario name>)");
   sub->add_flag("--json", a->json, "print the summary as JSON on stdout");
   sub->add_flag("--no-ompl", a->no_ompl, "only our planners");

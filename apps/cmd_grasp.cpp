@@ -339,7 +339,7 @@ void register_grasp(CLI::App& root) {
                   "Arm joints at capture time (deg; 4 values; overrides start_joints_deg): p0 and the arm left out of the map")
       ->expected(4);
   addAllowRejectedCalib(sub, opts->allow_rejected_calib);
-  sub->add_option("--seed", opts->seed, "Planner seed (overrides the config)")->check(CLI::NonNegativeNumber);
+  sub->add_option("--seed", opts->seed, "Planner seed (overrides the config)")->check(nonNegativeNumber());
   sub->add_option("--out", opts->out, "Output folder")->required();
   sub->add_flag("--json", opts->json, "Print the report as JSON on stdout");
   setCommand(sub, "grasp", [opts] { return runGraspCommand(*opts); });

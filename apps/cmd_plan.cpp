@@ -37,9 +37,11 @@ void register_plan(CLI::App& root) {
   CLI::App* sub = root.add_subcommand("plan", "Plan a path on a scenario with RRT, RRT* or the improved RRT*");
   sub->add_option("--scenario", a->scenario, "scenario YAML (see tests/data/scenarios)")->required();
   sub->add_option("--planner", a->planner, "rrt | rrtstar | irrtstar")->capture_default_str();
-  sub->add_option("--seed", a->seed, "random seed")->capture_default_str();
-  sub->add_option("--iterations", a->iterations, "iteration budget (default: the scenario's)");
-  sub->add_option("--time-s", a->time_s, "time budget in seconds (instead of iterations)");
+  // Checked by CLI11 before the sentinels below are read: "-1" given on the command line is refused.
+  sub->add_option("--seed", a->seed, "random seed")->capture_default_str()->check(nonNegativeNumber());
+  sub->add_option("--iterations", a->iterations, "iteration budget (default: the scenario's)")
+      ->check(positiveNumber());
+  sub->add_option("--time-s", a->time_s, "time budget in seconds (instead of iterations)")->check(positiveNumber());
   sub->add_option("--out", a->out, "output folder: path.csv, result.json, plan.png, config.json")->required();
   sub->add_flag("--json", a->json, "print the result as JSON on stdout");
   sub->add_flag("--fixed-radius", a->fixed_radius, "RRT*: the scenario's neighbor_radius instead of Karaman-Frazzoli");

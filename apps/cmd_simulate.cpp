@@ -20,7 +20,7 @@ void register_simulate(CLI::App& root) {
   sub->add_option("scene", o->scene, "Scene file (YAML, see clouds/README.md)")->required();
   sub->add_option("--out", o->out, "Output PCD")->required();
   sub->add_option("--truth", o->truth, "Output truth JSON (object centres and boxes, camera pose, seed)");
-  sub->add_option("--seed", o->seed, "Noise seed")->capture_default_str();
+  sub->add_option("--seed", o->seed, "Noise seed")->capture_default_str()->check(nonNegativeNumber());
   sub->add_flag("--compressed", o->compressed, "Write DATA binary_compressed (LZF) instead of binary");
   setCommand(sub, "simulate", [o]() {
     const perception::Scene scene = perception::loadScene(o->scene);

@@ -272,3 +272,30 @@ TEST(ArmScenario, LoaderRejectsArmScenarioMistakes) {
 
 }  // namespace
 }  // namespace naograsp
+
+namespace naograsp {
+namespace {
+
+TEST(PlanCli, NegativeBudgetsAndSeedsAreRefusedNamingTheOption) {
+  const std::string s = "'" + test::sourceDir() + "/tests/data/scenarios/plane2d_two_quads.yaml'";
+  const std::string out = test::makeTempDir("negopts");
+  const std::pair<std::string, std::string> cases[] = {
+      {"plan --scenario " + s + " --time-s -1", "--time-s"},
+      {"plan --scenario " + s + " --iterations -1", "--iterations"},
+      {"plan --scenario " + s + " --seed -1", "--seed"},
+      {"bench planners --scenario " + s + " --seed -1 --no-ompl", "--seed"},
+      {"bench planners --scenario " + s + " --time-s -0.5 --no-ompl", "--time-s"},
+      {"simulate --scene '" + test::sourceDir() + "/clouds/grasp_clear.yaml' --seed -1", "--seed"},
+  };
+  for (const auto& [args, option] : cases) {
+    const auto r = test::runApp(args + " --out '" + out + "/o'");
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(option), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_LT(r.err.size(), 200u) << "a short message: " << r.err;
+    EXPECT_FALSE(fs::exists(out + "/o")) << args;
+  }
+}
+
+}  // namespace
+}  // namespace naograsp
