@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "naograsp/perception/pipeline.hpp"
+#include "perception/grid_index.hpp"
 #include "perception/pixel_rect.hpp"
 
 namespace naograsp::perception {
@@ -30,43 +31,7 @@ bool conflicts(const std::uint8_t* v, const HsvRange& r, const GrowParams& p) {
 using detail::boundingRect;
 using Rect = detail::PixelRect;
 
-// Sorted hash grid over a point subset (cell = search radius), neighbours from the 27 cells around a point.
-class Grid {
- public:
-  Grid(const Cloud& c, const std::vector<int>& idx, double cell) : inv_(1.0 / cell) {
-    e_.reserve(idx.size());
-    for (int i : idx) e_.push_back({key(c.xyz[std::size_t(i)]), i});
-    std::sort(e_.begin(), e_.end(), [](const E& a, const E& b) { return a.k < b.k || (a.k == b.k && a.i < b.i); });
-  }
-  template <class F>
-  void forNeighbours(const Xyz& p, F&& f) const {
-    const std::int64_t cx = coord(p.x), cy = coord(p.y), cz = coord(p.z);
-    for (std::int64_t dx = -1; dx <= 1; ++dx)
-      for (std::int64_t dy = -1; dy <= 1; ++dy)
-        for (std::int64_t dz = -1; dz <= 1; ++dz) {
-          const std::uint64_t k = pack(cx + dx, cy + dy, cz + dz);
-          auto it = std::lower_bound(e_.begin(), e_.end(), k, [](const E& a, std::uint64_t v) { return a.k < v; });
-          for (; it != e_.end() && it->k == k; ++it) f(it->i);
-        }
-  }
-
- private:
-  struct E {
-    std::uint64_t k;
-    int i;
-  };
-  // Clamped before the cast (a far or huge coordinate must not overflow; the exact distance test decides).
-  std::int64_t coord(float v) const {
-    return static_cast<std::int64_t>(std::clamp(std::floor(double(v) * inv_), -4.0e18, 4.0e18));
-  }
-  static std::uint64_t pack(std::int64_t x, std::int64_t y, std::int64_t z) {
-    const std::uint64_t m = (1u << 21) - 1;
-    return ((std::uint64_t(x) & m) << 42) | ((std::uint64_t(y) & m) << 21) | (std::uint64_t(z) & m);
-  }
-  std::uint64_t key(const Xyz& p) const { return pack(coord(p.x), coord(p.y), coord(p.z)); }
-  double inv_;
-  std::vector<E> e_;
-};
+using Grid = detail::GridIndex;
 
 std::vector<int> growUnorganized(const Cloud& cloud, const std::vector<int>& seed, const std::vector<int>& allowed,
                                  const HsvRange& range, const GrowParams& p, const std::vector<std::uint8_t>& hsv,
