@@ -83,11 +83,23 @@ void BM_LearnSetOursVsPcl(benchmark::State& state) {
     }
   const PerceptionConfig cfg;
   std::vector<double> ours, pcl;
+  // Per frame, the fastest of the iterations (of the whole run and of each stage): on a shared machine the
+  // median over frames of these is the steadiest figure to compare changes with.
+  std::vector<double> ours_best(frames.size(), 1e300);
+  std::map<std::string, std::vector<double>> stage_best;
   for (auto _ : state) {
-    for (const auto& c : frames) {
+    for (std::size_t f = 0; f < frames.size(); ++f) {
       const double t0 = threadCpuMs();
-      auto r = runPipeline(c, cfg);
-      ours.push_back(threadCpuMs() - t0);
+      auto r = runPipeline(frames[f], cfg);
+      const double ms = threadCpuMs() - t0;
+      ours.push_back(ms);
+      ours_best[f] = std::min(ours_best[f], ms);
+      if (r)
+        for (const auto& st : r.value().timing) {
+          auto& v = stage_best[st.stage];
+          v.resize(frames.size(), 1e300);
+          v[f] = std::min(v[f], st.ms);
+        }
       benchmark::DoNotOptimize(r);
     }
     for (const auto& c : pcl_frames) {
@@ -98,16 +110,35 @@ void BM_LearnSetOursVsPcl(benchmark::State& state) {
     }
   }
   auto med = [](std::vector<double> v) {
+    v.erase(std::remove(v.begin(), v.end(), 1e300), v.end());
     std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
+    return v.empty() ? 0.0 : v[v.size() / 2];
   };
   state.counters["ours_median_ms"] = med(ours);
   state.counters["ours_max_ms"] = *std::max_element(ours.begin(), ours.end());
+  state.counters["ours_best_of_runs_median_ms"] = med(ours_best);
   state.counters["pcl_median_ms"] = med(pcl);
   state.counters["pcl_max_ms"] = *std::max_element(pcl.begin(), pcl.end());
   state.counters["pcl_over_ours"] = med(pcl) / med(ours);
+  for (auto& [name, v] : stage_best) state.counters["stage_" + name + "_best_median_ms"] = med(v);
 }
-BENCHMARK(BM_LearnSetOursVsPcl)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_LearnSetOursVsPcl)->Unit(benchmark::kMillisecond)->Iterations(5);
+
+// Ours alone over the learn set (for profiling: `perf record ./perception_bench --benchmark_filter=LearnSetOurs`).
+void BM_LearnSetOurs(benchmark::State& state) {
+  const std::string dir = std::string(NAOGRASP_SHARED_DIR) + "/clouds/mosd_learn";
+  if (!std::filesystem::exists(dir + "/learn0.pcd")) {
+    state.SkipWithError("../shared/clouds/mosd_learn is absent");
+    return;
+  }
+  std::vector<Cloud> frames;
+  for (int k = 0; k < 45; ++k) frames.push_back(loadPcd(dir + "/learn" + std::to_string(k) + ".pcd"));
+  const PerceptionConfig cfg;
+  for (auto _ : state)
+    for (const auto& c : frames) benchmark::DoNotOptimize(runPipeline(c, cfg));
+  state.counters["ms_per_frame"] = benchmark::Counter(45.0 * 1e-3, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_LearnSetOurs)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
 // The cloud as a PCL user has it: loaded once by pcl::io::loadPCDFile (bench/pcl_tutorial_standalone.cpp
 // times the same stages in a program of its own, and must agree with this).

@@ -112,7 +112,6 @@ struct GrowDomain::Cache {
   const Cloud* cloud = nullptr;
   GrowParams p;
   int W = 0, H = 0;
-  std::vector<std::int32_t> slot;       // per pixel: index into idx/hsv (above points), -1 otherwise
   bool band = false;                    // the bottom band below the above points is allowed
   float nx = 0, ny = 0, nz = 0, d = 0, lo = 0, hi = 0;  // band: lo < height < hi
   int rx0 = 0, ry0 = 0, rx1 = 0, ry1 = 0;                // band only inside the above points' rectangle
@@ -243,8 +242,6 @@ GrowDomain buildGrowDomain(const Cloud& cloud, const std::vector<int>& above, co
   c->cloud = &cloud;
   c->p = p;
   c->W = int(cloud.width), c->H = int(cloud.height);
-  c->slot.assign(cloud.size(), -1);
-  for (std::size_t k = 0; k < above.size(); ++k) c->slot[std::size_t(above[k])] = std::int32_t(k);
   c->mean_state.assign(cloud.size(), 0);
   c->mean.reset(new float[3 * cloud.size()]);
   c->thin.assign(cloud.size(), 0);
@@ -279,8 +276,8 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
   if (!cloud.organized()) return growUnorganized(cloud, seed, domain.idx, range, p, domain.hsv, neighbour_m);
   const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
   GrowDomain::Cache* cache = domain.cache.get();
-  // 0: not in the domain, 1: may join, 2: in the target, 3: crease pixel, 4: another colour, 6: not yet
-  // classified (a domain pixel whose crease test has not run: the growth classifies pixels as it meets them).
+  // 0: not in the domain, 1: may join, 2: in the target, 3: crease pixel, 4: another colour, 5: another
+  // colour, visited and left out, 6: not yet classified (a domain pixel whose crease test has not run: the growth classifies pixels as it meets them).
   std::vector<std::uint8_t> state(cloud.size(), 0);
   for (std::size_t k = 0; k < domain.idx.size(); ++k)
     state[std::size_t(domain.idx[k])] = conflicts(&domain.hsv[3 * k], range, p) ? 4 : 6;
@@ -306,64 +303,75 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
     const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
     return dx * dx + dy * dy + dz * dz <= tol2;
   };
-  auto spread = [&](int i, std::uint8_t from, std::vector<int>* next) {
+  // One pass over each grown pixel's window: it classifies the pixels it meets, grows into those that may
+  // join, and notes the crease pixels (kCrease) and other-colour pixels within one pixel (kOther) that it
+  // touches, for the two steps after the growth (which would otherwise scan every window again).
+  std::vector<int> crease_touched, other_touched;
+  auto spread = [&](int i, std::vector<int>* next) {
     const int x = i % W, y = i / W;
     for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
       for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) {
         const int j = yy * W + xx;
-        if (state[std::size_t(j)] == 0 || state[std::size_t(j)] == 6) {
-          if (!near(i, j)) continue;
-          classify(j);
+        std::uint8_t st = state[std::size_t(j)];
+        if (st == 2 || !near(i, j)) continue;
+        if (st == 0 || st == 6) classify(j), st = state[std::size_t(j)];
+        if (st == 1) {
+          state[std::size_t(j)] = 2;
+          next->push_back(j);
+        } else if (st == 3) {
+          crease_touched.push_back(j);
+        } else if (st == 4 && std::abs(xx - x) <= 1 && std::abs(yy - y) <= 1) {
+          other_touched.push_back(j);
         }
-        if (state[std::size_t(j)] != from || !near(i, j)) continue;
-        state[std::size_t(j)] = 2;
-        next->push_back(j);
       }
   };
   while (!stack.empty()) {
     const int i = stack.back();
     stack.pop_back();
     grown.push_back(i);
-    spread(i, 1, &stack);
+    spread(i, &stack);
   }
   // The crease pixels next to the target belong to one side or the other: take those it touches (one step,
   // so the crease still separates the two sides).
-  std::vector<int> border;
-  for (int i : grown) spread(i, 3, &border);
-  grown.insert(grown.end(), border.begin(), border.end());
+  const std::size_t n_main = grown.size();
+  for (int j : crease_touched)
+    if (state[std::size_t(j)] == 3) state[std::size_t(j)] = 2, grown.push_back(j);
   // Print of another colour at the target's edge (a picture on its side): a connected region of such
   // pixels reached from the target without crossing a crease joins when it is small beside the target
-  // (at most a quarter); a neighbouring object of another colour is as large as an object.
+  // (at most a quarter); a neighbouring object of another colour is as large as an object. The starts are
+  // the other-colour pixels next to the target: those the growth noted, and those next to the crease
+  // pixels just taken. A visited pixel that stays out is marked 5.
   {
-    std::vector<std::uint8_t> seen(cloud.size(), 0);
-    std::vector<int> comp, st;
-    const std::size_t n0 = grown.size();
-    for (std::size_t g = 0; g < n0; ++g) {
-      const int i = grown[g];
-      const int x = i % W, y = i / W;
+    for (std::size_t g = w >= 1 ? n_main : 0; g < grown.size(); ++g) {
+      const int i = grown[g], x = i % W, y = i / W;
       for (int yy = std::max(0, y - 1); yy <= std::min(H - 1, y + 1); ++yy)
         for (int xx = std::max(0, x - 1); xx <= std::min(W - 1, x + 1); ++xx) {
-          const int j0 = yy * W + xx;
-          if (state[std::size_t(j0)] != 4 || seen[std::size_t(j0)] || !near(i, j0)) continue;
-          comp.clear();
-          st.assign(1, j0);
-          seen[std::size_t(j0)] = 1;
-          while (!st.empty()) {
-            const int q = st.back();
-            st.pop_back();
-            comp.push_back(q);
-            const int qx = q % W, qy = q / W;
-            for (int y2 = std::max(0, qy - 1); y2 <= std::min(H - 1, qy + 1); ++y2)
-              for (int x2 = std::max(0, qx - 1); x2 <= std::min(W - 1, qx + 1); ++x2) {
-                const int r2 = y2 * W + x2;
-                if (state[std::size_t(r2)] != 4 || seen[std::size_t(r2)] || !near(q, r2)) continue;
-                seen[std::size_t(r2)] = 1;
-                st.push_back(r2);
-              }
-          }
-          if (4 * comp.size() <= n0)
-            for (int q : comp) state[std::size_t(q)] = 2, grown.push_back(q);
+          const int j = yy * W + xx;
+          if (state[std::size_t(j)] == 4 && near(i, j)) other_touched.push_back(j);
         }
+    }
+    std::vector<int> comp, st;
+    const std::size_t n0 = grown.size();
+    for (int j0 : other_touched) {
+      if (state[std::size_t(j0)] != 4) continue;
+      comp.clear();
+      st.assign(1, j0);
+      state[std::size_t(j0)] = 5;
+      while (!st.empty()) {
+        const int q = st.back();
+        st.pop_back();
+        comp.push_back(q);
+        const int qx = q % W, qy = q / W;
+        for (int y2 = std::max(0, qy - 1); y2 <= std::min(H - 1, qy + 1); ++y2)
+          for (int x2 = std::max(0, qx - 1); x2 <= std::min(W - 1, qx + 1); ++x2) {
+            const int r2 = y2 * W + x2;
+            if (state[std::size_t(r2)] != 4 || !near(q, r2)) continue;
+            state[std::size_t(r2)] = 5;
+            st.push_back(r2);
+          }
+      }
+      if (4 * comp.size() <= n0)
+        for (int q : comp) state[std::size_t(q)] = 2, grown.push_back(q);
     }
   }
   // Holes: regions not in the target that it encloses (print of another colour, specular spots, crease

@@ -200,7 +200,13 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
     const float lo = above_params ? float(above_params->min_height_m) : 0.0f;
     const float hi = above_params ? float(above_params->max_height_m) : 0.0f;
     const bool want_pos = above_out != nullptr, want_neg = above_out != nullptr && !toward_sensor;
-    if (above_out) above_out->clear();
+    // Every output list is written at its end and advanced only when the point belongs (branch-free: the
+    // band's many boundaries in a depth image would mispredict a push_back).
+    if (above_out) above_out->assign(idx.size(), 0);
+    if (want_neg) band_neg.assign(idx.size(), 0);
+    int* pos = above_out ? above_out->data() : nullptr;
+    int* neg = want_neg ? band_neg.data() : nullptr;
+    std::size_t n_pos = 0, n_neg = 0;
     fit.inliers.resize(idx.size());
     std::size_t m = 0;
     float part[4] = {0, 0, 0, 0};  // four sums break the add-latency chain; each flushed to double per block
@@ -216,14 +222,16 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
         m += in ? 1 : 0;
         part[k & 3] += in ? h * h : 0.0f;
         above += (!in && h > 0) ? 1 : 0;
-        if (want_pos && h > lo && h < hi) above_out->push_back(i);
-        if (want_neg && -h > lo && -h < hi) band_neg.push_back(i);
+        if (want_pos) pos[n_pos] = i, n_pos += (h > lo && h < hi) ? 1 : 0;
+        if (want_neg) neg[n_neg] = i, n_neg += (-h > lo && -h < hi) ? 1 : 0;
       }
       ss += double(part[0]) + double(part[1]) + double(part[2]) + double(part[3]);
       part[0] = part[1] = part[2] = part[3] = 0;
     }
     below = n_idx - m - above;
     fit.inliers.resize(m);
+    if (above_out) above_out->resize(n_pos);
+    if (want_neg) band_neg.resize(n_neg);
   }
   const double need = p.min_inlier_fraction * double(idx.size());
   if (double(fit.inliers.size()) < need || fit.inliers.size() < 3)
