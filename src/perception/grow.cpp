@@ -104,91 +104,178 @@ std::vector<int> growUnorganized(const Cloud& cloud, const std::vector<int>& see
   return out;
 }
 
+// One row of the valley measure (see GrowDomain::Cache::creaseTile): c the pixels' 3x3 means, a and b
+// those of their neighbours at -+baseline; v* validities (1/0). Straight-line code over restrict rows, so
+// that the compiler vectorises it (grow.cpp is compiled with -fno-trapping-math for the selects).
+void valleyRow(const float* __restrict cxp, const float* __restrict cyp, const float* __restrict czp,
+               const float* __restrict cvp, const float* __restrict axp, const float* __restrict ayp,
+               const float* __restrict azp, const float* __restrict avp, const float* __restrict bxp,
+               const float* __restrict byp, const float* __restrict bzp, const float* __restrict bvp,
+               float* __restrict out, int n) {
+  for (int x = 0; x < n; ++x) {
+    const float cx = cxp[x], cy = cyp[x], cz = czp[x];
+    const float ax = axp[x], ay = ayp[x], az = azp[x], bx = bxp[x], by = byp[x], bz = bzp[x];
+    const float mxv = 0.5f * (ax + bx) - cx, myv = 0.5f * (ay + by) - cy, mzv = 0.5f * (az + bz) - cz;
+    const float behind = -(mxv * cx + myv * cy + mzv * cz);  // times |c|
+    const float ex = bx - ax, ey = by - ay, ez = bz - az;
+    const float chord2 = (ex * ex + ey * ey + ez * ez) * (cx * cx + cy * cy + cz * cz);  // times |c|^2
+    // A crease joins two continuous surfaces: both half-chords of similar length. At an occluding edge one
+    // half jumps to the occluder (its length is the depth gap): a discontinuity, not a crease.
+    const float la2 = (ax - cx) * (ax - cx) + (ay - cy) * (ay - cy) + (az - cz) * (az - cz);
+    const float lb2 = (bx - cx) * (bx - cx) + (by - cy) * (by - cy) + (bz - cz) * (bz - cz);
+    const bool ok = (cvp[x] * avp[x] * bvp[x] > 0.0f) & (behind > 0.0f) & (chord2 > 0.0f) & (la2 <= 9.0f * lb2) &
+                    (lb2 <= 9.0f * la2);
+    const float v = behind * behind / (chord2 > 0.0f ? chord2 : 1.0f);
+    out[x] = ok ? v : 0.0f;
+  }
+}
+
+// One row of 3x3 means: r0..r2 the rows above, at and below (each n + 2 long, 0 where no finite pixel), for
+// each of x, y, z and the count; the sums in the neighbourhood's raster order, so bit for bit those of the
+// finite pixels alone. Valid with at least 5 finite pixels.
+void meanRow(const float* const* __restrict rows, float* __restrict mxo, float* __restrict myo,
+             float* __restrict mzo, float* __restrict mvo, int n) {
+  const float *x0 = rows[0], *x1 = rows[1], *x2 = rows[2], *y0 = rows[3], *y1 = rows[4], *y2 = rows[5];
+  const float *z0 = rows[6], *z1 = rows[7], *z2 = rows[8], *n0 = rows[9], *n1 = rows[10], *n2 = rows[11];
+  for (int q = 0; q < n; ++q) {
+    const float ax = x0[q] + x0[q + 1] + x0[q + 2] + x1[q] + x1[q + 1] + x1[q + 2] + x2[q] + x2[q + 1] + x2[q + 2];
+    const float ay = y0[q] + y0[q + 1] + y0[q + 2] + y1[q] + y1[q + 1] + y1[q + 2] + y2[q] + y2[q + 1] + y2[q + 2];
+    const float az = z0[q] + z0[q + 1] + z0[q + 2] + z1[q] + z1[q + 1] + z1[q + 2] + z2[q] + z2[q + 1] + z2[q + 2];
+    const float an = n0[q] + n0[q + 1] + n0[q + 2] + n1[q] + n1[q + 1] + n1[q + 2] + n2[q] + n2[q + 1] + n2[q + 2];
+    const bool ok = an >= 5.0f;
+    const float c = an > 1.0f ? an : 1.0f;  // the count (exact in float) where it matters
+    const float kx = ax / c;
+    const float ky = ay / c;
+    const float kz = az / c;
+    mxo[q] = ok ? kx : 0.0f;
+    myo[q] = ok ? ky : 0.0f;
+    mzo[q] = ok ? kz : 0.0f;
+    mvo[q] = ok ? 1.0f : 0.0f;
+  }
+}
+
 }  // namespace
 
-// The lazy boundary test of an organized cloud: 3x3 means of finite pixels and the thinned valley measure,
-// each computed on first use.
+// The boundary test of an organized cloud, computed by 16 x 16 tiles on first use: 3x3 means of finite
+// pixels, the valley measure in four directions, its non-maximum suppression and the one-pixel dilation. A
+// tile is computed densely in straight loops over rows of planes (the compiler vectorises them), which is
+// several times cheaper than testing pixel by pixel; a tile costs about as much as 2-3 pixel tests did per
+// pixel, and the growth asks for the tiles around the target only.
 struct GrowDomain::Cache {
+  static constexpr int T = 16;          // tile side (pixels)
   const Cloud* cloud = nullptr;
   GrowParams p;
-  int W = 0, H = 0;
+  int W = 0, H = 0, TW = 0, TH = 0;      // image and tile-grid sizes
   bool band = false;                    // the bottom band below the above points is allowed
   float nx = 0, ny = 0, nz = 0, d = 0, lo = 0, hi = 0;  // band: lo < height < hi
   int rx0 = 0, ry0 = 0, rx1 = 0, ry1 = 0;                // band only inside the above points' rectangle
-  std::vector<std::uint8_t> mean_state;  // 0 unknown, 1 valid, 2 invalid
-  std::unique_ptr<float[]> mean;         // 3 floats per pixel, written when first needed
-  std::vector<std::uint8_t> thin;        // 0 unknown, 1 no, 2 crease (thinned)
+  std::vector<std::uint8_t> mean_done, crease_done;     // per tile
+  std::unique_ptr<float[]> mx, my, mz, mv;              // per pixel: 3x3 mean and validity (1/0), by tiles
+  std::unique_ptr<std::uint8_t[]> crease_px;            // per pixel: 1 on a (dilated) crease, by tiles
 
-  bool meanAt(int x, int y, float* out) {
-    if (x < 0 || y < 0 || x >= W || y >= H) return false;
-    const std::size_t i = std::size_t(y) * W + x;
-    if (mean_state[i] == 0) {
-      float ax = 0, ay = 0, az = 0;
-      int c = 0;
-      for (int yy = std::max(0, y - 1); yy <= std::min(H - 1, y + 1); ++yy)
-        for (int xx = std::max(0, x - 1); xx <= std::min(W - 1, x + 1); ++xx) {
-          const Xyz& q = cloud->xyz[std::size_t(yy) * W + xx];
-          if (!q.finite()) continue;
-          ax += q.x, ay += q.y, az += q.z, ++c;
-        }
-      if (c >= 5) {
-        mean[3 * i] = ax / c, mean[3 * i + 1] = ay / c, mean[3 * i + 2] = az / c;
-        mean_state[i] = 1;
-      } else {
-        mean_state[i] = 2;
+  void init(const Cloud& c, const GrowParams& params) {
+    cloud = &c, p = params;
+    W = int(c.width), H = int(c.height);
+    TW = (W + T - 1) / T, TH = (H + T - 1) / T;
+    mean_done.assign(std::size_t(TW) * TH, 0);
+    crease_done.assign(std::size_t(TW) * TH, 0);
+    const std::size_t n = std::size_t(W) * H;
+    mx.reset(new float[n]), my.reset(new float[n]), mz.reset(new float[n]), mv.reset(new float[n]);
+    crease_px.reset(new std::uint8_t[n]);
+  }
+
+  // Means of the finite pixels of each pixel's 3x3 neighbourhood (valid with at least 5), for one tile.
+  // Summed in raster order of the neighbourhood with 0 for missing pixels, so the sums are those of the
+  // finite pixels alone, bit for bit.
+  void meanTile(int tx, int ty) {
+    constexpr int B = T + 2;
+    float cx[B][B], cy[B][B], cz[B][B], cn[B][B];
+    const int x0 = tx * T, y0 = ty * T, x1 = std::min(W, x0 + T), y1 = std::min(H, y0 + T);
+    const int qa = std::max(0, x0 - 1) - (x0 - 1), qb = std::min(W, x0 - 1 + B) - (x0 - 1);  // in the image
+    for (int r = 0; r < B; ++r) {
+      std::fill(cx[r], cx[r] + B, 0.0f), std::fill(cy[r], cy[r] + B, 0.0f);
+      std::fill(cz[r], cz[r] + B, 0.0f), std::fill(cn[r], cn[r] + B, 0.0f);
+      const int y = y0 - 1 + r;
+      if (y < 0 || y >= H) continue;
+      const Xyz* row = &cloud->xyz[std::size_t(y) * W + std::size_t(x0 - 1 + qa)] - qa;
+      for (int q = qa; q < qb; ++q) {
+        const Xyz v = row[q];
+        const bool ok = std::isfinite(v.x) & std::isfinite(v.y) & std::isfinite(v.z);
+        cx[r][q] = ok ? v.x : 0.0f, cy[r][q] = ok ? v.y : 0.0f, cz[r][q] = ok ? v.z : 0.0f;
+        cn[r][q] = ok ? 1.0f : 0.0f;
       }
     }
-    if (mean_state[i] != 1) return false;
-    out[0] = mean[3 * i], out[1] = mean[3 * i + 1], out[2] = mean[3 * i + 2];
-    return true;
+    for (int y = y0; y < y1; ++y) {
+      const int r = y - y0 + 1;
+      const std::size_t at = std::size_t(y) * W + x0;
+      const float* rows[12] = {cx[r - 1], cx[r], cx[r + 1], cy[r - 1], cy[r], cy[r + 1],
+                               cz[r - 1], cz[r], cz[r + 1], cn[r - 1], cn[r], cn[r + 1]};
+      meanRow(rows, &mx[at], &my[at], &mz[at], &mv[at], x1 - x0);
+    }
+    mean_done[std::size_t(ty) * TW + tx] = 1;
   }
-  // How far the surface at (x, y) lies behind the chord of its neighbours at +-s along direction dk, along
-  // the viewing ray, as a fraction of the chord length, squared (0 when unknown or in front).
-  float valley(int x, int y, int dk) {
+  void ensureMeans(int xa, int ya, int xb, int yb) {  // pixels [xa, xb) x [ya, yb), clipped
+    xa = std::max(0, xa), ya = std::max(0, ya), xb = std::min(W, xb), yb = std::min(H, yb);
+    for (int ty = ya / T; ty <= (yb - 1) / T; ++ty)
+      for (int tx = xa / T; tx <= (xb - 1) / T; ++tx)
+        if (!mean_done[std::size_t(ty) * TW + tx]) meanTile(tx, ty);
+  }
+
+  // The crease test of one tile. valley: how far the surface at a pixel (of 3x3 mean c) lies behind the
+  // chord of its neighbours a, b at +-baseline_px along a direction, along the viewing ray, as a squared
+  // fraction of the chord length (0 when unknown or in front; squared throughout, which orders alike). A
+  // crease pixel has a valley above concave_ratio^2 that is a maximum along its direction (thinning); the
+  // crease is then dilated by one pixel, so the thinned line has no diagonal gaps.
+  void creaseTile(int tx, int ty) {
     static const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+    constexpr int M = 2, B = T + 2 * M;  // valleys on the tile +-2 (thinning on +-1, dilation on the tile)
     const int s = p.baseline_px;
-    float c[3], a[3], b[3];
-    if (!meanAt(x, y, c) || !meanAt(x - s * dirs[dk][0], y - s * dirs[dk][1], a) ||
-        !meanAt(x + s * dirs[dk][0], y + s * dirs[dk][1], b))
-      return 0.0f;
-    // Squared throughout (no square roots): the caller compares squared ratios, which orders them alike.
-    const float mx = 0.5f * (a[0] + b[0]) - c[0], my = 0.5f * (a[1] + b[1]) - c[1], mz = 0.5f * (a[2] + b[2]) - c[2];
-    const float behind = -(mx * c[0] + my * c[1] + mz * c[2]);  // times |c|
-    if (behind <= 0) return 0.0f;
-    const float ex = b[0] - a[0], ey = b[1] - a[1], ez = b[2] - a[2];
-    const float chord2 = (ex * ex + ey * ey + ez * ez) * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);  // times |c|^2
-    // A crease joins two continuous surfaces: both half-chords of similar length. At an occluding edge one
-    // half jumps to the occluder (its length is the depth gap): a discontinuity, not a crease.
-    const float la2 = (a[0] - c[0]) * (a[0] - c[0]) + (a[1] - c[1]) * (a[1] - c[1]) + (a[2] - c[2]) * (a[2] - c[2]);
-    const float lb2 = (b[0] - c[0]) * (b[0] - c[0]) + (b[1] - c[1]) * (b[1] - c[1]) + (b[2] - c[2]) * (b[2] - c[2]);
-    if (la2 > 9.0f * lb2 || lb2 > 9.0f * la2) return 0.0f;
-    return chord2 > 0 ? behind * behind / chord2 : 0.0f;
-  }
-  bool thinAt(int x, int y) {
-    if (x < 0 || y < 0 || x >= W || y >= H) return false;
-    const std::size_t i = std::size_t(y) * W + x;
-    if (thin[i] == 0) {
-      static const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
-      thin[i] = 1;
-      const float ratio = float(p.concave_ratio * p.concave_ratio);  // valley() returns squared ratios
-      for (int dk = 0; dk < 4; ++dk) {
-        const float v = valley(x, y, dk);
-        if (v <= ratio) continue;
-        // Non-maximum suppression along the direction: only the bottom of the valley is the crease.
-        if (v < valley(x - dirs[dk][0], y - dirs[dk][1], dk) || v < valley(x + dirs[dk][0], y + dirs[dk][1], dk)) continue;
-        thin[i] = 2;
-        break;
+    const int x0 = tx * T, y0 = ty * T, x1 = std::min(W, x0 + T), y1 = std::min(H, y0 + T);
+    ensureMeans(x0 - M - s, y0 - M - s, x1 + M + s, y1 + M + s);
+    float V[4][B][B];
+    const float ratio = float(p.concave_ratio * p.concave_ratio);
+    for (int dk = 0; dk < 4; ++dk) {
+      const int dx = dirs[dk][0], dy = dirs[dk][1];
+      // Pixels whose both neighbours lie in the image.
+      const int vx0 = std::max(x0 - M, s * std::abs(dx)), vx1 = std::min(x1 + M, W - s * std::abs(dx));
+      for (int r = 0; r < B; ++r) {
+        float* out = V[dk][r];
+        std::fill(out, out + B, 0.0f);
+        const int y = y0 - M + r;
+        if (y - s * std::abs(dy) < 0 || y + s * std::abs(dy) >= H || vx1 <= vx0) continue;
+        const std::size_t rc = std::size_t(y) * W, ra = std::size_t(y - s * dy) * W, rb = std::size_t(y + s * dy) * W;
+        const std::size_t ca = rc + vx0, aa = ra + vx0 - s * dx, ba = rb + vx0 + s * dx;
+        valleyRow(&mx[ca], &my[ca], &mz[ca], &mv[ca], &mx[aa], &my[aa], &mz[aa], &mv[aa], &mx[ba], &my[ba], &mz[ba],
+                  &mv[ba], out + (vx0 - (x0 - M)), vx1 - vx0);
       }
     }
-    return thin[i] == 2;
+    // Thinned crease on the tile +-1 (pixels outside the image have valley 0 and are no crease).
+    constexpr int B1 = T + 2;
+    std::uint8_t thin[B1][B1] = {};
+    for (int r = 1; r < B - 1; ++r)
+      for (int q = 1; q < B - 1; ++q) {
+        bool on = false;
+        for (int dk = 0; dk < 4; ++dk) {
+          const float v = V[dk][r][q];
+          const int dx = dirs[dk][0], dy = dirs[dk][1];
+          on = on || (v > ratio && v >= V[dk][r - dy][q - dx] && v >= V[dk][r + dy][q + dx]);
+        }
+        thin[r - 1][q - 1] = on ? 1 : 0;
+      }
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const int r = y - y0 + 1, q = x - x0 + 1;
+        const int any = thin[r - 1][q - 1] | thin[r - 1][q] | thin[r - 1][q + 1] | thin[r][q - 1] | thin[r][q] |
+                        thin[r][q + 1] | thin[r + 1][q - 1] | thin[r + 1][q] | thin[r + 1][q + 1];
+        crease_px[std::size_t(y) * W + x] = std::uint8_t(any);
+      }
+    crease_done[std::size_t(ty) * TW + tx] = 1;
   }
-  // Dilated by one pixel, so that the thinned line has no diagonal gaps.
   bool crease(int i) {
     const int x = i % W, y = i / W;
-    for (int yy = y - 1; yy <= y + 1; ++yy)
-      for (int xx = x - 1; xx <= x + 1; ++xx)
-        if (thinAt(xx, yy)) return true;
-    return false;
+    const std::size_t t = std::size_t(y / T) * TW + x / T;
+    if (!crease_done[t]) creaseTile(x / T, y / T);
+    return crease_px[std::size_t(i)] != 0;
   }
   // In the domain: an above point, or a finite pixel of the bottom band.
   bool inBand(int i) const {
@@ -239,12 +326,7 @@ GrowDomain buildGrowDomain(const Cloud& cloud, const std::vector<int>& above, co
   d.hsv = hsv_above;
   if (!cloud.organized()) return d;
   auto c = std::make_shared<GrowDomain::Cache>();
-  c->cloud = &cloud;
-  c->p = p;
-  c->W = int(cloud.width), c->H = int(cloud.height);
-  c->mean_state.assign(cloud.size(), 0);
-  c->mean.reset(new float[3 * cloud.size()]);
-  c->thin.assign(cloud.size(), 0);
+  c->init(cloud, p);
   if (plane && !above.empty()) {
     c->nx = float(plane->normal.x()), c->ny = float(plane->normal.y()), c->nz = float(plane->normal.z());
     c->d = float(plane->d);
