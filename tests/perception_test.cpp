@@ -588,6 +588,106 @@ TEST(Boundaries, ConcaveValleysAreCreasesConvexRidgesAndPlanesAreNot) {
   }
 }
 
+// The crease test written pixel by pixel, straight from its definition (GrowParams, concaveCreases): 3x3
+// means of finite pixels (at least 5), the squared valley ratio in four directions with the occluding-edge
+// test, non-maximum suppression along the direction, one-pixel dilation. The library computes it by tiles.
+std::vector<std::uint8_t> referenceCreases(const Cloud& c, const GrowParams& p) {
+  const int W = int(c.width), H = int(c.height), s = p.baseline_px;
+  auto mean = [&](int x, int y, float* m) {
+    if (x < 0 || y < 0 || x >= W || y >= H) return false;
+    float a[3] = {0, 0, 0};
+    int n = 0;
+    for (int yy = std::max(0, y - 1); yy <= std::min(H - 1, y + 1); ++yy)
+      for (int xx = std::max(0, x - 1); xx <= std::min(W - 1, x + 1); ++xx) {
+        const Xyz& q = c.xyz[std::size_t(yy) * W + xx];
+        if (!q.finite()) continue;
+        a[0] += q.x, a[1] += q.y, a[2] += q.z, ++n;
+      }
+    if (n < 5) return false;
+    for (int k = 0; k < 3; ++k) m[k] = a[k] / float(n);
+    return true;
+  };
+  static const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+  auto valley = [&](int x, int y, int dk) {
+    float cc[3], a[3], b[3];
+    if (!mean(x, y, cc) || !mean(x - s * dirs[dk][0], y - s * dirs[dk][1], a) ||
+        !mean(x + s * dirs[dk][0], y + s * dirs[dk][1], b))
+      return 0.0f;
+    float behind = 0, e2 = 0, c2 = 0, la2 = 0, lb2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      behind -= (0.5f * (a[k] + b[k]) - cc[k]) * cc[k];
+      e2 += (b[k] - a[k]) * (b[k] - a[k]), c2 += cc[k] * cc[k];
+      la2 += (a[k] - cc[k]) * (a[k] - cc[k]), lb2 += (b[k] - cc[k]) * (b[k] - cc[k]);
+    }
+    const float chord2 = e2 * c2;
+    if (behind <= 0 || !(chord2 > 0) || la2 > 9 * lb2 || lb2 > 9 * la2) return 0.0f;
+    return behind * behind / chord2;
+  };
+  const float ratio = float(p.concave_ratio * p.concave_ratio);
+  std::vector<std::uint8_t> thin(c.size(), 0), out(c.size(), 0);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      for (int dk = 0; dk < 4; ++dk) {
+        const float v = valley(x, y, dk);
+        if (v > ratio && v >= valley(x - dirs[dk][0], y - dirs[dk][1], dk) &&
+            v >= valley(x + dirs[dk][0], y + dirs[dk][1], dk)) {
+          thin[std::size_t(y) * W + x] = 1;
+          break;
+        }
+      }
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      for (int yy = std::max(0, y - 1); yy <= std::min(H - 1, y + 1); ++yy)
+        for (int xx = std::max(0, x - 1); xx <= std::min(W - 1, x + 1); ++xx)
+          out[std::size_t(y) * W + x] |= thin[std::size_t(yy) * W + xx];
+  return out;
+}
+
+TEST(Boundaries, TiledCreaseTestAgreesWithThePixelByPixelDefinition) {
+  // Property over seeded random clouds whose size is not a multiple of the tile (16): random folds and
+  // boxes of random depth with NaN holes, so that creases, occluding edges and missing pixels cross tile
+  // borders and the image border; every pixel's answer must equal the reference's. The crease values of
+  // the tiled code and of the reference differ in summation order only where a cancellation would show,
+  // so a handful of disagreements would be tolerable; none are expected.
+  Rng rng(77);
+  for (int trial = 0; trial < 6; ++trial) {
+    const int w = int(rng.uniformInt(40, 90)), h = int(rng.uniformInt(30, 70));
+    const double z0 = rng.uniform(0.6, 1.2), slope = rng.uniform(0.5, 1.5);
+    const double u0 = rng.uniform(-0.03, 0.03);
+    Cloud c = surfaceCloud(w, h, [&](double u, double v) {
+      double z = z0 - slope * std::abs(u - u0) * z0;  // a valley
+      if (v > 0.01 && std::abs(u + 0.02) < 0.02) z -= 0.05;  // a box in front (occluding edges)
+      return z;
+    });
+    for (int k = 0; k < w * h / 15; ++k) {  // NaN holes
+      const std::size_t i = std::size_t(rng.uniformInt(0, std::int64_t(c.size()) - 1));
+      c.xyz[i] = Xyz{std::nanf(""), std::nanf(""), std::nanf("")};
+    }
+    GrowParams p;
+    p.baseline_px = int(rng.uniformInt(2, 7));
+    std::vector<int> all(c.size());
+    for (std::size_t i = 0; i < c.size(); ++i) all[i] = int(i);
+    const std::vector<std::uint8_t> got = concaveCreases(c, all, p), want = referenceCreases(c, p);
+    int differ = 0, creases = 0;
+    for (std::size_t i = 0; i < c.size(); ++i) differ += (got[i] != 0) != (want[i] != 0), creases += want[i] != 0;
+    EXPECT_EQ(differ, 0) << "trial " << trial << " (" << w << " x " << h << ", baseline " << p.baseline_px << ")";
+    EXPECT_GT(creases, h / 2) << "trial " << trial << ": the valley should give a crease line";
+  }
+}
+
+TEST(Boundaries, TiledCreaseTestAgreesWithTheDefinitionOnARealCapture) {
+  NAOGRASP_REQUIRE_SHARED("clouds/mosd_learn/learn22.pcd");
+  const Cloud c = loadPcd(naograsp::test::sharedDir() + "/clouds/mosd_learn/learn22.pcd");
+  GrowParams p;
+  std::vector<int> all(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) all[i] = int(i);
+  const std::vector<std::uint8_t> got = concaveCreases(c, all, p), want = referenceCreases(c, p);
+  int differ = 0, creases = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) differ += (got[i] != 0) != (want[i] != 0), creases += want[i] != 0;
+  EXPECT_EQ(differ, 0);
+  EXPECT_GT(creases, 1000) << "learn22 (stacked boxes) has long creases";
+}
+
 // A simulated scene with objects given here: table, target and other objects around it.
 Scene sceneWith(const std::vector<SceneObject>& objects, const Vec3& camera_at, const Vec3& look_at) {
   Scene s;
