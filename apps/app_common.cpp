@@ -5,6 +5,7 @@
 #include <malloc.h>
 #endif
 
+#include <filesystem>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -90,7 +91,40 @@ nlohmann::json toJsonRowMajor(const Mat3& m) {
   return j;
 }
 
-void printJson(const nlohmann::json& j) { std::cout << j.dump(2) << std::endl; }
+namespace {
+nlohmann::json utf8Json(const nlohmann::json& j) {
+  if (j.is_string()) return validUtf8(j.get<std::string>());
+  if (j.is_array()) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& e : j) out.push_back(utf8Json(e));
+    return out;
+  }
+  if (j.is_object()) {
+    nlohmann::json out = nlohmann::json::object();
+    for (auto it = j.begin(); it != j.end(); ++it) out[validUtf8(it.key())] = utf8Json(it.value());
+    return out;
+  }
+  return j;
+}
+}  // namespace
+
+void requireDistinctPaths(const std::vector<std::pair<std::string, std::string>>& named) {
+  std::vector<std::string> canon(named.size());
+  for (std::size_t i = 0; i < named.size(); ++i) {
+    if (named[i].second.empty()) continue;
+    std::error_code ec;
+    const auto c = std::filesystem::weakly_canonical(named[i].second, ec);
+    canon[i] = ec ? std::filesystem::absolute(named[i].second).lexically_normal().string() : c.string();
+    for (std::size_t k = 0; k < i; ++k)
+      if (!canon[k].empty() && canon[k] == canon[i])
+        badOption(named[i].first, "'" + printableLine(named[i].second) + "' is the same file as " + named[k].first +
+                                      " (each output needs a path of its own)");
+  }
+}
+
+std::string jsonText(const nlohmann::json& j) { return utf8Json(j).dump(2) + "\n"; }
+
+void printJson(const nlohmann::json& j) { std::cout << jsonText(j) << std::flush; }
 
 CLI::App& benchGroup(CLI::App& root) {
   for (CLI::App* sub : root.get_subcommands([](CLI::App*) { return true; }))

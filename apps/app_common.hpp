@@ -56,6 +56,14 @@ nlohmann::json toJsonRowMajor(const Mat3& m);
 
 /// Prints `j` as one JSON document on stdout.
 void printJson(const nlohmann::json& j);
+/// Throws CommandError (exit 2) when two of the named paths (option or argument name, path; empty paths
+/// are skipped) are the same file, e.g. `simulate --out X --truth X` (the second write would replace the
+/// first) or an output onto an input.
+void requireDistinctPaths(const std::vector<std::pair<std::string, std::string>>& named);
+/// `j` as indented text with a final newline, for report files. Any string (a path with a Latin-1 name,
+/// an echoed input) that is not valid UTF-8 has its stray bytes written as \xNN first, so a report can
+/// carry any path instead of failing to serialise.
+std::string jsonText(const nlohmann::json& j);
 
 /// Option checks with short messages ("-1 must be >= 0"; CLI11's own range checks print 300-digit bounds).
 /// A number that does not parse is refused too.

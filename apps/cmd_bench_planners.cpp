@@ -11,6 +11,7 @@
 #include "app_plan_common.hpp"
 #include "naograsp/workflow/scenario_checker.hpp"
 #include "naograsp/core/memory.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/peers/ompl_runner.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/workflow/planner_benchmark.hpp"
@@ -199,12 +200,12 @@ void printTable(const BenchArgs& a, const planning::Scenario& s, const std::vect
 }
 
 int runBenchPlanners(const BenchArgs& a) {
-  if (a.runs <= 0) badOption("--runs", "must be > 0");
+  if (a.runs <= 0 || a.runs > 100000) badOption("--runs", "= " + std::to_string(a.runs) + " (must be in [1, 100000])");
   if (!(a.time_s > 0.0 && std::isfinite(a.time_s))) badOption("--time-s", "must be > 0");
   if (a.iterations != -1 && a.iterations <= 0) badOption("--iterations", "must be > 0");
   const planning::Scenario s = planning::loadScenario(a.scenario);
   const auto checker = workflow::makeScenarioChecker(s);
-  const std::string out = a.out.empty() ? "bench-" + s.name : a.out;
+  const std::string out = a.out.empty() ? safeFileName("bench-" + s.name) : a.out;  // a name is no path
   installStopHandlers();
   const std::vector<Entry> entries = makeEntries(a);
   if (!a.no_ompl) peers::seedOmpl(a.seed);
@@ -241,7 +242,7 @@ int runBenchPlanners(const BenchArgs& a) {
   for (std::size_t i = 0; i < entries.size(); ++i)
     curves.push_back({entries[i].label, sum.contenders[i].curve_time_s, sum.contenders[i].curve_cost});
   ensureDirectory(out);
-  writeFileAtomic(out + "/bench.json", j.dump(2) + "\n");
+  writeFileAtomic(out + "/bench.json", jsonText(j));
   drawCostPng(out + "/cost_vs_time.png", s.name + ": median best cost over " + std::to_string(runs->complete) + " runs",
               curves, std::isfinite(s.optimum_cost) ? s.optimum_cost : sum.best_cost_found);
   if (a.json) printJson(j);

@@ -15,6 +15,7 @@
 #include <set>
 
 #include "app_common.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/timer.hpp"
@@ -133,7 +134,7 @@ void writeOutputs(const std::string& dir, const Cloud& cloud, const PerceptionRe
                 cv::Scalar(0, 255, 0), 1);
     writePng(dir + "/annotated.png", img);
   }
-  writeFileAtomic(dir + "/report.json", report.dump(2) + "\n");
+  writeFileAtomic(dir + "/report.json", jsonText(report));
 }
 
 struct CloudArgs {
@@ -181,14 +182,15 @@ std::vector<std::string> gatherFiles(const CloudArgs& o, bool& folder_mode) {
       folder_mode = true;
       std::vector<std::string> here;
       for (const auto& e : fs::directory_iterator(in, ec))
-        if (e.is_regular_file() && e.path().extension() == ".pcd") here.push_back(e.path().string());
+        // Every *.pcd entry: one that is no regular file (a FIFO, a symlink loop) fails as that frame.
+        if (e.path().extension() == ".pcd") here.push_back(e.path().string());
       if (ec) throw IoError(in + ": cannot list folder (" + ec.message() + ")");
       std::sort(here.begin(), here.end());
       files.insert(files.end(), here.begin(), here.end());
     } else if (fs::exists(in, ec)) {
       files.push_back(in);
     } else {
-      throw IoError(in + ": no such file or folder");
+      throw IoError(in + ": " + statProblem(in));
     }
   }
   if (files.empty()) throw IoError(o.inputs[0] + ": no .pcd files found");
@@ -216,8 +218,9 @@ CloudRun processFiles(const CloudArgs& o, const std::vector<std::string>& files,
     progress.update(k, fs::path(files[k]).filename().string());
     Row row;
     row.file = files[k];
-    std::string stem = fs::path(files[k]).stem().string();
-    for (int n = 2; used.count(stem); ++n) stem = fs::path(files[k]).stem().string() + "_" + std::to_string(n);
+    const std::string base = safeFileName(fs::path(files[k]).stem().string());  // "...pcd" is no path
+    std::string stem = base;
+    for (int n = 2; used.count(stem); ++n) stem = base + "_" + std::to_string(n);
     used.insert(stem);
     try {
       Stopwatch sw;

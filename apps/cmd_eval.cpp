@@ -19,7 +19,7 @@ using namespace naograsp::perception;
 void requireRegularFile(const std::string& p, const std::string& what) {
   std::error_code ec;
   const auto st = fs::status(p, ec);
-  if (ec || !fs::exists(st)) throw IoError(p + ": no such file or folder");
+  if (ec || !fs::exists(st)) throw IoError(p + ": " + statProblem(p));
   if (fs::is_directory(st)) throw IoError(p + ": is a folder (" + what + " must be a file)");
   if (!fs::is_regular_file(st)) throw IoError(p + ": not a regular file (FIFO, device or socket; " + what + " must be a file)");
 }
@@ -27,7 +27,7 @@ void requireRegularFile(const std::string& p, const std::string& what) {
 std::vector<std::string> gatherFiles(const std::string& in) {
   std::error_code ec;
   const auto st = fs::status(in, ec);
-  if (ec || !fs::exists(st)) throw IoError(in + ": no such file or folder");
+  if (ec || !fs::exists(st)) throw IoError(in + ": " + statProblem(in));
   if (!fs::is_directory(st)) {
     requireRegularFile(in, "a capture");
     return {in};
@@ -205,7 +205,7 @@ int runEval(const EvalArgs& o) {
   if (!o.out.empty()) {
     const std::string png = renderEvalPng(frames);
     ensureDirectory(o.out);
-    writeFileAtomic(o.out + "/eval.json", rep.j.dump(2) + "\n");
+    writeFileAtomic(o.out + "/eval.json", jsonText(rep.j));
     writeFileAtomic(o.out + "/eval.csv", rep.csv);
     writeFileAtomic(o.out + "/eval.png", png);
   }

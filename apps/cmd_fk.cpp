@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "app_common.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/core/error.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/kinematics/inverse.hpp"
@@ -42,6 +43,12 @@ void register_fk(CLI::App& root) {
     if (args->deg.size() != 4 && args->deg.size() != 5)
       badOption("--deg", "got " + std::to_string(args->deg.size()) + " joint angles (expected 4 or 5)");
     requireFinite("--deg", args->deg);
+    // Even without limits an angle is an angle: beyond ten turns (1e308 overflows to inf in radians and
+    // prints NaN) it is a typing error, not a pose.
+    for (std::size_t i = 0; i < args->deg.size(); ++i)
+      if (std::abs(args->deg[i]) > 3600.0)
+        badOption("--deg", "value " + std::to_string(i + 1) + " = " + fmtNumber(args->deg[i]) +
+                               " deg is out of range (|angle| <= 3600 deg, also with --no-limits)");
     const ArmModel model = ArmModel::nao(side, static_cast<int>(args->deg.size()));
     JointVector q(model.dof());
     for (int i = 0; i < model.dof(); ++i) q[i] = degToRad(args->deg[i]);

@@ -226,7 +226,7 @@ json writeOutputs(const GraspOptions& o, const grasp::GraspConfig& config, const
   const std::string traj_json = grasp::trajectoryToJson(run.trajectory, run.start_joints);
   const std::string traj_csv = grasp::trajectoryToCsv(run.trajectory, run.start_joints);
   const json report = reportJson(o, config, run, calib, current);
-  const std::string report_text = report.dump(2) + "\n";
+  const std::string report_text = jsonText(report);
   const auto png = drawScene(config, run);
   const std::string ply = sceneToPly(run);
   const auto cfg = grasp::toYaml(config);

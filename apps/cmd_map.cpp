@@ -99,7 +99,7 @@ int runMap(const MapArgs& a) {
   const nlohmann::json j = reportJson(a, in, *built, calib, total.elapsedMs());
   if (!a.out.empty()) {
     built->map->writeBinary(a.out);
-    writeFileAtomic(std::filesystem::path(a.out).replace_extension(".json").string(), j.dump(2) + "\n");
+    writeFileAtomic(std::filesystem::path(a.out).replace_extension(".json").string(), jsonText(j));
   }
   if (a.json) {
     printJson(j);

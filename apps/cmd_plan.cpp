@@ -94,8 +94,8 @@ void register_plan(CLI::App& root) {
     j["planner"] = planning::label(p);
     j["seed"] = a->seed;
     if (std::isfinite(s.optimum_cost)) j["optimum_cost"] = s.optimum_cost;
-    writeFileAtomic(a->out + "/config.json", cfg.dump(2) + "\n");
-    writeFileAtomic(a->out + "/result.json", j.dump(2) + "\n");
+    writeFileAtomic(a->out + "/config.json", jsonText(cfg));
+    writeFileAtomic(a->out + "/result.json", jsonText(j));
     if (r.solved()) writeFileAtomic(a->out + "/path.csv", pathCsv(s, r));
     drawPlanPng(a->out + "/plan.png", s, r);
     if (a->json) {

@@ -23,6 +23,7 @@ void register_simulate(CLI::App& root) {
   sub->add_option("--seed", o->seed, "Noise seed")->capture_default_str()->check(nonNegativeNumber());
   sub->add_flag("--compressed", o->compressed, "Write DATA binary_compressed (LZF) instead of binary");
   setCommand(sub, "simulate", [o]() {
+    requireDistinctPaths({{"scene", o->scene}, {"--out", o->out}, {"--truth", o->truth}});
     const perception::Scene scene = perception::loadScene(o->scene);
     Rng rng(o->seed);
     // Rendering cannot poll a stop flag and writes nothing: SIGINT/SIGTERM end it at once with one line. The

@@ -67,7 +67,7 @@ std::vector<BadCase> corpus() {
       {"wrong type", "plan --scenario {D}/wrong_type_scenario.yaml --out {T}/out", 2,
        R"(wrong_type_scenario\.yaml: .*iterations.*many)", "{T}/out"},
       {"huge value (PCD header)", "cloud {D}/huge_points.pcd --out {T}/out", 2,
-       R"(huge_points\.pcd: .*(truncated|implausib|too large))", "{T}/out"},
+       R"(huge_points\.pcd: .*(truncated|implausib|too large|memory budget))", "{T}/out"},
       {"huge value (option)", "ik --mm 1e300 0 0", 2, R"(option --mm: .*out of range)", ""},
       {"degenerate calibration (collinear points)", "calibrate --pairs {D}/collinear_pairs.csv --out {T}/calib.yaml", 2,
        R"(collinear_pairs\.csv: .*collinear)", "{T}/calib.yaml"},

@@ -4,11 +4,15 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdint>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include "naograsp/core/error.hpp"
@@ -16,12 +20,34 @@
 namespace naograsp {
 namespace fs = std::filesystem;
 
+namespace {
+const char* kindOf(mode_t m) {
+  if (S_ISDIR(m)) return "a directory";
+  if (S_ISFIFO(m)) return "a FIFO (named pipe)";
+  if (S_ISCHR(m)) return "a character device";
+  if (S_ISBLK(m)) return "a block device";
+  if (S_ISSOCK(m)) return "a socket";
+  return "not a regular file";
+}
+}  // namespace
+
+
 std::string temporaryPathFor(const std::string& path) {
   const fs::path p(path);
-  const std::string ext = p.extension().string();
-  const std::string stem = p.stem().string();
+  std::string ext = p.extension().string();
+  std::string stem = p.stem().string();
   const fs::path dir = p.parent_path();
-  return (dir / ("." + stem + ".tmp" + std::to_string(::getpid()) + ext)).string();
+  const std::string tag = ".tmp" + std::to_string(::getpid());
+  // A legal name of up to 255 bytes must still get a legal temporary name: a long stem is cut and a hash of
+  // the whole name keeps two long names with one beginning apart.
+  if (ext.size() > 16) stem += ext, ext.clear();
+  if (1 + stem.size() + tag.size() + ext.size() > 255) {
+    const std::size_t h = std::hash<std::string>{}(p.filename().string());
+    char hex[24];
+    std::snprintf(hex, sizeof hex, "~%016zx", h);
+    stem = stem.substr(0, 160) + hex;
+  }
+  return (dir / ("." + stem + tag + ext)).string();
 }
 
 namespace {
@@ -64,6 +90,12 @@ void writeFileAtomic(const std::string& path, const std::string& contents) {
 }
 
 void writeAtomicVia(const std::string& path, const std::function<bool(const std::string&)>& write) {
+  // Only a regular file is ever replaced: renaming over a symbolic link, a device node (/dev/stdout) or a
+  // FIFO would delete it.
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+    throw IoError(path + ": exists and is " + (S_ISLNK(st.st_mode) ? std::string("a symbolic link") : kindOf(st.st_mode)) +
+                  "; refusing to replace it with an output file");
   const std::string tmp = temporaryPathFor(path);
   bool ok = false;
   try {
@@ -90,15 +122,74 @@ void ensureDirectory(const std::string& dir) {
   if (ec) throw IoError(dir + ": cannot create directory (" + ec.message() + ")");
 }
 
+std::uint64_t maxInputBytes() {
+  const char* env = std::getenv("NAOGRASP_MAX_INPUT_BYTES");
+  if (env && *env) {
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long long v = std::strtoull(env, &end, 10);
+    if (errno == 0 && end && *end == '\0' && v > 0) return std::uint64_t(v);
+  }
+  return std::uint64_t(4) << 30;  // 4 GiB: far above any capture (a VGA PCD is ~5-10 MB)
+}
+
+std::string statProblem(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0) return "";
+  const int e = errno;
+  if (e == ELOOP) return "cannot open (a symbolic link loop)";
+  if (e == ENOENT) return "no such file or folder";
+  return std::string("cannot open (") + std::strerror(e) + ")";
+}
+
+std::uint64_t checkInputFile(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw IoError(path + ": " + statProblem(path));
+  if (!S_ISREG(st.st_mode)) throw IoError(path + ": is " + kindOf(st.st_mode) + ", expected a regular file");
+  const std::uint64_t size = std::uint64_t(st.st_size);
+  if (size > maxInputBytes())
+    throw IoError(path + ": is " + std::to_string(size) + " bytes, above the input limit of " +
+                  std::to_string(maxInputBytes()) + " bytes (NAOGRASP_MAX_INPUT_BYTES)");
+  return size;
+}
+
 std::string readFile(const std::string& path) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) throw IoError(path + ": is a directory, expected a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot open (" + std::strerror(errno) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw IoError(path + ": read error");
-  return ss.str();
+  const std::uint64_t size = checkInputFile(path);
+  // O_NONBLOCK: a file swapped for a FIFO between the check and the open cannot block us.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw IoError(path + ": cannot open (" + std::strerror(errno) + ")");
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw IoError(path + ": is " + kindOf(st.st_mode) + ", expected a regular file");
+  }
+  // Read to the end, not to the size stat gave: /proc files say 0, and a file may grow while we read (up
+  // to the limit).
+  std::string out;
+  out.resize(std::size_t(size) + 1);
+  std::size_t got = 0;
+  const std::uint64_t limit = maxInputBytes();
+  for (;;) {
+    if (got == out.size()) {
+      if (got > limit) {
+        ::close(fd);
+        throw IoError(path + ": grew above the input limit of " + std::to_string(limit) + " bytes while being read");
+      }
+      out.resize(std::max<std::size_t>(2 * out.size(), 4096));
+    }
+    const ssize_t n = ::read(fd, &out[got], out.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      throw IoError(path + ": read error (" + why + ")");
+    }
+    if (n == 0) break;
+    got += std::size_t(n);
+  }
+  ::close(fd);
+  out.resize(got);
+  return out;
 }
 
 }  // namespace naograsp

@@ -1,6 +1,9 @@
 #include "naograsp/core/yaml_util.hpp"
 
+#include <cctype>
 #include <cmath>
+#include <map>
+#include <type_traits>
 #include <sstream>
 
 #include "naograsp/core/atomic_file.hpp"
@@ -8,12 +11,42 @@
 
 namespace naograsp {
 
+namespace {
+
+// Rejects a mapping anywhere in the document that names one key twice: YAML forbids it, but yaml-cpp keeps
+// both and a lookup finds the first, so `arm: left` appended to a file would be silently ignored.
+void rejectDuplicateKeys(const YAML::Node& n, const std::string& source, const std::string& path, int depth) {
+  if (depth > 64) throw ConfigError(source + ": nested more than 64 levels deep");
+  if (n.IsMap()) {
+    std::map<std::string, int> seen;  // key -> line
+    for (const auto& kv : n) {
+      if (kv.first.IsScalar()) {
+        const std::string k = kv.first.Scalar();
+        const int line = kv.first.Mark().line + 1;
+        const auto [it, fresh] = seen.emplace(k, line);
+        if (!fresh)
+          throw ConfigError(source + ": line " + std::to_string(line) + ": key " + path + k +
+                            " appears twice (first on line " + std::to_string(it->second) + ")");
+      }
+      rejectDuplicateKeys(kv.second, source, path + (kv.first.IsScalar() ? kv.first.Scalar() : "?") + ".", depth + 1);
+    }
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i)
+      rejectDuplicateKeys(n[i], source, path.empty() ? "[" + std::to_string(i) + "]." : path.substr(0, path.size() - 1) + "[" + std::to_string(i) + "].", depth + 1);
+  }
+}
+
+}  // namespace
+
 YAML::Node parseYaml(const std::string& text, const std::string& source) {
+  YAML::Node root;
   try {
-    return YAML::Load(text);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(source + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
+  rejectDuplicateKeys(root, source, "", 0);
+  return root;
 }
 
 YAML::Node loadYamlFile(const std::string& path) { return parseYaml(readFile(path), path); }
@@ -47,22 +80,65 @@ YamlMap YamlMap::map(const std::string& key) { return YamlMap(node(key), source_
 
 namespace {
 
+// Plain decimal notation only: yaml-cpp would also read 0x10, 0o17 and 0x1p-3 as numbers, which nobody
+// writing a robot's configuration means. (.inf and .nan pass here and are refused as not finite.)
+bool decimalText(const std::string& t, bool integer) {
+  std::size_t i = 0;
+  if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+  if (!integer && (t.compare(i, std::string::npos, ".inf") == 0 || t.compare(i, std::string::npos, ".Inf") == 0 ||
+                   t.compare(i, std::string::npos, ".INF") == 0))
+    return true;
+  if (!integer && (t == ".nan" || t == ".NaN" || t == ".NAN")) return true;
+  std::size_t digits = 0;
+  while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i, ++digits;
+  if (!integer && i < t.size() && t[i] == '.') {
+    ++i;
+    while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i, ++digits;
+  }
+  if (digits == 0) return false;
+  if (!integer && i < t.size() && (t[i] == 'e' || t[i] == 'E')) {
+    ++i;
+    if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+    std::size_t e = 0;
+    while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i, ++e;
+    if (e == 0) return false;
+  }
+  return i == t.size();
+}
+
 template <class T>
 T scalarAs(const YamlMap& m, const std::string& key, const YAML::Node& n, const char* type) {
   if (!n.IsScalar()) m.fail(key, std::string("must be ") + type);
+  if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
+    if (!decimalText(n.Scalar(), std::is_integral_v<T>)) {
+      bool yaml_number = true;  // 0x10, 0o17, 0x1p-3: numbers to yaml-cpp, not to us
+      try {
+        (void)n.as<T>();
+      } catch (const YAML::Exception&) {
+        yaml_number = false;
+      }
+      m.fail(key, "= '" + printableLine(n.Scalar()) + "' (must be " + type + (yaml_number ? " in decimal notation)" : ")"));
+    }
+  }
   try {
     return n.as<T>();
   } catch (const YAML::Exception&) {
-    m.fail(key, "= '" + n.Scalar() + "' (must be " + type + ")");
+    m.fail(key, "= '" + printableLine(n.Scalar()) + "' (must be " + type + ")");
   }
 }
 
 }  // namespace
 
+double YamlMap::number(const std::string& what, const YAML::Node& n) const {
+  const double v = scalarAs<double>(*this, what, n, "a number");
+  if (!std::isfinite(v)) fail(what, "= " + printableLine(n.Scalar()) + " (must be finite)");
+  return v;
+}
+
 bool YamlMap::get(const std::string& key, double& out) {
   if (!has(key)) return false;
   const double v = scalarAs<double>(*this, key, node(key), "a number");
-  if (!std::isfinite(v)) fail(key, "= " + node_[key].Scalar() + " (must be finite)");
+  if (!std::isfinite(v)) fail(key, "= " + printableLine(node_[key].Scalar()) + " (must be finite)");
   out = v;
   return true;
 }
@@ -101,7 +177,7 @@ bool YamlMap::get(const std::string& key, std::vector<double>& out) {
   for (std::size_t i = 0; i < n.size(); ++i) {
     const std::string k = key + "[" + std::to_string(i) + "]";
     const double x = scalarAs<double>(*this, k, n[i], "a number");
-    if (!std::isfinite(x)) fail(k, "= " + n[i].Scalar() + " (must be finite)");
+    if (!std::isfinite(x)) fail(k, "= " + printableLine(n[i].Scalar()) + " (must be finite)");
     v.push_back(x);
   }
   out = std::move(v);

@@ -279,7 +279,7 @@ std::string trajectoryToJson(const JointTrajectory& traj, const JointVector& sta
     if (!traj.labels[k].empty()) labels.push_back({{"label", traj.labels[k]}, {"keyframe", k}, {"time_s", traj.times_s[k]}});
   j["waypoints"] = labels;
   j["duration_s"] = std::max(traj.duration(), traj.hand_keys.empty() ? 0.0 : traj.hand_keys.back().time_s);
-  return j.dump(2) + "\n";
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 std::string trajectoryToCsv(const JointTrajectory& traj, const JointVector& start) {

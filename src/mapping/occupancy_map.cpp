@@ -481,6 +481,7 @@ void OccupancyMap::writeBinary(const std::string& path) const {
 }
 
 OccupancyMap OccupancyMap::readBinary(const std::string& path, const MapConfig& config) {
+  checkInputFile(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path + ": cannot open");
   std::string first;

@@ -1,5 +1,6 @@
 // Accuracy evaluation on labelled captures: truth from labels or a centroid CSV, the colour-uniqueness rule,
 // per-object scores and summaries. See eval.hpp.
+#include "naograsp/core/atomic_file.hpp"
 #include "naograsp/perception/eval.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -123,6 +124,7 @@ FrameTruth truthFromLabels(const Cloud& cloud, const std::string& source, const 
 }
 
 std::map<std::string, std::vector<LabelledObject>> loadCentroidCsv(const std::string& path) {
+  checkInputFile(path);
   std::ifstream in(path);
   if (!in) throw IoError(path + ": cannot open");
   std::string line;

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/budget.hpp"
 #include "naograsp/core/error.hpp"
 
 namespace naograsp::perception {
@@ -136,13 +137,16 @@ std::uint32_t readU32(const unsigned char* p) {
 
 // Parses one ascii number of the field's type into 4 raw bytes (floats keep their bit pattern, as PCL
 // stores packed rgb floats).
+// One value of an ascii point: values are separated by blanks within the point's line (a value never
+// comes from the next line, so a short row cannot shift later values). False at the end of the line.
 bool asciiValue(const char*& p, const char* end, const Field& f, std::uint32_t& bits) {
-  while (p < end && (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n')) ++p;
-  if (p >= end) return false;
+  while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+  if (p >= end || *p == '\n') return false;
   const char* tok = p;
   while (p < end && !(*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n')) ++p;
   std::string s(tok, p);
   if (f.type == 'F') {
+    if (s.find_first_of("xX") != std::string::npos) return false;  // no hexadecimal floats
     char* stop = nullptr;
     errno = 0;
     const double d = std::strtod(s.c_str(), &stop);
@@ -292,6 +296,16 @@ Cloud parsePcd(const std::string& bytes, const std::string& src) {
   const unsigned char* data = reinterpret_cast<const unsigned char*>(bytes.data()) + pos;
   // What the points need, checked against what the file holds before anything big is allocated.
   const std::size_t need = n * point_size;
+  // Memory before anything is allocated: the decompressed block (binary_compressed) and the cloud itself.
+  {
+    const double held = double(n) * double(sizeof(Xyz) + (fc ? 4 : 0) + (fl ? 4 : 0));
+    const double block_bytes = data_kind == "binary_compressed" ? double(need) : 0.0;
+    try {
+      checkMemoryBudget("a cloud of " + std::to_string(n) + " points", held + block_bytes);
+    } catch (const ConfigError& e) {
+      fail(src, e.what());
+    }
+  }
   std::string decompressed;
   const unsigned char* block = nullptr;  // point data, binary layout
   bool soa = false;                      // binary_compressed stores each field's values contiguously
@@ -353,11 +367,22 @@ Cloud parsePcd(const std::string& bytes, const std::string& src) {
     for (std::size_t j = 0; j < fields.size(); ++j) first[j] = k, k += fields[j].count;
     auto idx = [&](const Field* f) { return first[std::size_t(f - fields.data())]; };
     for (std::size_t i = 0; i < n; ++i) {
+      while (p < end && (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n')) ++p;  // blank lines
+      if (p >= end) fail(src, "truncated: ascii data has " + std::to_string(i) + " points, header promises " + std::to_string(n));
       std::size_t v = 0;
       for (const Field& f : fields)
         for (int c = 0; c < f.count; ++c, ++v)
-          if (!asciiValue(p, end, f, vals[v]))
-            fail(src, "ascii point " + std::to_string(i + 1) + " field " + f.name + ": missing or not a number");
+          if (!asciiValue(p, end, f, vals[v])) {
+            while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+            if (p >= end || *p == '\n')
+              fail(src, "ascii point " + std::to_string(i + 1) + " has " + std::to_string(v) + " values on its line (" +
+                            std::to_string(value_count) + " expected)");
+            fail(src, "ascii point " + std::to_string(i + 1) + " field " + f.name + ": not a number");
+          }
+      while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+      if (p < end && *p != '\n')
+        fail(src, "ascii point " + std::to_string(i + 1) + " has more than " + std::to_string(value_count) +
+                      " values on its line");
       float xf, yf, zf;
       std::memcpy(&xf, &vals[idx(fx)], 4);
       std::memcpy(&yf, &vals[idx(fy)], 4);

@@ -331,7 +331,7 @@ std::string truthToJson(const SceneTruth& t) {
   j["objects"] = objs;
   const int ti = t.targetIndex();
   j["target"] = ti >= 0 ? json(t.objects[std::size_t(ti)].name) : json(nullptr);
-  return j.dump(2) + "\n";
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace naograsp::perception

@@ -45,13 +45,8 @@ Obstacle readObstacle(const YAML::Node& node, const std::string& source, const s
       const YAML::Node v = p[i];
       if (!v.IsSequence() || v.size() != 2)
         m.fail("polygon", "vertex " + std::to_string(i + 1) + " must be [x, y] (dimension 2)");
-      try {
-        const Eigen::Vector2d q(v[0].as<double>(), v[1].as<double>());
-        if (!q.allFinite()) throw YAML::Exception(YAML::Mark(), "not finite");
-        o.polygon.push_back(q);
-      } catch (const YAML::Exception&) {
-        m.fail("polygon", "vertex " + std::to_string(i + 1) + " must hold two finite numbers");
-      }
+      const std::string at = "polygon[" + std::to_string(i) + "]";
+      o.polygon.emplace_back(m.number(at + "[0]", v[0]), m.number(at + "[1]", v[1]));
     }
     // Convex and simple: every turn has the same sign and the turns add up to one full revolution.
     const std::size_t n = o.polygon.size();
@@ -127,12 +122,8 @@ Scenario parseScenario(const std::string& text, const std::string& source) {
     const YAML::Node pr = b[i];
     const std::string which = "axis " + std::to_string(i);
     if (!pr.IsSequence() || pr.size() != 2) m.fail("bounds", which + " must be a [low, high] pair");
-    try {
-      p.low[i] = pr[0].as<double>();
-      p.high[i] = pr[1].as<double>();
-    } catch (const YAML::Exception&) {
-      m.fail("bounds", which + " must hold two numbers");
-    }
+    p.low[i] = m.number("bounds[" + std::to_string(i) + "][0]", pr[0]);
+    p.high[i] = m.number("bounds[" + std::to_string(i) + "][1]", pr[1]);
     if (!std::isfinite(p.low[i]) || !std::isfinite(p.high[i]) || !(p.low[i] < p.high[i]))
       m.fail("bounds", which + " must have finite low < high");
   }
@@ -188,11 +179,7 @@ Scenario parseScenario(const std::string& text, const std::string& source) {
     if (!ref.IsMap()) m.fail("reference", "must be a mapping");
     auto num = [&](const char* key, double& out) {
       if (!ref[key]) return;
-      try {
-        out = ref[key].as<double>();
-      } catch (const YAML::Exception&) {
-        m.fail(std::string("reference.") + key, "must be a number");
-      }
+      out = m.number(std::string("reference.") + key, ref[key]);
     };
     num("optimum_cost", s.optimum_cost);
     num("straight_line_bound", s.straight_line_bound);

@@ -3,6 +3,7 @@
 /// and renamed over the target, so a reader never sees a half-written file and an interrupted run leaves
 /// the previous version intact.
 
+#include <cstdint>
 #include <functional>
 #include <string>
 
@@ -23,7 +24,20 @@ std::string temporaryPathFor(const std::string& path);
 /// Creates `dir` and its parents if missing. Throws IoError if it cannot, or if it exists as a file.
 void ensureDirectory(const std::string& dir);
 
-/// Reads a whole file. Throws IoError "<path>: cannot open (reason)" if missing or unreadable.
+/// Reads a whole input file (checkInputFile first). Throws IoError "<path>: cannot open (reason)" if missing
+/// or unreadable.
 std::string readFile(const std::string& path);
+
+/// Checks that `path` is an input we may read: it exists (a symlink loop is named as such), is a regular
+/// file (a directory, FIFO, device or socket is refused: reading /dev/zero or a pipe would never end) and
+/// is at most maxInputBytes(). Returns its size. Throws IoError naming the path and the problem.
+std::uint64_t checkInputFile(const std::string& path);
+
+/// Why `path` cannot be looked at ("no such file or folder", "cannot open (a symbolic link loop)",
+/// "cannot open (Permission denied)"), or "" when it can.
+std::string statProblem(const std::string& path);
+
+/// The largest input file read (bytes): NAOGRASP_MAX_INPUT_BYTES if set to a positive integer, else 4 GiB.
+std::uint64_t maxInputBytes();
 
 }  // namespace naograsp

@@ -17,6 +17,16 @@ void checkField(const std::string& source, const std::string& key, bool ok, doub
 /// "... (N more bytes)". For messages that echo input.
 std::string printableLine(const std::string& text, std::size_t max_bytes = 400);
 
+/// `text` with every byte that is not part of valid UTF-8 written as \xNN (the rest unchanged, control
+/// characters included): for text that goes into JSON, whose writer refuses invalid UTF-8 (a file name in
+/// Latin-1). ASCII text comes back as it is.
+std::string validUtf8(const std::string& text);
+
+/// `name` usable as one file or folder name inside an output folder: slashes, backslashes, control
+/// characters and bytes that are not UTF-8 become _, a leading dot gets a _ before it (never "", ".", ".."
+/// or hidden), at most 120 bytes. For names taken from inputs (a scenario's name, a capture's stem).
+std::string safeFileName(const std::string& name);
+
 /// True when lo <= v <= hi (false for NaN).
 inline bool inRange(double v, double lo, double hi) { return v >= lo && v <= hi; }
 

@@ -56,6 +56,10 @@ class YamlMap {
     if (!get(key, out)) fail(key, "is missing");
   }
 
+  /// A finite number in decimal notation from a node below this map (a list element, a free-form value);
+  /// `what` names it in the message ("bounds[1][0]"). Throws ConfigError otherwise.
+  double number(const std::string& what, const YAML::Node& n) const;
+
   /// Throws ConfigError for the first key of the mapping that was never read ("unknown key").
   void finish() const;
 
