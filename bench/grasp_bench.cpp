@@ -8,6 +8,8 @@
 #include <string>
 
 #include "naograsp/calibration/similarity.hpp"
+#include "naograsp/core/timer.hpp"
+#include "naograsp/mapping/arm_collision.hpp"
 #include "naograsp/workflow/grasp_run.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 
@@ -45,6 +47,63 @@ void BM_GraspObstacleCartesian(benchmark::State& s) { runScene(s, "grasp_obstacl
 void BM_GraspObstacleJoint(benchmark::State& s) { runScene(s, "grasp_obstacle", grasp::PlanningSpace::kJoint); }
 void BM_GraspClearCartesian(benchmark::State& s) { runScene(s, "grasp_clear", grasp::PlanningSpace::kCartesian); }
 
+// The expected failures of `naograsp grasp`: how long each takes to answer, the whole run and (counters) the
+// stages it passes through, timed by calling the stage functions one after another as runGrasp does.
+enum class Failure { kUnreachable, kStartInCollision, kNoTarget };
+
+void runFailure(benchmark::State& state, Failure f) {
+  auto config = grasp::loadGraspConfig(repo("grasp/grasp.yaml"));
+  Status expected = Status::kUnreachable;
+  switch (f) {
+    case Failure::kUnreachable: config.grasp_offset_m = Vec3(0.25, 0, 0); break;  // 25 cm beyond the can
+    case Failure::kStartInCollision:  // arm folded across the chest, into the torso
+      config.start_joints << degToRad(0), degToRad(18), degToRad(0), degToRad(88);
+      expected = Status::kInvalidInput;
+      break;
+    case Failure::kNoTarget:  // nothing green in the scene
+      config.perception.color.range = perception::parseHsvRange("50:70,100:255,50:255", "bench");
+      expected = Status::kNotFound;
+      break;
+  }
+  const auto T = calibration::loadCalibration(repo("calib/calib.yaml"));
+  const auto cloud = perception::loadPcd(repo("clouds/grasp_clear.pcd"));
+  std::map<std::string, double> stage_ms;
+  for (auto _ : state) {
+    auto r = workflow::runGrasp(cloud, T, config, {});
+    if (r.ok() || r.status() != expected) {
+      state.SkipWithError(("unexpected outcome: " + r.message()).c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(r.message().data());
+    state.PauseTiming();
+    Stopwatch sw;
+    auto t = workflow::perceiveTarget(cloud, T, config.perception);
+    stage_ms["perception"] += sw.elapsedMs();
+    if (t) {
+      sw.restart();
+      auto m = workflow::buildObstacleMap(cloud, T, t->box_torso, config);
+      stage_ms["map"] += sw.elapsedMs();
+      sw.restart();
+      auto w = workflow::checkWaypoints(t->center_torso, config);
+      stage_ms["reachability"] += sw.elapsedMs();
+      if (w) {
+        sw.restart();  // the arm checker over the map and the start state's explanation
+        const mapping::ArmStateChecker joints(kinematics::ArmModel::nao(config.side, 4), config.collision, m->map,
+                                              mapping::CheckMode::kFastThenExact);
+        benchmark::DoNotOptimize(joints.explain(config.start_joints));
+        stage_ms["checker"] += sw.elapsedMs();
+      }
+    }
+    state.ResumeTiming();
+  }
+  const double n = static_cast<double>(state.iterations());
+  for (const auto& [stage, ms] : stage_ms) state.counters[stage + "_ms"] = ms / n;
+}
+
+void BM_GraspFailUnreachable(benchmark::State& s) { runFailure(s, Failure::kUnreachable); }
+void BM_GraspFailStartInCollision(benchmark::State& s) { runFailure(s, Failure::kStartInCollision); }
+void BM_GraspFailNoTarget(benchmark::State& s) { runFailure(s, Failure::kNoTarget); }
+
 void BM_LoadCapture(benchmark::State& state) {
   for (auto _ : state) {
     auto c = perception::loadPcd(repo("clouds/grasp_obstacle.pcd"));
@@ -55,6 +114,9 @@ void BM_LoadCapture(benchmark::State& state) {
 BENCHMARK(BM_GraspObstacleCartesian)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GraspObstacleJoint)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GraspClearCartesian)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GraspFailUnreachable)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GraspFailStartInCollision)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GraspFailNoTarget)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_LoadCapture)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -11,11 +11,17 @@ namespace naograsp::grasp {
 
 HandIkMap::HandIkMap(const kinematics::ArmModel& arm, JointVector reference, const planning::StateChecker* checker,
                      int redundancy_samples)
-    : arm_(arm), reference_(std::move(reference)), checker_(checker), samples_(std::max(1, redundancy_samples)) {}
+    : arm_(arm),
+      reference_(std::move(reference)),
+      checker_(checker),
+      arm_checker_(dynamic_cast<const mapping::ArmStateChecker*>(checker)),
+      samples_(std::max(1, redundancy_samples)) {}
 
 bool HandIkMap::reachable(const Vec3& p) const { return kinematics::solvePositionIk(arm_, p, reference_).ok(); }
 
 std::optional<JointVector> HandIkMap::solveNear(const Vec3& p, const JointVector& seed) const {
+  // A hand certainly in collision at p: every candidate below would be rejected by the checker.
+  if (handBlocked(p)) return std::nullopt;
   // The exact nearest in-limits solution first: along a path it is the continuous choice.
   kinematics::PositionIkOptions options;
   options.redundancy_samples = samples_;
@@ -58,15 +64,35 @@ bool HandSpaceChecker::isMotionValid(const JointVector& a, const JointVector& b)
   const auto pieces = edgePieces((pb - pa).norm(), resolution_m_);
   if (!pieces) return false;  // never valid unless sampled at the resolution
   const std::int64_t n = *pieces;
-  std::optional<JointVector> prev = ik_.solve(pa);
-  if (!prev) return false;
+  // The edge is valid when every sample has a solution, consecutive solutions differ by at most the
+  // jump and the joint motion between them is free: a conjunction of deterministic tests, so the order
+  // in which they run changes the cost, never the answer. Cheapest first: the hand point alone (a hand
+  // certainly in collision has no free solution), then the IK of every sample (ends, then by bisection),
+  // the jumps, and last the joint motions.
+  auto at = [&](std::int64_t i) -> Vec3 { return pa + (pb - pa) * (static_cast<double>(i) / n); };
+  for (std::int64_t i = 0; i <= n; ++i)
+    if (ik_.handBlocked(at(i))) return false;
+  std::vector<JointVector> q(static_cast<std::size_t>(n + 1));
+  auto solve = [&](std::int64_t i) {
+    auto s = ik_.solve(at(i));
+    if (!s) return false;
+    q[static_cast<std::size_t>(i)] = std::move(*s);
+    return true;
+  };
+  if (!solve(0) || !solve(n)) return false;
+  std::int64_t top = 1;
+  while (top * 2 < n) top *= 2;
+  for (std::int64_t s = top; s >= 1; s /= 2)
+    for (std::int64_t i = s; i < n; i += 2 * s)
+      if ((i / s) % 2 == 1 && !solve(i)) return false;
+  for (std::int64_t i = 1; i <= n; ++i)
+    if ((q[i] - q[i - 1]).cwiseAbs().maxCoeff() > max_jump_rad_) return false;
+  // The arm moves between the two samples in joint space; check that motion, not only the samples. The
+  // samples themselves passed the joint checker inside the IK map when it is this checker.
+  const bool ends_valid = ik_.checker() == &joints_;
   for (std::int64_t i = 1; i <= n; ++i) {
-    const auto q = ik_.solve(pa + (pb - pa) * (static_cast<double>(i) / n));
-    if (!q) return false;
-    if ((*q - *prev).cwiseAbs().maxCoeff() > max_jump_rad_) return false;
-    // The arm moves between the two samples in joint space; check that motion, not only the samples.
-    if (!joints_.isMotionValid(*prev, *q)) return false;
-    prev = q;
+    const bool ok = ends_valid ? joints_.isMotionValidBetweenValid(q[i - 1], q[i]) : joints_.isMotionValid(q[i - 1], q[i]);
+    if (!ok) return false;
   }
   return true;
 }

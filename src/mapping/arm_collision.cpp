@@ -394,6 +394,30 @@ FastVerdict FastArmChecker::classify(const JointVector& q) const {
   return unsure ? FastVerdict::kUnsure : FastVerdict::kFree;
 }
 
+bool FastArmChecker::handPointBlocked(const Vec3& c) const {
+  // classify()'s "certainly colliding" test for one centre on the hand capsule's axis.
+  constexpr double kSure = 1e-4;
+  const double R = config_.hand_radius_m + config_.safety_margin_m;
+  if (config_.self_collision) {
+    if (distancePointBox(c, config_.torso) < R - kSure) return true;
+    if (config_.has_head && (c - config_.head.center).norm() - config_.head.radius < R - kSure) return true;
+    if (config_.has_other_shoulder &&
+        (c - config_.other_shoulder.center).norm() - config_.other_shoulder.radius < R - kSure)
+      return true;
+  }
+  if (config_.has_table && signedDistance(config_.table, c) < R - kSure) return true;
+  for (const Box& b : config_.static_boxes)
+    if (distancePointBox(c, b) < R - kSure) return true;
+  for (const Sphere& sp : config_.static_spheres)
+    if ((c - sp.center).norm() - sp.radius < R - kSure) return true;
+  if (field_) {
+    const Vec3 rel = (c - field_->origin()) / field_->cellSize();
+    const bool inside = rel.minCoeff() >= 0 && rel.x() < field_->nx() && rel.y() < field_->ny() && rel.z() < field_->nz();
+    if (inside && field_->lowerBound(c) + field_->cellSize() * std::sqrt(3.0) < R - kSure) return true;
+  }
+  return false;
+}
+
 bool FastArmChecker::sphereFree(const Vec3& center, double radius) const {
   CollisionKind kind;
   return !sphereHitsScene(center, radius, kind);
@@ -449,6 +473,14 @@ CollisionKind ArmStateChecker::explain(const JointVector& q) const {
 }
 
 bool ArmStateChecker::isMotionValid(const JointVector& a, const JointVector& b) const {
+  return motionValid(a, b, true);
+}
+
+bool ArmStateChecker::isMotionValidBetweenValid(const JointVector& a, const JointVector& b) const {
+  return motionValid(a, b, false);
+}
+
+bool ArmStateChecker::motionValid(const JointVector& a, const JointVector& b, bool check_ends) const {
   if (a.size() != arm_.dof() || b.size() != arm_.dof()) return false;
   if (!arm_.withinLimits(a) || !arm_.withinLimits(b)) return false;  // limits are convex: the segment is inside
   const double span = (b - a).cwiseAbs().maxCoeff();
@@ -458,26 +490,27 @@ bool ArmStateChecker::isMotionValid(const JointVector& a, const JointVector& b) 
   long top = 1;
   while (top * 2 < n) top *= 2;
   // Visits t = i/n for i = 0, n, then odd multiples of top, top/2, ..., 1 (each index once): a collision
-  // in the middle of the edge is found after few states.
+  // in the middle of the edge is found after few states. Ends known valid are not visited again (the
+  // checks are deterministic: the same state gets the same answer).
+  JointVector q(a.size());
   auto visit = [&](auto&& test) {
-    JointVector q(a.size());
     auto at = [&](long i) {
       q = a + (b - a) * (static_cast<double>(i) / n);
       return test(q);
     };
-    if (!at(0) || !at(n)) return false;
+    if (check_ends && (!at(0) || !at(n))) return false;
     for (long s = top; s >= 1; s /= 2)
       for (long i = s; i < n; i += 2 * s)
         if ((i / s) % 2 == 1 && !at(i)) return false;
     return true;
   };
   switch (mode_) {
-    case CheckMode::kFast: return visit([&](const JointVector& q) { return fast_->isFree(q); });
-    case CheckMode::kExact: return visit([&](const JointVector& q) { return exact_->isFree(q); });
+    case CheckMode::kFast: return visit([&](const JointVector& x) { return fast_->isFree(x); });
+    case CheckMode::kExact: return visit([&](const JointVector& x) { return exact_->isFree(x); });
     case CheckMode::kFastThenExact:
       // All the cheap tests first; FCL only for the states the fast checker could not clear.
-      if (visit([&](const JointVector& q) { return fast_->isFree(q); })) return true;
-      return visit([&](const JointVector& q) { return stateFree(q); });
+      if (visit([&](const JointVector& x) { return fast_->isFree(x); })) return true;
+      return visit([&](const JointVector& x) { return stateFree(x); });
   }
   return false;
 }

@@ -188,15 +188,19 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
   // jumps, the reference map the planner validated.
   const auto dense = resample(seg.hand_path, config.planner.resolution_m);
   if (!dense) return SegR::failure(Status::kFailed, "hand path " + from + " -> " + to + " cannot be resampled");
+  // After the first step both ends of every joint motion come from the IK map, which returns only states
+  // its checker (the phase's joint checker) passed: those ends are not checked again.
   JointVector q = qa;
+  const bool ik_checked = ph.ik.checker() == &ph.joints;
   for (std::size_t i = 1; i < dense->size(); ++i) {
     const Vec3& p = (*dense)[i];
+    auto motion = [&](const JointVector& x) {
+      return ik_checked && i > 1 ? ph.joints.isMotionValidBetweenValid(q, x) : ph.joints.isMotionValid(q, x);
+    };
     auto next = ph.ik.solveNear(p, q);
-    if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad ||
-        !ph.joints.isMotionValid(q, *next))
+    if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad || !motion(*next))
       next = ph.ik.solve(p);
-    if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad ||
-        !ph.joints.isMotionValid(q, *next))
+    if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad || !motion(*next))
       return SegR::failure(Status::kFailed, "IK conversion of " + from + " -> " + to + " failed at " + fmt(p) + " m");
     q = *next;
     seg.joints.push_back(q);

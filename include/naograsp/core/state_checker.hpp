@@ -16,6 +16,11 @@ class StateChecker {
   virtual bool isValid(const JointVector& q) const = 0;
   /// True if the whole straight segment from `a` to `b` is valid (both ends included).
   virtual bool isMotionValid(const JointVector& a, const JointVector& b) const = 0;
+  /// isMotionValid(a, b) when the caller already knows isValid(a) and isValid(b): implementations may
+  /// skip re-checking the two ends (the default checks everything).
+  virtual bool isMotionValidBetweenValid(const JointVector& a, const JointVector& b) const {
+    return isMotionValid(a, b);
+  }
   /// True if isMotionValid is exact (a continuous test), false if it samples the segment. Path
   /// tightening, which drives edges onto obstacle boundaries where samples miss contacts, needs exact.
   virtual bool exactMotions() const { return false; }

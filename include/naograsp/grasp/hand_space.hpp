@@ -32,11 +32,17 @@ class HandIkMap {
   bool reachable(const Vec3& p) const;
   const JointVector& reference() const { return reference_; }
   const kinematics::ArmModel& arm() const { return arm_; }
+  /// The checker every returned solution passed (null: none).
+  const planning::StateChecker* checker() const { return checker_; }
+  /// True only if no free solution can place the hand at p because the hand itself is certainly in
+  /// collision there (mapping::FastArmChecker::handPointBlocked; false without an arm checker).
+  bool handBlocked(const Vec3& p) const { return arm_checker_ && arm_checker_->handPointBlocked(p); }
 
  private:
   kinematics::ArmModel arm_;
   JointVector reference_;
   const planning::StateChecker* checker_;
+  const mapping::ArmStateChecker* arm_checker_;  ///< checker_ when it is the arm model's checker.
   int samples_;
 };
 

@@ -127,6 +127,12 @@ class FastArmChecker {
   FastVerdict classify(const JointVector& q) const;
   /// Collision of an arbitrary sphere (torso frame) with the table, boxes and map (not the body solids).
   bool sphereFree(const Vec3& center, double radius) const;
+  /// True only if every arm state whose hand point is at `p` is certainly in collision: the hand capsule
+  /// (radius hand_radius_m + safety_margin_m) holds the ball of that radius about the hand point, which
+  /// lies on its axis, and a solid (body, table, box, sphere or, inside the field, an occupied voxel)
+  /// comes closer to p than that radius by more than FCL's tolerance: classify() would answer kCollision
+  /// or kUnsure and the exact checker a collision, for any joints. False says nothing.
+  bool handPointBlocked(const Vec3& p) const;
   /// Spheres used per arm part, and their radius (m).
   int spheresPerPart(ArmPart p) const { return n_spheres_[static_cast<int>(p)]; }
   double sphereRadius(ArmPart p) const { return sphere_radius_[static_cast<int>(p)]; }
@@ -205,8 +211,14 @@ class ArmStateChecker final : public StateChecker {
   /// is valid. States are visited ends first then by bisection; in kFastThenExact all fast tests run
   /// before any FCL test.
   bool isMotionValid(const JointVector& a, const JointVector& b) const override;
+  /// isMotionValid(a, b) for ends already known valid: only the states strictly between them are
+  /// checked (the same states, in the same order, as isMotionValid visits after its two ends). With
+  /// isValid(a) and isValid(b) true the answer equals isMotionValid(a, b).
+  bool isMotionValidBetweenValid(const JointVector& a, const JointVector& b) const override;
   /// Why q is invalid (kNone when valid).
   CollisionKind explain(const JointVector& q) const;
+  /// FastArmChecker::handPointBlocked (false in kExact mode: no fast checker).
+  bool handPointBlocked(const Vec3& p) const { return fast_ && fast_->handPointBlocked(p); }
 
   /// Cartesian helpers (torso frame): a sphere / a swept sphere (capsule from a to b) free of the
   /// table, boxes and map (the robot's body solids are not included). Exact in kExact and
@@ -223,6 +235,7 @@ class ArmStateChecker final : public StateChecker {
 
  private:
   bool stateFree(const JointVector& q) const;
+  bool motionValid(const JointVector& a, const JointVector& b, bool check_ends) const;
   kinematics::ArmModel arm_;
   ArmCollisionConfig config_;
   CheckMode mode_;
