@@ -48,7 +48,8 @@ void BM_GraspObstacleJoint(benchmark::State& s) { runScene(s, "grasp_obstacle", 
 void BM_GraspClearCartesian(benchmark::State& s) { runScene(s, "grasp_clear", grasp::PlanningSpace::kCartesian); }
 
 // The expected failures of `naograsp grasp`: how long each takes to answer, the whole run and (counters) the
-// stages it passes through, timed by calling the stage functions one after another as runGrasp does.
+// stages it passes through, timed by calling the stage functions one after another as runGrasp does
+// (perception; waypoints and reachability; map; the start state's FCL check).
 enum class Failure { kUnreachable, kStartInCollision, kNoTarget };
 
 void runFailure(benchmark::State& state, Failure f) {
@@ -81,16 +82,16 @@ void runFailure(benchmark::State& state, Failure f) {
     stage_ms["perception"] += sw.elapsedMs();
     if (t) {
       sw.restart();
-      auto m = workflow::buildObstacleMap(cloud, T, t->box_torso, config);
-      stage_ms["map"] += sw.elapsedMs();
-      sw.restart();
       auto w = workflow::checkWaypoints(t->center_torso, config);
       stage_ms["reachability"] += sw.elapsedMs();
       if (w) {
-        sw.restart();  // the arm checker over the map and the start state's explanation
-        const mapping::ArmStateChecker joints(kinematics::ArmModel::nao(config.side, 4), config.collision, m->map,
-                                              mapping::CheckMode::kFastThenExact);
-        benchmark::DoNotOptimize(joints.explain(config.start_joints));
+        sw.restart();
+        auto m = workflow::buildObstacleMap(cloud, T, t->box_torso, config);
+        stage_ms["map"] += sw.elapsedMs();
+        sw.restart();  // the start state's check (FCL), as runGrasp does before it builds the arm checker
+        const auto arm = kinematics::ArmModel::nao(config.side, 4);
+        const mapping::FclArmChecker exact(arm, config.collision, m->map.get());
+        benchmark::DoNotOptimize(exact.check(config.start_joints));
         stage_ms["checker"] += sw.elapsedMs();
       }
     }

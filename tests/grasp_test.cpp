@@ -11,6 +11,7 @@
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/rng.hpp"
+#include "naograsp/core/sampling.hpp"
 #include "naograsp/workflow/grasp_run.hpp"
 #include "naograsp/grasp/hand_space.hpp"
 #include "naograsp/kinematics/forward.hpp"
@@ -186,6 +187,76 @@ TEST_F(GraspRunTest, StartInCollisionIsReportedBeforePlanning) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status(), Status::kInvalidInput) << r.message();
   EXPECT_NE(r.message().find("start configuration is in collision"), std::string::npos) << r.message();
+  // The grasp point is within reach, and the failure still says so with its distance to the reachable set.
+  EXPECT_NE(r.message().find("is within reach: 0 m from the arm's reachable set"), std::string::npos) << r.message();
+}
+
+// A joint checker that hides the arm checker's type: a HandIkMap over it runs without the hand point
+// pre-test, so it computes the IK map by its definition.
+class Opaque final : public planning::StateChecker {
+ public:
+  explicit Opaque(const planning::StateChecker& c) : c_(c) {}
+  bool isValid(const JointVector& q) const override { return c_.isValid(q); }
+  bool isMotionValid(const JointVector& a, const JointVector& b) const override { return c_.isMotionValid(a, b); }
+
+ private:
+  const planning::StateChecker& c_;
+};
+
+// The hand-space edge test by its definition (hand_space.hpp), sample after sample.
+bool edgeByDefinition(const grasp::HandIkMap& ik, const planning::StateChecker& joints, const Vec3& a, const Vec3& b,
+                      double resolution_m, double max_jump_rad) {
+  const auto n = edgePieces((b - a).norm(), resolution_m);
+  if (!n) return false;
+  auto prev = ik.solve(a);
+  if (!prev) return false;
+  for (std::int64_t i = 1; i <= *n; ++i) {
+    const auto q = ik.solve(a + (b - a) * (static_cast<double>(i) / *n));
+    if (!q || (*q - *prev).cwiseAbs().maxCoeff() > max_jump_rad || !joints.isMotionValid(*prev, *q)) return false;
+    prev = q;
+  }
+  return true;
+}
+
+// The hand-space checker's verdicts (hand point pre-test, IK by bisection, joint motions without their
+// ends) and its IK map equal their definitions on edges around the obstacle scene's path, with and without
+// the held object.
+TEST_F(GraspRunTest, HandSpaceEdgesAndIkEqualTheirDefinitionsOnTheObstacleMap) {
+  const auto c = config();
+  const auto r = run("grasp_obstacle", c);
+  ASSERT_TRUE(r.ok()) << r.message();
+  const auto arm = kinematics::ArmModel::nao(c.side, 4);
+  const mapping::ArmStateChecker free_joints(arm, c.collision, r->map, mapping::CheckMode::kFastThenExact);
+  const mapping::ArmStateChecker carry_joints(free_joints, r->held);
+  Rng rng(5);
+  int valid = 0, invalid = 0, blocked = 0;
+  for (const mapping::ArmStateChecker* joints : {&free_joints, &carry_joints}) {
+    const Opaque opaque(*joints);
+    const grasp::HandIkMap ik(arm, c.start_joints, joints), ref_ik(arm, c.start_joints, &opaque);
+    const grasp::HandSpaceChecker hand(ik, *joints, c.planner.resolution_m, c.planner.max_joint_jump_rad);
+    for (int k = 0; k < 150; ++k) {
+      const std::size_t w = static_cast<std::size_t>(rng.uniformInt(0, 3));
+      const Vec3 p = r->waypoints[w].position, q = r->waypoints[w + 1].position;
+      const Vec3 a = p + (q - p) * rng.uniform01() + Vec3(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03));
+      const Vec3 b = a + Vec3(rng.uniform(-0.04, 0.04), rng.uniform(-0.04, 0.04), rng.uniform(-0.04, 0.04));
+      for (const Vec3& x : {a, b}) {
+        const auto qf = ik.solve(x), qr = ref_ik.solve(x);
+        ASSERT_EQ(qf.has_value(), qr.has_value()) << x.transpose();
+        if (qf) ASSERT_EQ((*qf - *qr).norm(), 0.0) << x.transpose();
+        blocked += ik.handBlocked(x);
+      }
+      JointVector sa(3), sb(3);
+      sa << a.x(), a.y(), a.z();
+      sb << b.x(), b.y(), b.z();
+      const bool e = hand.isMotionValid(sa, sb);
+      ASSERT_EQ(e, edgeByDefinition(ref_ik, opaque, a, b, c.planner.resolution_m, c.planner.max_joint_jump_rad))
+          << a.transpose() << " -> " << b.transpose();
+      (e ? valid : invalid) += 1;
+    }
+  }
+  EXPECT_GT(valid, 30);
+  EXPECT_GT(invalid, 30);
+  EXPECT_GT(blocked, 5) << "the pre-test must be exercised";
 }
 
 TEST_F(GraspRunTest, TinyBudgetGivesNoPathStatus) {

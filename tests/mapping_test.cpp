@@ -420,6 +420,47 @@ TEST(ArmChecker, FastIsConservativeAgainstFclOnRandomStates) {
               disagreements, 100.0 * disagreements / n);
 }
 
+// The fast-then-exact checker sends FCL only the parts whose sphere cover the fast checker could not clear;
+// each cleared part must be free for FCL on its own, and the verdict must equal FCL's on the whole arm,
+// with and without a held object. The hand point test (a hand certainly in collision) must be confirmed
+// by FCL for every arm state that puts the hand there.
+TEST(ArmChecker, FastThenExactAsksFclOnlyAboutUnsurePartsAndStillEqualsFcl) {
+  const ArmModel arm = ArmModel::nao(Side::kRight, 4);
+  const ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
+  Rng rng(41);
+  const Checkers c = makeCheckers(arm, cfg, clutter(rng, 25));
+  HeldObject held;
+  held.attached = true;
+  held.T_hand_object.translation() = Vec3(0.03, 0.0, 0.0);
+  held.half_extents = Vec3(0.02, 0.025, 0.03);
+  const ArmStateChecker carry_both(*c.both, held), carry_exact(*c.exact, held);
+  int unsure = 0, partial = 0, blocked = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const JointVector q = randomState(arm, rng);
+    for (const ArmStateChecker* both : {static_cast<const ArmStateChecker*>(c.both.get()), &carry_both}) {
+      const ArmStateChecker& exact = both == c.both.get() ? *c.exact : carry_exact;
+      ASSERT_EQ(both->isValid(q), exact.isValid(q)) << q.transpose();
+      unsigned parts = 0;
+      if (both->fast()->classify(q, parts) != FastVerdict::kUnsure) continue;
+      ++unsure;
+      ASSERT_NE(parts, 0u);
+      if (parts != FclArmChecker::kAllParts) ++partial;
+      for (int p = 0; p <= kNumArmParts; ++p) {
+        if ((parts >> p) & 1u) continue;
+        ASSERT_EQ(exact.exact()->check(q, 1u << p), CollisionKind::kNone) << "part " << p << " " << q.transpose();
+      }
+    }
+    const Vec3 hand = kinematics::handPosition(arm, q);
+    if (c.both->handPointBlocked(hand)) {
+      ++blocked;
+      ASSERT_NE(c.exact->explain(q), CollisionKind::kNone) << q.transpose();
+    }
+  }
+  EXPECT_GT(unsure, 500);
+  EXPECT_GT(partial, unsure / 2) << "most unsure states should leave some part to the fast checker";
+  EXPECT_GT(blocked, 200);
+}
+
 TEST(ArmChecker, MotionChecksFindAnObstacleBetweenFreeEnds) {
   const ArmModel arm = ArmModel::nao(Side::kRight, 4);
   ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);

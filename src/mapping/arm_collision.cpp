@@ -251,6 +251,10 @@ FastArmChecker::FastArmChecker(const kinematics::ArmModel& arm, const ArmCollisi
     n_spheres_[p] = gaps + 1;
     sphere_radius_[p] = std::sqrt(caps[p].radius * caps[p].radius + 0.25 * s * s);
   }
+  // The hand point's distance from the hand capsule's axis (rigid in the hand: HandOffsetZ puts the point
+  // a few millimetres off the wrist-to-fingertip axis); the capsule holds the ball of radius
+  // radius - this distance about the hand point.
+  hand_axis_offset_m_ = distancePointSegment(kinematics::handPosition(arm_, q0), caps[2].a, caps[2].b);
   if (config_.held.attached) {
     // A grid of cells of edge <= sphere_spacing_m over the box; each cell inside its circumscribed sphere.
     const HeldObject& h = config_.held;
@@ -342,6 +346,12 @@ CollisionKind FastArmChecker::check(const JointVector& q) const {
 }
 
 FastVerdict FastArmChecker::classify(const JointVector& q) const {
+  unsigned unsure;
+  return classify(q, unsure);
+}
+
+FastVerdict FastArmChecker::classify(const JointVector& q, unsigned& unsure_parts) const {
+  unsure_parts = 0;
   kinematics::ArmData data(arm_);
   std::array<Capsule, kNumArmParts> caps;
   armCapsules(arm_, config_, q, data, caps);
@@ -351,6 +361,8 @@ FastVerdict FastArmChecker::classify(const JointVector& q) const {
   const double field_slack = field_ ? field_->cellSize() * std::sqrt(3.0) : 0.0;
   bool unsure = false;
   for (int p = kNumArmParts - 1; p >= 0; --p) {
+    if (unsure) unsure_parts |= 1u << (p + 1);  // the part before this one (p + 1) was unsure
+    unsure = false;
     const double R = caps[p].radius, r = sphere_radius_[p];
     const Vec3 step = (caps[p].b - caps[p].a) / (n_spheres_[p] - 1);
     const Vec3 mid = 0.5 * (caps[p].a + caps[p].b);
@@ -388,16 +400,18 @@ FastVerdict FastArmChecker::classify(const JointVector& q) const {
       }
     }
   }
+  if (unsure) unsure_parts |= 1u;  // the upper arm (part 0)
   // The held object's cover only ever makes a state unsure: the exact checker decides its contacts.
-  if (!unsure && heldHit(data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]) != CollisionKind::kNone)
-    unsure = true;
-  return unsure ? FastVerdict::kUnsure : FastVerdict::kFree;
+  if (heldHit(data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]) != CollisionKind::kNone)
+    unsure_parts |= 1u << kNumArmParts;
+  return unsure_parts ? FastVerdict::kUnsure : FastVerdict::kFree;
 }
 
 bool FastArmChecker::handPointBlocked(const Vec3& c) const {
   // classify()'s "certainly colliding" test for one centre on the hand capsule's axis.
   constexpr double kSure = 1e-4;
-  const double R = config_.hand_radius_m + config_.safety_margin_m;
+  const double R = config_.hand_radius_m + config_.safety_margin_m - hand_axis_offset_m_ - 1e-9;
+  if (R <= kSure) return false;
   if (config_.self_collision) {
     if (distancePointBox(c, config_.torso) < R - kSure) return true;
     if (config_.has_head && (c - config_.head.center).norm() - config_.head.radius < R - kSure) return true;
@@ -454,8 +468,11 @@ bool ArmStateChecker::stateFree(const JointVector& q) const {
     case CheckMode::kFast: return fast_->isFree(q);
     case CheckMode::kExact: return exact_->isFree(q);
     case CheckMode::kFastThenExact: {
-      const FastVerdict v = fast_->classify(q);
-      return v == FastVerdict::kFree || (v == FastVerdict::kUnsure && exact_->isFree(q));
+      // FCL only for the parts whose sphere cover could not be cleared: the others are certainly free
+      // (the same certificate that makes a whole state kFree).
+      unsigned parts = 0;
+      const FastVerdict v = fast_->classify(q, parts);
+      return v == FastVerdict::kFree || (v == FastVerdict::kUnsure && exact_->check(q, parts) == CollisionKind::kNone);
     }
   }
   return false;

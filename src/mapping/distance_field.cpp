@@ -78,8 +78,12 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
                       std::to_string(nz_) + " cells (must be 1 .. 2^28)");
 
   constexpr float kInf = std::numeric_limits<float>::infinity();
-  std::vector<std::uint8_t> occ(static_cast<std::size_t>(n), 0);
   auto idx = [&](std::int64_t x, std::int64_t y, std::int64_t z) { return static_cast<std::size_t>((z * ny_ + y) * nx_ + x); };
+  // The field starts as the occupancy dilated by one cell (a 3x3x3 cube): 0 at the sites, infinity elsewhere.
+  // The occupied cells' cubes are written directly (the map is sparse: far fewer writes than separable
+  // passes over the whole grid, the same set of sites).
+  dist_.assign(static_cast<std::size_t>(n), kInf);
+  std::vector<std::uint8_t> occ(static_cast<std::size_t>(n), 0);
   const octomap::point3d bmin(float(lo.x()), float(lo.y()), float(lo.z())), bmax(float(hi.x()), float(hi.y()), float(hi.z()));
   for (auto it = tree->begin_leafs_bbx(bmin, bmax), end = tree->end_leafs_bbx(); it != end; ++it) {
     if (!tree->isNodeOccupied(*it)) continue;
@@ -96,30 +100,14 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
       for (std::int64_t y = a0[1]; y < a1[1]; ++y)
         for (std::int64_t x = a0[0]; x < a1[0]; ++x) {
           std::uint8_t& o = occ[idx(x, y, z)];
-          if (!o) ++occupied_cells_;
+          if (o) continue;
+          ++occupied_cells_;
           o = 1;
+          for (std::int64_t dz = std::max<std::int64_t>(0, z - 1); dz <= std::min(nz_ - 1, z + 1); ++dz)
+            for (std::int64_t dy = std::max<std::int64_t>(0, y - 1); dy <= std::min(ny_ - 1, y + 1); ++dy)
+              for (std::int64_t dx = std::max<std::int64_t>(0, x - 1); dx <= std::min(nx_ - 1, x + 1); ++dx)
+                dist_[idx(dx, dy, dz)] = 0.0f;
         }
-  }
-
-  // Dilation by one cell (3x3x3), separable, written as 0 (site) / inf into the float field.
-  dist_.assign(static_cast<std::size_t>(n), kInf);
-  {
-    std::vector<std::uint8_t> t1(occ.size(), 0), t2(occ.size(), 0);
-    for (std::int64_t z = 0; z < nz_; ++z)
-      for (std::int64_t y = 0; y < ny_; ++y)
-        for (std::int64_t x = 0; x < nx_; ++x)
-          if (occ[idx(x, y, z)])
-            for (std::int64_t dx = std::max<std::int64_t>(0, x - 1); dx <= std::min(nx_ - 1, x + 1); ++dx) t1[idx(dx, y, z)] = 1;
-    for (std::int64_t z = 0; z < nz_; ++z)
-      for (std::int64_t y = 0; y < ny_; ++y)
-        for (std::int64_t x = 0; x < nx_; ++x)
-          if (t1[idx(x, y, z)])
-            for (std::int64_t dy = std::max<std::int64_t>(0, y - 1); dy <= std::min(ny_ - 1, y + 1); ++dy) t2[idx(x, dy, z)] = 1;
-    for (std::int64_t z = 0; z < nz_; ++z)
-      for (std::int64_t y = 0; y < ny_; ++y)
-        for (std::int64_t x = 0; x < nx_; ++x)
-          if (t2[idx(x, y, z)])
-            for (std::int64_t dz = std::max<std::int64_t>(0, z - 1); dz <= std::min(nz_ - 1, z + 1); ++dz) dist_[idx(x, y, dz)] = 0.0f;
   }
 
   const std::int64_t m = std::max({nx_, ny_, nz_});

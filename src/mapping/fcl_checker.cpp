@@ -123,8 +123,9 @@ FclArmChecker::~FclArmChecker() = default;
 FclArmChecker::FclArmChecker(FclArmChecker&&) noexcept = default;
 FclArmChecker& FclArmChecker::operator=(FclArmChecker&&) noexcept = default;
 
-CollisionKind FclArmChecker::check(const JointVector& q) const {
+CollisionKind FclArmChecker::check(const JointVector& q, unsigned parts) const {
   const Impl& m = *impl_;
+  auto tested = [&](int p) { return (parts >> p) & 1u; };
   kinematics::ArmData data(m.arm);
   std::array<Capsule, kNumArmParts> caps;
   armCapsules(m.arm, m.config, q, data, caps);
@@ -133,12 +134,13 @@ CollisionKind FclArmChecker::check(const JointVector& q) const {
   if (m.config.self_collision)
     for (int p = 0; p < kNumArmParts; ++p)
       for (const Placed& b : m.body)
-        if (collide(m.capsules[p].get(), tf[p], b.geom.get(), b.tf)) return CollisionKind::kSelf;
+        if (tested(p) && collide(m.capsules[p].get(), tf[p], b.geom.get(), b.tf)) return CollisionKind::kSelf;
   for (int p = kNumArmParts - 1; p >= 0; --p) {
+    if (!tested(p)) continue;
     const CollisionKind k = m.sceneHit(m.capsules[p].get(), tf[p]);
     if (k != CollisionKind::kNone) return k;
   }
-  if (m.held) {
+  if (m.held && tested(kNumArmParts)) {
     const Box b = heldBox(m.config.held, data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]);
     const fcl::Transform3d t = toFcl(b.T_torso_box);
     if (m.config.self_collision)

@@ -384,7 +384,19 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   run.target_box_torso = target->box_torso;
   stages.mark("perception");
 
-  // 2. Occupancy map from the same capture, without the target and without the arm at its capture state.
+  // 2. Waypoints and reachability: they need only the target, so an unreachable one is reported before
+  // any map is built.
+  auto waypoints = checkWaypoints(run.target_center_torso, config, &run.reach_distance_m);
+  if (!waypoints) return R::failure(waypoints.status(), waypoints.message());
+  run.waypoints = std::move(waypoints).value();
+  const Vec3 p2 = run.waypoints[2].position;
+  const HandIkMap reach_ik(arm, config.start_joints);
+  stages.mark("reachability");
+  // Every later failure still says how far the grasp point is from the reachable set (0: within reach).
+  const std::string reach_note = " (grasp point p2 " + fmt(p2) + " m is within reach: " +
+                                 fmtNumber(run.reach_distance_m) + " m from the arm's reachable set)";
+
+  // 3. Occupancy map from the same capture, without the target and without the arm at its capture state.
   auto obstacles = buildObstacleMap(capture, T_torso_camera, run.target_box_torso, config);
   if (!obstacles) return R::failure(obstacles.status(), obstacles.message());
   run.map = obstacles->map;
@@ -394,24 +406,24 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   stages.mark("map");
   if (cancel && cancel()) return R::failure(Status::kCancelled, "cancelled after mapping");
 
-  // 3. Waypoints and reachability.
-  auto waypoints = checkWaypoints(run.target_center_torso, config, &run.reach_distance_m);
-  if (!waypoints) return R::failure(waypoints.status(), waypoints.message());
-  run.waypoints = std::move(waypoints).value();
-  const Vec3 p2 = run.waypoints[2].position;
-  const HandIkMap reach_ik(arm, config.start_joints);
-  stages.mark("reachability");
-
-  // 4. The arm checker over the map; the capture-time and the current state and the waypoints must be free.
+  // 4. The capture-time and the current state must be free (decided by FCL, as ArmStateChecker::explain
+  // does, before the distance field is built), then the arm checker over the map; the waypoints must be free.
+  {
+    const mapping::FclArmChecker exact(arm, config.collision, map.get());
+    auto explain = [&](const JointVector& q) {
+      if (q.size() != arm.dof() || !arm.withinLimits(q)) return mapping::CollisionKind::kJointLimits;
+      return exact.check(q);
+    };
+    const auto start_kind = explain(config.start_joints);
+    if (start_kind != mapping::CollisionKind::kNone)
+      return R::failure(Status::kInvalidInput, std::string("start configuration is in collision (start_joints_deg: ") +
+                                                   mapping::toString(start_kind) + ")" + reach_note);
+    const auto now_kind = explain(run.start_joints);
+    if (now_kind != mapping::CollisionKind::kNone)
+      return R::failure(Status::kInvalidInput, std::string("current configuration is in collision (--joints-deg: ") +
+                                                   mapping::toString(now_kind) + ")" + reach_note);
+  }
   mapping::ArmStateChecker joints(arm, config.collision, map, mapping::CheckMode::kFastThenExact);
-  const auto start_kind = joints.explain(config.start_joints);
-  if (start_kind != mapping::CollisionKind::kNone)
-    return R::failure(Status::kInvalidInput, std::string("start configuration is in collision (start_joints_deg: ") +
-                                                 mapping::toString(start_kind) + ")");
-  const auto now_kind = joints.explain(run.start_joints);
-  if (now_kind != mapping::CollisionKind::kNone)
-    return R::failure(Status::kInvalidInput, std::string("current configuration is in collision (--joints-deg: ") +
-                                                 mapping::toString(now_kind) + ")");
   const HandIkMap ik(arm, config.start_joints, &joints);
   const HandSpaceChecker hand(ik, joints, config.planner.resolution_m, config.planner.max_joint_jump_rad);
   const Phase free_phase{joints, ik, hand};

@@ -125,11 +125,15 @@ class FastArmChecker {
   /// Free / certainly colliding / unsure at `q` (joint limits not checked). The field's bound is tight
   /// within one cell diagonal, which gives the "certainly colliding" side.
   FastVerdict classify(const JointVector& q) const;
+  /// As classify; for kUnsure also the parts the exact checker must look at in `unsure` (bit p for
+  /// ArmPart p, bit kNumArmParts for the held object): every other part's sphere cover is certainly clear
+  /// of every solid, so the exact checker would find that part free.
+  FastVerdict classify(const JointVector& q, unsigned& unsure) const;
   /// Collision of an arbitrary sphere (torso frame) with the table, boxes and map (not the body solids).
   bool sphereFree(const Vec3& center, double radius) const;
   /// True only if every arm state whose hand point is at `p` is certainly in collision: the hand capsule
-  /// (radius hand_radius_m + safety_margin_m) holds the ball of that radius about the hand point, which
-  /// lies on its axis, and a solid (body, table, box, sphere or, inside the field, an occupied voxel)
+  /// (radius hand_radius_m + safety_margin_m) holds the ball about the hand point of that radius less the
+  /// point's (fixed) distance from the capsule's axis, and a solid (body, table, box, sphere or, inside the field, an occupied voxel)
   /// comes closer to p than that radius by more than FCL's tolerance: classify() would answer kCollision
   /// or kUnsure and the exact checker a collision, for any joints. False says nothing.
   bool handPointBlocked(const Vec3& p) const;
@@ -156,6 +160,7 @@ class FastArmChecker {
   double held_radius_ = 0.0;        ///< Their radius.
   Vec3 held_center_ = Vec3::Zero();  ///< Bounding sphere of the held box, hand frame.
   double held_bound_ = 0.0;
+  double hand_axis_offset_m_ = 0.0;  ///< Distance of the hand point from the hand capsule's axis.
 };
 
 /// Exact checker through FCL. Thread-safe; each check allocates a little inside FCL.
@@ -168,8 +173,11 @@ class FclArmChecker {
   FclArmChecker& operator=(FclArmChecker&&) noexcept;
 
   /// First collision found at `q` (joint limits not checked): self, table, boxes, map.
-  CollisionKind check(const JointVector& q) const;
+  CollisionKind check(const JointVector& q) const { return check(q, kAllParts); }
+  /// As check, testing only the parts in `parts` (bit p for ArmPart p, bit kNumArmParts for the held object).
+  CollisionKind check(const JointVector& q, unsigned parts) const;
   bool isFree(const JointVector& q) const { return check(q) == CollisionKind::kNone; }
+  static constexpr unsigned kAllParts = (1u << (kNumArmParts + 1)) - 1;
   /// Collision of one capsule with the map only (one FCL collide call), for benchmarks and tests.
   bool capsuleHitsMap(const Capsule& c) const;
   /// Collision of a sphere / capsule (torso frame) with the table, boxes and map.

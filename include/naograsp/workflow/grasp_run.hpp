@@ -1,6 +1,6 @@
 #pragma once
 /// \file The whole grasp run (paper sec. IV.II): capture -> target centre (perception) -> torso frame
-/// (calibration) -> occupancy map without the target and the arm -> reachability of the grasp point ->
+/// (calibration) -> reachability of the grasp point -> occupancy map without the target and the arm ->
 /// waypoints p0 (hand at the capture-time pose), p1 (pre-grasp), p2 (grasp), p3 (lift), p4 (place) -> the
 /// move from the robot's current joints to p0 (joint space), then each segment straight where free, else
 /// planned by the improved RRT* in hand space with the whole arm checked; from p2 to the release at p4 the
@@ -105,11 +105,11 @@ struct ObstacleMap {
   std::size_t points = 0;    ///< Capture points inserted.
   std::size_t excluded = 0;  ///< Left out (target box and the arm at capture time, grown by the margin).
 };
-/// Stage 2, build obstacle map.
+/// Stage 3, build obstacle map (after the waypoints: an unreachable target is reported without a map).
 Result<ObstacleMap> buildObstacleMap(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
                                      const mapping::Box& target_box_torso, const GraspConfig& config);
 
-/// Stage 3, check waypoints: p0 .. p4 from the target and the config; every one reachable (exact IK; the
+/// Stage 2, check waypoints: p0 .. p4 from the target and the config; every one reachable (exact IK; the
 /// message gives the distance to the reachable set otherwise), and `reach_distance_m` set for p2.
 Result<std::vector<Waypoint>> checkWaypoints(const Vec3& target_center_torso, const GraspConfig& config,
                                              double* reach_distance_m = nullptr);
@@ -120,8 +120,10 @@ Result<std::vector<Waypoint>> checkWaypoints(const Vec3& target_center_torso, co
 /// Runs the grasp pipeline on one capture (camera optical frame) with `T_torso_camera`, the robot at
 /// `current`. Expected failures come back as a status: perception's own (kNotFound: no target;
 /// kInvalidInput: no table plane or an unusable cloud), kUnreachable (p2 or another waypoint out of reach;
-/// the message gives the distance to the reachable set), kInvalidInput (start or current configuration or
-/// a waypoint in collision, or a planning problem the planner refuses), kTimeout (no collision-free path
+/// the message gives the distance to the reachable set: a certified lower bound, with the nearest
+/// reachable point found and its distance, an upper bound), kInvalidInput (start or current configuration
+/// in collision, whose message also gives p2's distance to the reachable set, 0; a waypoint in collision,
+/// or a planning problem the planner refuses), kTimeout (no collision-free path
 /// within the budget), kFailed (IK conversion or the independent check rejected the trajectory: nothing
 /// may be sent), kCancelled (`cancel` returned true).
 Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
