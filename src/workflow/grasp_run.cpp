@@ -86,11 +86,59 @@ struct Stages {
 
 using SegR = Result<SegmentResult>;
 
-/// The checkers of one phase of the run: the arm alone, or the arm holding the object.
-struct Phase {
-  const mapping::ArmStateChecker& joints;
-  const HandIkMap& ik;
-  const HandSpaceChecker& hand;
+/// The checkers of one phase of the run (the arm alone, or the arm holding the object): FCL alone
+/// (mapping::CheckMode::kExact, nothing to build) until a planner is needed, then fast-then-exact, whose
+/// distance field is built once (the carrying phase shares the free phase's) and used from there on. The
+/// two modes give every state and motion the same verdict (the fast checker answers only what its sphere
+/// cover certifies, FCL the rest), so when the field is built changes the cost, never a result: a scene
+/// whose segments are all straight never pays for the field.
+class Phase {
+ public:
+  struct Set {
+    std::unique_ptr<mapping::ArmStateChecker> joints;
+    std::unique_ptr<HandIkMap> ik;
+    std::unique_ptr<HandSpaceChecker> hand;
+  };
+  /// The free phase.
+  Phase(const kinematics::ArmModel& arm, const GraspConfig& config, std::shared_ptr<const mapping::OccupancyMap> map)
+      : arm_(arm), config_(config), map_(std::move(map)) {
+    exact_ = make(std::make_unique<mapping::ArmStateChecker>(arm_, config_.collision, map_, mapping::CheckMode::kExact));
+  }
+  /// The carrying phase over `base` (which must outlive it).
+  Phase(Phase& base, const mapping::HeldObject& held)
+      : arm_(base.arm_), config_(base.config_), map_(base.map_), base_(&base), held_(held) {
+    exact_ = make(std::make_unique<mapping::ArmStateChecker>(*base.exact_.joints, held_));
+    if (base.fast_.joints) fast_ = make(std::make_unique<mapping::ArmStateChecker>(*base.fast_.joints, held_));
+  }
+  /// The checkers to use now: fast-then-exact once built, else exact.
+  const Set& current() const { return fast_.joints ? fast_ : exact_; }
+  /// The fast-then-exact checkers, built on first use (for planners, which check many states).
+  const Set& planning() {
+    if (!fast_.joints) {
+      if (base_)
+        fast_ = make(std::make_unique<mapping::ArmStateChecker>(*base_->planning().joints, held_));
+      else
+        fast_ = make(std::make_unique<mapping::ArmStateChecker>(arm_, config_.collision, map_,
+                                                                mapping::CheckMode::kFastThenExact));
+    }
+    return fast_;
+  }
+
+ private:
+  Set make(std::unique_ptr<mapping::ArmStateChecker> joints) const {
+    Set s;
+    s.ik = std::make_unique<HandIkMap>(arm_, config_.start_joints, joints.get());
+    s.hand = std::make_unique<HandSpaceChecker>(*s.ik, *joints, config_.planner.resolution_m,
+                                                config_.planner.max_joint_jump_rad);
+    s.joints = std::move(joints);
+    return s;
+  }
+  kinematics::ArmModel arm_;
+  const GraspConfig& config_;
+  std::shared_ptr<const mapping::OccupancyMap> map_;
+  Phase* base_ = nullptr;
+  mapping::HeldObject held_;
+  Set exact_, fast_;
 };
 
 /// A planner result that is not a path, as the run's status: the planner's refusal of its input stays
@@ -111,8 +159,8 @@ SegR plannerFailure(const SegmentResult& seg, const std::string& space) {
 /// A segment in joint space from qa to qb: straight where free, else planned; densified so that keyframes
 /// are close together.
 SegR jointSegment(const std::string& from, const std::string& to, const JointVector& qa, const JointVector& qb,
-                  const kinematics::ArmModel& arm, const mapping::ArmStateChecker& joints, const GraspConfig& config,
-                  Rng& rng, const std::function<bool()>& cancel) {
+                  const kinematics::ArmModel& arm, Phase& ph, const GraspConfig& config, Rng& rng,
+                  const std::function<bool()>& cancel) {
   SegmentResult seg;
   seg.from = from;
   seg.to = to;
@@ -122,11 +170,12 @@ SegR jointSegment(const std::string& from, const std::string& to, const JointVec
   problem.start = qa;
   problem.goal = qb;
   problem.goal_radius = config.planner.goal_radius_rad;
-  seg.straight_free = joints.isMotionValid(qa, qb);
+  seg.straight_free = ph.current().joints->isMotionValid(qa, qb);
   std::vector<JointVector> jpath{qa, qb};
   if (!seg.straight_free) {
     seg.planned = true;
     seg.planner = planning::toString(config.planner.kind);
+    const mapping::ArmStateChecker& joints = *ph.planning().joints;
     seg.plan = runPlanner(config.planner, problem, joints, config.planner.step_rad, rng, cancel);
     if (!seg.plan.solved()) return plannerFailure(seg, "joint");
     jpath = seg.plan.path;
@@ -152,12 +201,12 @@ SegR jointSegment(const std::string& from, const std::string& to, const JointVec
 /// A segment in hand space from a to b (the arm at qa): straight where free, else planned by the
 /// configured planner; then IK with continuity along the resampled hand path.
 SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, const Vec3& b, const JointVector& qa,
-                 const kinematics::ArmModel& arm, const Phase& ph, const GraspConfig& config, Rng& rng,
+                 const kinematics::ArmModel& arm, Phase& phase, const GraspConfig& config, Rng& rng,
                  const std::function<bool()>& cancel) {
   SegmentResult seg;
   seg.from = from;
   seg.to = to;
-  seg.straight_free = ph.hand.isMotionValid(asState(a), asState(b));
+  seg.straight_free = phase.current().hand->isMotionValid(asState(a), asState(b));
   if (seg.straight_free) {
     seg.hand_path = {a, b};
   } else {
@@ -171,11 +220,12 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
     problem.goal_radius = config.planner.goal_radius_m;
     seg.planned = true;
     seg.planner = planning::toString(config.planner.kind);
-    seg.plan = runPlanner(config.planner, problem, ph.hand, config.planner.step_m, rng, cancel);
+    const HandSpaceChecker& hand = *phase.planning().hand;
+    seg.plan = runPlanner(config.planner, problem, hand, config.planner.step_m, rng, cancel);
     if (!seg.plan.solved()) return plannerFailure(seg, "hand");
     for (const auto& st : seg.plan.path) seg.hand_path.push_back(asPoint(st));
     if ((seg.hand_path.back() - b).norm() > 1e-12) {
-      if (!ph.hand.isMotionValid(asState(seg.hand_path.back()), asState(b)))
+      if (!hand.isMotionValid(asState(seg.hand_path.back()), asState(b)))
         return SegR::failure(Status::kTimeout, "path " + from + " -> " + to + " ends " +
                                                    fmtNumber((seg.hand_path.back() - b).norm()) +
                                                    " m from the waypoint and cannot be joined to it");
@@ -186,6 +236,10 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
   }
   // IK conversion with continuity: nearest to the previous sample; where that branch is blocked or
   // jumps, the reference map the planner validated.
+  struct {
+    const mapping::ArmStateChecker& joints;
+    const HandIkMap& ik;
+  } ph{*phase.current().joints, *phase.current().ik};
   const auto dense = resample(seg.hand_path, config.planner.resolution_m);
   if (!dense) return SegR::failure(Status::kFailed, "hand path " + from + " -> " + to + " cannot be resampled");
   // After the first step both ends of every joint motion come from the IK map, which returns only states
@@ -209,10 +263,11 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
 }
 
 /// The waypoint's IK through the phase's map, or why there is none.
-Result<JointVector> waypointJoints(const Waypoint& w, const Phase& ph, const HandIkMap& reach_ik, const char* who) {
-  if (auto q = ph.ik.solve(w.position)) return *q;
+Result<JointVector> waypointJoints(const Waypoint& w, const Phase& phase, const HandIkMap& reach_ik, const char* who) {
+  const Phase::Set& ph = phase.current();
+  if (auto q = ph.ik->solve(w.position)) return *q;
   const auto any = reach_ik.solve(w.position);
-  const std::string why = any ? mapping::toString(ph.joints.explain(*any)) : "no in-limits solution found";
+  const std::string why = any ? mapping::toString(ph.joints->explain(*any)) : "no in-limits solution found";
   return Result<JointVector>::failure(Status::kInvalidInput, "waypoint " + w.label + " " + fmt(w.position) + " m: every arm configuration reaching it " + who +
                                                                  "is in collision (nearest to the start: " + why + ")");
 }
@@ -423,10 +478,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
       return R::failure(Status::kInvalidInput, std::string("current configuration is in collision (--joints-deg: ") +
                                                    mapping::toString(now_kind) + ")" + reach_note);
   }
-  mapping::ArmStateChecker joints(arm, config.collision, map, mapping::CheckMode::kFastThenExact);
-  const HandIkMap ik(arm, config.start_joints, &joints);
-  const HandSpaceChecker hand(ik, joints, config.planner.resolution_m, config.planner.max_joint_jump_rad);
-  const Phase free_phase{joints, ik, hand};
+  Phase free_phase(arm, config, map);
   for (std::size_t i = 1; i <= 2; ++i) {
     const auto q = waypointJoints(run.waypoints[i], free_phase, reach_ik, "");
     if (!q) return R::failure(q.status(), q.message());
@@ -445,7 +497,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
     run.segments.push_back(std::move(seg).value());
     return std::nullopt;
   };
-  auto leg = [&](int ia, int ib, const Phase& ph) -> std::optional<R> {
+  auto leg = [&](int ia, int ib, Phase& ph) -> std::optional<R> {
     Stopwatch sw;
     const auto& wa = run.waypoints[ia];
     const auto& wb = run.waypoints[ib];
@@ -453,11 +505,11 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
       return add(handSegment(wa.label, wb.label, wa.position, wb.position, q_prev, arm, ph, config, rng, cancel), sw);
     const auto qb = waypointJoints(wb, ph, reach_ik, "");
     if (!qb) return R::failure(qb.status(), qb.message());
-    return add(jointSegment(wa.label, wb.label, q_prev, *qb, arm, ph.joints, config, rng, cancel), sw);
+    return add(jointSegment(wa.label, wb.label, q_prev, *qb, arm, ph, config, rng, cancel), sw);
   };
   if ((run.start_joints - config.start_joints).cwiseAbs().maxCoeff() > 1e-9) {
     Stopwatch sw;
-    if (auto fail = add(jointSegment("current", "p0", run.start_joints, config.start_joints, arm, joints, config, rng,
+    if (auto fail = add(jointSegment("current", "p0", run.start_joints, config.start_joints, arm, free_phase, config, rng,
                                      cancel), sw))
       return *fail;
   }
@@ -472,15 +524,11 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
     run.held.T_hand_object = T_hand.inverse() * run.target_box_torso.T_torso_box;
     run.held.half_extents = run.target_box_torso.half_extents;
   }
-  const mapping::ArmStateChecker carry_joints(joints, run.held);
-  const auto grasp_kind = carry_joints.explain(q_prev);
+  Phase carry_phase(free_phase, run.held);
+  const auto grasp_kind = carry_phase.current().joints->explain(q_prev);
   if (grasp_kind != mapping::CollisionKind::kNone)
     return R::failure(Status::kInvalidInput, std::string("the held object's box at the grasp is in collision (") +
                                                  mapping::toString(grasp_kind) + ")");
-  const HandIkMap carry_ik(arm, config.start_joints, &carry_joints);
-  const HandSpaceChecker carry_hand(carry_ik, carry_joints, config.planner.resolution_m,
-                                    config.planner.max_joint_jump_rad);
-  const Phase carry_phase{carry_joints, carry_ik, carry_hand};
   for (std::size_t i = 3; i <= 4; ++i) {
     const auto q = waypointJoints(run.waypoints[i], carry_phase, reach_ik, "with the held object ");
     if (!q) return R::failure(q.status(), q.message());
@@ -490,7 +538,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   stages.mark("planning");
 
   // 6. Keyframes, timing, wrist and hand.
-  run.trajectory = convertAndTime(run, config, current, joints, carry_joints);
+  run.trajectory = convertAndTime(run, config, current, *free_phase.current().joints, *carry_phase.current().joints);
   stages.mark("trajectory");
 
   // 7. The independent check, and the hand at the grasp point.
