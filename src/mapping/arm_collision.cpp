@@ -251,6 +251,10 @@ FastArmChecker::FastArmChecker(const kinematics::ArmModel& arm, const ArmCollisi
     n_spheres_[p] = gaps + 1;
     sphere_radius_[p] = std::sqrt(caps[p].radius * caps[p].radius + 0.25 * s * s);
   }
+  // The hand point's distance from the hand capsule's axis (rigid in the hand: HandOffsetZ puts the point
+  // a few millimetres off the wrist-to-fingertip axis); the capsule holds the ball of radius
+  // radius - this distance about the hand point.
+  hand_axis_offset_m_ = distancePointSegment(kinematics::handPosition(arm_, q0), caps[2].a, caps[2].b);
   if (config_.held.attached) {
     // A grid of cells of edge <= sphere_spacing_m over the box; each cell inside its circumscribed sphere.
     const HeldObject& h = config_.held;
@@ -342,6 +346,12 @@ CollisionKind FastArmChecker::check(const JointVector& q) const {
 }
 
 FastVerdict FastArmChecker::classify(const JointVector& q) const {
+  unsigned unsure;
+  return classify(q, unsure);
+}
+
+FastVerdict FastArmChecker::classify(const JointVector& q, unsigned& unsure_parts) const {
+  unsure_parts = 0;
   kinematics::ArmData data(arm_);
   std::array<Capsule, kNumArmParts> caps;
   armCapsules(arm_, config_, q, data, caps);
@@ -351,6 +361,8 @@ FastVerdict FastArmChecker::classify(const JointVector& q) const {
   const double field_slack = field_ ? field_->cellSize() * std::sqrt(3.0) : 0.0;
   bool unsure = false;
   for (int p = kNumArmParts - 1; p >= 0; --p) {
+    if (unsure) unsure_parts |= 1u << (p + 1);  // the part before this one (p + 1) was unsure
+    unsure = false;
     const double R = caps[p].radius, r = sphere_radius_[p];
     const Vec3 step = (caps[p].b - caps[p].a) / (n_spheres_[p] - 1);
     const Vec3 mid = 0.5 * (caps[p].a + caps[p].b);
@@ -388,10 +400,36 @@ FastVerdict FastArmChecker::classify(const JointVector& q) const {
       }
     }
   }
+  if (unsure) unsure_parts |= 1u;  // the upper arm (part 0)
   // The held object's cover only ever makes a state unsure: the exact checker decides its contacts.
-  if (!unsure && heldHit(data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]) != CollisionKind::kNone)
-    unsure = true;
-  return unsure ? FastVerdict::kUnsure : FastVerdict::kFree;
+  if (heldHit(data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]) != CollisionKind::kNone)
+    unsure_parts |= 1u << kNumArmParts;
+  return unsure_parts ? FastVerdict::kUnsure : FastVerdict::kFree;
+}
+
+bool FastArmChecker::handPointBlocked(const Vec3& c) const {
+  // classify()'s "certainly colliding" test for one centre on the hand capsule's axis.
+  constexpr double kSure = 1e-4;
+  const double R = config_.hand_radius_m + config_.safety_margin_m - hand_axis_offset_m_ - 1e-9;
+  if (R <= kSure) return false;
+  if (config_.self_collision) {
+    if (distancePointBox(c, config_.torso) < R - kSure) return true;
+    if (config_.has_head && (c - config_.head.center).norm() - config_.head.radius < R - kSure) return true;
+    if (config_.has_other_shoulder &&
+        (c - config_.other_shoulder.center).norm() - config_.other_shoulder.radius < R - kSure)
+      return true;
+  }
+  if (config_.has_table && signedDistance(config_.table, c) < R - kSure) return true;
+  for (const Box& b : config_.static_boxes)
+    if (distancePointBox(c, b) < R - kSure) return true;
+  for (const Sphere& sp : config_.static_spheres)
+    if ((c - sp.center).norm() - sp.radius < R - kSure) return true;
+  if (field_) {
+    const Vec3 rel = (c - field_->origin()) / field_->cellSize();
+    const bool inside = rel.minCoeff() >= 0 && rel.x() < field_->nx() && rel.y() < field_->ny() && rel.z() < field_->nz();
+    if (inside && field_->lowerBound(c) + field_->cellSize() * std::sqrt(3.0) < R - kSure) return true;
+  }
+  return false;
 }
 
 bool FastArmChecker::sphereFree(const Vec3& center, double radius) const {
@@ -430,8 +468,11 @@ bool ArmStateChecker::stateFree(const JointVector& q) const {
     case CheckMode::kFast: return fast_->isFree(q);
     case CheckMode::kExact: return exact_->isFree(q);
     case CheckMode::kFastThenExact: {
-      const FastVerdict v = fast_->classify(q);
-      return v == FastVerdict::kFree || (v == FastVerdict::kUnsure && exact_->isFree(q));
+      // FCL only for the parts whose sphere cover could not be cleared: the others are certainly free
+      // (the same certificate that makes a whole state kFree).
+      unsigned parts = 0;
+      const FastVerdict v = fast_->classify(q, parts);
+      return v == FastVerdict::kFree || (v == FastVerdict::kUnsure && exact_->check(q, parts) == CollisionKind::kNone);
     }
   }
   return false;
@@ -449,6 +490,14 @@ CollisionKind ArmStateChecker::explain(const JointVector& q) const {
 }
 
 bool ArmStateChecker::isMotionValid(const JointVector& a, const JointVector& b) const {
+  return motionValid(a, b, true);
+}
+
+bool ArmStateChecker::isMotionValidBetweenValid(const JointVector& a, const JointVector& b) const {
+  return motionValid(a, b, false);
+}
+
+bool ArmStateChecker::motionValid(const JointVector& a, const JointVector& b, bool check_ends) const {
   if (a.size() != arm_.dof() || b.size() != arm_.dof()) return false;
   if (!arm_.withinLimits(a) || !arm_.withinLimits(b)) return false;  // limits are convex: the segment is inside
   const double span = (b - a).cwiseAbs().maxCoeff();
@@ -458,26 +507,27 @@ bool ArmStateChecker::isMotionValid(const JointVector& a, const JointVector& b) 
   long top = 1;
   while (top * 2 < n) top *= 2;
   // Visits t = i/n for i = 0, n, then odd multiples of top, top/2, ..., 1 (each index once): a collision
-  // in the middle of the edge is found after few states.
+  // in the middle of the edge is found after few states. Ends known valid are not visited again (the
+  // checks are deterministic: the same state gets the same answer).
+  JointVector q(a.size());
   auto visit = [&](auto&& test) {
-    JointVector q(a.size());
     auto at = [&](long i) {
       q = a + (b - a) * (static_cast<double>(i) / n);
       return test(q);
     };
-    if (!at(0) || !at(n)) return false;
+    if (check_ends && (!at(0) || !at(n))) return false;
     for (long s = top; s >= 1; s /= 2)
       for (long i = s; i < n; i += 2 * s)
         if ((i / s) % 2 == 1 && !at(i)) return false;
     return true;
   };
   switch (mode_) {
-    case CheckMode::kFast: return visit([&](const JointVector& q) { return fast_->isFree(q); });
-    case CheckMode::kExact: return visit([&](const JointVector& q) { return exact_->isFree(q); });
+    case CheckMode::kFast: return visit([&](const JointVector& x) { return fast_->isFree(x); });
+    case CheckMode::kExact: return visit([&](const JointVector& x) { return exact_->isFree(x); });
     case CheckMode::kFastThenExact:
       // All the cheap tests first; FCL only for the states the fast checker could not clear.
-      if (visit([&](const JointVector& q) { return fast_->isFree(q); })) return true;
-      return visit([&](const JointVector& q) { return stateFree(q); });
+      if (visit([&](const JointVector& x) { return fast_->isFree(x); })) return true;
+      return visit([&](const JointVector& x) { return stateFree(x); });
   }
   return false;
 }

@@ -125,8 +125,18 @@ class FastArmChecker {
   /// Free / certainly colliding / unsure at `q` (joint limits not checked). The field's bound is tight
   /// within one cell diagonal, which gives the "certainly colliding" side.
   FastVerdict classify(const JointVector& q) const;
+  /// As classify; for kUnsure also the parts the exact checker must look at in `unsure` (bit p for
+  /// ArmPart p, bit kNumArmParts for the held object): every other part's sphere cover is certainly clear
+  /// of every solid, so the exact checker would find that part free.
+  FastVerdict classify(const JointVector& q, unsigned& unsure) const;
   /// Collision of an arbitrary sphere (torso frame) with the table, boxes and map (not the body solids).
   bool sphereFree(const Vec3& center, double radius) const;
+  /// True only if every arm state whose hand point is at `p` is certainly in collision: the hand capsule
+  /// (radius hand_radius_m + safety_margin_m) holds the ball about the hand point of that radius less the
+  /// point's (fixed) distance from the capsule's axis, and a solid (body, table, box, sphere or, inside the field, an occupied voxel)
+  /// comes closer to p than that radius by more than FCL's tolerance: classify() would answer kCollision
+  /// or kUnsure and the exact checker a collision, for any joints. False says nothing.
+  bool handPointBlocked(const Vec3& p) const;
   /// Spheres used per arm part, and their radius (m).
   int spheresPerPart(ArmPart p) const { return n_spheres_[static_cast<int>(p)]; }
   double sphereRadius(ArmPart p) const { return sphere_radius_[static_cast<int>(p)]; }
@@ -150,6 +160,7 @@ class FastArmChecker {
   double held_radius_ = 0.0;        ///< Their radius.
   Vec3 held_center_ = Vec3::Zero();  ///< Bounding sphere of the held box, hand frame.
   double held_bound_ = 0.0;
+  double hand_axis_offset_m_ = 0.0;  ///< Distance of the hand point from the hand capsule's axis.
 };
 
 /// Exact checker through FCL. Thread-safe; each check allocates a little inside FCL.
@@ -162,8 +173,11 @@ class FclArmChecker {
   FclArmChecker& operator=(FclArmChecker&&) noexcept;
 
   /// First collision found at `q` (joint limits not checked): self, table, boxes, map.
-  CollisionKind check(const JointVector& q) const;
+  CollisionKind check(const JointVector& q) const { return check(q, kAllParts); }
+  /// As check, testing only the parts in `parts` (bit p for ArmPart p, bit kNumArmParts for the held object).
+  CollisionKind check(const JointVector& q, unsigned parts) const;
   bool isFree(const JointVector& q) const { return check(q) == CollisionKind::kNone; }
+  static constexpr unsigned kAllParts = (1u << (kNumArmParts + 1)) - 1;
   /// Collision of one capsule with the map only (one FCL collide call), for benchmarks and tests.
   bool capsuleHitsMap(const Capsule& c) const;
   /// Collision of a sphere / capsule (torso frame) with the table, boxes and map.
@@ -205,8 +219,14 @@ class ArmStateChecker final : public StateChecker {
   /// is valid. States are visited ends first then by bisection; in kFastThenExact all fast tests run
   /// before any FCL test.
   bool isMotionValid(const JointVector& a, const JointVector& b) const override;
+  /// isMotionValid(a, b) for ends already known valid: only the states strictly between them are
+  /// checked (the same states, in the same order, as isMotionValid visits after its two ends). With
+  /// isValid(a) and isValid(b) true the answer equals isMotionValid(a, b).
+  bool isMotionValidBetweenValid(const JointVector& a, const JointVector& b) const override;
   /// Why q is invalid (kNone when valid).
   CollisionKind explain(const JointVector& q) const;
+  /// FastArmChecker::handPointBlocked (false in kExact mode: no fast checker).
+  bool handPointBlocked(const Vec3& p) const { return fast_ && fast_->handPointBlocked(p); }
 
   /// Cartesian helpers (torso frame): a sphere / a swept sphere (capsule from a to b) free of the
   /// table, boxes and map (the robot's body solids are not included). Exact in kExact and
@@ -223,6 +243,7 @@ class ArmStateChecker final : public StateChecker {
 
  private:
   bool stateFree(const JointVector& q) const;
+  bool motionValid(const JointVector& a, const JointVector& b, bool check_ends) const;
   kinematics::ArmModel arm_;
   ArmCollisionConfig config_;
   CheckMode mode_;
