@@ -5,6 +5,9 @@
 #include <malloc.h>
 #endif
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include <filesystem>
 #include <cerrno>
 #include <csignal>
@@ -15,6 +18,8 @@
 #include <iostream>
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/output_set.hpp"
 #include "naograsp/core/validate.hpp"
 
 namespace naograsp::app {
@@ -23,7 +28,9 @@ std::atomic<bool> g_stop_requested{false};
 
 namespace {
 /// Every message is one printable line, whatever bytes the input it echoes holds.
-void say(const std::string& who, const std::string& what) { std::cerr << who << printableLine(what) << "\n"; }
+void say(const std::string& who, const std::string& what) {
+  std::cerr << who << printableLine(withPublishedPaths(what)) << "\n";
+}
 
 /// stdout must have taken everything the command printed (a full disk, a closed pipe: exit 2, not 0).
 int checkStdout(const std::string& who, int rc) {
@@ -120,6 +127,18 @@ void requireDistinctPaths(const std::vector<std::pair<std::string, std::string>>
         badOption(named[i].first, "'" + printableLine(named[i].second) + "' is the same file as " + named[k].first +
                                       " (each output needs a path of its own)");
   }
+}
+
+void writePng(const std::string& path, const cv::Mat& img) {
+  std::vector<unsigned char> png;
+  bool ok = false;
+  try {
+    ok = cv::imencode(".png", img, png);
+  } catch (const cv::Exception& e) {
+    throw IoError(path + ": cannot encode the PNG image (" + printableLine(e.what(), 200) + ")");
+  }
+  if (!ok) throw IoError(path + ": cannot encode the PNG image");
+  writeFileAtomic(path, std::string(png.begin(), png.end()));
 }
 
 std::string jsonText(const nlohmann::json& j) { return utf8Json(j).dump(2) + "\n"; }

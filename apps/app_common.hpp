@@ -13,6 +13,10 @@
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/types.hpp"
 
+namespace cv {
+class Mat;
+}
+
 namespace naograsp::app {
 
 /// Exit codes of the naograsp command.
@@ -56,6 +60,9 @@ nlohmann::json toJsonRowMajor(const Mat3& m);
 
 /// Prints `j` as one JSON document on stdout.
 void printJson(const nlohmann::json& j);
+/// Encodes `img` as PNG in memory and writes it with writeFileAtomic: every byte's write is checked (a full
+/// disk is an error, not a truncated PNG that cv::imwrite reports as written).
+void writePng(const std::string& path, const cv::Mat& img);
 /// Throws CommandError (exit 2) when two of the named paths (option or argument name, path; empty paths
 /// are skipped) are the same file, e.g. `simulate --out X --truth X` (the second write would replace the
 /// first) or an output onto an input.

@@ -150,9 +150,6 @@ void drawTreesAndPath(Panel& p, const PlanResult& r) {
              cv::Scalar(0, 0, 230), 3, cv::LINE_AA);
 }
 
-void writePng(const std::string& path, const cv::Mat& img) {
-  writeAtomicVia(path, [&](const std::string& tmp) { return cv::imwrite(tmp, img); });
-}
 
 }  // namespace
 

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "app_common.hpp"
+#include "naograsp/core/output_set.hpp"
 #include "app_plan_common.hpp"
 #include "naograsp/workflow/scenario_checker.hpp"
 #include "naograsp/core/memory.hpp"
@@ -206,6 +207,7 @@ int runBenchPlanners(const BenchArgs& a) {
   const planning::Scenario s = planning::loadScenario(a.scenario);
   const auto checker = workflow::makeScenarioChecker(s);
   const std::string out = a.out.empty() ? safeFileName("bench-" + s.name) : a.out;  // a name is no path
+  OutputFolder folder(out, "bench planners");
   installStopHandlers();
   const std::vector<Entry> entries = makeEntries(a);
   if (!a.no_ompl) peers::seedOmpl(a.seed);
@@ -241,10 +243,10 @@ int runBenchPlanners(const BenchArgs& a) {
   std::vector<CostCurve> curves;
   for (std::size_t i = 0; i < entries.size(); ++i)
     curves.push_back({entries[i].label, sum.contenders[i].curve_time_s, sum.contenders[i].curve_cost});
-  ensureDirectory(out);
-  writeFileAtomic(out + "/bench.json", jsonText(j));
-  drawCostPng(out + "/cost_vs_time.png", s.name + ": median best cost over " + std::to_string(runs->complete) + " runs",
+  writeFileAtomic(folder.path("bench.json"), jsonText(j));
+  drawCostPng(folder.path("cost_vs_time.png"), s.name + ": median best cost over " + std::to_string(runs->complete) + " runs",
               curves, std::isfinite(s.optimum_cost) ? s.optimum_cost : sum.best_cost_found);
+  folder.commit();
   if (a.json) printJson(j);
   else printTable(a, s, entries, *runs, sum, j, out);
   if (runs->interrupted)

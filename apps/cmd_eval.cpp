@@ -5,7 +5,10 @@
 #include <cstdio>
 #include <filesystem>
 
+#include <optional>
+
 #include "app_common.hpp"
+#include "naograsp/core/output_set.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/error.hpp"
 #include "naograsp/perception/eval.hpp"
@@ -198,16 +201,16 @@ int runEval(const EvalArgs& o) {
     csv = loadCentroidCsv(o.truth);
   }
   const std::vector<std::string> files = gatherFiles(o.input);
-  if (!o.out.empty() && fs::exists(o.out) && !fs::is_directory(o.out))
-    throw IoError(o.out + ": exists and is not a folder (option --out)");
+  std::optional<OutputFolder> folder;
+  if (!o.out.empty()) folder.emplace(o.out, "eval");
   const std::vector<FrameEval> frames = evaluateAll(o, files, cfg, csv);
   const EvalReport rep = evalReport(o, frames);
   if (!o.out.empty()) {
     const std::string png = renderEvalPng(frames);
-    ensureDirectory(o.out);
-    writeFileAtomic(o.out + "/eval.json", jsonText(rep.j));
-    writeFileAtomic(o.out + "/eval.csv", rep.csv);
-    writeFileAtomic(o.out + "/eval.png", png);
+    writeFileAtomic(folder->path("eval.json"), jsonText(rep.j));
+    writeFileAtomic(folder->path("eval.csv"), rep.csv);
+    writeFileAtomic(folder->path("eval.png"), png);
+    folder->commit();
   }
   if (o.json) printJson(rep.j);
   else printEval(o, frames, rep);

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "app_common.hpp"
+#include "naograsp/core/output_set.hpp"
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/validate.hpp"
@@ -220,8 +221,9 @@ std::string sceneToPly(const workflow::GraspRun& r) {
 }
 
 /// Writes the output set: every file computed first, then written atomically, report.json last.
-json writeOutputs(const GraspOptions& o, const grasp::GraspConfig& config, const workflow::GraspRun& run,
-                  const calibration::UsableCalibration& calib, const workflow::RobotState& current) {
+json writeOutputs(OutputFolder& folder, const GraspOptions& o, const grasp::GraspConfig& config,
+                  const workflow::GraspRun& run, const calibration::UsableCalibration& calib,
+                  const workflow::RobotState& current) {
   // Everything is computed before the first file is written.
   const std::string traj_json = grasp::trajectoryToJson(run.trajectory, run.start_joints);
   const std::string traj_csv = grasp::trajectoryToCsv(run.trajectory, run.start_joints);
@@ -230,9 +232,8 @@ json writeOutputs(const GraspOptions& o, const grasp::GraspConfig& config, const
   const auto png = drawScene(config, run);
   const std::string ply = sceneToPly(run);
   const auto cfg = grasp::toYaml(config);
-  ensureDirectory(o.out);
-  namespace fs = std::filesystem;
-  const auto path = [&](const char* name) { return (fs::path(o.out) / name).string(); };
+  // Into the staging folder; published whole by commit() (a full disk or a kill leaves the previous set).
+  const auto path = [&](const char* name) { return folder.path(name); };
   writeFileAtomic(path("trajectory.json"), traj_json);
   writeFileAtomic(path("trajectory.csv"), traj_csv);
   writeFileAtomic(path("scene.png"), std::string(png.begin(), png.end()));
@@ -242,7 +243,8 @@ json writeOutputs(const GraspOptions& o, const grasp::GraspConfig& config, const
   writeFileAtomic(path("config_map.yaml"), cfg.map);
   writeFileAtomic(path("config_collision.yaml"), cfg.collision);
   writeFileAtomic(path("config.yaml"), cfg.main);
-  writeFileAtomic(path("report.json"), report_text);  // last: its presence marks a complete output set
+  writeFileAtomic(path("report.json"), report_text);
+  folder.commit();
   return report;
 }
 
@@ -286,6 +288,7 @@ int runGraspCommand(const GraspOptions& o) {
   if (o.seed >= 0) config.planner.seed = static_cast<std::uint64_t>(o.seed);
   const auto calib = loadCalibOption(o.calib, o.allow_rejected_calib);
   const auto cloud = perception::loadPcd(o.capture);
+  OutputFolder folder(o.out, "grasp");  // refuses a second writer or a foreign folder before the work
   installStopHandlers();
   auto result = workflow::runGrasp(cloud, calib.T_torso_camera, config, current, [] { return g_stop_requested.load(); });
   if (!result.ok()) {
@@ -303,7 +306,7 @@ int runGraspCommand(const GraspOptions& o) {
     throw CommandError(code, o.capture + ": " + what + " (nothing written)");
   }
   const auto& run = result.value();
-  const json report = writeOutputs(o, config, run, calib, current);
+  const json report = writeOutputs(folder, o, config, run, calib, current);
   if (o.json) {
     printJson(report);
   } else {

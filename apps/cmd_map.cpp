@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "app_common.hpp"
+#include "naograsp/core/output_set.hpp"
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/error.hpp"
@@ -98,8 +99,14 @@ int runMap(const MapArgs& a) {
                        built.message() + (built.status() == Status::kCancelled ? "; nothing written" : ""));
   const nlohmann::json j = reportJson(a, in, *built, calib, total.elapsedMs());
   if (!a.out.empty()) {
-    built->map->writeBinary(a.out);
-    writeFileAtomic(std::filesystem::path(a.out).replace_extension(".json").string(), jsonText(j));
+    // The .bt and its .json as one set: both written in full before either is renamed into place.
+    PendingFiles files;
+    files.writeVia(a.out, [&](const std::string& tmp) {
+      built->map->writeBinary(tmp);
+      return true;
+    });
+    files.write(std::filesystem::path(a.out).replace_extension(".json").string(), jsonText(j));
+    files.commit();
   }
   if (a.json) {
     printJson(j);

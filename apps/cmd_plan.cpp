@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "app_common.hpp"
+#include "naograsp/core/output_set.hpp"
 #include "app_plan_common.hpp"
 #include "naograsp/workflow/scenario_checker.hpp"
 #include "naograsp/core/atomic_file.hpp"
@@ -63,6 +64,7 @@ void register_plan(CLI::App& root) {
     planning::StopCondition stop;
     if (a->time_s > 0) stop.max_time_s = a->time_s;
     else stop.max_iterations = a->iterations > 0 ? static_cast<std::uint64_t>(a->iterations) : s.iterations;
+    OutputFolder folder(a->out, "plan");
     installStopHandlers();
     stop.cancel = []() { return g_stop_requested.load(); };
     PlanOptions o;
@@ -80,7 +82,6 @@ void register_plan(CLI::App& root) {
     const planning::PlanResult r = planning::plan(p, s.problem, *checker, scenarioPlannerSettings(s, o), rng, stop);
     if (r.status == Status::kInvalidInput) throw CommandError(kExitBadInput, a->scenario + ": " + r.message);
 
-    ensureDirectory(a->out);
     nlohmann::json cfg = {{"scenario", a->scenario}, {"planner", a->planner}, {"seed", a->seed},
                           {"step", s.step}, {"radius", a->fixed_radius ? "fixed" : "karaman_frazzoli"},
                           {"neighbor_radius", s.neighbor_radius}, {"informed", o.informed}, {"lazy", o.lazy},
@@ -94,10 +95,11 @@ void register_plan(CLI::App& root) {
     j["planner"] = planning::label(p);
     j["seed"] = a->seed;
     if (std::isfinite(s.optimum_cost)) j["optimum_cost"] = s.optimum_cost;
-    writeFileAtomic(a->out + "/config.json", jsonText(cfg));
-    writeFileAtomic(a->out + "/result.json", jsonText(j));
-    if (r.solved()) writeFileAtomic(a->out + "/path.csv", pathCsv(s, r));
-    drawPlanPng(a->out + "/plan.png", s, r);
+    writeFileAtomic(folder.path("config.json"), jsonText(cfg));
+    writeFileAtomic(folder.path("result.json"), jsonText(j));
+    if (r.solved()) writeFileAtomic(folder.path("path.csv"), pathCsv(s, r));
+    drawPlanPng(folder.path("plan.png"), s, r);
+    folder.commit();  // the whole set replaces the previous one: no stale path.csv beside a no-path result
     if (a->json) {
       printJson(j);
     } else {

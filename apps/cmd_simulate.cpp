@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "app_common.hpp"
+#include "naograsp/core/output_set.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/perception/simulate.hpp"
@@ -31,9 +32,14 @@ void register_simulate(CLI::App& root) {
     installAbortOnStop("simulate: interrupted while rendering; nothing written");
     const perception::Capture cap = perception::renderScene(scene, rng);
     installStopHandlers();
-    perception::savePcd(o->out, cap.cloud,
-                        o->compressed ? perception::PcdEncoding::kBinaryCompressed : perception::PcdEncoding::kBinary);
-    if (!o->truth.empty()) writeFileAtomic(o->truth, perception::truthToJson(cap.truth));
+    PendingFiles files;  // the capture and its truth as one set
+    files.writeVia(o->out, [&](const std::string& tmp) {
+      perception::savePcd(tmp, cap.cloud,
+                          o->compressed ? perception::PcdEncoding::kBinaryCompressed : perception::PcdEncoding::kBinary);
+      return true;
+    });
+    if (!o->truth.empty()) files.write(o->truth, perception::truthToJson(cap.truth));
+    files.commit();
     std::cout << o->out << ": scene " << scene.name << ", seed " << o->seed << ", " << cap.cloud.countFinite()
               << " of " << cap.cloud.size() << " pixels valid\n";
     return 0;
