@@ -1,5 +1,8 @@
 #include "naograsp/core/memory.hpp"
 
+// <cstdlib> defines __GLIBC__ (through <features.h>) on glibc systems; without a standard header first the
+// test below was always false and keepFreedMemory() compiled to nothing.
+#include <cstdlib>
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
