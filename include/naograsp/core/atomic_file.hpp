@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace naograsp {
 
@@ -15,6 +16,21 @@ void writeFileAtomic(const std::string& path, const std::string& contents);
 /// create the file at tmp_path (returning false or throwing on failure), then fsyncs and renames it to
 /// `path`. On failure the temporary file is removed and IoError is thrown; `path` is untouched.
 void writeAtomicVia(const std::string& path, const std::function<bool(const std::string& tmp_path)>& write);
+
+/// One file of an output set: its name inside the set's folder and its bytes.
+struct NamedFile {
+  std::string name;
+  std::string contents;
+};
+
+/// Writes `files` into folder `dir` (created with its parents if missing) as one crash-safe set, with one
+/// folder sync instead of one per file: every file is written to its temporary name (temporaryPathFor),
+/// all are flushed to disk together, then renamed into place in the given order (so the last one, e.g. a
+/// report, marks the set complete) and the folder is synced once (its parent too when `dir` was created).
+/// A reader sees each file complete, or its earlier version; a process killed before the renames leaves
+/// only temporaries. On failure the temporaries are removed and IoError names the file; files already
+/// renamed stay (they are complete).
+void writeFileSetAtomic(const std::string& dir, const std::vector<NamedFile>& files);
 
 /// The temporary name used for `path`: same folder, hidden, with the process id and the original
 /// extension kept last (some writers choose the format from it), e.g. `dir/.name.tmp1234.pcd`.
