@@ -2,12 +2,15 @@
 // binary_compressed data) and liblzf (Marc Lehmann) for the LZF stream format.
 #include "naograsp/perception/pcd_io.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <sstream>
+#include <vector>
 
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/error.hpp"
@@ -41,17 +44,27 @@ bool lzfDecompress(const unsigned char* in, std::size_t in_size, unsigned char* 
       if (back + 1 > std::size_t(op - out)) return false;
       if (std::size_t(out_end - op) < len) return false;
       const unsigned char* ref = op - back - 1;
-      for (std::size_t k = 0; k < len; ++k) *op++ = *ref++;  // may overlap: byte by byte
+      if (back + 1 >= len) {  // source and destination apart: one copy
+        std::memcpy(op, ref, len);
+        op += len;
+      } else {
+        for (std::size_t k = 0; k < len; ++k) *op++ = *ref++;  // overlapping: byte by byte
+      }
     }
   }
   return op == out_end;
 }
 
-std::string lzfCompress(const unsigned char* in, std::size_t n) {
+namespace {
+// The compressor, with positions of type Pos in its hash table (-1 as Pos: no entry yet). 32-bit positions
+// halve the table (256 KiB, it stays in cache) for every input below 4 GiB; the output is the same.
+template <class Pos>
+std::string lzfCompressWith(const unsigned char* in, std::size_t n, std::vector<Pos>& table) {
   constexpr std::size_t kMaxOff = 1 << 13;
   constexpr std::size_t kMaxRef = (1 << 8) + (1 << 3);  // 264
   constexpr int kHashBits = 16;
-  std::vector<std::int64_t> table(std::size_t(1) << kHashBits, -1);
+  constexpr Pos kNone = Pos(-1);
+  table.assign(std::size_t(1) << kHashBits, kNone);
   std::string out;
   out.reserve(n + n / 32 + 16);
   std::size_t lit_start = 0;  // start of the pending literal run
@@ -67,15 +80,19 @@ std::string lzfCompress(const unsigned char* in, std::size_t n) {
   while (i + 2 < n) {
     const std::uint32_t v = (std::uint32_t(in[i]) << 16) | (std::uint32_t(in[i + 1]) << 8) | in[i + 2];
     const std::uint32_t h = ((v * 2654435761u) >> (32 - kHashBits)) & ((1u << kHashBits) - 1);
-    const std::int64_t cand = table[h];
-    table[h] = static_cast<std::int64_t>(i);
-    if (cand >= 0 && i - std::size_t(cand) <= kMaxOff && in[cand] == in[i] && in[cand + 1] == in[i + 1] &&
-        in[cand + 2] == in[i + 2]) {
+    const Pos cand_pos = table[h];
+    table[h] = static_cast<Pos>(i);
+    if (cand_pos == kNone) {
+      ++i;
+      continue;
+    }
+    const std::size_t cand = std::size_t(cand_pos);
+    if (i - cand <= kMaxOff && in[cand] == in[i] && in[cand + 1] == in[i + 1] && in[cand + 2] == in[i + 2]) {
       std::size_t len = 3;
       const std::size_t max_len = std::min(kMaxRef, n - i);
       while (len < max_len && in[cand + len] == in[i + len]) ++len;
       flushLiterals(i);
-      const std::size_t off = i - std::size_t(cand) - 1;
+      const std::size_t off = i - cand - 1;
       const std::size_t l = len - 2;
       if (l < 7) {
         out.push_back(static_cast<char>((l << 5) | (off >> 8)));
@@ -92,6 +109,17 @@ std::string lzfCompress(const unsigned char* in, std::size_t n) {
   }
   flushLiterals(n);
   return out;
+}
+}  // namespace
+
+std::string lzfCompress(const unsigned char* in, std::size_t n) {
+  if (n < std::size_t(0xffffffffu)) {
+    // One table per thread, reused: no fresh 256 KiB (page faults) for every file of a batch.
+    thread_local std::vector<std::uint32_t> table;
+    return lzfCompressWith(in, n, table);
+  }
+  std::vector<std::uint64_t> table;
+  return lzfCompressWith(in, n, table);
 }
 
 }  // namespace detail
@@ -292,7 +320,7 @@ Cloud parsePcd(const std::string& bytes, const std::string& src) {
   const unsigned char* data = reinterpret_cast<const unsigned char*>(bytes.data()) + pos;
   // What the points need, checked against what the file holds before anything big is allocated.
   const std::size_t need = n * point_size;
-  std::string decompressed;
+  std::unique_ptr<unsigned char[]> decompressed;  // not zero-filled: LZF writes every byte or fails
   const unsigned char* block = nullptr;  // point data, binary layout
   bool soa = false;                      // binary_compressed stores each field's values contiguously
 
@@ -315,10 +343,10 @@ Cloud parsePcd(const std::string& bytes, const std::string& src) {
     if (need > std::size_t(csize) * 90 + 64)
       fail(src, "binary_compressed sizes are inconsistent (" + std::to_string(csize) + " -> " +
                     std::to_string(usize) + " bytes)");
-    decompressed.resize(need);
-    if (need > 0 && !detail::lzfDecompress(data + 8, csize, reinterpret_cast<unsigned char*>(decompressed.data()), need))
+    decompressed.reset(new unsigned char[std::max<std::size_t>(need, 1)]);
+    if (need > 0 && !detail::lzfDecompress(data + 8, csize, decompressed.get(), need))
       fail(src, "binary_compressed data is corrupt (LZF decompression failed)");
-    block = reinterpret_cast<const unsigned char*>(decompressed.data());
+    block = decompressed.get();
     soa = true;
   } else {
     // ascii: every value needs at least one character and one separator.
@@ -407,8 +435,10 @@ std::string encodePcd(const Cloud& c, PcdEncoding enc) {
     return out + s.str();
   }
   const std::size_t ps = std::size_t(nf) * 4;
-  std::string raw(n * ps, '\0');
-  auto put = [&](std::size_t off, const void* v) { std::memcpy(&raw[off], v, 4); };
+  // Every byte of the point block is written below, so it is not zero-filled first.
+  const std::size_t raw_size = n * ps;
+  std::unique_ptr<unsigned char[]> raw(new unsigned char[std::max<std::size_t>(raw_size, 1)]);
+  auto put = [&](std::size_t off, const void* v) { std::memcpy(raw.get() + off, v, 4); };
   for (std::size_t i = 0; i < n; ++i) {
     if (enc == PcdEncoding::kBinary) {
       std::size_t o = i * ps;
@@ -423,12 +453,13 @@ std::string encodePcd(const Cloud& c, PcdEncoding enc) {
       if (c.hasLabel()) put(n * 4 * f + i * 4, &c.label[i]);
     }
   }
-  if (enc == PcdEncoding::kBinary) return out + raw;
-  const std::string comp = detail::lzfCompress(reinterpret_cast<const unsigned char*>(raw.data()), raw.size());
-  const std::uint32_t cs = static_cast<std::uint32_t>(comp.size()), us = static_cast<std::uint32_t>(raw.size());
+  if (enc == PcdEncoding::kBinary) return out.append(reinterpret_cast<const char*>(raw.get()), raw_size);
+  if (raw_size > 0xffffffffu) throw IoError("encodePcd: " + std::to_string(n) + " points are too many for binary_compressed");
+  const std::string comp = detail::lzfCompress(raw.get(), raw_size);
+  const std::uint32_t cs = static_cast<std::uint32_t>(comp.size()), us = static_cast<std::uint32_t>(raw_size);
   out.append(reinterpret_cast<const char*>(&cs), 4);
   out.append(reinterpret_cast<const char*>(&us), 4);
-  return out + comp;
+  return out.append(comp);
 }
 
 void savePcd(const std::string& path, const Cloud& cloud, PcdEncoding encoding) {
