@@ -1,23 +1,34 @@
 // naograsp cloud FILE_OR_DIR... [--config perception.yaml] [--target-hsv H1:H2,S1:S2,V1:V2] [--hint X,Y,Z]
-//                 [--calib calib.yaml] [--out DIR] [--json]
+//                 [--calib calib.yaml] [--out DIR] [--jobs N] [--json]
 // Runs the perception pipeline on PCD captures, one file or every *.pcd of a folder, and writes for each
 // capture DIR/<stem>/: filtered.pcd, plane_inliers.pcd, cluster_NN.pcd, target.pcd, mask.png,
 // annotated.png (organized clouds only) and report.json; DIR/perception_config.yaml holds the config used.
+// --jobs N processes N captures at once (default: the number of cores); the outputs are byte for byte those
+// of --jobs 1 except report.json's timing_ms values (and the summary's ms column), which are measurements.
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <condition_variable>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <iostream>
+#include <mutex>
 #include <optional>
 #include <set>
+#include <system_error>
+#include <thread>
 
 #include "app_common.hpp"
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/memory.hpp"
 #include "naograsp/core/timer.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/perception/pipeline.hpp"
 
@@ -76,8 +87,11 @@ void addTorsoFrame(nlohmann::json& j, const PerceptionResult& r, const calibrati
   j["plane"]["normal_torso"] = toJson(Vec3(T_torso_camera.applyDirection(r.plane.normal)));
 }
 
-void writePng(const std::string& path, const cv::Mat& img) {
-  writeAtomicVia(path, [&](const std::string& tmp) { return cv::imwrite(tmp, img); });
+/// The PNG bytes cv::imwrite would write (same encoder, same default parameters: zlib level 1).
+std::string encodePng(const std::string& name, const cv::Mat& img) {
+  std::vector<std::uint8_t> buf;
+  if (!cv::imencode(".png", img, buf)) throw IoError(name + ": cannot encode PNG");
+  return std::string(buf.begin(), buf.end());
 }
 
 cv::Rect pixelRect(const Cloud& c, const std::vector<int>& idx) {
@@ -89,23 +103,28 @@ cv::Rect pixelRect(const Cloud& c, const std::vector<int>& idx) {
   return cv::Rect(x0, y0, std::max(1, x1 - x0 + 1), std::max(1, y1 - y0 + 1));
 }
 
+/// One capture's outputs, encoded in memory, then written as one crash-safe set (writeFileSetAtomic: all
+/// flushed together, renamed into place, report.json last, one folder sync).
 void writeOutputs(const std::string& dir, const Cloud& cloud, const PerceptionResult& r, const nlohmann::json& report) {
-  ensureDirectory(dir);
-  savePcd(dir + "/filtered.pcd", extractIndices(cloud, r.filtered));
-  savePcd(dir + "/plane_inliers.pcd", extractIndices(cloud, r.plane.inliers));
+  std::vector<NamedFile> files;
+  auto pcd = [&](std::string name, const std::vector<int>& idx) {
+    files.push_back({std::move(name), encodePcd(extractIndices(cloud, idx), PcdEncoding::kBinaryCompressed)});
+  };
+  pcd("filtered.pcd", r.filtered);
+  pcd("plane_inliers.pcd", r.plane.inliers);
   for (std::size_t k = 0; k < r.clusters.size(); ++k) {
     char name[48];
-    std::snprintf(name, sizeof name, "/cluster_%02zu.pcd", k);
-    savePcd(dir + name, extractIndices(cloud, r.clusters[k]));
+    std::snprintf(name, sizeof name, "cluster_%02zu.pcd", k);
+    pcd(name, r.clusters[k]);
   }
-  savePcd(dir + "/target.pcd", extractIndices(cloud, r.target.indices));
+  pcd("target.pcd", r.target.indices);
   if (cloud.organized() && cloud.hasColor()) {
     const int W = int(cloud.width), H = int(cloud.height);
     cv::Mat mask(H, W, CV_8UC1, cv::Scalar(0));
     if (r.mask.size() == cloud.size()) std::copy(r.mask.begin(), r.mask.end(), mask.data);
     else
       for (int i : r.target.indices) mask.data[i] = 255;
-    writePng(dir + "/mask.png", mask);
+    files.push_back({"mask.png", encodePng(dir + "/mask.png", mask)});
     cv::Mat bgra(H, W, CV_8UC4, const_cast<std::uint32_t*>(cloud.rgba.data()));
     cv::Mat img;
     cv::cvtColor(bgra, img, cv::COLOR_BGRA2BGR);
@@ -131,17 +150,30 @@ void writeOutputs(const std::string& dir, const Cloud& cloud, const PerceptionRe
     std::snprintf(label, sizeof label, "centre %.3f %.3f %.3f m", c.x(), c.y(), c.z());
     cv::putText(img, label, cv::Point(std::max(0, tr.x), std::max(12, tr.y - 6)), cv::FONT_HERSHEY_SIMPLEX, 0.45,
                 cv::Scalar(0, 255, 0), 1);
-    writePng(dir + "/annotated.png", img);
+    files.push_back({"annotated.png", encodePng(dir + "/annotated.png", img)});
   }
-  writeFileAtomic(dir + "/report.json", report.dump(2) + "\n");
+  files.push_back({"report.json", report.dump(2) + "\n"});
+  writeFileSetAtomic(dir, files);
 }
 
 struct CloudArgs {
   std::vector<std::string> inputs;
   std::string config, hsv, calib, out = "naograsp_cloud_out";
   std::vector<double> hint;
+  std::string jobs;  ///< --jobs as given; empty: the number of cores
   bool json = false, allow_rejected_calib = false;
 };
+
+/// --jobs: captures processed at once, 1..256; empty means the number of cores.
+int parseJobs(const std::string& text) {
+  if (text.empty()) return int(std::max(1u, std::thread::hardware_concurrency()));
+  int v = 0;
+  const char* end = text.data() + text.size();
+  const auto r = std::from_chars(text.data(), end, v);
+  if (r.ec != std::errc() || r.ptr != end || v < 1 || v > 256)
+    badOption("--jobs", "'" + printableLine(text, 40) + "' is not a whole number from 1 to 256");
+  return v;
+}
 /// One capture's outcome in a folder run.
 struct Row {
   std::string file, status, message;
@@ -200,51 +232,134 @@ struct CloudRun {
   nlohmann::json reports = nlohmann::json::array();
 };
 
-/// Processes the captures in order, writing each one's outputs; stops between captures on a signal.
-CloudRun processFiles(const CloudArgs& o, const std::vector<std::string>& files, bool folder_mode,
+/// One capture's outcome: its row and report, or the exception that ended it (rethrown for a single file).
+struct Outcome {
+  Row row;
+  nlohmann::json report;
+  std::exception_ptr error;
+};
+
+/// Loads, runs and writes capture `file` into out/<stem>; never throws (the error is kept in the outcome).
+Outcome processOne(const CloudArgs& o, const std::string& file, const std::string& stem, const PerceptionConfig& cfg,
+                   const std::optional<calibration::Similarity>& T_torso_camera,
+                   const std::optional<calibration::UsableCalibration>& calib) {
+  Outcome out;
+  Row& row = out.row;
+  row.file = file;
+  try {
+    Stopwatch sw;
+    const Cloud cloud = loadPcd(file);
+    const double load_ms = sw.elapsedMs();
+    auto res = runPipeline(cloud, cfg);
+    if (!res) throw CommandError(kExitBadInput, file + ": " + res.message());
+    nlohmann::json rep = reportJson(file, cloud, res.value(), load_ms);
+    if (T_torso_camera) {
+      addTorsoFrame(rep, res.value(), *T_torso_camera, o.calib);
+      rep["calibration_check"] = calibrationJson(*calib);
+    }
+    writeOutputs(o.out + "/" + stem, cloud, res.value(), rep);
+    row.status = "ok";
+    row.points = res->target.indices.size();
+    row.center = res->target.center;
+    row.ms = res->total_ms;
+    out.report = std::move(rep);
+  } catch (const std::exception& e) {
+    out.error = std::current_exception();
+    row.message = e.what();
+  } catch (...) {
+    out.error = std::current_exception();
+    row.message = "unknown error";
+  }
+  if (out.error) {
+    row.status = "failed";
+    out.report = {{"file", file}, {"status", "failed"}, {"error", row.message}};
+  }
+  return out;
+}
+
+/// Processes the captures, `jobs` at a time, each writing its own outputs. Captures are taken in order
+/// from one counter, so the ones started always form a prefix of `files`; on a signal no more are started
+/// and the running ones are finished. Rows and reports come out in file order whatever the jobs.
+CloudRun processFiles(const CloudArgs& o, const std::vector<std::string>& files, bool folder_mode, int jobs,
                       const PerceptionConfig& cfg, const std::optional<calibration::Similarity>& T_torso_camera,
                       const std::optional<calibration::UsableCalibration>& calib) {
-  // SIGINT/SIGTERM: the current capture is finished, the rest are left out and named on one line.
-  installStopHandlers();
-  CloudRun run;
-  auto& rows = run.rows;
-  auto& reports = run.reports;
+  // Output folder names, decided up front in file order (a repeated stem gets _2, _3, ...).
+  std::vector<std::string> stems;
   std::set<std::string> used;
-  Progress progress("cloud", files.size());
-  for (std::size_t k = 0; k < files.size(); ++k) {
-    if (g_stop_requested) break;
-    progress.update(k, fs::path(files[k]).filename().string());
-    Row row;
-    row.file = files[k];
-    std::string stem = fs::path(files[k]).stem().string();
-    for (int n = 2; used.count(stem); ++n) stem = fs::path(files[k]).stem().string() + "_" + std::to_string(n);
+  for (const auto& f : files) {
+    std::string stem = fs::path(f).stem().string();
+    for (int n = 2; used.count(stem); ++n) stem = fs::path(f).stem().string() + "_" + std::to_string(n);
     used.insert(stem);
-    try {
-      Stopwatch sw;
-      const Cloud cloud = loadPcd(files[k]);
-      const double load_ms = sw.elapsedMs();
-      auto res = runPipeline(cloud, cfg);
-      if (!res) throw CommandError(kExitBadInput, files[k] + ": " + res.message());
-      nlohmann::json rep = reportJson(files[k], cloud, res.value(), load_ms);
-      if (T_torso_camera) {
-        addTorsoFrame(rep, res.value(), *T_torso_camera, o.calib);
-        rep["calibration_check"] = calibrationJson(*calib);
-      }
-      writeOutputs(o.out + "/" + stem, cloud, res.value(), rep);
-      row.status = "ok";
-      row.points = res->target.indices.size();
-      row.center = res->target.center;
-      row.ms = res->total_ms;
-      reports.push_back(rep);
-    } catch (const std::exception& e) {
-      if (!folder_mode) throw;
-      row.status = "failed";
-      row.message = e.what();
-      reports.push_back({{"file", files[k]}, {"status", "failed"}, {"error", row.message}});
-    }
-    rows.push_back(row);
+    stems.push_back(stem);
   }
-  progress.update(rows.size());
+  // SIGINT/SIGTERM: the captures being processed are finished, the rest are left out and named on one line.
+  installStopHandlers();
+  // Freed buffers are reused by the next capture instead of being returned and faulted in afresh (each
+  // capture allocates tens of MB: the decompressed cloud, its parts, the encoded outputs).
+  keepFreedMemory();
+  const std::size_t n = files.size();
+  const std::size_t workers = std::min<std::size_t>(std::size_t(std::max(1, jobs)), n);
+  // No OpenCV thread pool: its few-millisecond image steps gain nothing from it, and its threads would
+  // compete with the frame workers for the same cores (the results do not depend on it).
+  setImageThreads(1);
+  std::vector<Outcome> outcomes(n);
+  std::vector<char> finished(n, 0);
+  std::size_t started = 0, done = 0;
+  std::mutex mu;
+  std::condition_variable changed;
+  Progress progress("cloud", n);
+  auto work = [&] {
+    for (;;) {
+      std::size_t k;
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        if (g_stop_requested || started == n) return;
+        k = started++;
+      }
+      Outcome r = processOne(o, files[k], stems[k], cfg, T_torso_camera, calib);
+      std::lock_guard<std::mutex> lock(mu);
+      outcomes[k] = std::move(r);
+      finished[k] = 1;
+      ++done;
+      changed.notify_all();
+    }
+  };
+  if (workers <= 1) {
+    for (std::size_t k = 0; k < n && !g_stop_requested; ++k) {
+      progress.update(k, fs::path(files[k]).filename().string());
+      outcomes[k] = processOne(o, files[k], stems[k], cfg, T_torso_camera, calib);
+      finished[k] = 1, started = done = k + 1;
+    }
+  } else {
+    std::vector<std::thread> pool;
+    try {
+      for (std::size_t w = 0; w < workers; ++w) pool.emplace_back(work);
+    } catch (const std::system_error&) {  // no more threads to be had: the ones started do the work
+      if (pool.empty()) throw;
+    }
+    // Progress: how many are done, naming the latest capture of the finished prefix.
+    std::unique_lock<std::mutex> lock(mu);
+    std::size_t shown = std::size_t(-1), prefix = 0;
+    for (;;) {
+      while (prefix < n && finished[prefix]) ++prefix;
+      if (done != shown) {
+        progress.update(done, prefix ? fs::path(files[prefix - 1]).filename().string() : std::string());
+        shown = done;
+      }
+      if (done == started && (started == n || g_stop_requested)) break;
+      // Woken by a finished capture; the timeout notices a signal while the workers are busy.
+      changed.wait_for(lock, std::chrono::milliseconds(100));
+    }
+    lock.unlock();
+    for (auto& t : pool) t.join();
+  }
+  CloudRun run;
+  for (std::size_t k = 0; k < started; ++k) {
+    if (outcomes[k].error && !folder_mode) std::rethrow_exception(outcomes[k].error);
+    run.rows.push_back(std::move(outcomes[k].row));
+    run.reports.push_back(std::move(outcomes[k].report));
+  }
+  progress.update(run.rows.size());
   progress.finish();
   return run;
 }
@@ -279,6 +394,7 @@ void printResults(const CloudArgs& o, const std::vector<std::string>& files, boo
 }
 
 int runCloud(const CloudArgs& o) {
+  const int jobs = parseJobs(o.jobs);
   std::optional<calibration::Similarity> T_torso_camera;
   std::optional<calibration::UsableCalibration> calib;
   if (!o.calib.empty()) {
@@ -288,7 +404,7 @@ int runCloud(const CloudArgs& o) {
   const PerceptionConfig cfg = configFrom(o);
   bool folder_mode = false;
   const std::vector<std::string> files = gatherFiles(o, folder_mode);
-  const CloudRun run = processFiles(o, files, folder_mode, cfg, T_torso_camera, calib);
+  const CloudRun run = processFiles(o, files, folder_mode, jobs, cfg, T_torso_camera, calib);
   const auto& rows = run.rows;
   std::size_t failed = 0;
   for (const auto& r : rows) failed += r.status == "ok" ? 0 : 1;
@@ -319,6 +435,9 @@ void register_cloud(CLI::App& root) {
   sub->add_option("--calib", o->calib, "Calibration YAML (T_torso_camera): also report the target in the torso frame");
   addAllowRejectedCalib(sub, o->allow_rejected_calib);
   sub->add_option("--out", o->out, "Output folder")->capture_default_str();
+  sub->add_option("--jobs", o->jobs, "Captures processed at once (1 = one after another); outputs are the same "
+                                     "whatever the number")
+      ->default_str("number of cores");
   sub->add_flag("--json", o->json, "Print the report(s) as JSON on stdout");
   setCommand(sub, "cloud", [o]() { return runCloud(*o); });
 }
