@@ -28,7 +28,9 @@ bool lzfDecompress(const unsigned char* in, std::size_t in_size, unsigned char* 
     if (ctrl < 32) {  // literal run of ctrl + 1 bytes
       const std::size_t len = ctrl + 1;
       if (std::size_t(out_end - op) < len || std::size_t(in_end - ip) < len) return false;
-      std::memcpy(op, ip, len);
+      // A fixed 32-byte copy where both sides have room (the bytes past len are overwritten next).
+      if (out_end - op >= 32 && in_end - ip >= 32) std::memcpy(op, ip, 32);
+      else std::memcpy(op, ip, len);
       op += len;
       ip += len;
     } else {  // back reference
@@ -44,7 +46,10 @@ bool lzfDecompress(const unsigned char* in, std::size_t in_size, unsigned char* 
       if (back + 1 > std::size_t(op - out)) return false;
       if (std::size_t(out_end - op) < len) return false;
       const unsigned char* ref = op - back - 1;
-      if (back + 1 >= len) {  // source and destination apart: one copy
+      if (back + 1 >= 32 && len <= 32 && out_end - op >= 32) {  // apart by 32 or more: a fixed copy
+        std::memcpy(op, ref, 32);
+        op += len;
+      } else if (back + 1 >= len) {  // source and destination apart: one copy
         std::memcpy(op, ref, len);
         op += len;
       } else {
@@ -90,6 +95,19 @@ std::string lzfCompressWith(const unsigned char* in, std::size_t n, std::vector<
     if (i - cand <= kMaxOff && in[cand] == in[i] && in[cand + 1] == in[i + 1] && in[cand + 2] == in[i + 2]) {
       std::size_t len = 3;
       const std::size_t max_len = std::min(kMaxRef, n - i);
+#if defined(__GNUC__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+      // Eight bytes at a time: the first differing byte is the lowest set byte of the XOR.
+      while (len + 8 <= max_len) {
+        std::uint64_t a, b;
+        std::memcpy(&a, in + cand + len, 8);
+        std::memcpy(&b, in + i + len, 8);
+        if (a != b) {
+          len += std::size_t(__builtin_ctzll(a ^ b)) / 8;
+          break;
+        }
+        len += 8;
+      }
+#endif
       while (len < max_len && in[cand + len] == in[i + len]) ++len;
       flushLiterals(i);
       const std::size_t off = i - cand - 1;
