@@ -437,6 +437,7 @@ void register_cloud(CLI::App& root) {
   sub->add_option("--out", o->out, "Output folder")->capture_default_str();
   sub->add_option("--jobs", o->jobs, "Captures processed at once (1 = one after another); outputs are the same "
                                      "whatever the number")
+      ->type_name("N")
       ->default_str("number of cores");
   sub->add_flag("--json", o->json, "Print the report(s) as JSON on stdout");
   setCommand(sub, "cloud", [o]() { return runCloud(*o); });
