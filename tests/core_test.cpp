@@ -122,8 +122,47 @@ TEST(AtomicFile, WritesAndReplacesWithoutLeavingTemporaries) {
   for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
   EXPECT_EQ(files, 1);
   EXPECT_THROW(readFile(dir + "/missing"), IoError);
+  // A file whose size the system does not know in advance (st_size 0) is read whole all the same.
+  EXPECT_NE(readFile("/proc/self/status").find("\nPid:"), std::string::npos);
+  EXPECT_THROW(readFile(dir), IoError);
   EXPECT_THROW(writeFileAtomic(dir + "/no/such/dir/x", "x"), IoError);
   fs::remove_all(dir);
+}
+
+TEST(AtomicFile, FileSetCreatesReplacesAndFailsWithoutTemporaries) {
+  namespace fs = std::filesystem;
+  const std::string dir = test::makeTempDir("atomicset") + "/new/set";
+  // A missing folder is created; every file gets exactly its bytes (binary, empty and large too).
+  std::string big(3 << 20, '\0');
+  for (std::size_t i = 0; i < big.size(); ++i) big[i] = char((i * 2654435761u) >> 13);
+  writeFileSetAtomic(dir, {{"a.bin", std::string("x\0y", 3)}, {"empty.txt", ""}, {"big.pcd", big}});
+  EXPECT_EQ(readFile(dir + "/a.bin"), std::string("x\0y", 3));
+  EXPECT_EQ(readFile(dir + "/empty.txt"), "");
+  EXPECT_EQ(readFile(dir + "/big.pcd"), big);
+  // Replacing: new contents, and nothing but the named files in the folder.
+  writeFileSetAtomic(dir, {{"a.bin", "second"}, {"big.pcd", "small"}});
+  EXPECT_EQ(readFile(dir + "/a.bin"), "second");
+  EXPECT_EQ(readFile(dir + "/big.pcd"), "small");
+  auto names = [&] {
+    std::vector<std::string> v;
+    for (const auto& e : fs::directory_iterator(dir)) v.push_back(e.path().filename().string());
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  EXPECT_EQ(names(), (std::vector<std::string>{"a.bin", "big.pcd", "empty.txt"}));
+  // A file that cannot be written (its name is a sub-folder that does not exist): IoError naming it, the
+  // earlier files of the set are not renamed into place and no temporary is left.
+  try {
+    writeFileSetAtomic(dir, {{"a.bin", "third"}, {"no/such/x.txt", "x"}});
+    ADD_FAILURE() << "expected IoError";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("x.txt"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(readFile(dir + "/a.bin"), "second");
+  EXPECT_EQ(names(), (std::vector<std::string>{"a.bin", "big.pcd", "empty.txt"}));
+  // A folder path that is a file.
+  EXPECT_THROW(writeFileSetAtomic(dir + "/a.bin", {{"x", "y"}}), IoError);
+  fs::remove_all(fs::path(dir).parent_path().parent_path());
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include <map>
 #include <regex>
 #include <thread>
+#include <tuple>
 
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/rng.hpp"
@@ -222,15 +223,17 @@ void checkNoTemporaries(const std::string& dir) {
     EXPECT_FALSE(isTemporaryName(e.path().filename().string())) << e.path() << ": left by a clean stop";
 }
 
-class StopCleanly : public ::testing::TestWithParam<int> {};
+// (signal, --jobs): captures one after another, and several at once (each running one is finished).
+class StopCleanly : public ::testing::TestWithParam<std::tuple<int, int>> {};
 
 TEST_P(StopCleanly, FolderRunFinishesTheCurrentCaptureAndNamesWhatWasNotDone) {
-  const int sig = GetParam();
-  const std::string in = makeCaptureFolder("stop_in", sanitized() ? 3 : 8);
+  const int sig = std::get<0>(GetParam());
+  const std::string jobs = std::to_string(std::get<1>(GetParam()));
+  const std::string in = makeCaptureFolder("stop_in", sanitized() ? 4 : 10);
   const std::size_t total = countPcd(in);
   const std::string work = test::makeTempDir("stop_out");
   const std::string out = work + "/out";
-  const pid_t pid = spawnApp({"cloud", in, "--out", out}, work + "/o", work + "/e");
+  const pid_t pid = spawnApp({"cloud", in, "--out", out, "--jobs", jobs}, work + "/o", work + "/e");
   // Signal as soon as the first capture is complete (its report.json is written last).
   const bool started = waitFor(
       [&] {
@@ -263,6 +266,18 @@ TEST_P(StopCleanly, FolderRunFinishesTheCurrentCaptureAndNamesWhatWasNotDone) {
     for (const auto& f : fs::directory_iterator(e.path())) expectComplete(f.path());
   }
   EXPECT_EQ(dirs, total - not_done);
+  // ... and they are the first captures in file order (the ones not done are named from the first left out).
+  std::vector<std::string> inputs, present;
+  for (const auto& e : fs::directory_iterator(in)) inputs.push_back(e.path().stem().string());
+  for (const auto& e : fs::directory_iterator(out))
+    if (e.is_directory()) present.push_back(e.path().filename().string());
+  std::sort(inputs.begin(), inputs.end());
+  std::sort(present.begin(), present.end());
+  ASSERT_LT(present.size(), inputs.size());
+  const std::string first_left_out = (fs::path(in) / (inputs[present.size()] + ".pcd")).string();
+  inputs.resize(present.size());
+  EXPECT_EQ(present, inputs);
+  EXPECT_NE(err.find("(first: " + first_left_out + ")"), std::string::npos) << err;
   EXPECT_TRUE(fs::exists(out + "/perception_config.yaml"));
   checkNoTemporaries(out);
   fs::remove_all(in);
@@ -270,9 +285,14 @@ TEST_P(StopCleanly, FolderRunFinishesTheCurrentCaptureAndNamesWhatWasNotDone) {
 }
 
 // SIGHUP (a closed terminal) stops a run like SIGTERM.
-INSTANTIATE_TEST_SUITE_P(Signals, StopCleanly, ::testing::Values(SIGINT, SIGTERM, SIGHUP), [](const auto& info) {
-  return info.param == SIGINT ? "SIGINT" : info.param == SIGTERM ? "SIGTERM" : "SIGHUP";
-});
+INSTANTIATE_TEST_SUITE_P(Signals, StopCleanly,
+                         ::testing::Values(std::make_tuple(SIGINT, 1), std::make_tuple(SIGINT, 2), std::make_tuple(SIGINT, 3),
+                                           std::make_tuple(SIGTERM, 2), std::make_tuple(SIGHUP, 2)),
+                         [](const auto& info) {
+                           const int sig = std::get<0>(info.param);
+                           return std::string(sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "SIGHUP") +
+                                  "_jobs" + std::to_string(std::get<1>(info.param));
+                         });
 
 // Runs `naograsp args...` with stdout/stderr in work/o and work/e, waits until its handler for `sig` is
 // installed, lets it run `settle_ms` more, sends `sig` and waits for the exit. rc is -1 (and the process

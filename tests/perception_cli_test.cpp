@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/perception/pcd_io.hpp"
@@ -120,6 +121,119 @@ TEST(CloudCli, FolderModeContinuesPastBadFilesWithASummary) {
   fs::remove_all(dir);
 }
 
+// --- naograsp cloud --jobs ---
+
+/// Every file under `dir` by relative path; report.json without its timing_ms (measurements, the one part
+/// of the outputs allowed to differ between runs).
+std::map<std::string, std::string> outputTree(const std::string& dir) {
+  std::map<std::string, std::string> m;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    std::string bytes = readFile(e.path().string());
+    if (e.path().filename() == "report.json") {
+      auto j = nlohmann::json::parse(bytes);
+      EXPECT_TRUE(j.contains("timing_ms")) << e.path();
+      j.erase("timing_ms");
+      bytes = j.dump(2);
+    }
+    m[fs::relative(e.path(), dir).string()] = bytes;
+  }
+  return m;
+}
+
+/// The --json document without the timings of each report.
+nlohmann::json withoutTimings(nlohmann::json j) {
+  for (auto& f : j["files"]) f.erase("timing_ms");
+  return j;
+}
+
+/// Runs `cloud in --out dir/<tag> --json` with the given --jobs; checks the run and returns its outputs.
+std::map<std::string, std::string> runJobs(const std::string& in, const std::string& dir, const std::string& jobs,
+                                           const std::string& extra, int expect_rc, nlohmann::json& doc) {
+  const std::string out = dir + "/out_j" + jobs;
+  const auto r = test::runApp("cloud " + q(in) + " --out " + q(out) + " --jobs " + jobs + " --json" + extra);
+  EXPECT_EQ(r.exit_code, expect_rc) << r.err;
+  doc = withoutTimings(nlohmann::json::parse(r.out));
+  return outputTree(out);
+}
+
+void expectSameTrees(const std::map<std::string, std::string>& a, const std::map<std::string, std::string>& b,
+                     const std::string& what) {
+  std::vector<std::string> ka, kb;
+  for (const auto& [k, v] : a) ka.push_back(k);
+  for (const auto& [k, v] : b) kb.push_back(k);
+  ASSERT_EQ(ka, kb) << what << ": different sets of output files";
+  for (const auto& [k, v] : a) EXPECT_TRUE(v == b.at(k)) << what << ": " << k << " differs";
+}
+
+TEST(CloudCli, JobsGiveTheSameOutputsByteForByteAsOneAfterAnother) {
+  const std::string dir = test::makeTempDir("cloudjobs");
+  const std::string in = dir + "/in";
+  fs::create_directory(in);
+  // Simulated captures of every scene (different seeds), the project's own clouds, and a truncated file
+  // in the middle (its failure must be reported the same way whatever the jobs).
+  int k = 0;
+  for (const char* s : {"clear", "obstacle", "cluttered", "clear", "obstacle"}) {
+    char name[64];
+    std::snprintf(name, sizeof name, "/in/%02d_%s.pcd", k, s);
+    ASSERT_EQ(test::runApp("simulate " + q(scene(s)) + " --out " + q(dir + name) + " --seed " + std::to_string(k + 3))
+                  .exit_code, 0);
+    ++k;
+  }
+  for (const char* c : {"grasp_clear", "grasp_obstacle"}) fs::copy_file(test::sourceDir() + "/clouds/" + c + ".pcd", in + "/" + c + ".pcd");
+  writeFileAtomic(in + "/05_truncated.pcd", readFile(in + "/00_clear.pcd").substr(0, 4000));
+  nlohmann::json d1, d2, d4;
+  const std::string hsv = " --target-hsv 170:10,100:255,50:255";
+  const auto one = runJobs(in, dir, "1", hsv, 2, d1);
+  const auto two = runJobs(in, dir, "2", hsv, 2, d2);
+  const auto four = runJobs(in, dir, "4", hsv, 2, d4);  // more jobs than cores and a last round not full
+  ASSERT_GE(one.size(), 6u * 8u);
+  EXPECT_FALSE(one.count("05_truncated/report.json"));
+  expectSameTrees(one, two, "--jobs 2");
+  expectSameTrees(one, four, "--jobs 4");
+  EXPECT_EQ(d1["files"].size(), 8u);
+  EXPECT_EQ(d1["failed"], 1);
+  EXPECT_EQ(d1["files"][5]["status"], "failed");
+  EXPECT_EQ(d1, d2);
+  EXPECT_EQ(d1, d4);
+  fs::remove_all(dir);
+}
+
+TEST(CloudCli, JobsOnRealCapturesGiveTheSameOutputs) {
+  NAOGRASP_REQUIRE_SHARED("clouds/mosd_learn");
+  const std::string dir = test::makeTempDir("cloudjobsreal");
+  fs::create_directory(dir + "/in");
+  for (int k : {0, 7, 21, 25, 33, 44})  // learn25 fails (two equal candidates): reported alike too
+    fs::copy_file(test::sharedDir() + "/clouds/mosd_learn/learn" + std::to_string(k) + ".pcd",
+                  dir + "/in/learn" + std::to_string(k) + ".pcd");
+  nlohmann::json d1, d2;
+  const auto one = runJobs(dir + "/in", dir, "1", "", 2, d1);
+  const auto two = runJobs(dir + "/in", dir, "2", "", 2, d2);
+  ASSERT_GE(one.size(), 5u * 7u);
+  expectSameTrees(one, two, "--jobs 2");
+  EXPECT_EQ(d1["failed"], 1);
+  EXPECT_EQ(d1, d2);
+  fs::remove_all(dir);
+}
+
+TEST(CloudCli, BadJobsValuesGiveOneLineNamingTheOptionAndStatus2) {
+  const std::string dir = test::makeTempDir("cloudjobsbad");
+  const std::string cap = test::sourceDir() + "/clouds/clear.pcd";
+  for (const char* v : {"0", "-1", "x", "2.5", "257", "1e3", "' '", "99999999999999999999"}) {
+    const auto r = test::runApp("cloud " + q(cap) + " --out " + q(dir + "/o") + " --jobs " + v);
+    EXPECT_EQ(r.exit_code, 2) << v << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1) << v << ": " << r.err;
+    EXPECT_NE(r.err.find("--jobs"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir + "/o")) << v << ": wrote outputs";
+  }
+  // The limits themselves are accepted.
+  for (const char* v : {"1", "256"}) {
+    const auto r = test::runApp("cloud " + q(cap) + " --out " + q(dir + "/ok" + v) + " --jobs " + v);
+    EXPECT_EQ(r.exit_code, 0) << v << ": " << r.err;
+    EXPECT_TRUE(fs::exists(dir + "/ok" + std::string(v) + "/clear/report.json")) << v;
+  }
+  fs::remove_all(dir);
+}
 
 // --- naograsp eval ---
 
