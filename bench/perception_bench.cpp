@@ -197,6 +197,20 @@ void BM_LoadPcl(benchmark::State& state) {
   state.SetLabel(kFrames[state.range(0)]);
 }
 
+// Writing a capture's clouds: our PCD encoder on a whole frame (binary_compressed is what naograsp cloud
+// writes; binary for comparison), bytes in memory, no file system.
+void BM_EncodeOurs(benchmark::State& state) {
+  if (!haveFrames(state)) return;
+  const Cloud& c = frame(int(state.range(0)));
+  const auto enc = state.range(1) ? naograsp::perception::PcdEncoding::kBinaryCompressed
+                                  : naograsp::perception::PcdEncoding::kBinary;
+  std::size_t bytes = 0;
+  for (auto _ : state) bytes = naograsp::perception::encodePcd(c, enc).size();
+  state.counters["MB_out"] = double(bytes) / 1e6;
+  state.SetLabel(std::string(kFrames[state.range(0)]) + (state.range(1) ? " binary_compressed" : " binary"));
+}
+
+BENCHMARK(BM_EncodeOurs)->ArgsProduct({{0, 1, 2}, {0, 1}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OursPipeline)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_PclTutorialPipeline)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_PclTutorialConvertingEachCall)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
