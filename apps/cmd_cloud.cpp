@@ -14,6 +14,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <deque>
 #include <exception>
 #include <filesystem>
 #include <iostream>
@@ -103,9 +104,10 @@ cv::Rect pixelRect(const Cloud& c, const std::vector<int>& idx) {
   return cv::Rect(x0, y0, std::max(1, x1 - x0 + 1), std::max(1, y1 - y0 + 1));
 }
 
-/// One capture's outputs, encoded in memory, then written as one crash-safe set (writeFileSetAtomic: all
-/// flushed together, renamed into place, report.json last, one folder sync).
-void writeOutputs(const std::string& dir, const Cloud& cloud, const PerceptionResult& r, const nlohmann::json& report) {
+/// One capture's outputs, encoded in memory, to be written as one crash-safe set (writeFileSetAtomic: all
+/// flushed together, renamed into place, report.json last, one folder sync). `dir` names them in errors.
+std::vector<NamedFile> encodeOutputs(const std::string& dir, const Cloud& cloud, const PerceptionResult& r,
+                                     const nlohmann::json& report) {
   std::vector<NamedFile> files;
   auto pcd = [&](std::string name, const std::vector<int>& idx) {
     files.push_back({std::move(name), encodePcd(extractIndices(cloud, idx), PcdEncoding::kBinaryCompressed)});
@@ -153,7 +155,7 @@ void writeOutputs(const std::string& dir, const Cloud& cloud, const PerceptionRe
     files.push_back({"annotated.png", encodePng(dir + "/annotated.png", img)});
   }
   files.push_back({"report.json", report.dump(2) + "\n"});
-  writeFileSetAtomic(dir, files);
+  return files;
 }
 
 struct CloudArgs {
@@ -232,15 +234,34 @@ struct CloudRun {
   nlohmann::json reports = nlohmann::json::array();
 };
 
-/// One capture's outcome: its row and report, or the exception that ended it (rethrown for a single file).
+/// One capture's outcome: its row and report, or the exception that ended it (rethrown for a single file);
+/// between encoding and writing, its outputs.
 struct Outcome {
   Row row;
   nlohmann::json report;
   std::exception_ptr error;
+  std::string dir;
+  std::vector<NamedFile> outputs;
 };
 
-/// Loads, runs and writes capture `file` into out/<stem>; never throws (the error is kept in the outcome).
-Outcome processOne(const CloudArgs& o, const std::string& file, const std::string& stem, const PerceptionConfig& cfg,
+/// Marks `out` failed with the exception being handled.
+void fail(Outcome& out) {
+  out.error = std::current_exception();
+  try {
+    throw;
+  } catch (const std::exception& e) {
+    out.row.message = e.what();
+  } catch (...) {
+    out.row.message = "unknown error";
+  }
+  out.row.status = "failed";
+  out.report = {{"file", out.row.file}, {"status", "failed"}, {"error", out.row.message}};
+  out.outputs.clear();
+}
+
+/// Loads and runs capture `file` and encodes its outputs for out/<stem> (written by commitOne); never
+/// throws (an error is kept in the outcome).
+Outcome prepareOne(const CloudArgs& o, const std::string& file, const std::string& stem, const PerceptionConfig& cfg,
                    const std::optional<calibration::Similarity>& T_torso_camera,
                    const std::optional<calibration::UsableCalibration>& calib) {
   Outcome out;
@@ -257,24 +278,28 @@ Outcome processOne(const CloudArgs& o, const std::string& file, const std::strin
       addTorsoFrame(rep, res.value(), *T_torso_camera, o.calib);
       rep["calibration_check"] = calibrationJson(*calib);
     }
-    writeOutputs(o.out + "/" + stem, cloud, res.value(), rep);
+    out.dir = o.out + "/" + stem;
+    out.outputs = encodeOutputs(out.dir, cloud, res.value(), rep);
     row.status = "ok";
     row.points = res->target.indices.size();
     row.center = res->target.center;
     row.ms = res->total_ms;
     out.report = std::move(rep);
-  } catch (const std::exception& e) {
-    out.error = std::current_exception();
-    row.message = e.what();
   } catch (...) {
-    out.error = std::current_exception();
-    row.message = "unknown error";
-  }
-  if (out.error) {
-    row.status = "failed";
-    out.report = {{"file", file}, {"status", "failed"}, {"error", row.message}};
+    fail(out);
   }
   return out;
+}
+
+/// Writes a prepared capture's outputs; a write error makes it a failed capture, as any other error.
+void commitOne(Outcome& out) {
+  if (out.error) return;
+  try {
+    writeFileSetAtomic(out.dir, out.outputs);
+    out.outputs.clear();
+  } catch (...) {
+    fail(out);
+  }
 }
 
 /// Processes the captures, `jobs` at a time, each writing its own outputs. Captures are taken in order
@@ -305,37 +330,74 @@ CloudRun processFiles(const CloudArgs& o, const std::vector<std::string>& files,
   std::vector<Outcome> outcomes(n);
   std::vector<char> finished(n, 0);
   std::size_t started = 0, done = 0;
-  std::mutex mu;
-  std::condition_variable changed;
   Progress progress("cloud", n);
-  auto work = [&] {
-    for (;;) {
-      std::size_t k;
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        if (g_stop_requested || started == n) return;
-        k = started++;
-      }
-      Outcome r = processOne(o, files[k], stems[k], cfg, T_torso_camera, calib);
-      std::lock_guard<std::mutex> lock(mu);
-      outcomes[k] = std::move(r);
-      finished[k] = 1;
-      ++done;
-      changed.notify_all();
-    }
-  };
   if (workers <= 1) {
     for (std::size_t k = 0; k < n && !g_stop_requested; ++k) {
       progress.update(k, fs::path(files[k]).filename().string());
-      outcomes[k] = processOne(o, files[k], stems[k], cfg, T_torso_camera, calib);
+      outcomes[k] = prepareOne(o, files[k], stems[k], cfg, T_torso_camera, calib);
+      commitOne(outcomes[k]);
       finished[k] = 1, started = done = k + 1;
     }
   } else {
+    // `workers` threads load, run and encode captures; one more writes the encoded sets (its waits for the
+    // disk no longer hold up a worker); at most `workers` sets wait to be written. A capture is done
+    // once written. Everything below is guarded by `mu`; outcomes[k] belongs to one thread at a time.
+    std::mutex mu;
+    std::condition_variable changed;
+    std::deque<std::size_t> to_write;
+    bool workers_done = false;
+    auto work = [&] {
+      for (;;) {
+        std::size_t k;
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          if (g_stop_requested || started == n) return;
+          k = started++;
+        }
+        Outcome r = prepareOne(o, files[k], stems[k], cfg, T_torso_camera, calib);
+        std::unique_lock<std::mutex> lock(mu);
+        const bool to_be_written = !r.error;
+        outcomes[k] = std::move(r);
+        if (to_be_written) {
+          to_write.push_back(k);
+        } else {
+          finished[k] = 1;
+          ++done;
+        }
+        changed.notify_all();
+        changed.wait(lock, [&] { return to_write.size() <= workers; });
+      }
+    };
+    auto write = [&] {
+      std::unique_lock<std::mutex> lock(mu);
+      for (;;) {
+        changed.wait(lock, [&] { return !to_write.empty() || workers_done; });
+        if (to_write.empty()) return;
+        const std::size_t k = to_write.front();
+        to_write.pop_front();
+        changed.notify_all();
+        lock.unlock();
+        commitOne(outcomes[k]);
+        lock.lock();
+        finished[k] = 1;
+        ++done;
+        changed.notify_all();
+      }
+    };
+    std::thread writer(write);
     std::vector<std::thread> pool;
     try {
       for (std::size_t w = 0; w < workers; ++w) pool.emplace_back(work);
     } catch (const std::system_error&) {  // no more threads to be had: the ones started do the work
-      if (pool.empty()) throw;
+      if (pool.empty()) {
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          workers_done = true;
+        }
+        changed.notify_all();
+        writer.join();
+        throw;
+      }
     }
     // Progress: how many are done, naming the latest capture of the finished prefix.
     std::unique_lock<std::mutex> lock(mu);
@@ -352,6 +414,12 @@ CloudRun processFiles(const CloudArgs& o, const std::vector<std::string>& files,
     }
     lock.unlock();
     for (auto& t : pool) t.join();
+    {
+      std::lock_guard<std::mutex> guard(mu);
+      workers_done = true;
+    }
+    changed.notify_all();
+    writer.join();
   }
   CloudRun run;
   for (std::size_t k = 0; k < started; ++k) {
