@@ -216,6 +216,28 @@ TEST(CloudCli, JobsOnRealCapturesGiveTheSameOutputs) {
   fs::remove_all(dir);
 }
 
+TEST(CloudCli, ACaptureWhoseOutputsCannotBeWrittenFailsAloneWhateverTheJobs) {
+  const std::string dir = test::makeTempDir("cloudjobswrite");
+  fs::create_directory(dir + "/in");
+  for (const char* c : {"clear", "cluttered", "obstacle"})
+    fs::copy_file(test::sourceDir() + "/clouds/" + c + ".pcd", dir + "/in/" + c + ".pcd");
+  for (const char* jobs : {"1", "2", "3"}) {
+    const std::string out = dir + "/out" + jobs;
+    fs::create_directories(out);
+    writeFileAtomic(out + "/cluttered", "a file where the capture's folder would go\n");
+    const auto r = test::runApp("cloud " + q(dir + "/in") + " --out " + q(out) + " --jobs " + jobs +
+                                " --target-hsv 170:10,100:255,50:255");
+    EXPECT_EQ(r.exit_code, 2) << jobs << ": " << r.err;
+    EXPECT_NE(r.out.find("3 files, 2 ok, 1 failed"), std::string::npos) << jobs << ": " << r.out;
+    EXPECT_NE(r.out.find(out + "/cluttered: exists and is not a directory"), std::string::npos) << jobs << ": " << r.out;
+    EXPECT_TRUE(fs::exists(out + "/clear/report.json")) << jobs;
+    EXPECT_TRUE(fs::exists(out + "/obstacle/report.json")) << jobs;
+    for (const auto& e : fs::recursive_directory_iterator(out))
+      EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(CloudCli, BadJobsValuesGiveOneLineNamingTheOptionAndStatus2) {
   const std::string dir = test::makeTempDir("cloudjobsbad");
   const std::string cap = test::sourceDir() + "/clouds/clear.pcd";
