@@ -52,6 +52,8 @@ std::string temporaryPathFor(const std::string& path) {
 
 namespace {
 
+void syncDirectory(const fs::path& dir);
+
 // Flushes the file's data to disk so that the rename below never exposes an empty or partial file after a
 // power loss; then renames (atomic within one file system) and syncs the folder entry.
 void syncAndRename(const std::string& tmp, const std::string& path) {
@@ -68,16 +70,85 @@ void syncAndRename(const std::string& tmp, const std::string& path) {
     std::remove(tmp.c_str());
     throw IoError(path + ": cannot rename temporary file into place (" + why + ")");
   }
-  fs::path dir = fs::path(path).parent_path();
-  if (dir.empty()) dir = ".";
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  syncDirectory(fs::path(path).parent_path());
+}
+
+/// Flushes a folder's entries (renames, creations) to disk; best effort, as before.
+void syncDirectory(const fs::path& dir_in) {
+  const fs::path dir = dir_in.empty() ? fs::path(".") : dir_in;
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dfd >= 0) {
     ::fsync(dfd);
     ::close(dfd);
   }
 }
 
+/// Writes all of `data` to `fd`, retrying short writes and EINTR.
+bool writeAll(int fd, const char* data, std::size_t size) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    data += n;
+    size -= std::size_t(n);
+  }
+  return true;
+}
+
 }  // namespace
+
+void writeFileSetAtomic(const std::string& dir, const std::vector<NamedFile>& files) {
+  std::error_code ec;
+  const bool existed = fs::is_directory(dir, ec);
+  ensureDirectory(dir);
+  struct Pending {
+    std::string tmp, path;
+    int fd = -1;
+  };
+  std::vector<Pending> pending;
+  pending.reserve(files.size());
+  // Until every file is in place: on any failure, close and remove the temporaries not yet renamed.
+  std::size_t renamed = 0;
+  auto cleanUp = [&] {
+    for (std::size_t k = renamed; k < pending.size(); ++k) {
+      if (pending[k].fd >= 0) ::close(pending[k].fd);
+      pending[k].fd = -1;
+      std::remove(pending[k].tmp.c_str());
+    }
+  };
+  auto failWith = [&](const std::string& path, const std::string& what) {
+    const std::string why = std::strerror(errno);
+    cleanUp();
+    throw IoError(path + ": " + what + " (" + why + ")");
+  };
+  for (const NamedFile& f : files) {
+    Pending p;
+    p.path = (fs::path(dir) / f.name).string();
+    p.tmp = temporaryPathFor(p.path);
+    p.fd = ::open(p.tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    const int fd = p.fd;
+    pending.push_back(std::move(p));
+    if (fd < 0) failWith(pending.back().path, "cannot write");
+    if (!writeAll(fd, f.contents.data(), f.contents.size())) failWith(pending.back().path, "cannot write");
+  }
+#if defined(__linux__)
+  // Start the write-back of every file at once, so that the flushes below wait for one batch of I/O rather
+  // than one file after another.
+  for (const Pending& p : pending) ::sync_file_range(p.fd, 0, 0, SYNC_FILE_RANGE_WRITE);
+#endif
+  for (Pending& p : pending) {
+    if (::fsync(p.fd) != 0) failWith(p.path, "cannot flush to disk");
+    ::close(p.fd);
+    p.fd = -1;
+  }
+  for (; renamed < pending.size(); ++renamed)
+    if (std::rename(pending[renamed].tmp.c_str(), pending[renamed].path.c_str()) != 0)
+      failWith(pending[renamed].path, "cannot rename temporary file into place");
+  syncDirectory(dir);
+  if (!existed) syncDirectory(fs::path(dir).parent_path());
+}
 
 void writeFileAtomic(const std::string& path, const std::string& contents) {
   writeAtomicVia(path, [&](const std::string& tmp) {
