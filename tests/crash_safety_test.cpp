@@ -26,6 +26,7 @@
 #include <tuple>
 
 #include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/output_set.hpp"
 #include "naograsp/core/rng.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/perception/pipeline.hpp"
@@ -79,7 +80,9 @@ bool isTemporaryName(const std::string& name) {
 void expectComplete(const fs::path& p) {
   const std::string ext = p.extension().string();
   SCOPED_TRACE(p.string());
-  if (ext == ".pcd") {
+  if (p.filename() == OutputFolder::kMarker) {
+    EXPECT_EQ(readFile(p.string()).rfind("written by naograsp ", 0), 0u);
+  } else if (ext == ".pcd") {
     EXPECT_NO_THROW(perception::loadPcd(p.string()));
   } else if (ext == ".json") {
     EXPECT_FALSE(nlohmann::json::parse(readFile(p.string()), nullptr, false).is_discarded()) << "JSON does not parse";
@@ -237,9 +240,11 @@ TEST_P(StopCleanly, FolderRunFinishesTheCurrentCaptureAndNamesWhatWasNotDone) {
   // Signal as soon as the first capture is complete (its report.json is written last).
   const bool started = waitFor(
       [&] {
+        // The captures' folders appear in the staging folder of the output set first.
         std::error_code ec;
-        for (const auto& e : fs::directory_iterator(out, ec))
-          if (fs::exists(e.path() / "report.json")) return true;
+        for (const std::string& d : {out, work + "/.out.naograsp-new"})
+          for (const auto& e : fs::directory_iterator(d, ec))
+            if (fs::exists(e.path() / "report.json")) return true;
         return false;
       },
       120);

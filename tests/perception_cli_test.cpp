@@ -216,7 +216,9 @@ TEST(CloudCli, JobsOnRealCapturesGiveTheSameOutputs) {
   fs::remove_all(dir);
 }
 
-TEST(CloudCli, ACaptureWhoseOutputsCannotBeWrittenFailsAloneWhateverTheJobs) {
+TEST(CloudCli, AnOutFolderNaograspDidNotWriteIsRefusedWhateverTheJobs) {
+  // --out is published whole (OutputFolder): a folder holding someone else's files is never replaced, and
+  // nothing is processed into it.
   const std::string dir = test::makeTempDir("cloudjobswrite");
   fs::create_directory(dir + "/in");
   for (const char* c : {"clear", "cluttered", "obstacle"})
@@ -224,16 +226,15 @@ TEST(CloudCli, ACaptureWhoseOutputsCannotBeWrittenFailsAloneWhateverTheJobs) {
   for (const char* jobs : {"1", "2", "3"}) {
     const std::string out = dir + "/out" + jobs;
     fs::create_directories(out);
-    writeFileAtomic(out + "/cluttered", "a file where the capture's folder would go\n");
+    writeFileAtomic(out + "/cluttered", "a file of the user's\n");
     const auto r = test::runApp("cloud " + q(dir + "/in") + " --out " + q(out) + " --jobs " + jobs +
                                 " --target-hsv 170:10,100:255,50:255");
     EXPECT_EQ(r.exit_code, 2) << jobs << ": " << r.err;
-    EXPECT_NE(r.out.find("3 files, 2 ok, 1 failed"), std::string::npos) << jobs << ": " << r.out;
-    EXPECT_NE(r.out.find(out + "/cluttered: exists and is not a directory"), std::string::npos) << jobs << ": " << r.out;
-    EXPECT_TRUE(fs::exists(out + "/clear/report.json")) << jobs;
-    EXPECT_TRUE(fs::exists(out + "/obstacle/report.json")) << jobs;
-    for (const auto& e : fs::recursive_directory_iterator(out))
-      EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+    EXPECT_NE(r.err.find(out + ": exists and holds files not written by naograsp"), std::string::npos) << r.err;
+    EXPECT_EQ(readFile(out + "/cluttered"), "a file of the user's\n");
+    EXPECT_FALSE(fs::exists(out + "/clear"));
+    for (const auto& e : fs::directory_iterator(dir))
+      EXPECT_EQ(e.path().filename().string().find(".naograsp-new"), std::string::npos) << e.path();
   }
   fs::remove_all(dir);
 }

@@ -160,13 +160,17 @@ void writeFileAtomic(const std::string& path, const std::string& contents) {
   });
 }
 
-void writeAtomicVia(const std::string& path, const std::function<bool(const std::string&)>& write) {
-  // Only a regular file is ever replaced: renaming over a symbolic link, a device node (/dev/stdout) or a
-  // FIFO would delete it.
+void checkOutputTarget(const std::string& path) {
   struct stat st {};
   if (::lstat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
     throw IoError(path + ": exists and is " + (S_ISLNK(st.st_mode) ? std::string("a symbolic link") : kindOf(st.st_mode)) +
                   "; refusing to replace it with an output file");
+}
+
+void writeAtomicVia(const std::string& path, const std::function<bool(const std::string&)>& write) {
+  // Only a regular file is ever replaced: renaming over a symbolic link, a device node (/dev/stdout) or a
+  // FIFO would delete it.
+  checkOutputTarget(path);
   const std::string tmp = temporaryPathFor(path);
   bool ok = false;
   try {

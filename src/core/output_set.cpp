@@ -170,9 +170,7 @@ PendingFiles::~PendingFiles() {
 }
 
 std::string PendingFiles::reserve(const std::string& path) {
-  struct stat st {};
-  if (::lstat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
-    throw IoError(path + ": exists and is not a regular file; refusing to replace it with an output file");
+  checkOutputTarget(path);
   for (const auto& f : files_)
     if (f.first == path) throw IoError(path + ": written twice in one output set");
   return temporaryPathFor(path);

@@ -33,6 +33,10 @@ struct NamedFile {
 /// renamed stay (they are complete).
 void writeFileSetAtomic(const std::string& dir, const std::vector<NamedFile>& files);
 
+/// Throws IoError unless `path` is absent or a regular file: an output never replaces a symbolic link, a
+/// device node (/dev/stdout), a FIFO or a folder (renaming over it would delete it).
+void checkOutputTarget(const std::string& path);
+
 /// The temporary name used for `path`: same folder, hidden, with the process id and the original
 /// extension kept last (some writers choose the format from it), e.g. `dir/.name.tmp1234.pcd`.
 std::string temporaryPathFor(const std::string& path);
