@@ -15,6 +15,7 @@
 #include <functional>
 #include <sstream>
 
+#include "naograsp/core/budget.hpp"
 #include "naograsp/core/error.hpp"
 
 namespace naograsp {
@@ -150,14 +151,16 @@ void writeFileSetAtomic(const std::string& dir, const std::vector<NamedFile>& fi
   if (!existed) syncDirectory(fs::path(dir).parent_path());
 }
 
+bool writeBytes(const std::string& path, const std::string& contents) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return false;
+  out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
+  out.flush();
+  return static_cast<bool>(out);
+}
+
 void writeFileAtomic(const std::string& path, const std::string& contents) {
-  writeAtomicVia(path, [&](const std::string& tmp) {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return false;
-    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-    out.flush();
-    return static_cast<bool>(out);
-  });
+  writeAtomicVia(path, [&](const std::string& tmp) { return writeBytes(tmp, contents); });
 }
 
 void checkOutputTarget(const std::string& path) {
@@ -198,14 +201,7 @@ void ensureDirectory(const std::string& dir) {
 }
 
 std::uint64_t maxInputBytes() {
-  const char* env = std::getenv("NAOGRASP_MAX_INPUT_BYTES");
-  if (env && *env) {
-    char* end = nullptr;
-    errno = 0;
-    const unsigned long long v = std::strtoull(env, &end, 10);
-    if (errno == 0 && end && *end == '\0' && v > 0) return std::uint64_t(v);
-  }
-  return std::uint64_t(4) << 30;  // 4 GiB: far above any capture (a VGA PCD is ~5-10 MB)
+  return envBytes("NAOGRASP_MAX_INPUT_BYTES", std::uint64_t(4) << 30);  // far above any capture (~5-10 MB)
 }
 
 std::string statProblem(const std::string& path) {

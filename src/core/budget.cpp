@@ -8,16 +8,18 @@
 
 namespace naograsp {
 
-std::uint64_t memoryBudgetBytes() {
-  const char* env = std::getenv("NAOGRASP_MAX_MEMORY_BYTES");
+std::uint64_t envBytes(const char* name, std::uint64_t fallback) {
+  const char* env = std::getenv(name);
   if (env && *env) {
     char* end = nullptr;
     errno = 0;
     const unsigned long long v = std::strtoull(env, &end, 10);
     if (errno == 0 && end && *end == '\0' && v > 0) return std::uint64_t(v);
   }
-  return std::uint64_t(2) << 30;
+  return fallback;
 }
+
+std::uint64_t memoryBudgetBytes() { return envBytes("NAOGRASP_MAX_MEMORY_BYTES", std::uint64_t(2) << 30); }
 
 void checkMemoryBudget(const std::string& what, double bytes) {
   const double budget = double(memoryBudgetBytes());

@@ -192,13 +192,7 @@ void PendingFiles::fail(const std::string& path, const std::string& tmp) {
 }
 
 void PendingFiles::write(const std::string& path, const std::string& contents) {
-  writeVia(path, [&](const std::string& tmp) {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return false;
-    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-    out.flush();
-    return static_cast<bool>(out);
-  });
+  writeVia(path, [&](const std::string& tmp) { return writeBytes(tmp, contents); });
 }
 
 void PendingFiles::commit() {

@@ -10,6 +10,9 @@
 
 namespace naograsp {
 
+/// Writes `contents` to `path` (not atomically: for a temporary name); false on any failure.
+bool writeBytes(const std::string& path, const std::string& contents);
+
 /// Writes `contents` to `path` atomically. Throws IoError naming the path on failure.
 void writeFileAtomic(const std::string& path, const std::string& contents);
 

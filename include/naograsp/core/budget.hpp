@@ -8,6 +8,9 @@
 
 namespace naograsp {
 
+/// The positive integer in environment variable `name`, or `fallback` when it is unset or not one.
+std::uint64_t envBytes(const char* name, std::uint64_t fallback);
+
 /// Bytes one run may plan to hold: NAOGRASP_MAX_MEMORY_BYTES if set to a positive integer, else 2 GiB
 /// (a VGA capture needs ~10 MB, the bundled map ~50 MB).
 std::uint64_t memoryBudgetBytes();
