@@ -2,6 +2,7 @@
 // eq. 2.16-2.26), the closed-form Umeyama reference, the degeneracy checks and residual statistics.
 #include <Eigen/Geometry>
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <Eigen/SVD>
 
 #include <algorithm>
@@ -143,29 +144,46 @@ Eigen::MatrixXd ltlsDesignMatrix(const std::vector<Vec3>& p) {
 Result<LtlsResult> solveLtls(const PointPairs& pairs, const LtlsSettings& settings) {
   settings.validate();
   if (auto why = findDegeneracy(pairs)) return Result<LtlsResult>::failure(Status::kInvalidInput, *why);
-  const Eigen::Index n = static_cast<Eigen::Index>(pairs.size());
   LtlsResult out;
   Similarity T = Similarity::fromParts(1.0, settings.pre_rotation, Vec3::Zero());
   double cost = weightedCost(pairs, T, settings.use_weights);
 
-  Eigen::MatrixXd M(3 * n, 8);
-  std::vector<Vec3> q(pairs.size());
+  // Each iteration needs only R, the 8 x 8 triangular factor of M = [A | l] (3n x 8): M = Q R with Q
+  // orthonormal, so M and R have the same singular values and right singular vectors (the TLS step) and
+  // ||A x + l|| = ||R_A x + r_l|| (the LS step). R is accumulated over chunks of rows (TSQR), so an
+  // iteration costs O(n) with about 100 KiB of scratch instead of SVDs of fresh 3n x 8 copies (10^6
+  // points: 190 MB per copy; page faults and the big SVDs took 90 us per point).
+  constexpr Eigen::Index kChunkPoints = 512;
+  Eigen::Matrix<double, Eigen::Dynamic, 8> W(8 + 3 * kChunkPoints, 8);
+  Eigen::Matrix<double, 8, 8> R;
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(W.rows(), 8);
   for (int it = 0; it < settings.max_iterations; ++it) {
     // Linearise around the current estimate: A at the transformed camera points, l = q - p_torso.
-    for (std::size_t i = 0; i < pairs.size(); ++i) q[i] = T.apply(pairs.camera[i]);
-    M.leftCols<7>() = ltlsDesignMatrix(q);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Vec3 l = q[i] - pairs.torso[i];
-      M.block<3, 1>(3 * i, 7) = l;
-      if (settings.use_weights) M.middleRows<3>(3 * i) *= std::sqrt(pairs.weightOf(static_cast<std::size_t>(i)));
+    R.setZero();
+    for (std::size_t b = 0; b < pairs.size(); b += kChunkPoints) {
+      const std::size_t e = std::min(pairs.size(), b + static_cast<std::size_t>(kChunkPoints));
+      W.topRows<8>() = R;
+      Eigen::Index r = 8;
+      for (std::size_t i = b; i < e; ++i, r += 3) {
+        const Vec3 q = T.apply(pairs.camera[i]);
+        const double x = q.x(), y = q.y(), z = q.z();
+        const Vec3 l = q - pairs.torso[i];
+        // Eq. 2.26, row by row (as ltlsDesignMatrix), and l.
+        W.row(r) << 1, 0, 0, 0, -z, y, x, l.x();
+        W.row(r + 1) << 0, 1, 0, z, 0, -x, y, l.y();
+        W.row(r + 2) << 0, 0, 1, -y, x, 0, z, l.z();
+        if (settings.use_weights) W.middleRows<3>(r) *= std::sqrt(pairs.weightOf(i));
+      }
+      qr.compute(W.topRows(r));
+      R = qr.matrixQR().topRows<8>().triangularView<Eigen::Upper>();
     }
 
     // Total least squares: the right singular vector of [A | l] for the smallest singular value.
     auto tls = [&](bool with_scale, Eigen::Matrix<double, 7, 1>& dx) {
       const int k = with_scale ? 7 : 6;
-      Eigen::MatrixXd Mk(3 * n, k + 1);
-      Mk.leftCols(k) = M.leftCols(k);
-      Mk.col(k) = M.col(7);
+      Eigen::MatrixXd Mk(8, k + 1);
+      Mk.leftCols(k) = R.leftCols(k);
+      Mk.col(k) = R.col(7);
       Eigen::JacobiSVD<Eigen::MatrixXd> svd(Mk, Eigen::ComputeFullV);
       const Eigen::VectorXd v = svd.matrixV().col(k);
       dx.setZero();
@@ -176,7 +194,7 @@ Result<LtlsResult> solveLtls(const PointPairs& pairs, const LtlsSettings& settin
     auto ls = [&](bool with_scale, Eigen::Matrix<double, 7, 1>& dx) {
       const int k = with_scale ? 7 : 6;
       dx.setZero();
-      dx.head(k) = M.leftCols(k).colPivHouseholderQr().solve(Eigen::VectorXd(-M.col(7)));
+      dx.head(k) = Eigen::MatrixXd(R.leftCols(k)).colPivHouseholderQr().solve(Eigen::VectorXd(-R.col(7)));
       return dx.allFinite();
     };
     // Caps scale the whole update, so that it keeps its (descent) direction.

@@ -1,10 +1,14 @@
 // Ceres refinement of the full nonlinear similarity: rotation on the unit-quaternion manifold, log-scale,
 // translation; robust loss, depth-noise whitening, outlier rejection and ceres::Covariance std devs.
 #include <ceres/ceres.h>
+#include <glog/logging.h>
+
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <sstream>
 
 #include "naograsp/calibration/calibrate.hpp"
@@ -73,6 +77,17 @@ struct PointResidual {
   double inv_sigma_;
 };
 
+// Ceres reports through glog, which prints warnings (pointers, -nan, file:line) on stderr: our messages are
+// the only output a user sees, one line each, so glog keeps only what precedes a crash.
+void silenceGlog() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    FLAGS_minloglevel = google::GLOG_FATAL;
+    FLAGS_stderrthreshold = google::GLOG_FATAL;
+    FLAGS_logtostderr = false;
+  });
+}
+
 // The median of chi with 3 degrees of freedom: the median of |r| / sigma for isotropic Gaussian noise.
 constexpr double kChi3Median = 1.5381722;
 
@@ -86,6 +101,7 @@ struct SolveOutcome {
 
 Result<RefineResult> refineCeres(const PointPairs& pairs, const Similarity& initial, const RefineSettings& settings) {
   settings.validate();
+  silenceGlog();
   if (auto why = findDegeneracy(pairs)) return Result<RefineResult>::failure(Status::kInvalidInput, *why);
   const std::size_t n = pairs.size();
   RefineResult out;
@@ -113,11 +129,13 @@ Result<RefineResult> refineCeres(const PointPairs& pairs, const Similarity& init
   if (settings.loss == Loss::kHuber) loss = std::make_unique<ceres::HuberLoss>(settings.loss_scale);
   if (settings.loss == Loss::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(settings.loss_scale);
 
-  auto buildProblem = [&](ceres::Problem& problem) {
+  auto buildProblem = [&](ceres::Problem& problem, std::vector<ceres::ResidualBlockId>* ids = nullptr) {
     for (std::size_t i = 0; i < n; ++i) {
       if (!out.inlier[i]) continue;
-      problem.AddResidualBlock(PointResidual::Create(pairs.camera[i], pairs.torso[i], 1.0 / out.sigma_m[i]),
-                               loss.get(), q.coeffs().data(), t.data(), &log_s);
+      const ceres::ResidualBlockId id =
+          problem.AddResidualBlock(PointResidual::Create(pairs.camera[i], pairs.torso[i], 1.0 / out.sigma_m[i]),
+                                   loss.get(), q.coeffs().data(), t.data(), &log_s);
+      if (ids) ids->push_back(id);
     }
     problem.SetManifold(q.coeffs().data(), new ceres::EigenQuaternionManifold);
   };
@@ -128,13 +146,16 @@ Result<RefineResult> refineCeres(const PointPairs& pairs, const Similarity& init
     ceres::Problem problem(problem_options);
     buildProblem(problem);
     ceres::Solver::Options options;
-    options.linear_solver_type = ceres::DENSE_QR;
+    // Seven parameters: the normal equations are 7 x 7 (O(n) to form), where DENSE_QR factored a fresh
+    // 3n x 7 copy of the Jacobian every iteration (10^5 points: 3.4 s of the 3.5 s run).
+    options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
     options.max_num_iterations = settings.max_iterations;
     options.function_tolerance = 1e-15;
     options.gradient_tolerance = 1e-16;
     options.parameter_tolerance = 1e-15;
     options.num_threads = 1;
     options.logging_type = ceres::SILENT;
+    options.minimizer_progress_to_stdout = false;
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
     SolveOutcome o;
@@ -214,31 +235,53 @@ Result<RefineResult> refineCeres(const PointPairs& pairs, const Similarity& init
 
   if (settings.covariance) {
     ceres::Problem problem(problem_options);
-    buildProblem(problem);
+    std::vector<ceres::ResidualBlockId> ids;
+    buildProblem(problem, &ids);
     double cost = 0.0;
     problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
     const int m = static_cast<int>(std::count(out.inlier.begin(), out.inlier.end(), true));
     const int dof = 3 * m - 7;
-    ceres::Covariance::Options cov_options;
-    cov_options.algorithm_type = ceres::DENSE_SVD;
-    cov_options.null_space_rank = -1;
-    ceres::Covariance covariance(cov_options);
-    std::vector<std::pair<const double*, const double*>> blocks = {
-        {q.coeffs().data(), q.coeffs().data()}, {t.data(), t.data()}, {&log_s, &log_s}};
+    // The covariance of the 7 tangent-space parameters (rotation delta, translation, log-scale) is the inverse
+    // of J^T J, J the Jacobian of the whitened (and robustified) residuals, as ceres::Covariance computes it.
+    // J^T J is accumulated over chunks of residual blocks: ceres::Covariance's dense SVD (3n x 8 with its thin
+    // U) and sparse QR took most of a 10^5-point run, and their Jacobian copies grow with n.
+    Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = {q.coeffs().data(), t.data(), &log_s};
+    constexpr std::size_t kChunk = 4096;
+    bool evaluated = true;
+    for (std::size_t b = 0; b < ids.size() && evaluated; b += kChunk) {
+      eo.residual_blocks.assign(ids.begin() + long(b), ids.begin() + long(std::min(ids.size(), b + kChunk)));
+      ceres::CRSMatrix J;
+      evaluated = problem.Evaluate(eo, nullptr, nullptr, nullptr, &J);
+      if (!evaluated || J.num_cols != 7) {
+        evaluated = false;
+        break;
+      }
+      for (int r = 0; r < J.num_rows; ++r) {
+        Eigen::Matrix<double, 7, 1> row = Eigen::Matrix<double, 7, 1>::Zero();
+        for (int k = J.rows[std::size_t(r)]; k < J.rows[std::size_t(r) + 1]; ++k) row[J.cols[std::size_t(k)]] = J.values[std::size_t(k)];
+        H.selfadjointView<Eigen::Lower>().rankUpdate(row);
+      }
+    }
+    H = H.selfadjointView<Eigen::Lower>();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 7, 7>> eig(H);
+    const auto& ev = eig.eigenvalues();  // ascending
+    // ceres::Covariance's default min_reciprocal_condition_number (1e-14), on the eigenvalues of J^T J.
+    const bool full_rank = evaluated && eig.info() == Eigen::Success && ev[0] > 1e-14 * ev[6] && ev[6] > 0.0;
     if (dof <= 0) {
       out.std_dev.note = "no redundancy (3 points determine the 7 parameters exactly)";
-    } else if (!covariance.Compute(blocks, &problem)) {
-      out.std_dev.note = "ceres::Covariance failed (rank-deficient Jacobian)";
+    } else if (!full_rank) {
+      out.std_dev.note = "covariance failed (rank-deficient Jacobian)";
     } else {
+      const Eigen::Matrix<double, 7, 7> C =
+          eig.eigenvectors() * ev.cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
       // sigma0^2 = 2 cost / dof (Ceres's cost is half the sum of squares); scales the covariance when the noise
       // model is off by a constant factor.
       const double sigma0 = std::sqrt(2.0 * cost / dof);
       const double f = std::max(sigma0, 1e-300);
-      Eigen::Matrix3d cq, ct;
-      double cs = 0.0;
-      covariance.GetCovarianceMatrixInTangentSpace({q.coeffs().data()}, cq.data());
-      covariance.GetCovarianceBlock(t.data(), t.data(), ct.data());
-      covariance.GetCovarianceBlock(&log_s, &log_s, &cs);
+      const Eigen::Matrix3d cq = C.block<3, 3>(0, 0), ct = C.block<3, 3>(3, 3);
+      const double cs = C(6, 6);
       out.std_dev.available = true;
       out.std_dev.sigma0 = sigma0;
       // The quaternion manifold's tangent delta is half the rotation vector: q' = [cos|d|, sin|d| d/|d|] q.
