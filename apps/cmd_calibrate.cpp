@@ -17,6 +17,7 @@
 #include "naograsp/calibration/joint_log.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/timer.hpp"
+#include "naograsp/core/validate.hpp"
 
 namespace naograsp::app {
 namespace {
@@ -43,14 +44,15 @@ struct CalibrateArgs {
   int min_captures = 4;
 };
 
-// "x,y,z" -> vector, naming the option on error.
-Vec3 parseTriple(const std::string& text, const std::string& option) {
+// "x,y,z" -> vector, naming the option on error; each value within +-`max_abs` m.
+Vec3 parseTriple(const std::string& text, const std::string& option, double max_abs) {
   Vec3 v;
   std::istringstream in(text);
   std::string cell;
   int n = 0;
+  const std::string shown = printableLine(text, 80);
   while (std::getline(in, cell, ',')) {
-    if (n == 3) badOption(option, "'" + text + "' has more than 3 values (expected x,y,z in metres)");
+    if (n == 3) badOption(option, "'" + shown + "' has more than 3 values (expected x,y,z in metres)");
     std::size_t used = 0;
     double x = 0;
     try {
@@ -60,11 +62,15 @@ Vec3 parseTriple(const std::string& text, const std::string& option) {
     }
     while (used < cell.size() && (cell[used] == ' ' || cell[used] == '\t')) ++used;
     if (cell.empty() || used != cell.size() || !std::isfinite(x))
-      badOption(option, "value " + std::to_string(n + 1) + " '" + cell + "' is not a finite number (expected x,y,z in metres)");
+      badOption(option, "value " + std::to_string(n + 1) + " '" + printableLine(cell, 40) +
+                            "' is not a finite number (expected x,y,z in metres)");
+    if (!(std::abs(x) <= max_abs))
+      badOption(option, "value " + std::to_string(n + 1) + " = " + fmtNumber(x) + " m is beyond +-" +
+                            fmtNumber(max_abs) + " m");
     v[n++] = x;
   }
   if (n != 3 || (!text.empty() && text.back() == ','))
-    badOption(option, "'" + text + "' (expected 3 values x,y,z in metres)");
+    badOption(option, "'" + shown + "' (expected 3 values x,y,z in metres)");
   return v;
 }
 
@@ -174,7 +180,7 @@ CalibrationInputs readInputs(const CalibrateArgs& a, bool capture_mode) {
     workflow::CaptureSetInput in;
     in.folder = a.captures;
     in.joints_path = a.joints;
-    in.marker_offset_hand_m = parseTriple(a.marker_offset, "--marker-offset");
+    in.marker_offset_hand_m = parseTriple(a.marker_offset, "--marker-offset", 0.5);  // the hand is 0.1 m long
     in.side = kinematics::parseSide(a.arm, "option --arm");
     in.min_captures = a.min_captures;
     in.marker.radius_m = a.marker_radius_m;
@@ -307,7 +313,7 @@ void register_calibrate(CLI::App& root) {
   sub->add_option("--joints", a->joints,
                   "joint log for --captures: capture,shoulder_pitch_deg,shoulder_roll_deg,elbow_yaw_deg,elbow_roll_deg"
                   "[,wrist_yaw_deg] (each joint column _deg or _rad; header required)");
-  sub->add_option("--marker-offset", a->marker_offset, "marker centre in the hand frame: x,y,z (m)")->capture_default_str();
+  sub->add_option("--marker-offset", a->marker_offset, "marker centre in the hand frame: x,y,z (m, each within +-0.5)")->capture_default_str();
   sub->add_option("--marker-hsv", a->marker_hsv,
                   std::string("marker colour H1:H2,S1:S2,V1:V2 (OpenCV units; default ") + workflow::kDefaultMarkerHsv +
                       ", or color.range of --perception when its color.mode is range)");

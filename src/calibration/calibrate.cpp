@@ -3,6 +3,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <sstream>
 
 #include "naograsp/core/csv.hpp"
@@ -60,6 +61,13 @@ PointPairs readPairsCsv(const std::string& path) {
   const int wcol = t.column("weight");
   for (std::size_t r = 0; r < t.rows.size(); ++r) {
     const auto& row = t.rows[r];
+    for (std::size_t c = 0; c < 6; ++c)
+      if (!(std::abs(row[c]) <= kMaxCoordinateM)) {
+        std::ostringstream ss;
+        ss << path << ":" << t.line_of_row[r] << ":" << c + 1 << " (" << t.header[c] << "): " << fmtNumber(row[c])
+           << " m is beyond +-" << fmtNumber(kMaxCoordinateM) << " m (coordinates are metres near the robot)";
+        throw ConfigError(ss.str());
+      }
     p.camera.emplace_back(row[0], row[1], row[2]);
     p.torso.emplace_back(row[3], row[4], row[5]);
     p.line.push_back(t.line_of_row[r]);

@@ -67,6 +67,9 @@ Similarity similarityFromYaml(const YAML::Node& node, const std::string& source,
   std::array<double, 3> t{};
   m.require("translation_m", t);
   T.translation = Vec3(t[0], t[1], t[2]);
+  for (int k = 0; k < 3; ++k)
+    m.check("translation_m", std::abs(t[k]) <= kMaxCoordinateM, t[k],
+            "each component must be within +-" + fmtNumber(kMaxCoordinateM) + " m");
   std::array<double, 4> q{};
   std::array<double, 3> rpy{};
   const bool have_q = m.get("rotation_quaternion_xyzw", q);

@@ -7,6 +7,7 @@
 
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/validate.hpp"
 
 namespace naograsp {
 
@@ -26,11 +27,16 @@ std::string trim(const std::string& s) {
 }
 
 std::vector<std::string> splitCells(const std::string& line) {
+  // As getline(',') over the line: "a,b," has three cells, "" none.
   std::vector<std::string> cells;
-  std::string cell;
-  std::istringstream ss(line);
-  while (std::getline(ss, cell, ',')) cells.push_back(trim(cell));
-  if (!line.empty() && line.back() == ',') cells.emplace_back();
+  if (line.empty()) return cells;
+  std::size_t b = 0;
+  while (true) {
+    const std::size_t c = line.find(',', b);
+    cells.push_back(trim(line.substr(b, c == std::string::npos ? std::string::npos : c - b)));
+    if (c == std::string::npos) break;
+    b = c + 1;
+  }
   return cells;
 }
 
@@ -46,7 +52,9 @@ CsvTable parseNumericCsv(const std::string& text, const std::string& source, con
                          const std::vector<std::string>& optional) {
   CsvTable t;
   t.path = source;
-  std::istringstream in(text);
+  // A UTF-8 byte order mark (spreadsheets write one) is not part of the first header name.
+  const bool bom = text.compare(0, 3, "\xEF\xBB\xBF") == 0;
+  std::istringstream in(bom ? text.substr(3) : text);
   std::string line;
   int line_no = 0;
   bool have_header = false;
@@ -56,15 +64,16 @@ CsvTable parseNumericCsv(const std::string& text, const std::string& source, con
     const std::string tl = trim(line);
     if (tl.empty() || tl[0] == '#') continue;
     const auto cells = splitCells(tl);
-    const std::string where = source + ":" + std::to_string(line_no);
+    auto whereAt = [&] { return source + ":" + std::to_string(line_no); };  // built only for a message
     if (!have_header) {
+      const std::string where = whereAt();
       if (cells.size() < required.size() || cells.size() > required.size() + optional.size())
         throw ConfigError(where + ": header has " + std::to_string(cells.size()) + " columns (expected " + expected +
                           ")");
       for (std::size_t i = 0; i < cells.size(); ++i) {
         const std::string& want = i < required.size() ? required[i] : optional[i - required.size()];
         if (cells[i] != want)
-          throw ConfigError(where + ":" + std::to_string(i + 1) + ": header column '" + cells[i] + "' (expected '" +
+          throw ConfigError(where + ":" + std::to_string(i + 1) + ": header column '" + printableLine(cells[i], 80) + "' (expected '" +
                             want + "'; header must be " + expected + ")");
       }
       t.header = cells;
@@ -72,18 +81,18 @@ CsvTable parseNumericCsv(const std::string& text, const std::string& source, con
       continue;
     }
     if (cells.size() != t.header.size())
-      throw ConfigError(where + ": " + std::to_string(cells.size()) + " columns (expected " +
+      throw ConfigError(whereAt() + ": " + std::to_string(cells.size()) + " columns (expected " +
                         std::to_string(t.header.size()) + ": " + joinNames(t.header) + ")");
     std::vector<double> row(cells.size());
     for (std::size_t i = 0; i < cells.size(); ++i) {
       const std::string& c = cells[i];
-      const std::string col = where + ":" + std::to_string(i + 1) + " (" + t.header[i] + ")";
-      if (c.empty()) throw ConfigError(col + ": empty cell");
+      auto col = [&] { return whereAt() + ":" + std::to_string(i + 1) + " (" + t.header[i] + ")"; };
+      if (c.empty()) throw ConfigError(col() + ": empty cell");
       char* end = nullptr;
       errno = 0;
       const double v = std::strtod(c.c_str(), &end);
-      if (end != c.c_str() + c.size()) throw ConfigError(col + ": '" + c + "' is not a number");
-      if (!std::isfinite(v) || errno == ERANGE) throw ConfigError(col + ": '" + c + "' is not a finite number");
+      if (end != c.c_str() + c.size()) throw ConfigError(col() + ": '" + printableLine(c, 80) + "' is not a number");
+      if (!std::isfinite(v) || errno == ERANGE) throw ConfigError(col() + ": '" + printableLine(c, 80) + "' is not a finite number");
       row[i] = v;
     }
     t.rows.push_back(std::move(row));

@@ -74,6 +74,9 @@ Similarity loadCalibration(const std::string& path);
 
 /// Scales a Kinect-to-torso calibration can plausibly have: a depth-scale error of a few per cent at most.
 inline constexpr double kMinPlausibleScale = 0.95, kMaxPlausibleScale = 1.05;
+/// Largest coordinate or translation magnitude (m) a calibration input may hold: a Kinect sees a few metres,
+/// and beyond this the squared residuals of the solvers overflow (1e300 m gives inf and NaN).
+inline constexpr double kMaxCoordinateM = 1e3;
 
 /// A calibration loaded for use by a consumer (grasp, cloud --calib, map).
 struct UsableCalibration {
