@@ -40,8 +40,10 @@ void rejectDuplicateKeys(const YAML::Node& n, const std::string& source, const s
 
 YAML::Node parseYaml(const std::string& text, const std::string& source) {
   YAML::Node root;
+  // A UTF-8 byte order mark (editors on Windows write one) is not part of the first key.
+  const bool bom = text.compare(0, 3, "\xEF\xBB\xBF") == 0;
   try {
-    root = YAML::Load(text);
+    root = YAML::Load(bom ? text.substr(3) : text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(source + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }

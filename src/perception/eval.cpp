@@ -6,7 +6,9 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -126,7 +128,7 @@ FrameTruth truthFromLabels(const Cloud& cloud, const std::string& source, const 
 std::map<std::string, std::vector<LabelledObject>> loadCentroidCsv(const std::string& path) {
   checkInputFile(path);
   std::ifstream in(path);
-  if (!in) throw IoError(path + ": cannot open");
+  if (!in) throw IoError(path + ": cannot open (" + std::strerror(errno) + ")");
   std::string line;
   auto split = [](const std::string& l) {
     std::vector<std::string> out;

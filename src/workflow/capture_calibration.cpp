@@ -1,6 +1,8 @@
 // The capture mode of `naograsp calibrate`: marker centres from the clouds, torso points from FK.
 #include "naograsp/workflow/capture_calibration.hpp"
 
+#include "naograsp/core/atomic_file.hpp"
+
 #include <Eigen/Cholesky>
 
 #include <algorithm>
@@ -131,7 +133,10 @@ Vec3 markerTorsoPoint(const kinematics::ArmModel& model, const JointVector& q, c
 
 Result<CaptureSet> collectCaptures(const CaptureSetInput& in, const CancelFn& cancel, const ProgressFn& progress) {
   std::error_code ec;
-  if (!fs::is_directory(in.folder, ec)) throw ConfigError(in.folder + ": not a folder");
+  if (!fs::is_directory(in.folder, ec)) {
+    const std::string why = statProblem(in.folder);  // missing, a loop, no permission: say which
+    throw ConfigError(in.folder + ": " + (why.empty() ? std::string("not a folder") : why));
+  }
   if (in.min_captures < 3) throw ConfigError("min_captures = " + std::to_string(in.min_captures) + " (must be >= 3)");
   const calibration::JointLog& log = in.log;
   if (log.dof() != 4 && log.dof() != 5)
