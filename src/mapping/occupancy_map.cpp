@@ -10,8 +10,11 @@
 #include <octomap/octomap.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -193,8 +196,73 @@ const octomap::OcTree* OccupancyMap::octree() const { return impl_->tree.get(); 
 
 std::shared_ptr<const octomap::OcTree> OccupancyMap::sharedOctree() const { return impl_->tree; }
 
+double rayStepBudget() {
+  const char* s = std::getenv("NAOGRASP_MAX_RAY_STEPS");
+  if (s && *s) {
+    char* end = nullptr;
+    const double v = std::strtod(s, &end);
+    if (end && *end == '\0' && v >= 1 && std::isfinite(v)) return std::floor(v);
+  }
+  return 2e9;
+}
+
+OccupancyMap::InsertEstimate OccupancyMap::estimateInsert(const std::vector<Vec3>& points_torso,
+                                                         const Vec3& origin) const {
+  const double inv_res = 1.0 / config_.resolution_m;
+  const double max_range = config_.max_range_m;
+  InsertEstimate est;
+  Vec3 lo = origin, hi = origin;
+  for (const Vec3& p : points_torso) {
+    if (!p.allFinite()) continue;
+    Vec3 d = p - origin;
+    const double len = d.norm();
+    if (max_range > 0.0 && len > max_range) d *= max_range / len;
+    est.ray_steps += d.cwiseAbs().sum() * inv_res + 1.0;
+    lo = lo.cwiseMin(origin + d);
+    hi = hi.cwiseMax(origin + d);
+  }
+  const Vec3 span = (hi - lo) * inv_res + Vec3::Ones();
+  est.cells = std::min(est.ray_steps, span.x() * span.y() * span.z());
+  return est;
+}
+
+namespace {
+
+/// OctoMap's insertPointCloud(cloud, origin, max_range, lazy, discretize) in chunks of rays, polling `cancel`
+/// between chunks and while the updates are applied: the same key sets (the union over the chunks, occupied
+/// cells preferred over free ones), the same updates. False when cancelled.
+bool insertChunked(octomap::OcTree& tree, const octomap::Pointcloud& cloud, const octomap::point3d& origin,
+                   double max_range, bool lazy, bool discretize, const CancelFn& cancel) {
+  constexpr std::size_t kChunk = 1024;  // about 0.1 s of rays at the finest resolution
+  octomap::KeySet free_cells, occupied_cells;
+  for (std::size_t b = 0; b < cloud.size(); b += kChunk) {
+    if (cancelled(cancel)) return false;
+    octomap::Pointcloud part;
+    const std::size_t e = std::min(cloud.size(), b + kChunk);
+    part.reserve(e - b);
+    for (std::size_t i = b; i < e; ++i) part.push_back(cloud[i]);
+    if (discretize)
+      tree.computeDiscreteUpdate(part, origin, free_cells, occupied_cells, max_range);
+    else
+      tree.computeUpdate(part, origin, free_cells, occupied_cells, max_range);
+  }
+  for (const auto& k : occupied_cells) free_cells.erase(k);
+  std::size_t n = 0;
+  for (const auto& k : free_cells) {
+    if ((++n & 0xffff) == 0 && cancelled(cancel)) return false;
+    tree.updateNode(k, false, lazy);
+  }
+  for (const auto& k : occupied_cells) {
+    if ((++n & 0xffff) == 0 && cancelled(cancel)) return false;
+    tree.updateNode(k, true, lazy);
+  }
+  return true;
+}
+
+}  // namespace
+
 InsertStats OccupancyMap::insertScan(const std::vector<Vec3>& points_torso, const Vec3& sensor_origin_torso,
-                                     InsertMethod method) {
+                                     InsertMethod method, const CancelFn& cancel) {
   Stopwatch watch;
   octomap::OcTree& tree = *impl_->tree;
   InsertStats st;
@@ -212,7 +280,7 @@ InsertStats OccupancyMap::insertScan(const std::vector<Vec3>& points_torso, cons
     }
     st.finite_points = cloud.size();
     st.endpoint_voxels = cloud.size();
-    tree.insertPointCloud(cloud, origin, max_range > 0 ? max_range : -1.0, false, false);
+    st.cancelled = !insertChunked(tree, cloud, origin, max_range > 0 ? max_range : -1.0, false, false, cancel);
     st.elapsed_ms = watch.elapsedMs();
     return st;
   }
@@ -272,8 +340,8 @@ InsertStats OccupancyMap::insertScan(const std::vector<Vec3>& points_torso, cons
     octomap::Pointcloud cloud;
     for (const Vec3& p : points_torso)
       if (p.allFinite()) cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
-    tree.insertPointCloud(cloud, origin, max_range > 0 ? max_range : -1.0, true, true);
-    tree.updateInnerOccupancy();
+    st.cancelled = !insertChunked(tree, cloud, origin, max_range > 0 ? max_range : -1.0, true, true, cancel);
+    if (!st.cancelled) tree.updateInnerOccupancy();
     st.endpoint_voxels = cloud.size();
     st.elapsed_ms = watch.elapsedMs();
     return st;
@@ -293,7 +361,13 @@ InsertStats OccupancyMap::insertScan(const std::vector<Vec3>& points_torso, cons
   for (int a = 0; a < 3; ++a) u0[a] = sensor_origin_torso[a] * inv_res + kTreeMaxVal - lo[a];
   const std::int64_t c0[3] = {origin_key[0] - lo[0], origin_key[1] - lo[1], origin_key[2] - lo[2]};
 
+  std::size_t rays = 0;
   for (const End& e : ends) {
+    if ((++rays & 0xfff) == 0 && cancelled(cancel)) {
+      st.cancelled = true;  // nothing applied to the tree yet
+      st.elapsed_ms = watch.elapsedMs();
+      return st;
+    }
     const std::int64_t c1[3] = {e.k[0] - lo[0], e.k[1] - lo[1], e.k[2] - lo[2]};
     const std::uint32_t i1 = index(c1[0], c1[1], c1[2]);
     // One ray per distinct end voxel: the first point of a voxel casts, the others only count.
@@ -352,6 +426,11 @@ InsertStats OccupancyMap::insertScan(const std::vector<Vec3>& points_torso, cons
     if (!(flags[i] & kHit)) codes.push_back(morton(keyOf(i)) << 1);
   st.free_updates = codes.size();
   for (std::uint32_t i : hit_cells) codes.push_back((morton(keyOf(i)) << 1) | 1);
+  if (cancelled(cancel)) {
+    st.cancelled = true;  // nothing applied to the tree yet
+    st.elapsed_ms = watch.elapsedMs();
+    return st;
+  }
   radixSort(codes, impl_->codes_tmp);
   const float miss = tree.getProbMissLog(), hitv = tree.getProbHitLog();
   if (!codes.empty()) {
@@ -483,7 +562,7 @@ void OccupancyMap::writeBinary(const std::string& path) const {
 OccupancyMap OccupancyMap::readBinary(const std::string& path, const MapConfig& config) {
   checkInputFile(path);
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot open");
+  if (!in) throw IoError(path + ": cannot open (" + std::strerror(errno) + ")");
   std::string first;
   std::getline(in, first);
   if (first.rfind("# Octomap OcTree binary file", 0) != 0)

@@ -7,6 +7,7 @@
 
 #include "naograsp/core/rng.hpp"
 #include "naograsp/core/sampling.hpp"
+#include "naograsp/core/budget.hpp"
 #include "naograsp/core/validate.hpp"
 #include "naograsp/core/timer.hpp"
 #include "naograsp/grasp/hand_space.hpp"
@@ -371,7 +372,8 @@ Result<PerceivedTarget> perceiveTarget(const perception::Cloud& capture, const c
 }
 
 Result<ObstacleMap> buildObstacleMap(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
-                                     const mapping::Box& target_box_torso, const GraspConfig& config) {
+                                     const mapping::Box& target_box_torso, const GraspConfig& config,
+                                     const CancelFn& cancel) {
   const auto arm = kinematics::ArmModel::nao(config.side, 4);
   std::vector<Vec3> points;
   points.reserve(capture.size());
@@ -386,7 +388,24 @@ Result<ObstacleMap> buildObstacleMap(const perception::Cloud& capture, const cal
   points = mapping::excludePoints(points, exclude, &m.excluded);
   m.points = points.size();
   m.map = std::make_shared<mapping::OccupancyMap>(config.map);
-  m.map->insertScan(points, T_torso_camera.translation);
+  const auto est = m.map->estimateInsert(points, T_torso_camera.translation);
+  const std::string what = "map.resolution_m = " + fmtNumber(config.map.resolution_m) + " with map.max_range_m = " +
+                           fmtNumber(config.map.max_range_m);
+  const std::string hint = " (coarser map.resolution_m or shorter map.max_range_m; ";
+  const double budget = mapping::rayStepBudget();
+  if (est.ray_steps > budget)
+    return Result<ObstacleMap>::failure(Status::kInvalidInput,
+                                        what + " needs about " + fmtNumber(est.ray_steps) +
+                                            " voxel steps, above the budget of " + fmtNumber(budget) + hint +
+                                            "NAOGRASP_MAX_RAY_STEPS allows more)");
+  if (est.bytes() > double(memoryBudgetBytes()))
+    return Result<ObstacleMap>::failure(Status::kInvalidInput,
+                                        what + " needs about " + std::to_string(std::llround(est.bytes() / 1e6)) +
+                                            " MB for its cells, above the memory budget of " +
+                                            std::to_string(std::llround(double(memoryBudgetBytes()) / 1e6)) +
+                                            " MB" + hint + "NAOGRASP_MAX_MEMORY_BYTES allows more)");
+  if (m.map->insertScan(points, T_torso_camera.translation, mapping::InsertMethod::kFast, cancel).cancelled)
+    return Result<ObstacleMap>::failure(Status::kCancelled, "cancelled while mapping");
   return m;
 }
 
@@ -452,7 +471,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
                                  fmtNumber(run.reach_distance_m) + " m from the arm's reachable set)";
 
   // 3. Occupancy map from the same capture, without the target and without the arm at its capture state.
-  auto obstacles = buildObstacleMap(capture, T_torso_camera, run.target_box_torso, config);
+  auto obstacles = buildObstacleMap(capture, T_torso_camera, run.target_box_torso, config, cancel);
   if (!obstacles) return R::failure(obstacles.status(), obstacles.message());
   run.map = obstacles->map;
   run.map_points = obstacles->points;

@@ -1,6 +1,10 @@
 #include "naograsp/workflow/map_from_captures.hpp"
 
+#include <cmath>
+
+#include "naograsp/core/budget.hpp"
 #include "naograsp/core/timer.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/mapping/arm_collision.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/workflow/frames.hpp"
@@ -63,10 +67,31 @@ Result<MapFromCaptures> buildMapFromCaptures(const MapFromCapturesInput& in, con
   }
   out.load_ms = load_watch.elapsedMs();
   out.map = std::make_shared<mapping::OccupancyMap>(in.map);
+  // The work the map config implies (rays x cells per ray), known before any of it is done: a fine
+  // resolution with a long max range would run for minutes and fill the memory with free cells.
+  double steps = 0.0, bytes = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto est = out.map->estimateInsert(kept[k], in.T_torso_camera.translation);
+    steps += est.ray_steps;
+    bytes += est.bytes();
+  }
+  const std::string what = "resolution_m = " + fmtNumber(in.map.resolution_m) + " with max_range_m = " +
+                           fmtNumber(in.map.max_range_m) + " for " + std::to_string(n) + " capture(s)";
+  const std::string hint = " (use a coarser resolution_m / --resolution or a shorter max_range_m";
+  const double budget = mapping::rayStepBudget();
+  if (steps > budget)
+    throw ConfigError(what + " needs about " + fmtNumber(steps) + " voxel steps, above the budget of " +
+                      fmtNumber(budget) + hint + "; NAOGRASP_MAX_RAY_STEPS allows more)");
+  if (bytes > double(memoryBudgetBytes()))
+    throw ConfigError(what + " needs about " + std::to_string(std::llround(bytes / 1e6)) +
+                      " MB for its cells, above the memory budget of " +
+                      std::to_string(std::llround(double(memoryBudgetBytes()) / 1e6)) + " MB" + hint +
+                      "; NAOGRASP_MAX_MEMORY_BYTES allows more)");
   for (std::size_t k = 0; k < n; ++k) {
     if (cancelled(cancel)) return stopped(k, "inserting");
     if (progress) progress(n + k, 2 * n, in.captures[k]);
-    const auto st = out.map->insertScan(kept[k], in.T_torso_camera.translation, in.method);
+    const auto st = out.map->insertScan(kept[k], in.T_torso_camera.translation, in.method, cancel);
+    if (st.cancelled) return stopped(k, "inserting");
     out.insert_ms += st.elapsed_ms;
     out.captures[k].hit_voxels = st.endpoint_voxels;
     out.captures[k].insert_ms = st.elapsed_ms;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "naograsp/core/progress.hpp"
 #include "naograsp/core/types.hpp"
 #include "naograsp/mapping/geometry.hpp"
 
@@ -57,7 +58,13 @@ struct InsertStats {
   std::size_t free_updates = 0;      ///< Free-cell updates applied (kFast only; 0 for kStock).
   std::size_t scratch_cells = 0;     ///< Cells of the dense scratch grid (kFast only).
   double elapsed_ms = 0.0;           ///< Wall time of the call.
+  bool cancelled = false;            ///< `cancel` asked to stop: the map holds part of the scan (discard it).
 };
+
+/// Largest number of voxel steps (rays x cells per ray) one insertion may plan: NAOGRASP_MAX_RAY_STEPS if
+/// set to a positive integer, else 2e9 (the bundled captures at 1 cm need about 1e8; the fast insertion
+/// casts roughly 1e8 steps per second).
+double rayStepBudget();
 
 /// Occupied / free leaf counts and bounds of the known space.
 struct MapSummary {
@@ -92,8 +99,20 @@ class OccupancyMap {
 
   /// Inserts one scan: `points_torso` are hit points in the torso frame (non-finite ones are skipped),
   /// `sensor_origin_torso` the optical centre. Several scans fuse in the usual log-odds way.
+  /// `cancel` is polled every few thousand rays (and while the updates are applied): when it asks to
+  /// stop, the call returns at once with `cancelled` set and the map partly updated.
   InsertStats insertScan(const std::vector<Vec3>& points_torso, const Vec3& sensor_origin_torso,
-                         InsertMethod method = InsertMethod::kFast);
+                         InsertMethod method = InsertMethod::kFast, const CancelFn& cancel = {});
+
+  /// What insertScan would do for this scan, known before any of it is done.
+  struct InsertEstimate {
+    double ray_steps = 0;  ///< Upper bound on the voxel steps cast: the L1 length in voxels of every ray.
+    double cells = 0;      ///< Upper bound on the distinct cells touched: min(ray_steps, the rays' bounding box).
+    /// Bytes those cells may need while inserting and in the tree (kBytesPerCell each).
+    double bytes() const { return cells * kBytesPerCell; }
+    static constexpr double kBytesPerCell = 48;  ///< Scratch or hash-set entry, sort keys, octree node.
+  };
+  InsertEstimate estimateInsert(const std::vector<Vec3>& points_torso, const Vec3& sensor_origin_torso) const;
 
   /// Marks the voxels of a solid box occupied (hits without rays): used for known geometry in tests and
   /// for adding a known table.

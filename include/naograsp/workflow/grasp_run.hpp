@@ -106,8 +106,11 @@ struct ObstacleMap {
   std::size_t excluded = 0;  ///< Left out (target box and the arm at capture time, grown by the margin).
 };
 /// Stage 3, build obstacle map (after the waypoints: an unreachable target is reported without a map).
+/// kInvalidInput when the map config implies more ray steps than mapping::rayStepBudget() (checked before
+/// any is cast), kCancelled when `cancel` asks to stop during the insertion.
 Result<ObstacleMap> buildObstacleMap(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
-                                     const mapping::Box& target_box_torso, const GraspConfig& config);
+                                     const mapping::Box& target_box_torso, const GraspConfig& config,
+                                     const CancelFn& cancel = {});
 
 /// Stage 2, check waypoints: p0 .. p4 from the target and the config; every one reachable (exact IK; the
 /// message gives the distance to the reachable set otherwise), and `reach_distance_m` set for p2.
