@@ -358,7 +358,7 @@ TEST(CaptureMode, BadInputExitsWith2NamingFileAndLineAndWritesNothing) {
   write("junk.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\n");
   const std::string base = " --out " + q(out);
   const std::pair<std::string, std::string> cases[] = {
-      {"calibrate --captures " + q(set.dir + "/nodir") + " --joints " + q(set.joints), R"(nodir: not a folder)"},
+      {"calibrate --captures " + q(set.dir + "/nodir") + " --joints " + q(set.joints), R"(nodir: no such file or folder)"},
       {"calibrate --captures " + q(set.dir) + " --joints " + q(missing), R"(missing\.csv:7:1 \(capture\): 'nope\.pcd')"},
       {"calibrate --captures " + q(set.dir) + " --joints " + q(badnum), R"(badnum\.csv:2:4 \(elbow_yaw_rad\): 'zero')"},
       {"calibrate --captures " + q(set.dir) + " --joints " + q(limits), R"(limits\.csv:2:5 \(elbow_roll\): .*limits)"},
