@@ -180,6 +180,28 @@ TEST_F(Round2b, LongAndNulCellsAreEscapedAndCut) {
   EXPECT_FALSE(fs::exists(tmp_ + "/c.yaml"));
 }
 
+// Class 2: a pairs CSV far beyond any calibration (10^6 rows ran minutes without progress) is refused at
+// once above a stated budget, NAOGRASP_MAX_PAIRS (default 200000), naming the file; below it, it runs.
+TEST_F(Round2b, PairsBeyondTheBudgetAreRefusedAtOnce) {
+  writeFileAtomic(tmp_ + "/p.csv", pairs());
+  {
+    ScopedEnv small("NAOGRASP_MAX_PAIRS", "10");
+    expectRefused("calibrate --pairs " + q(tmp_ + "/p.csv") + " --out " + q(tmp_ + "/c.yaml"), 2,
+                  R"(^naograsp calibrate: \S*p\.csv: \d+ point pairs, above the budget of 10 \(NAOGRASP_MAX_PAIRS allows more\)\n$)");
+  }
+  EXPECT_FALSE(fs::exists(tmp_ + "/c.yaml"));
+  std::string big = "kx,ky,kz,rx,ry,rz\n";
+  for (int i = 0; i < 250000; ++i) big += "0,0,0,0,0,0\n";
+  writeFileAtomic(tmp_ + "/big.csv", big);
+  const Clock::time_point t0 = Clock::now();
+  expectRefused("calibrate --pairs " + q(tmp_ + "/big.csv") + " --out " + q(tmp_ + "/c.yaml"), 2,
+                R"(big\.csv: 250001 lines, above the budget of 200000 point pairs)");
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 30.0);
+  EXPECT_FALSE(fs::exists(tmp_ + "/c.yaml"));
+  const test::RunResult ok = test::runApp("calibrate --pairs " + q(tmp_ + "/p.csv") + " --out " + q(tmp_ + "/c.yaml"));
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+}
+
 // Class 2: the work a map config implies (rays x cells per ray) and the memory of the cells it may touch
 // are estimated before the first ray and refused above a stated budget, naming the keys.
 TEST_F(Round2b, MapWorkBeyondTheBudgetIsRefusedBeforeItStarts) {

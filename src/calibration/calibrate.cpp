@@ -3,9 +3,13 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
+#include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/csv.hpp"
 #include "naograsp/core/validate.hpp"
 
@@ -54,8 +58,30 @@ Result<CalibrationReport> calibrate(const PointPairs& pairs, const CalibrationSe
   return rep;
 }
 
+std::size_t pairsBudget() {
+  const char* s = std::getenv("NAOGRASP_MAX_PAIRS");
+  if (s && *s) {
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long long v = std::strtoull(s, &end, 10);
+    if (errno == 0 && end && *end == '\0' && v > 0) return std::size_t(v);
+  }
+  return 200000;
+}
+
 PointPairs readPairsCsv(const std::string& path) {
-  const CsvTable t = readNumericCsv(path, {"kx", "ky", "kz", "rx", "ry", "rz"}, {"weight"});
+  const std::string text = readFile(path);
+  // The work is linear but not small (LTLS + Ceres + covariance: about 15 us per pair here, 10^5 pairs in
+  // 2 s, 10^6 in 40 s): a calibration needs tens of pairs, so a file of many more is refused at once.
+  const std::size_t budget = pairsBudget();
+  const std::size_t lines = std::size_t(std::count(text.begin(), text.end(), '\n'));
+  if (lines > budget + 1000)
+    throw ConfigError(path + ": " + std::to_string(lines) + " lines, above the budget of " + std::to_string(budget) +
+                      " point pairs (NAOGRASP_MAX_PAIRS allows more)");
+  const CsvTable t = parseNumericCsv(text, path, {"kx", "ky", "kz", "rx", "ry", "rz"}, {"weight"});
+  if (t.rows.size() > budget)
+    throw ConfigError(path + ": " + std::to_string(t.rows.size()) + " point pairs, above the budget of " +
+                      std::to_string(budget) + " (NAOGRASP_MAX_PAIRS allows more)");
   PointPairs p;
   p.source = path;
   const int wcol = t.column("weight");

@@ -207,6 +207,7 @@ Result<CalibrationReport> calibrate(const PointPairs& pairs, const CalibrationSe
 
 /// Reads `kx,ky,kz,rx,ry,rz[,weight]` (metres; header required; k = camera, r = robot torso). Throws
 /// ConfigError "file:line:col: reason" for malformed files, for a weight <= 0, or for degenerate pairs.
+/// (At most NAOGRASP_MAX_PAIRS rows, default 200000: a larger file is refused before it is parsed.)
 PointPairs readPairsCsv(const std::string& path);
 
 /// One capture of a capture-based calibration (`naograsp calibrate --captures`), for the report.
