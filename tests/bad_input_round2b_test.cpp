@@ -227,50 +227,15 @@ TEST_F(Round2b, MapWorkBeyondTheBudgetIsRefusedBeforeItStarts) {
 }
 
 #ifdef NAOGRASP_APP
-pid_t spawnApp(const std::vector<std::string>& args, const std::string& out_file, const std::string& err_file) {
-  std::vector<std::string> all = {NAOGRASP_APP};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int in = ::open("/dev/null", O_RDONLY);
-    const int out = ::open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (in < 0 || out < 0 || err < 0) ::_exit(126);
-    ::dup2(in, 0), ::dup2(out, 1), ::dup2(err, 2);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-int waitExit(pid_t pid) {
-  int st = 0;
-  while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-  }
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-}
+using test::spawnApp;
+using test::waitExit;
 
 // Class 2: a map insertion that runs for seconds (a fine resolution, OctoMap's hash-set insertion beyond
 // the dense scratch grid) stops within about a second of SIGINT or SIGTERM, exit 130, nothing written.
 // (It used to be honoured only after the whole insertion: 63 s.)
 class MapStop : public ::testing::TestWithParam<int> {};
 
-/// True once process `pid` catches signal `sig` (the SigCgt mask in /proc/<pid>/status).
-bool catches(pid_t pid, int sig) {
-  std::string status;
-  try {
-    status = readFile("/proc/" + std::to_string(pid) + "/status");
-  } catch (const std::exception&) {
-    return false;
-  }
-  const std::size_t p = status.find("SigCgt:");
-  if (p == std::string::npos) return false;
-  const unsigned long long mask = std::strtoull(status.c_str() + p + 7, nullptr, 16);
-  return (mask >> (sig - 1)) & 1ull;
-}
+bool catches(pid_t pid, int sig) { return test::catchesSignal(int(pid), sig); }
 
 TEST_P(MapStop, ASignalDuringInsertionStopsItAtOnce) {
   const int sig = GetParam();

@@ -43,33 +43,8 @@ bool sanitized() {
   return s && std::string(s) == "1";
 }
 
-/// Runs naograsp with `args` in a child process, stdout/stderr into files; returns its pid.
-pid_t spawnApp(const std::vector<std::string>& args, const std::string& out_file, const std::string& err_file) {
-  std::vector<std::string> all = {NAOGRASP_APP};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int in = ::open("/dev/null", O_RDONLY);
-    const int out = ::open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (in < 0 || out < 0 || err < 0) ::_exit(126);
-    ::dup2(in, 0), ::dup2(out, 1), ::dup2(err, 2);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-/// Waits for the child: its exit status, or 128 + signal.
-int waitExit(pid_t pid) {
-  int st = 0;
-  while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-  }
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-}
+using test::spawnApp;
+using test::waitExit;
 
 bool isTemporaryName(const std::string& name) {
   static const std::regex tmp(R"(^\..+\.tmp[0-9]+(\.[A-Za-z0-9]+)?$)");
@@ -206,20 +181,7 @@ bool waitFor(P pred, double limit_s) {
   return pred();
 }
 
-/// True once process `pid` catches signal `sig` (Linux: the SigCgt mask in /proc/<pid>/status), i.e. the
-/// command has reached the part of the run that handles it.
-bool catches(pid_t pid, int sig) {
-  std::string status;
-  try {
-    status = readFile("/proc/" + std::to_string(pid) + "/status");
-  } catch (const std::exception&) {
-    return false;
-  }
-  const std::size_t p = status.find("SigCgt:");
-  if (p == std::string::npos) return false;
-  const unsigned long long mask = std::strtoull(status.c_str() + p + 7, nullptr, 16);
-  return (mask >> (sig - 1)) & 1ull;
-}
+bool catches(pid_t pid, int sig) { return test::catchesSignal(int(pid), sig); }
 
 void checkNoTemporaries(const std::string& dir) {
   for (const auto& e : fs::recursive_directory_iterator(dir))

@@ -1,15 +1,20 @@
 #include "test_support.hpp"
 
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+
+#include "naograsp/core/atomic_file.hpp"
 
 namespace naograsp::test {
 namespace fs = std::filesystem;
@@ -65,6 +70,50 @@ RunResult runApp(const std::string& args) {
   (void)args;
   throw std::runtime_error("the naograsp app was not built");
 #endif
+}
+
+int spawnApp(const std::vector<std::string>& args, const std::string& out_file, const std::string& err_file) {
+#ifdef NAOGRASP_APP
+  std::vector<std::string> all = {NAOGRASP_APP};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int in = ::open("/dev/null", O_RDONLY);
+    const int out = ::open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (in < 0 || out < 0 || err < 0) ::_exit(126);
+    ::dup2(in, 0), ::dup2(out, 1), ::dup2(err, 2);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  return int(pid);
+#else
+  (void)args, (void)out_file, (void)err_file;
+  throw std::runtime_error("the naograsp app was not built");
+#endif
+}
+
+bool catchesSignal(int pid, int sig) {
+  std::string status;
+  try {
+    status = naograsp::readFile("/proc/" + std::to_string(pid) + "/status");
+  } catch (const std::exception&) {
+    return false;
+  }
+  const std::size_t p = status.find("SigCgt:");
+  if (p == std::string::npos) return false;
+  const unsigned long long mask = std::strtoull(status.c_str() + p + 7, nullptr, 16);
+  return (mask >> (sig - 1)) & 1ull;
+}
+
+int waitExit(int pid) {
+  int st = 0;
+  while (::waitpid(pid_t(pid), &st, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
 }
 
 }  // namespace naograsp::test

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <vector>
 
 namespace naograsp::test {
 
@@ -31,6 +32,13 @@ struct RunResult {
 };
 /// Runs `naograsp <args>` (args is a shell-quoted string) and captures everything.
 RunResult runApp(const std::string& args);
+/// Starts `naograsp args...` in a child process (stdin /dev/null, stdout/stderr into the files); its pid.
+int spawnApp(const std::vector<std::string>& args, const std::string& out_file, const std::string& err_file);
+/// Waits for a child: its exit status, or 128 + signal.
+int waitExit(int pid);
+/// True once process `pid` catches signal `sig` (Linux: the SigCgt mask in /proc/<pid>/status), i.e. the
+/// command has reached the part of the run that handles it.
+bool catchesSignal(int pid, int sig);
 
 }  // namespace naograsp::test
 
