@@ -38,6 +38,13 @@ if(NAOGRASP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(NAOGRASP_SANITIZE OR NAOGRASP_BUILD_FUZZ)
+  # Under -fsanitize=address Eigen switches to its own "handmade" aligned allocator, while Debian's
+  # prebuilt OMPL and PCL use plain malloc/free. An Eigen template instantiated in both (OMPL's
+  # JacobiSVD<MatrixXd>) then binds to our copy for the allocation and to theirs for the free: a
+  # bad-free in every OMPL run. Keep the system libraries' allocator ABI; ASan's malloc is 16-aligned.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()
 
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK ON)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
