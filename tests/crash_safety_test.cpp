@@ -193,8 +193,11 @@ class StopCleanly : public ::testing::TestWithParam<std::tuple<int, int>> {};
 
 TEST_P(StopCleanly, FolderRunFinishesTheCurrentCaptureAndNamesWhatWasNotDone) {
   const int sig = std::get<0>(GetParam());
-  const std::string jobs = std::to_string(std::get<1>(GetParam()));
-  const std::string in = makeCaptureFolder("stop_in", sanitized() ? 4 : 10);
+  const int njobs = std::get<1>(GetParam());
+  const std::string jobs = std::to_string(njobs);
+  // Captures of one size started together finish together: the signal comes after the first wave, so there
+  // must be more than two waves left for "some not done" to be certain (CI failed with 4 captures, 3 jobs).
+  const std::string in = makeCaptureFolder("stop_in", std::max(sanitized() ? 4 : 10, 4 * njobs));
   const std::size_t total = countPcd(in);
   const std::string work = test::makeTempDir("stop_out");
   const std::string out = work + "/out";
