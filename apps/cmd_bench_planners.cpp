@@ -206,6 +206,7 @@ int runBenchPlanners(const BenchArgs& a) {
   if (a.iterations != -1 && a.iterations <= 0) badOption("--iterations", "must be > 0");
   const planning::Scenario s = planning::loadScenario(a.scenario);
   const auto checker = workflow::makeScenarioChecker(s);
+  checker->setCancel([] { return g_stop_requested.load(); });
   const std::string out = a.out.empty() ? safeFileName("bench-" + s.name) : a.out;  // a name is no path
   OutputFolder folder(out, "bench planners");
   installStopHandlers();

@@ -61,6 +61,7 @@ void register_plan(CLI::App& root) {
     if (a->iterations > 0 && a->time_s > 0) badOption("--time-s", "give either --iterations or --time-s, not both");
     const planning::Scenario s = planning::loadScenario(a->scenario);
     const auto checker = workflow::makeScenarioChecker(s);
+    checker->setCancel([] { return g_stop_requested.load(); });
     planning::StopCondition stop;
     if (a->time_s > 0) stop.max_time_s = a->time_s;
     else stop.max_iterations = a->iterations > 0 ? static_cast<std::uint64_t>(a->iterations) : s.iterations;

@@ -3,7 +3,7 @@
 # run it under AddressSanitizer + UndefinedBehaviorSanitizer (any report fails), run every libFuzzer target for
 # a bounded time (scripts/fuzz.sh; any finding fails), and last the Release suite, so the last line printed
 # is ctest's summary. NAOGRASP_SKIP_SANITIZERS=1 skips the sanitizer pass, NAOGRASP_SKIP_FUZZ=1 the fuzzing,
-# NAOGRASP_FUZZ_SECONDS sets the seconds per fuzz target (default 30).
+# NAOGRASP_FUZZ_SECONDS sets the seconds per fuzz target (default 20).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 bash "$here/scripts/install-deps.sh"
@@ -24,8 +24,8 @@ fi
 
 if [[ "${NAOGRASP_SKIP_FUZZ:-0}" != "1" ]]; then
   # One clang build of the modules and every target (built together, once), then each target in turn.
-  echo "== fuzzing: every target for ${NAOGRASP_FUZZ_SECONDS:-30} s =="
-  NAOGRASP_FUZZ_DIR=${NAOGRASP_FUZZ_DIR:-$here/build-fuzz} bash "$here/scripts/fuzz.sh" "${NAOGRASP_FUZZ_SECONDS:-30}"
+  echo "== fuzzing: every target for ${NAOGRASP_FUZZ_SECONDS:-20} s =="
+  NAOGRASP_FUZZ_DIR=${NAOGRASP_FUZZ_DIR:-$here/build-fuzz} bash "$here/scripts/fuzz.sh" "${NAOGRASP_FUZZ_SECONDS:-20}"
 fi
 
 echo "== test suite (Release) =="

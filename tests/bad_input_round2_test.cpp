@@ -151,6 +151,23 @@ TEST_F(Round2, DuplicateKeysHexNumbersAndShortAsciiRowsAreRefused) {
                 R"(long\.pcd: ascii point 1 has more than 3 values)");
 }
 
+// Class 6: a configuration that can never give a path is a configuration error (exit 2 naming the key),
+// not "no path" (exit 3) after the whole planning budget.
+TEST_F(Round2, AJointJumpLimitNoHandEdgeCanMeetIsAConfigurationError) {
+  std::string grasp = readFile(test::sourceDir() + "/grasp/grasp.yaml");
+  const std::string res_line = "  resolution_m: 0.004\n";
+  const auto at = grasp.find(res_line);
+  ASSERT_NE(at, std::string::npos) << "grasp.yaml is expected to set planner.resolution_m: 0.004";
+  grasp.insert(at + res_line.size(), "  max_joint_jump_rad: 0.001\n");
+  grasp = std::regex_replace(grasp, std::regex("collision_config: collision.yaml"),
+                             "collision_config: " + test::sourceDir() + "/grasp/collision.yaml");
+  writeFileAtomic(tmp_ + "/jump.yaml", grasp);
+  expectRefused("grasp " + q(test::sourceDir() + "/clouds/grasp_obstacle.pcd") + " --calib " + q(calib_) +
+                    " --config " + q(tmp_ + "/jump.yaml") + " --out " + q(tmp_ + "/g"),
+                2, R"(jump\.yaml: planner\.max_joint_jump_rad = 0\.001 \(must be >= 0\.00[0-9]+ rad with planner\.resolution_m = 0\.004 m)");
+  EXPECT_FALSE(fs::exists(tmp_ + "/g"));
+}
+
 // Class 5: options.
 TEST_F(Round2, SameOutputTwiceAndHugeAnglesAreRefused) {
   expectRefused("simulate " + q(scene_) + " --out " + q(tmp_ + "/x") + " --truth " + q(tmp_ + "/x"), 2,

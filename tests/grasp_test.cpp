@@ -360,5 +360,37 @@ TEST(GraspCli, BadInputsExitWithTwoOrThreeAndWriteNothing) {
   fs::remove_all(dir);
 }
 
+// The bound behind planner.max_joint_jump_rad's lower limit: for any joint change dq the hand point moves
+// at most (2 maxReach + 2 |elbow-to-hand|) max|dq|; random states and changes up to 0.3 rad never exceed it,
+// and the smallest accepted limit is that bound applied to half the resolution.
+TEST(GraspConfig, HandMotionPerJointJumpBoundHoldsAndSetsTheSmallestJumpLimit) {
+  const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
+  const double lever_sum = 2.0 * arm.maxReach() + 2.0 * arm.handOffsetFromElbow().norm();
+  Rng rng(31);
+  double worst = 0.0;
+  for (int k = 0; k < 20000; ++k) {
+    JointVector q(4), dq(4);
+    for (int i = 0; i < 4; ++i) {
+      q[i] = rng.uniform(arm.lowerLimits()[i], arm.upperLimits()[i]);
+      dq[i] = rng.uniform(-0.3, 0.3) * (k % 3 == 0 ? 1e-3 : 1.0);
+    }
+    const double moved = (kinematics::handPosition(arm, q + dq) - kinematics::handPosition(arm, q)).norm();
+    worst = std::max(worst, moved / dq.cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(worst, lever_sum);
+  EXPECT_GT(worst, 0.5 * lever_sum) << "the bound is not far from tight";
+  grasp::GraspConfig c = grasp::defaultGraspConfig(kinematics::Side::kRight);
+  const double min_jump = c.planner.resolution_m / (2.0 * lever_sum);
+  c.planner.max_joint_jump_rad = std::max(0.001, min_jump * 1.001);
+  EXPECT_NO_THROW(c.validate("g.yaml"));
+  c.planner.max_joint_jump_rad = min_jump * 0.999;
+  if (c.planner.max_joint_jump_rad >= 0.001) {
+    EXPECT_THROW(c.validate("g.yaml"), ConfigError);
+  }
+  c.planner.resolution_m = 0.05;  // a coarse resolution needs a larger limit
+  c.planner.max_joint_jump_rad = 0.01;
+  EXPECT_THROW(c.validate("g.yaml"), ConfigError);
+}
+
 }  // namespace
 }  // namespace naograsp

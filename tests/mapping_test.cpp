@@ -494,6 +494,34 @@ TEST(ArmChecker, MotionChecksFindAnObstacleBetweenFreeEnds) {
   EXPECT_GT(accepted, 20);
 }
 
+// A stop request is honoured inside one long motion check: the edge (1.4 rad at the finest accepted
+// resolution, 0.001 rad: 1,400 states) answers "not valid" after at most 512 states instead of checking
+// them all, in every mode; without the request the same free edge is valid.
+TEST(ArmChecker, StopRequestEndsALongMotionCheckAsNotValid) {
+  const ArmModel arm = ArmModel::nao(Side::kRight, 4);
+  ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
+  cfg.motion_resolution_rad = 0.001;
+  JointVector a(4), b(4);
+  a << 0.0, -1.2, 0.0, 0.1;
+  b << 0.0, 0.2, 0.0, 0.1;
+  auto map = std::make_shared<OccupancyMap>();
+  map->addOccupiedBox(Vec3(0.5, 0.5, 0.5), Vec3(0.52, 0.52, 0.52));  // far from the arm
+  Checkers c = makeCheckers(arm, cfg, map);
+  for (ArmStateChecker* ch : {c.fast.get(), c.exact.get(), c.both.get()}) {
+    SCOPED_TRACE(static_cast<int>(ch->mode()));
+    int polls = 0;
+    ch->setCancel([&polls] { return ++polls >= 2; });
+    EXPECT_FALSE(ch->isMotionValid(a, b));
+    EXPECT_EQ(polls, 2) << "the check went on after the stop request";
+    EXPECT_FALSE(ch->isMotionValidBetweenValid(a, b));
+    const int after_second = polls;
+    ch->setCancel([&polls] { ++polls; return false; });
+    EXPECT_TRUE(ch->isMotionValid(a, b));
+    ch->setCancel({});
+    EXPECT_GE(polls, after_second + 5) << "polled every 256 states";
+  }
+}
+
 TEST(ArmChecker, CartesianHelpers) {
   const ArmModel arm = ArmModel::nao(Side::kRight, 4);
   const ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);

@@ -73,6 +73,18 @@ void GraspConfig::validate(const std::string& source_override) const {
   range("planner.goal_radius_rad", p.goal_radius_rad, 0, 0.5);
   range("planner.resolution_m", p.resolution_m, 0.0005, 0.05);
   range("planner.max_joint_jump_rad", p.max_joint_jump_rad, 0.001, 3.2);
+  {
+    // A sampled hand edge longer than resolution_m is cut into pieces of at least resolution_m / 2. For a
+    // joint change dq the hand point moves at most sum_i lever_i |dq_i| <= lever_sum max|dq| (each lever is
+    // bounded by the distance from its joint to the hand point), so every piece needs a jump of at least
+    // resolution_m / (2 lever_sum): with a smaller limit no such edge could pass and every run would end
+    // "no path" (exit 3) instead of naming the setting.
+    const double lever_sum = 2.0 * arm.maxReach() + 2.0 * arm.handOffsetFromElbow().norm();
+    const double min_jump = p.resolution_m / (2.0 * lever_sum);
+    checkField(source, "planner.max_joint_jump_rad", p.max_joint_jump_rad >= min_jump, p.max_joint_jump_rad,
+               "must be >= " + fmtNumber(min_jump) + " rad with planner.resolution_m = " + fmtNumber(p.resolution_m) +
+                   " m: a hand step of half that moves some joint at least this much, so no hand edge could pass");
+  }
   if (p.iterations == 0 || p.iterations > 100000000) fail("planner.iterations", double(p.iterations), "must be in [1, 1e8]");
   range("planner.time_s", p.time_s, 0.001, 86400);
   const auto& t = trajectory;

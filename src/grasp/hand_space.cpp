@@ -73,7 +73,10 @@ bool HandSpaceChecker::isMotionValid(const JointVector& a, const JointVector& b)
   for (std::int64_t i = 0; i <= n; ++i)
     if (ik_.handBlocked(at(i))) return false;
   std::vector<JointVector> q(static_cast<std::size_t>(n + 1));
+  // A stop request ends the edge as "not valid" within 32 IK solutions or one joint motion.
+  std::int64_t solved = 0;
   auto solve = [&](std::int64_t i) {
+    if ((++solved & 31) == 0 && cancelRequested()) return false;
     auto s = ik_.solve(at(i));
     if (!s) return false;
     q[static_cast<std::size_t>(i)] = std::move(*s);
@@ -91,6 +94,7 @@ bool HandSpaceChecker::isMotionValid(const JointVector& a, const JointVector& b)
   // samples themselves passed the joint checker inside the IK map when it is this checker.
   const bool ends_valid = ik_.checker() == &joints_;
   for (std::int64_t i = 1; i <= n; ++i) {
+    if (cancelRequested()) return false;
     const bool ok = ends_valid ? joints_.isMotionValidBetweenValid(q[i - 1], q[i]) : joints_.isMotionValid(q[i - 1], q[i]);
     if (!ok) return false;
   }

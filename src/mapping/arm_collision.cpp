@@ -510,8 +510,15 @@ bool ArmStateChecker::motionValid(const JointVector& a, const JointVector& b, bo
   // in the middle of the edge is found after few states. Ends known valid are not visited again (the
   // checks are deterministic: the same state gets the same answer).
   JointVector q(a.size());
+  long visited = 0;
+  bool stopped = false;
   auto visit = [&](auto&& test) {
     auto at = [&](long i) {
+      // A stop request ends a long edge within 256 states (well under a millisecond) as "not valid".
+      if ((++visited & 255) == 0 && cancelRequested()) {
+        stopped = true;
+        return false;
+      }
       q = a + (b - a) * (static_cast<double>(i) / n);
       return test(q);
     };
@@ -527,6 +534,7 @@ bool ArmStateChecker::motionValid(const JointVector& a, const JointVector& b, bo
     case CheckMode::kFastThenExact:
       // All the cheap tests first; FCL only for the states the fast checker could not clear.
       if (visit([&](const JointVector& x) { return fast_->isFree(x); })) return true;
+      if (stopped) return false;
       return visit([&](const JointVector& x) { return stateFree(x); });
   }
   return false;

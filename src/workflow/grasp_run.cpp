@@ -101,13 +101,15 @@ class Phase {
     std::unique_ptr<HandSpaceChecker> hand;
   };
   /// The free phase.
-  Phase(const kinematics::ArmModel& arm, const GraspConfig& config, std::shared_ptr<const mapping::OccupancyMap> map)
-      : arm_(arm), config_(config), map_(std::move(map)) {
+  /// `cancel` is polled inside the checkers' long motion checks too (see StateChecker::setCancel).
+  Phase(const kinematics::ArmModel& arm, const GraspConfig& config, std::shared_ptr<const mapping::OccupancyMap> map,
+        CancelFn cancel)
+      : arm_(arm), config_(config), map_(std::move(map)), cancel_(std::move(cancel)) {
     exact_ = make(std::make_unique<mapping::ArmStateChecker>(arm_, config_.collision, map_, mapping::CheckMode::kExact));
   }
   /// The carrying phase over `base` (which must outlive it).
   Phase(Phase& base, const mapping::HeldObject& held)
-      : arm_(base.arm_), config_(base.config_), map_(base.map_), base_(&base), held_(held) {
+      : arm_(base.arm_), config_(base.config_), map_(base.map_), cancel_(base.cancel_), base_(&base), held_(held) {
     exact_ = make(std::make_unique<mapping::ArmStateChecker>(*base.exact_.joints, held_));
     if (base.fast_.joints) fast_ = make(std::make_unique<mapping::ArmStateChecker>(*base.fast_.joints, held_));
   }
@@ -128,15 +130,18 @@ class Phase {
  private:
   Set make(std::unique_ptr<mapping::ArmStateChecker> joints) const {
     Set s;
+    joints->setCancel(cancel_);
     s.ik = std::make_unique<HandIkMap>(arm_, config_.start_joints, joints.get());
     s.hand = std::make_unique<HandSpaceChecker>(*s.ik, *joints, config_.planner.resolution_m,
                                                 config_.planner.max_joint_jump_rad);
+    s.hand->setCancel(cancel_);
     s.joints = std::move(joints);
     return s;
   }
   kinematics::ArmModel arm_;
   const GraspConfig& config_;
   std::shared_ptr<const mapping::OccupancyMap> map_;
+  CancelFn cancel_;
   Phase* base_ = nullptr;
   mapping::HeldObject held_;
   Set exact_, fast_;
@@ -497,7 +502,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
       return R::failure(Status::kInvalidInput, std::string("current configuration is in collision (--joints-deg: ") +
                                                    mapping::toString(now_kind) + ")" + reach_note);
   }
-  Phase free_phase(arm, config, map);
+  Phase free_phase(arm, config, map, cancel);
   for (std::size_t i = 1; i <= 2; ++i) {
     const auto q = waypointJoints(run.waypoints[i], free_phase, reach_ik, "");
     if (!q) return R::failure(q.status(), q.message());

@@ -3,7 +3,10 @@
 /// core so that the modules implementing it (mapping: the OctoMap + FCL arm model) and the one using it
 /// (planning) need not know each other; planning re-exports it as planning::StateChecker.
 
+#include "naograsp/core/progress.hpp"
 #include "naograsp/core/types.hpp"
+
+#include <utility>
 
 namespace naograsp {
 
@@ -24,6 +27,19 @@ class StateChecker {
   /// True if isMotionValid is exact (a continuous test), false if it samples the segment. Path
   /// tightening, which drives edges onto obstacle boundaries where samples miss contacts, needs exact.
   virtual bool exactMotions() const { return false; }
+
+  /// A stop request polled inside long motion checks (thousands of sampled states), so that a signal is
+  /// honoured within milliseconds even in the middle of one edge. A motion check that sees the request
+  /// answers "not valid": a stopped run never accepts an edge it did not finish checking. Set it before
+  /// the checker is used (not thread-safe against concurrent checks); wrappers forward it.
+  virtual void setCancel(CancelFn cancel) { cancel_ = std::move(cancel); }
+
+ protected:
+  /// True when a stop was requested (see setCancel).
+  bool cancelRequested() const { return cancel_ && cancel_(); }
+
+ private:
+  CancelFn cancel_;
 };
 
 }  // namespace naograsp
