@@ -6,14 +6,19 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+# Under add_subdirectory()/FetchContent the including project owns the build type, and by default only the
+# libraries are built (no command, tests, benchmarks or peers) and nothing of ours is installed.
+if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(NAOGRASP_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(NAOGRASP_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
-option(NAOGRASP_BUILD_APPS "Build the naograsp command" ON)
-option(NAOGRASP_WITH_PEERS "Use OMPL / urdfdom / orocos-kdl where installed (peer benchmarks, reference checks)" ON)
+option(NAOGRASP_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
+option(NAOGRASP_BUILD_BENCH "Build the Google Benchmark programs in bench/" ${PROJECT_IS_TOP_LEVEL})
+option(NAOGRASP_BUILD_APPS "Build the naograsp command" ${PROJECT_IS_TOP_LEVEL})
+option(NAOGRASP_WITH_PEERS "Use OMPL / urdfdom / orocos-kdl where installed (peer benchmarks, reference checks)"
+       ${PROJECT_IS_TOP_LEVEL})
+option(NAOGRASP_INSTALL "Install rules: the module libraries, public headers, CMake package and pkg-config files"
+       ${PROJECT_IS_TOP_LEVEL})
 option(NAOGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(NAOGRASP_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 
@@ -100,19 +105,29 @@ foreach(_p OMPL URDF KDL)
 endforeach()
 
 # Where the shared reference material (../shared next to the checkout) and our own fixtures live.
-get_filename_component(NAOGRASP_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" ABSOLUTE)
-set(NAOGRASP_SOURCE_DIR "${CMAKE_SOURCE_DIR}")
+# PROJECT_SOURCE_DIR, never CMAKE_SOURCE_DIR: under add_subdirectory() the latter is the including project's.
+get_filename_component(NAOGRASP_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
+set(NAOGRASP_SOURCE_DIR "${PROJECT_SOURCE_DIR}")
+# Dependencies needed only to compile a module (header-only): not part of the exported link interface.
+set(NAOGRASP_HEADER_ONLY_DEPS nlohmann_json::nlohmann_json)
 
-include(cmake/naograsp_module.cmake)
+include(GNUInstallDirs)
+include("${PROJECT_SOURCE_DIR}/cmake/naograsp_module.cmake")
 
-# Modules in dependency order; each src/<module>/CMakeLists.txt declares its own dependencies.
-# peers: the side-by-side baselines (OMPL's planners, stock PCL) that apps, tests and benchmarks link.
-set(NAOGRASP_MODULES core kinematics calibration perception planning mapping grasp workflow peers)
+# Modules in dependency order; each src/<module>/CMakeLists.txt declares its own dependencies. These are the
+# library (installed and exported as naograsp::<module>).
+set(NAOGRASP_MODULES core kinematics calibration perception planning mapping grasp workflow)
 foreach(m IN LISTS NAOGRASP_MODULES)
-  if(EXISTS "${CMAKE_SOURCE_DIR}/src/${m}/CMakeLists.txt")
-    add_subdirectory(src/${m})
-  endif()
+  add_subdirectory(src/${m})
 endforeach()
+# peers: the side-by-side baselines (OMPL's planners, stock PCL) that only apps, tests and benchmarks link;
+# never installed.
+if(NAOGRASP_BUILD_APPS OR NAOGRASP_BUILD_TESTS OR NAOGRASP_BUILD_BENCH)
+  add_subdirectory(src/peers)
+endif()
+if(NAOGRASP_INSTALL)
+  include("${PROJECT_SOURCE_DIR}/cmake/naograsp_package.cmake")
+endif()
 
 if(NAOGRASP_BUILD_APPS)
   add_subdirectory(apps)

@@ -25,3 +25,6 @@ target_link_libraries(naograsp PRIVATE naograsp_app_support)
 target_compile_definitions(naograsp PRIVATE NAOGRASP_VERSION="${PROJECT_VERSION}"
                                             NAOGRASP_SHARED_DIR="${NAOGRASP_SHARED_DIR}"
                                             NAOGRASP_SOURCE_DIR="${NAOGRASP_SOURCE_DIR}")
+if(NAOGRASP_INSTALL)
+  install(TARGETS naograsp RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+endif()

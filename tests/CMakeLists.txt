@@ -11,7 +11,7 @@ foreach(_t IN LISTS _tests)
                                       nlohmann_json::nlohmann_json)
   target_compile_definitions(${_n} PRIVATE NAOGRASP_SHARED_DIR="${NAOGRASP_SHARED_DIR}"
                                            NAOGRASP_SOURCE_DIR="${NAOGRASP_SOURCE_DIR}"
-                                           NAOGRASP_BINARY_DIR="${CMAKE_BINARY_DIR}")
+                                           NAOGRASP_BINARY_DIR="${PROJECT_BINARY_DIR}")
   if(TARGET naograsp)
     add_dependencies(${_n} naograsp)
     target_compile_definitions(${_n} PRIVATE NAOGRASP_APP="$<TARGET_FILE:naograsp>")
@@ -24,3 +24,11 @@ if(TARGET crash_safety_test)
 endif()
 # The layering rules of DEVELOPERS.md over the #include lines (which module may include which).
 add_test(NAME layering COMMAND bash "${NAOGRASP_SOURCE_DIR}/scripts/check-layering.sh" "${NAOGRASP_SOURCE_DIR}")
+# The library as users get it: installs this build into a temporary prefix and builds a small program against
+# it with find_package and pkg-config, and against the source tree with add_subdirectory. Not under the
+# sanitizers or fuzzing (their runtime flags are the build's, not the package's).
+if(NAOGRASP_INSTALL AND NOT NAOGRASP_SANITIZE AND NOT NAOGRASP_BUILD_FUZZ)
+  add_test(NAME package_consumer
+           COMMAND bash "${NAOGRASP_SOURCE_DIR}/scripts/check-package.sh" "${PROJECT_BINARY_DIR}" "${CMAKE_CXX_COMPILER}")
+  set_tests_properties(package_consumer PROPERTIES TIMEOUT 900)
+endif()

@@ -1,0 +1,18 @@
+# A tiny program built against naograsp the way a user builds it (scripts/check-package.sh, ctest test
+# `package_consumer`): NAOGRASP_CONSUMER_MODE=find_package uses an installed naograsp (CMAKE_PREFIX_PATH),
+# NAOGRASP_CONSUMER_MODE=subdirectory adds the source tree NAOGRASP_SOURCE with add_subdirectory().
+# Only the C++ language: the package must not need more of its users.
+cmake_minimum_required(VERSION 3.22)
+project(naograsp_consumer LANGUAGES CXX)
+
+set(NAOGRASP_CONSUMER_MODE "find_package" CACHE STRING "find_package or subdirectory")
+if(NAOGRASP_CONSUMER_MODE STREQUAL "find_package")
+  find_package(naograsp 0.1 CONFIG REQUIRED COMPONENTS kinematics perception)
+elseif(NAOGRASP_CONSUMER_MODE STREQUAL "subdirectory")
+  add_subdirectory("${NAOGRASP_SOURCE}" naograsp EXCLUDE_FROM_ALL)
+else()
+  message(FATAL_ERROR "NAOGRASP_CONSUMER_MODE: '${NAOGRASP_CONSUMER_MODE}' (find_package or subdirectory)")
+endif()
+
+add_executable(naograsp_consumer consumer.cpp)
+target_link_libraries(naograsp_consumer PRIVATE naograsp::kinematics naograsp::perception)
