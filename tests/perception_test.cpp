@@ -16,6 +16,7 @@
 #include "naograsp/perception/eval.hpp"
 #include "naograsp/perception/simulate.hpp"
 #include "naograsp/perception/pcd_io.hpp"
+#include "naograsp/perception/pcl_convert.hpp"
 #include "naograsp/peers/pcl_reference.hpp"
 #include "naograsp/perception/pipeline.hpp"
 #include "test_support.hpp"
@@ -893,6 +894,114 @@ TEST(EvalShared, LearnSetGoalsOfIssue12) {
   EXPECT_EQ(s.within_20mm, s.targets);
   EXPECT_GE(s.median_iou, 0.92);
   EXPECT_LT(s.median_plane_deg, 1.0);
+}
+
+// ---- PCL interop: every point type users hold, both ways -------------------------------------------------
+
+/// An organized 3 x 2 cloud with a NaN pixel, distinct colours and labels, and a viewpoint.
+Cloud interopCloud() {
+  Cloud c;
+  c.resize(3, 2, true, true);
+  for (std::uint32_t i = 0; i < 6; ++i) {
+    if (i != 4) c.xyz[i] = Xyz{0.1f * float(i), -0.2f * float(i), 0.5f + float(i)};
+    c.rgba[i] = packRgba(std::uint8_t(10 * i), std::uint8_t(200 - i), std::uint8_t(7 * i), std::uint8_t(255 - i));
+    c.label[i] = 1000 + i;
+  }
+  const double vp[7] = {0.1, -0.2, 0.3, 0.5, 0.5, -0.5, 0.5};
+  std::copy(vp, vp + 7, c.viewpoint);
+  return c;
+}
+
+template <class PointT>
+void expectInteropRoundTrip(bool colour, bool label) {
+  const Cloud c = interopCloud();
+  const pcl::PointCloud<PointT> pc = toPcl<PointT>(c);
+  ASSERT_EQ(pc.width, 3u);
+  ASSERT_EQ(pc.height, 2u);
+  ASSERT_EQ(pc.size(), 6u);
+  EXPECT_TRUE(pc.isOrganized());
+  EXPECT_FALSE(pc.is_dense);  // pixel 4 is NaN
+  // PCL's own accessors see the same pixels: (column, row) = (1, 1) is index 4.
+  EXPECT_TRUE(std::isnan(pc.at(1, 1).x));
+  EXPECT_EQ(pc.at(2, 0).z, c.xyz[2].z);
+  EXPECT_FLOAT_EQ(pc.sensor_origin_.y(), -0.2f);
+  EXPECT_FLOAT_EQ(pc.sensor_orientation_.z(), -0.5f);
+  const Cloud back = fromPcl(pc);
+  ASSERT_EQ(back.width, 3u);
+  ASSERT_EQ(back.height, 2u);
+  EXPECT_EQ(back.hasColor(), colour);
+  EXPECT_EQ(back.hasLabel(), label);
+  for (std::size_t i = 0; i < 6; ++i) {
+    EXPECT_TRUE(sameFloat(back.xyz[i].x, c.xyz[i].x) && sameFloat(back.xyz[i].y, c.xyz[i].y) &&
+                sameFloat(back.xyz[i].z, c.xyz[i].z)) << i;
+    if (colour) {
+      EXPECT_EQ(back.rgba[i], c.rgba[i]) << i;
+      // PCL's named channels agree with our packing (0xAARRGGBB).
+      EXPECT_EQ(pc.points[i].r, red(c.rgba[i]));
+      EXPECT_EQ(pc.points[i].g, green(c.rgba[i]));
+      EXPECT_EQ(pc.points[i].b, blue(c.rgba[i]));
+    }
+    if (label) EXPECT_EQ(back.label[i], c.label[i]) << i;
+  }
+  for (int k = 0; k < 7; ++k) EXPECT_NEAR(back.viewpoint[k], c.viewpoint[k], 1e-7) << k;
+}
+
+TEST(PclInterop, EveryPointTypeRoundTripsOrganizedCloudsWithNaNsColoursAndLabels) {
+  expectInteropRoundTrip<pcl::PointXYZ>(false, false);
+  expectInteropRoundTrip<pcl::PointXYZRGB>(true, false);
+  expectInteropRoundTrip<pcl::PointXYZRGBA>(true, false);
+  expectInteropRoundTrip<pcl::PointXYZRGBL>(true, true);
+}
+
+TEST(PclInterop, PclCloudsComeInWithTheirChannelsAndShape) {
+  // Built the way PCL users build them: push_back (unorganized, width = size), named channels.
+  pcl::PointCloud<pcl::PointXYZRGBL> pc;
+  for (int i = 0; i < 4; ++i) {
+    pcl::PointXYZRGBL p;
+    p.x = float(i), p.y = 2.0f * float(i), p.z = 1.0f;
+    p.r = std::uint8_t(50 + i), p.g = 60, p.b = std::uint8_t(70 - i), p.a = 255;
+    p.label = std::uint32_t(i % 2);
+    pc.push_back(p);
+  }
+  const Cloud c = fromPcl(pc);
+  ASSERT_EQ(c.width, 4u);
+  ASSERT_EQ(c.height, 1u);
+  EXPECT_FALSE(c.organized());
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(c.xyz[i].y, 2.0f * float(i));
+    EXPECT_EQ(c.rgba[i], packRgba(std::uint8_t(50 + i), 60, std::uint8_t(70 - i), 255));
+    EXPECT_EQ(c.label[i], std::uint32_t(i % 2));
+  }
+  // Our cloud without colour or labels: opaque black and label 0 in PCL's types; XYZ keeps only coordinates.
+  Cloud plain;
+  plain.resize(2, 1, false);
+  plain.xyz[0] = Xyz{1, 2, 3};
+  plain.xyz[1] = Xyz{4, 5, 6};
+  const auto rgbl = toPcl<pcl::PointXYZRGBL>(plain);
+  EXPECT_TRUE(rgbl.is_dense);
+  EXPECT_EQ(rgbl.points[1].rgba, 0xff000000u);
+  EXPECT_EQ(rgbl.points[1].label, 0u);
+  EXPECT_FALSE(fromPcl(toPcl<pcl::PointXYZ>(plain)).hasColor());
+  EXPECT_EQ(fromPcl(toPcl<pcl::PointXYZ>(plain)).xyz[1].z, 6.0f);
+}
+
+TEST(PclInterop, InconsistentShapesAreRefusedBothWays) {
+  pcl::PointCloud<pcl::PointXYZ> pc;
+  pc.points.resize(5);
+  pc.width = 2;
+  pc.height = 2;  // 4 != 5 points
+  try {
+    fromPcl(pc);
+    ADD_FAILURE() << "a 2 x 2 PCL cloud of 5 points was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("2 x 2"), std::string::npos) << e.what();
+  }
+  Cloud c;
+  c.xyz.resize(3);  // width 0 x height 1
+  EXPECT_THROW(toPcl<pcl::PointXYZRGB>(c), ConfigError);
+  Cloud bad_colour = interopCloud();
+  bad_colour.rgba.pop_back();
+  EXPECT_THROW(toPcl<pcl::PointXYZRGBA>(bad_colour), ConfigError);
 }
 
 }  // namespace
