@@ -14,6 +14,7 @@
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/validate.hpp"
+#include "naograsp/grasp/ros_trajectory.hpp"
 #include "naograsp/workflow/grasp_run.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/perception/pcd_io.hpp"
@@ -88,6 +89,7 @@ json reportJson(const GraspOptions& o, const grasp::GraspConfig& c, const workfl
   j["trajectory"] = {{"keyframes", r.trajectory.size()}, {"duration_s", r.trajectory.duration()},
                      {"velocity_fraction", c.trajectory.velocity_fraction},
                      {"joints", {r.trajectory.wrist_name, r.trajectory.hand_name}},
+                     {"ros_joint_trajectory", "joint_trajectory.yaml"},
                      {"sent_motion", "monotone cubic through the keyframes (angleInterpolationBezier control points in "
                                      "trajectory.json; at most 1.5 x the straight speed, no overshoot)"}};
   j["checks"] = {{"within_limits", r.check.within_limits}, {"within_velocity", r.check.within_velocity},
@@ -197,6 +199,24 @@ std::vector<unsigned char> drawScene(const grasp::GraspConfig& c, const workflow
   return png;
 }
 
+/// The run as a trajectory_msgs/JointTrajectory YAML document (joint_trajectory.yaml), with how to use it.
+std::string rosTrajectoryText(const workflow::GraspRun& run) {
+  const auto ros = grasp::toRosJointTrajectory(run.trajectory, run.start_joints, "torso");
+  std::ostringstream start;
+  for (Eigen::Index i = 0; i < run.start_joints.size(); ++i)
+    start << (i ? ", " : "") << run.trajectory.joint_names[static_cast<std::size_t>(i)] << " " << run.start_joints[i];
+  return grasp::rosJointTrajectoryYaml(
+      ros, {"naograsp grasp: the checked grasp run as a trajectory_msgs/msg/JointTrajectory (" +
+                std::to_string(ros.points.size()) + " points, " + std::to_string(ros.joint_names.size()) + " joints).",
+            "Publish it: ros2 topic pub --once /<controller>/joint_trajectory trajectory_msgs/msg/JointTrajectory "
+            "\"$(cat joint_trajectory.yaml)\"",
+            "A point at every key time of any joint in trajectory.json (NAOqi's per-joint time lists), each with every",
+            "joint's position (rad; the hand 1 open, 0 closed) and velocity (rad/s) of the motion sent to NAOqi: a",
+            "controller interpolating cubics through positions and velocities executes that checked motion exactly.",
+            "The controller moves from the robot's state to the first point: the run starts with the arm at rest at",
+            start.str() + " (rad); before their first keys the wrist yaw and the hand are taken at their first values."});
+}
+
 std::string sceneToPly(const workflow::GraspRun& r) {
   const auto leaves = r.map->occupiedLeaves();
   std::vector<Vec3> path;
@@ -227,6 +247,7 @@ json writeOutputs(OutputFolder& folder, const GraspOptions& o, const grasp::Gras
   // Everything is computed before the first file is written.
   const std::string traj_json = grasp::trajectoryToJson(run.trajectory, run.start_joints);
   const std::string traj_csv = grasp::trajectoryToCsv(run.trajectory, run.start_joints);
+  const std::string traj_ros = rosTrajectoryText(run);
   const json report = reportJson(o, config, run, calib, current);
   const std::string report_text = jsonText(report);
   const auto png = drawScene(config, run);
@@ -236,6 +257,7 @@ json writeOutputs(OutputFolder& folder, const GraspOptions& o, const grasp::Gras
   const auto path = [&](const char* name) { return folder.path(name); };
   writeFileAtomic(path("trajectory.json"), traj_json);
   writeFileAtomic(path("trajectory.csv"), traj_csv);
+  writeFileAtomic(path("joint_trajectory.yaml"), traj_ros);
   writeFileAtomic(path("scene.png"), std::string(png.begin(), png.end()));
   writeFileAtomic(path("scene.ply"), ply);
   // The effective configuration: `naograsp grasp CAPTURE --calib ... --config OUT/config.yaml` repeats the run.
@@ -321,6 +343,7 @@ int runGraspCommand(const GraspOptions& o) {
               << " s; checks passed (held object carried p2 -> p4); hand at p2 within "
               << run.final_hand_error_m * 1000.0 << " mm\n"
               << "total " << run.total_ms << " ms; outputs in " << o.out << "/ (trajectory.json, trajectory.csv, "
+              << "joint_trajectory.yaml (ROS), "
               << "report.json, config.yaml, scene.png, scene.ply)\n";
   }
   return kExitOk;

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 #include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
@@ -14,6 +15,7 @@
 #include "naograsp/core/sampling.hpp"
 #include "naograsp/workflow/grasp_run.hpp"
 #include "naograsp/grasp/hand_space.hpp"
+#include "naograsp/grasp/ros_trajectory.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/mapping/geometry.hpp"
 #include "naograsp/perception/pcd_io.hpp"
@@ -292,6 +294,160 @@ TEST(GraspTrajectory, IndependentCheckRejectsTooFastAndColliding) {
   EXPECT_FALSE(c.collision_free) << "folded pose should hit the torso";
 }
 
+// ---- the ROS JointTrajectory ----------------------------------------------------------------------------
+
+/// A trajectory shaped like a grasp run's: random in-limit arm keyframes timed under the velocity limits, the
+/// wrist's own first key between two arm keyframes, hand keys at times of their own (open, closed, open).
+grasp::JointTrajectory rosFixture(std::uint64_t seed, JointVector& start) {
+  const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
+  Rng rng(seed);
+  auto randomQ = [&] {
+    JointVector q(4);
+    for (int j = 0; j < 4; ++j) q[j] = rng.uniform(arm.lowerLimits()[j] * 0.8, arm.upperLimits()[j] * 0.8);
+    return q;
+  };
+  start = randomQ();
+  grasp::JointTrajectory t;
+  t.joint_names = arm.jointNames();
+  std::vector<JointVector> path;
+  for (int i = 0; i < 7; ++i) path.push_back(i == 3 ? path.back() : randomQ());  // one stop (a repeated key)
+  const double end = grasp::appendTimed(t, arm, start, 0.0, path, 0.6, 0.05, "p4");
+  t.carrying.assign(t.size(), 0);
+  t.wrist_name = "RWristYaw";
+  t.wrist_yaw_rad = 0.25;
+  t.wrist_first_s = 0.5 * (t.times_s[0] + t.times_s[1]);
+  t.hand_name = "RHand";
+  t.hand_keys = {{0.37 * t.times_s[0], 1.0}, {0.5 * (t.times_s[2] + t.times_s[3]), 0.0}, {end + 0.4, 1.0}};
+  return t;
+}
+
+/// The cubic Hermite through (t0, p0, v0) and (t1, p1, v1) at t: what a ROS controller interpolating
+/// positions and velocities executes between two points.
+double hermite(double t0, double p0, double v0, double t1, double p1, double v1, double t) {
+  const double h = t1 - t0, u = (t - t0) / h;
+  return (2 * u * u * u - 3 * u * u + 1) * p0 + (u * u * u - 2 * u * u + u) * h * v0 + (-2 * u * u * u + 3 * u * u) * p1 +
+         (u * u * u - u * u) * h * v1;
+}
+
+TEST(RosJointTrajectory, SharedTimePointsKeepEveryJointsKeysAndTheSentMotion) {
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+    JointVector start;
+    const grasp::JointTrajectory t = rosFixture(seed, start);
+    const auto ros = grasp::toRosJointTrajectory(t, start, "torso");
+    // Joints: the four arm joints, the wrist yaw and the hand.
+    std::vector<std::string> names = t.joint_names;
+    names.push_back("RWristYaw");
+    names.push_back("RHand");
+    ASSERT_EQ(ros.joint_names, names);
+    EXPECT_EQ(ros.frame_id, "torso");
+    // The time points: every key time of every joint (arm keyframes, the wrist's two, the hand's three), in
+    // strictly increasing whole nanoseconds.
+    std::vector<double> keys = t.times_s;
+    keys.push_back(t.wrist_first_s);
+    for (const auto& h : t.hand_keys) keys.push_back(h.time_s);
+    std::sort(keys.begin(), keys.end());
+    ASSERT_EQ(ros.points.size(), keys.size()) << "seed " << seed;
+    std::int64_t prev = 0;
+    for (std::size_t k = 0; k < ros.points.size(); ++k) {
+      const auto& p = ros.points[k];
+      ASSERT_GT(p.time_from_start_ns, prev) << "seed " << seed << " point " << k;
+      prev = p.time_from_start_ns;
+      ASSERT_NEAR(p.time_from_start_ns * 1e-9, keys[k], 0.6e-9);
+      ASSERT_EQ(p.positions.size(), 6u);
+      ASSERT_EQ(p.velocities.size(), 6u);
+    }
+    auto pointAt = [&](double time_s) -> const grasp::RosTrajectoryPoint& {
+      for (const auto& p : ros.points)
+        if (std::abs(p.time_from_start_ns * 1e-9 - time_s) < 0.6e-9) return p;
+      ADD_FAILURE() << "no point at t = " << time_s;
+      return ros.points.front();
+    };
+    // Each joint at its own key times has its key value: the arm joints at every keyframe, the wrist, the hand.
+    for (std::size_t k = 0; k < t.size(); ++k)
+      for (int j = 0; j < 4; ++j) ASSERT_NEAR(pointAt(t.times_s[k]).positions[j], t.joints[k][j], 1e-12);
+    EXPECT_NEAR(pointAt(t.wrist_first_s).positions[4], 0.25, 1e-12);
+    EXPECT_NEAR(ros.points.back().positions[4], 0.25, 1e-12);
+    for (const auto& h : t.hand_keys) EXPECT_NEAR(pointAt(h.time_s).positions[5], h.value, 1e-12);
+    // At rest at the end.
+    for (int j = 0; j < 6; ++j) EXPECT_EQ(ros.points.back().velocities[j], 0.0);
+    // The arm joints at every point, the hand keys excepted too: the motion sent to NAOqi (interpolate()),
+    // positions and velocities.
+    const auto tangents = grasp::sentTangents(t, start);
+    JointVector q, dq;
+    for (const auto& p : ros.points) {
+      grasp::interpolate(t, start, tangents, p.time_from_start_ns * 1e-9, q, dq);
+      for (int j = 0; j < 4; ++j) {
+        ASSERT_NEAR(p.positions[j], q[j], 1e-8);
+        ASSERT_NEAR(p.velocities[j], dq[j], 1e-6);
+      }
+    }
+    // A controller's cubic through consecutive points (and from the start at rest to the first) reproduces the
+    // sent motion between them, and its velocities agree with the positions' finite differences.
+    Rng rng(seed + 100);
+    for (std::size_t k = 0; k < ros.points.size(); ++k) {
+      const double t0 = k == 0 ? 0.0 : ros.points[k - 1].time_from_start_ns * 1e-9;
+      const double t1 = ros.points[k].time_from_start_ns * 1e-9;
+      for (int s = 0; s < 5; ++s) {
+        const double tt = rng.uniform(t0, t1);
+        grasp::interpolate(t, start, tangents, tt, q, dq);
+        for (int j = 0; j < 4; ++j) {
+          const double p0 = k == 0 ? start[j] : ros.points[k - 1].positions[j];
+          const double v0 = k == 0 ? 0.0 : ros.points[k - 1].velocities[j];
+          const double got = hermite(t0, p0, v0, t1, ros.points[k].positions[j], ros.points[k].velocities[j], tt);
+          ASSERT_NEAR(got, q[j], 1e-7) << "seed " << seed << " between points " << k << " joint " << j;
+        }
+      }
+      if (k > 0) {
+        // Central difference of the controller's cubic at the end of the piece.
+        const double e = 1e-6 * (t1 - t0);
+        for (int j = 0; j < 6; ++j) {
+          const auto& a = ros.points[k - 1];
+          const auto& b = ros.points[k];
+          const double fd = (hermite(t0, a.positions[j], a.velocities[j], t1, b.positions[j], b.velocities[j], t1) -
+                             hermite(t0, a.positions[j], a.velocities[j], t1, b.positions[j], b.velocities[j], t1 - e)) / e;
+          ASSERT_NEAR(fd, b.velocities[j], 1e-4 * (1.0 + std::abs(b.velocities[j])));
+        }
+      }
+      // The hand never leaves [0, 1] between its points.
+      for (int s = 1; s < 10; ++s) {
+        const auto& a = k == 0 ? ros.points[0] : ros.points[k - 1];
+        const double tt = t0 + (t1 - t0) * s / 10.0;
+        const double h = hermite(t0, a.positions[5], k == 0 ? 0.0 : a.velocities[5], t1, ros.points[k].positions[5],
+                                 ros.points[k].velocities[5], tt);
+        ASSERT_GE(h, -1e-12);
+        ASSERT_LE(h, 1.0 + 1e-12);
+      }
+    }
+  }
+}
+
+TEST(RosJointTrajectory, YamlIsTheMessageAndReadsBackExactly) {
+  JointVector start;
+  const grasp::JointTrajectory t = rosFixture(7, start);
+  const auto ros = grasp::toRosJointTrajectory(t, start, "base_link");
+  const std::string text = grasp::rosJointTrajectoryYaml(ros, {"first comment", "second"});
+  EXPECT_EQ(text.rfind("# first comment\n# second\n", 0), 0u) << text.substr(0, 80);
+  const YAML::Node doc = YAML::Load(text);
+  // Exactly the fields of trajectory_msgs/msg/JointTrajectory.
+  std::vector<std::string> keys;
+  for (const auto& kv : doc) keys.push_back(kv.first.as<std::string>());
+  EXPECT_EQ(keys, (std::vector<std::string>{"header", "joint_names", "points"}));
+  EXPECT_EQ(doc["header"]["frame_id"].as<std::string>(), "base_link");
+  EXPECT_EQ(doc["header"]["stamp"]["sec"].as<int>(), 0);
+  EXPECT_EQ(doc["joint_names"].as<std::vector<std::string>>(), ros.joint_names);
+  ASSERT_EQ(doc["points"].size(), ros.points.size());
+  for (std::size_t k = 0; k < ros.points.size(); ++k) {
+    const YAML::Node p = doc["points"][k];
+    EXPECT_EQ(p["positions"].as<std::vector<double>>(), ros.points[k].positions) << k;  // exact
+    EXPECT_EQ(p["velocities"].as<std::vector<double>>(), ros.points[k].velocities) << k;
+    const auto sec = p["time_from_start"]["sec"].as<std::int64_t>();
+    const auto nsec = p["time_from_start"]["nanosec"].as<std::int64_t>();
+    ASSERT_GE(nsec, 0);
+    ASSERT_LT(nsec, 1000000000);
+    EXPECT_EQ(sec * 1000000000 + nsec, ros.points[k].time_from_start_ns);
+  }
+}
+
 // ---- the command ---------------------------------------------------------------------------------
 std::string q(const std::string& s) { return "'" + s + "'"; }
 
@@ -300,7 +456,7 @@ TEST(GraspCli, WritesEveryOutputAndTheReportSaysTheChecksPassed) {
   const auto r = test::runApp("grasp " + q(repo("clouds/grasp_obstacle.pcd")) + " --calib " + q(repo("calib/calib.yaml")) +
                               " --config " + q(repo("grasp/grasp.yaml")) + " --out " + q(out) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* f : {"trajectory.json", "trajectory.csv", "report.json", "scene.png", "scene.ply"})
+  for (const char* f : {"trajectory.json", "trajectory.csv", "joint_trajectory.yaml", "report.json", "scene.png", "scene.ply"})
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   const json report = json::parse(readFile(out + "/report.json"));
   EXPECT_TRUE(report["checks"]["passed"].get<bool>());
@@ -311,6 +467,23 @@ TEST(GraspCli, WritesEveryOutputAndTheReportSaysTheChecksPassed) {
   ASSERT_EQ(traj["angleLists"].size(), 6u);
   for (std::size_t j = 0; j < 6; ++j) ASSERT_EQ(traj["angleLists"][j].size(), traj["timeLists"][j].size());
   EXPECT_EQ(traj["hand"].size(), 3u);  // open before the approach, close at p2, open at p4
+  // The ROS JointTrajectory beside it: the same joints, and at each joint's own NAOqi key times its NAOqi
+  // angle; times strictly increasing.
+  const YAML::Node ros = YAML::LoadFile(out + "/joint_trajectory.yaml");
+  ASSERT_EQ(ros["joint_names"].size(), 6u);
+  for (std::size_t j = 0; j < 6; ++j) EXPECT_EQ(ros["joint_names"][j].as<std::string>(), traj["names"][j].get<std::string>());
+  std::vector<double> ros_times;
+  for (const auto& p : ros["points"])
+    ros_times.push_back(p["time_from_start"]["sec"].as<double>() + 1e-9 * p["time_from_start"]["nanosec"].as<double>());
+  for (std::size_t k = 1; k < ros_times.size(); ++k) ASSERT_GT(ros_times[k], ros_times[k - 1]);
+  for (std::size_t j = 0; j < 6; ++j)
+    for (std::size_t i = 0; i < traj["timeLists"][j].size(); ++i) {
+      const double tk = traj["timeLists"][j][i].get<double>();
+      std::size_t k = 0;
+      while (k < ros_times.size() && std::abs(ros_times[k] - tk) > 1e-6) ++k;
+      ASSERT_LT(k, ros_times.size()) << "no point at " << tk << " s (" << traj["names"][j] << ")";
+      EXPECT_NEAR(ros["points"][k]["positions"][j].as<double>(), traj["angleLists"][j][i].get<double>(), 1e-9);
+    }
   // stdout is the same report as the file.
   EXPECT_EQ(json::parse(r.out)["trajectory"], report["trajectory"]);
   fs::remove_all(out);

@@ -185,39 +185,32 @@ TrajectoryCheck checkTrajectory(const JointTrajectory& traj, const JointVector& 
   return c;
 }
 
-namespace {
-
-/// A joint's own keyframes (times strictly increasing) for angleInterpolation.
-struct Track {
-  std::string name;
-  std::vector<double> times, values, tangents;  // tangents: rad/s at each key (0 for the held joints)
-};
-
-std::vector<Track> tracks(const JointTrajectory& traj, const JointVector& start) {
-  std::vector<Track> out;
+std::vector<JointTrack> jointTracks(const JointTrajectory& traj, const JointVector& start) {
+  std::vector<JointTrack> out;
   const auto m = sentTangents(traj, start);
   for (std::size_t jn = 0; jn < traj.joint_names.size(); ++jn) {
-    Track t{traj.joint_names[jn], {}, {}, {}};
+    const auto j = static_cast<Eigen::Index>(jn);
+    JointTrack t{traj.joint_names[jn], {}, {}, {}, true, start[j]};
     for (std::size_t k = 0; k < traj.size(); ++k) {
-      t.times.push_back(traj.times_s[k]);
-      t.values.push_back(traj.joints[k][static_cast<Eigen::Index>(jn)]);
-      t.tangents.push_back(m[k + 1][static_cast<Eigen::Index>(jn)]);
+      t.times_s.push_back(traj.times_s[k]);
+      t.values.push_back(traj.joints[k][j]);
+      t.tangents.push_back(m[k + 1][j]);
     }
     out.push_back(std::move(t));
   }
   if (!traj.wrist_name.empty()) {
-    Track w{traj.wrist_name, {traj.wrist_first_s}, {traj.wrist_yaw_rad}, {0.0}};
+    JointTrack w{traj.wrist_name, {traj.wrist_first_s}, {traj.wrist_yaw_rad}, {0.0}, false, traj.wrist_yaw_rad};
     if (traj.duration() > traj.wrist_first_s) {
-      w.times.push_back(traj.duration());
+      w.times_s.push_back(traj.duration());
       w.values.push_back(traj.wrist_yaw_rad);
       w.tangents.push_back(0.0);
     }
     out.push_back(std::move(w));
   }
   if (!traj.hand_name.empty() && !traj.hand_keys.empty()) {
-    Track h{traj.hand_name, {}, {}, {}};
+    JointTrack h{traj.hand_name, {}, {}, {}, false, traj.hand_keys.front().value};
     for (const auto& k : traj.hand_keys) {
-      h.times.push_back(k.time_s);
+      h.times_s.push_back(k.time_s);
       h.values.push_back(k.value);
       h.tangents.push_back(0.0);
     }
@@ -226,13 +219,15 @@ std::vector<Track> tracks(const JointTrajectory& traj, const JointVector& start)
   return out;
 }
 
+namespace {
+
 /// Linear interpolation of a track at t (its first value before its first key).
-double valueAt(const Track& tr, double t) {
-  if (tr.times.empty()) return 0.0;
-  if (t <= tr.times.front()) return tr.values.front();
-  for (std::size_t i = 1; i < tr.times.size(); ++i)
-    if (t <= tr.times[i]) {
-      const double f = (t - tr.times[i - 1]) / (tr.times[i] - tr.times[i - 1]);
+double valueAt(const JointTrack& tr, double t) {
+  if (tr.times_s.empty()) return 0.0;
+  if (t <= tr.times_s.front()) return tr.values.front();
+  for (std::size_t i = 1; i < tr.times_s.size(); ++i)
+    if (t <= tr.times_s[i]) {
+      const double f = (t - tr.times_s[i - 1]) / (tr.times_s[i] - tr.times_s[i - 1]);
       return tr.values[i - 1] + f * (tr.values[i] - tr.values[i - 1]);
     }
   return tr.values.back();
@@ -242,20 +237,20 @@ double valueAt(const Track& tr, double t) {
 
 std::string trajectoryToJson(const JointTrajectory& traj, const JointVector& start) {
   nlohmann::json j;
-  const auto all = tracks(traj, start);
+  const auto all = jointTracks(traj, start);
   nlohmann::json names = nlohmann::json::array(), angles = nlohmann::json::array(), times = nlohmann::json::array();
   nlohmann::json bezier = nlohmann::json::array();
   for (const auto& tr : all) {
     names.push_back(tr.name);
     angles.push_back(tr.values);
-    times.push_back(tr.times);
+    times.push_back(tr.times_s);
     // angleInterpolationBezier keys: [angle, [3, dt_left, dangle_left], [3, dt_right, dangle_right]]
     // (type 3 = Bezier), handles a third of the interval away along the tangent: exactly the cubic Hermite
     // that checkTrajectory checked.
     nlohmann::json keys = nlohmann::json::array();
-    for (std::size_t i = 0; i < tr.times.size(); ++i) {
-      const double h_left = tr.times[i] - (i == 0 ? 0.0 : tr.times[i - 1]);
-      const double h_right = i + 1 < tr.times.size() ? tr.times[i + 1] - tr.times[i] : 0.0;
+    for (std::size_t i = 0; i < tr.times_s.size(); ++i) {
+      const double h_left = tr.times_s[i] - (i == 0 ? 0.0 : tr.times_s[i - 1]);
+      const double h_right = i + 1 < tr.times_s.size() ? tr.times_s[i + 1] - tr.times_s[i] : 0.0;
       keys.push_back({tr.values[i], {3, -h_left / 3.0, -tr.tangents[i] * h_left / 3.0},
                       {3, h_right / 3.0, tr.tangents[i] * h_right / 3.0}});
     }
@@ -283,9 +278,9 @@ std::string trajectoryToJson(const JointTrajectory& traj, const JointVector& sta
 }
 
 std::string trajectoryToCsv(const JointTrajectory& traj, const JointVector& start) {
-  const auto all = tracks(traj, start);
+  const auto all = jointTracks(traj, start);
   std::vector<double> times{0.0};
-  for (const auto& tr : all) times.insert(times.end(), tr.times.begin(), tr.times.end());
+  for (const auto& tr : all) times.insert(times.end(), tr.times_s.begin(), tr.times_s.end());
   std::sort(times.begin(), times.end());
   times.erase(std::unique(times.begin(), times.end()), times.end());
   std::ostringstream s;
@@ -297,8 +292,8 @@ std::string trajectoryToCsv(const JointTrajectory& traj, const JointVector& star
     for (std::size_t i = 0; i < all.size(); ++i) {
       // Arm joints start at `start`; the wrist and hand at their first commanded value.
       double v;
-      if (i < traj.joint_names.size() && t <= all[i].times.front()) {
-        const double t1 = all[i].times.front();
+      if (i < traj.joint_names.size() && t <= all[i].times_s.front()) {
+        const double t1 = all[i].times_s.front();
         v = start[static_cast<Eigen::Index>(i)] + (t / t1) * (all[i].values.front() - start[static_cast<Eigen::Index>(i)]);
       } else {
         v = valueAt(all[i], t);

@@ -87,6 +87,21 @@ TrajectoryCheck checkTrajectory(const JointTrajectory& traj, const JointVector& 
                                 const kinematics::ArmModel& arm, const mapping::FclArmChecker& exact,
                                 double resolution_rad, const mapping::FclArmChecker* carrying_exact = nullptr);
 
+/// One commanded joint's own keyframes, as angleInterpolation(Bezier) gets them: an arm joint at every
+/// keyframe, the wrist yaw at its own times, the hand at its keys. Its sent motion is the cubic Hermite
+/// through the keys with `tangents`; before the first key an arm joint moves from its start value (time 0,
+/// at rest), the wrist and the hand are taken to be at their first value (their state then is not known).
+struct JointTrack {
+  std::string name;
+  std::vector<double> times_s;   ///< Strictly increasing, first > 0.
+  std::vector<double> values;    ///< rad (the hand: 1 open, 0 closed).
+  std::vector<double> tangents;  ///< Velocity of the sent motion at each key (rad/s; 0 for the wrist and hand).
+  bool from_start = false;       ///< An arm joint, moving from `start_value` at time 0.
+  double start_value = 0.0;      ///< Its value at time 0 (arm joints).
+};
+/// Every commanded joint's track: the arm joints in order, then the wrist yaw and the hand when named.
+std::vector<JointTrack> jointTracks(const JointTrajectory& traj, const JointVector& start);
+
 /// The trajectory as the JSON document NAOqi's angleInterpolation(names, angleLists, timeLists, True)
 /// takes (arm joints, wrist yaw, hand), plus "bezier": {names, times, controlPoints} for
 /// angleInterpolationBezier(names, times, controlPoints), which executes exactly the checked sent motion,
