@@ -15,7 +15,9 @@
 #include "app_common.hpp"
 #include "naograsp/calibration/calibrate.hpp"
 #include "naograsp/calibration/joint_log.hpp"
+#include "naograsp/calibration/static_transform.hpp"
 #include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/output_set.hpp"
 #include "naograsp/core/timer.hpp"
 #include "naograsp/core/validate.hpp"
 
@@ -27,6 +29,7 @@ struct CalibrateArgs {
   std::string captures;
   std::string joints;
   std::string out, rejected_out;
+  std::string tf_out, tf_parent = calibration::kDefaultTfParent, tf_child = calibration::kDefaultTfChild;
   bool json = false;
   std::string pre_rotation = "optical";
   std::string loss = "huber";
@@ -104,6 +107,17 @@ nlohmann::json similarityJson(const calibration::Similarity& T) {
           {"translation_m", toJson(T.translation)},
           {"rotation_quaternion_xyzw", {q.x(), q.y(), q.z(), q.w()}},
           {"rotation_rpy_rad", toJson(rpyFromRotation(T.rotationMatrix()))}};
+}
+
+nlohmann::json staticTransformJson(const calibration::StaticTransform& tf, const std::string& tf_out) {
+  const Eigen::Quaterniond& q = tf.rotation;
+  return {{"parent_frame", tf.parent_frame},
+          {"child_frame", tf.child_frame},
+          {"translation_m", toJson(tf.translation_m)},
+          {"rotation_quaternion_xyzw", {q.x(), q.y(), q.z(), q.w()}},
+          {"static_transform_publisher_args", calibration::staticTransformArgs(tf)},
+          {"warning", tf.warning.empty() ? nlohmann::json(nullptr) : nlohmann::json(tf.warning)},
+          {"out", tf_out.empty() ? nlohmann::json(nullptr) : nlohmann::json(tf_out)}};
 }
 
 nlohmann::json summaryJson(const calibration::CalibrationReport& rep, const calibration::PointPairs& pairs,
@@ -219,7 +233,8 @@ CalibrationInputs readInputs(const CalibrateArgs& a, bool capture_mode) {
 
 /// The human-readable summary on stdout.
 void printSummary(const CalibrateArgs& a, const calibration::CalibrationSettings& s, const CalibrationInputs& ci,
-                  const calibration::CalibrationReport& r, double ms, const std::string& target) {
+                  const calibration::CalibrationReport& r, double ms, const std::string& target,
+                  const calibration::StaticTransform& tf, const std::string& tf_target) {
   const auto& T = r.T_torso_camera;
   const Vec3 rpy = rpyFromRotation(T.rotationMatrix());
   std::ostringstream o;
@@ -247,7 +262,9 @@ void printSummary(const CalibrateArgs& a, const calibration::CalibrationSettings
       << radToDeg(d.rotation_rad.z()) << ", translation_mm " << 1e3 * d.translation_m.transpose() << ", scale "
       << d.scale << "\n";
   }
+  o << "  static tf (static_transform_publisher): " << calibration::staticTransformArgs(tf) << "\n";
   if (!target.empty()) o << "  written " << target << "\n";
+  if (!tf_target.empty()) o << "  written " << tf_target << "\n";
   std::cout << o.str();
 }
 
@@ -266,6 +283,20 @@ int runCalibrate(const CalibrateArgs& a) {
     badOption("--outlier-sigmas", std::to_string(a.outlier_sigmas) + " (must be 0 for off, or >= 1)");
   if (!(a.accept_rms_m > 0)) badOption("--accept-rms-m", std::to_string(a.accept_rms_m) + " (must be > 0)");
 
+  calibration::checkFrameId(a.tf_parent, "option --tf-parent");
+  calibration::checkFrameId(a.tf_child, "option --tf-child");
+  if (a.tf_parent == a.tf_child) badOption("--tf-child", "'" + a.tf_child + "' is the --tf-parent frame too");
+  if (!a.tf_out.empty()) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    for (const auto* other : {&a.out, &a.rejected_out})
+      if (!other->empty() && (fs::absolute(*other, ec).lexically_normal() == fs::absolute(a.tf_out, ec).lexically_normal() ||
+                              fs::equivalent(*other, a.tf_out, ec)))
+        badOption("--tf-out", "'" + printableLine(a.tf_out, 200) + "' is the calibration file too (" +
+                                  (other == &a.out ? "--out" : "--rejected-out") + ")");
+    checkOutputTarget(a.tf_out);  // a folder, device or link is refused before the work
+  }
+
   const calibration::CalibrationSettings s = settingsFrom(a);
   CalibrationInputs ci = readInputs(a, capture_mode);
   const auto& pairs = ci.pairs;
@@ -276,11 +307,23 @@ int runCalibrate(const CalibrateArgs& a) {
   if (!rep) throw CommandError(kExitBadInput, source + ": " + rep.message());
   // A rejected calibration never replaces a good one: it goes only where the user asked for rejects.
   const std::string& target = rep->accepted ? a.out : a.rejected_out;
-  if (!target.empty())
-    writeFileAtomic(target, calibration::calibrationYaml(rep.value(), pairs, s, ci.inputs, ci.captures ? &*ci.captures : nullptr));
+  // The static tf goes with an accepted calibration only; both files are written in full before either
+  // is renamed into place.
+  const double scale_sigma = rep->refine && rep->refine->std_dev.available ? rep->refine->std_dev.scale : 0.0;
+  const auto tf = calibration::staticTransformOf(rep->T_torso_camera, a.tf_parent, a.tf_child, scale_sigma);
+  const std::string tf_target = rep->accepted ? a.tf_out : "";
+  {
+    PendingFiles files;
+    if (!target.empty())
+      files.write(target, calibration::calibrationYaml(rep.value(), pairs, s, ci.inputs, ci.captures ? &*ci.captures : nullptr));
+    if (!tf_target.empty()) files.write(tf_target, calibration::staticTransformYaml(tf, target.empty() ? source : target));
+    files.commit();
+  }
+  if (!tf.warning.empty() && !tf_target.empty()) std::cerr << "naograsp calibrate: warning: " << tf_target << ": " << tf.warning << "\n";
 
   if (a.json) {
     nlohmann::json j = summaryJson(rep.value(), pairs, ms, target);
+    j["static_transform"] = staticTransformJson(tf, tf_target);
     j["inputs"] = ci.inputs;
     if (ci.captures) {
       j["captures"] = capturesJson(*ci.captures, rep.value());
@@ -288,12 +331,12 @@ int runCalibrate(const CalibrateArgs& a) {
     }
     printJson(j);
   } else {
-    printSummary(a, s, ci, rep.value(), ms, target);
+    printSummary(a, s, ci, rep.value(), ms, target, tf, tf_target);
   }
   if (!rep->accepted) {
     std::ostringstream m;
     m << source << ": " << rep->rejection << " (calibration not accepted; "
-      << (a.out.empty() ? "" : a.out + " left untouched; ")
+      << (a.out.empty() ? "" : a.out + " left untouched; ") << (a.tf_out.empty() ? "" : a.tf_out + " left untouched; ")
       << (a.rejected_out.empty() ? "--rejected-out FILE keeps it for inspection"
                                   : "written to " + a.rejected_out + " with accepted: false")
       << ")";
@@ -326,6 +369,14 @@ void register_calibrate(CLI::App& root) {
                   "write the calibration YAML here (atomically) when it is accepted; a rejected one leaves it untouched");
   sub->add_option("--rejected-out", a->rejected_out,
                   "write a rejected calibration here (marked accepted: false, for inspection; consumers refuse it)");
+  sub->add_option("--tf-out", a->tf_out,
+                  "also write the accepted calibration as a ROS static transform here: a tf2_msgs/TFMessage YAML "
+                  "(/tf_static), with the static_transform_publisher command lines (the scale is dropped: a warning "
+                  "when it is not 1)");
+  sub->add_option("--tf-parent", a->tf_parent, "parent frame of the static transform (the robot's torso)")
+      ->capture_default_str();
+  sub->add_option("--tf-child", a->tf_child, "child frame of the static transform (the cloud's optical frame)")
+      ->capture_default_str();
   sub->add_flag("--json", a->json, "print the summary as JSON on stdout");
   sub->add_option("--pre-rotation", a->pre_rotation, "optical (PCL/OpenNI clouds), paper (eq. 2.24) or identity")
       ->capture_default_str();

@@ -6,10 +6,12 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "naograsp/calibration/calibrate.hpp"
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/rng.hpp"
+#include <yaml-cpp/yaml.h>
 #include "test_support.hpp"
 
 namespace naograsp::calibration {
@@ -127,6 +129,89 @@ TEST(CalibrateCli, BadOptionsExitWithStatus2) {
     const auto r = test::runApp(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
     EXPECT_NE(r.err.find(option), std::string::npos) << args << ": " << r.err;
+  }
+  fs::remove_all(f.dir);
+}
+
+std::string fileText(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+TEST(CalibrateCli, StaticTfIsWrittenBesideTheCalibrationWithTheScaleWarned) {
+  const Fixture f = writePairs("calib_cli_tf", false);  // true scale 1.01
+  const std::string out = f.dir + "/calib.yaml", tf = f.dir + "/tf.yaml";
+  const auto r = test::runApp("calibrate --pairs '" + f.csv + "' --out '" + out + "' --tf-out '" + tf +
+                              "' --tf-child kinect_rgb_optical_frame --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Similarity L = loadCalibration(out);
+  const YAML::Node m = YAML::LoadFile(tf)["transforms"][0];
+  EXPECT_EQ(m["header"]["frame_id"].as<std::string>(), "torso");
+  EXPECT_EQ(m["child_frame_id"].as<std::string>(), "kinect_rgb_optical_frame");
+  const YAML::Node t = m["transform"]["translation"], q = m["transform"]["rotation"];
+  const Eigen::Quaterniond rq(q["w"].as<double>(), q["x"].as<double>(), q["y"].as<double>(), q["z"].as<double>());
+  EXPECT_NEAR(rq.norm(), 1.0, 1e-15);
+  EXPECT_LT((rq.toRotationMatrix() - L.rotationMatrix()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((Vec3(t["x"].as<double>(), t["y"].as<double>(), t["z"].as<double>()) - L.translation).norm(), 1e-9);
+  // The scale (about 1.01) cannot go into a tf: one warning line on stderr, and the same in the file.
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("warning: " + tf + ": the calibration's scale 1.01"), std::string::npos) << r.err;
+  EXPECT_NE(fileText(tf).find("# WARNING: the calibration's scale 1.01"), std::string::npos);
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["static_transform"]["out"], tf);
+  EXPECT_FALSE(j["static_transform"]["warning"].is_null());
+  fs::remove_all(f.dir);
+}
+
+TEST(CalibrateCli, RigidCalibrationGivesATfWithoutWarning) {
+  // Noise-free points of a rigid transform: the fitted scale is 1.
+  const std::string dir = test::makeTempDir("calib_cli_tf_rigid");
+  const Similarity T = Similarity::fromParts(1.0, Eigen::Quaterniond(preRotationOptical()), Vec3(0.8, -0.1, 0.4));
+  std::ofstream o(dir + "/pairs.csv");
+  o.precision(17);
+  o << "kx,ky,kz,rx,ry,rz\n";
+  Rng rng(9);
+  for (int i = 0; i < 12; ++i) {
+    const Vec3 p_c(rng.uniform(-0.3, 0.3), rng.uniform(-0.2, 0.2), rng.uniform(0.5, 1.2));
+    const Vec3 p_t = T.apply(p_c);
+    o << p_c.x() << "," << p_c.y() << "," << p_c.z() << "," << p_t.x() << "," << p_t.y() << "," << p_t.z() << "\n";
+  }
+  o.close();
+  const auto r = test::runApp("calibrate --pairs '" + dir + "/pairs.csv' --tf-out '" + dir + "/tf.yaml'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(fileText(dir + "/tf.yaml").find("WARNING"), std::string::npos);
+  const std::string label = "static tf (static_transform_publisher): ";
+  const auto at = r.out.find(label);
+  ASSERT_NE(at, std::string::npos) << r.out;
+  std::istringstream args(r.out.substr(at + label.size()));
+  double x = 0, y = 0, z = 0;
+  args >> x >> y >> z;
+  EXPECT_LT((Vec3(x, y, z) - Vec3(0.8, -0.1, 0.4)).norm(), 1e-9) << r.out;
+  fs::remove_all(dir);
+}
+
+TEST(CalibrateCli, BadTfOptionsAndRejectedCalibrationsWriteNoTf) {
+  const Fixture f = writePairs("calib_cli_tf_bad", false);
+  const std::string out = f.dir + "/calib.yaml", tf = f.dir + "/tf.yaml";
+  fs::create_directories(f.dir + "/folder");
+  const std::string base = "calibrate --pairs '" + f.csv + "' --out '" + out + "' ";
+  const std::pair<std::string, std::string> cases[] = {
+      {base + "--tf-out '" + tf + "' --tf-child 'camera rgb'", "option --tf-child: 'camera rgb' is not a ROS frame id"},
+      {base + "--tf-out '" + tf + "' --tf-parent /torso", "option --tf-parent: '/torso'"},
+      {base + "--tf-out '" + tf + "' --tf-parent cam --tf-child cam", "option --tf-child"},
+      {base + "--tf-out '" + out + "'", "option --tf-out"},
+      {base + "--tf-out '" + f.dir + "/folder'", f.dir + "/folder: exists and is a directory"},
+      // Rejected (the residuals are above 1 micrometre): neither file is written.
+      {base + "--tf-out '" + tf + "' --accept-rms-m 1e-6", "tf.yaml left untouched"},
+  };
+  for (const auto& [args, needle] : cases) {
+    const auto r = test::runApp(args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line: " << r.err;
+    EXPECT_FALSE(fs::exists(out)) << args;
+    EXPECT_FALSE(fs::exists(tf)) << args;
   }
   fs::remove_all(f.dir);
 }

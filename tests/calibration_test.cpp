@@ -8,9 +8,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "naograsp/calibration/calibrate.hpp"
 #include "naograsp/calibration/similarity.hpp"
+#include "naograsp/calibration/static_transform.hpp"
 #include "naograsp/core/error.hpp"
 #include "naograsp/core/rng.hpp"
 #include "test_support.hpp"
@@ -530,6 +532,117 @@ TEST(ShippedCalibration, MatchesTheCanonicalSimulatedCameraPose) {
   EXPECT_LT(radToDeg(rotationDistance(L.rotation, Eigen::Quaterniond(R))), 0.5);
   EXPECT_LT((L.translation - Vec3(0.80, -0.10, 0.40)).norm(), 0.005);
   EXPECT_NEAR(L.scale, 1.0, 5e-3);
+}
+
+// ---- the static tf ----------------------------------------------------------------------------------------
+
+/// The transform a TFMessage YAML document holds, read back with yaml-cpp.
+struct ReadTf {
+  std::string parent, child;
+  Vec3 t;
+  Eigen::Quaterniond q;
+};
+ReadTf readTfYaml(const std::string& text) {
+  const YAML::Node tf = YAML::Load(text)["transforms"][0];
+  ReadTf r;
+  r.parent = tf["header"]["frame_id"].as<std::string>();
+  r.child = tf["child_frame_id"].as<std::string>();
+  const YAML::Node t = tf["transform"]["translation"], q = tf["transform"]["rotation"];
+  r.t = Vec3(t["x"].as<double>(), t["y"].as<double>(), t["z"].as<double>());
+  r.q = Eigen::Quaterniond(q["w"].as<double>(), q["x"].as<double>(), q["y"].as<double>(), q["z"].as<double>());
+  return r;
+}
+
+TEST(StaticTransform, QuaternionRecoversTheRotationAndPointsMapAlike) {
+  Rng rng(77);
+  for (int i = 0; i < 200; ++i) {
+    // A rigid calibration (scale 1) with a quaternion of either sign and any norm.
+    const Eigen::Quaterniond q0 = randomRotation(rng);
+    Similarity T = Similarity::fromParts(1.0, q0, Vec3(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-2, 2)));
+    T.rotation.coeffs() *= (i % 2 ? -1.0 : 1.0);  // -q is the same rotation
+    const StaticTransform tf = staticTransformOf(T, "torso", "camera_rgb_optical_frame");
+    ASSERT_NEAR(tf.rotation.norm(), 1.0, 1e-15);
+    ASSERT_GE(tf.rotation.w(), 0.0);
+    ASSERT_LT((tf.rotation.toRotationMatrix() - q0.toRotationMatrix()).cwiseAbs().maxCoeff(), 1e-14);
+    EXPECT_TRUE(tf.warning.empty());
+    // Through the file: the same transform, to the last bit of every number.
+    const ReadTf r = readTfYaml(staticTransformYaml(tf, "x.yaml"));
+    ASSERT_EQ(r.t, tf.translation_m);
+    ASSERT_EQ(r.q.coeffs(), tf.rotation.coeffs());
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 p(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(0.4, 3));
+      ASSERT_LT((r.q * p + r.t - T.apply(p)).norm(), 1e-12);
+    }
+  }
+}
+
+TEST(StaticTransform, KnownTransformRoundTripsWithItsFramesAndPublisherArguments) {
+  // The canonical camera pose of clouds/README.md: optical z toward the workspace, image x = torso +y.
+  Mat3 R;
+  R << 0.0, 0.5547001962252291, -0.8320502943378437, 1.0, 0.0, 0.0, 0.0, -0.8320502943378437, -0.5547001962252291;
+  const Similarity T = Similarity::fromParts(1.0, R, Vec3(0.8, -0.1, 0.4));
+  const StaticTransform tf = staticTransformOf(T, "nao/torso", "kinect_rgb_optical_frame");
+  const std::string text = staticTransformYaml(tf, "calib/calib.yaml");
+  const ReadTf r = readTfYaml(text);
+  EXPECT_EQ(r.parent, "nao/torso");
+  EXPECT_EQ(r.child, "kinect_rgb_optical_frame");
+  EXPECT_LT((r.q.toRotationMatrix() - R).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((r.t - Vec3(0.8, -0.1, 0.4)).norm(), 1e-15);
+  // The optical axis (z) in torso coordinates: toward the table, down and back toward the robot.
+  EXPECT_LT((r.q * Vec3::UnitZ() - Vec3(-0.8320502943378437, 0.0, -0.5547001962252291)).norm(), 1e-12);
+  // static_transform_publisher's order: x y z qx qy qz qw parent child.
+  std::istringstream args(staticTransformArgs(tf));
+  double v[7];
+  for (double& x : v) ASSERT_TRUE(args >> x);
+  std::string parent, child, extra;
+  args >> parent >> child;
+  EXPECT_FALSE(args >> extra);
+  EXPECT_EQ(parent, "nao/torso");
+  EXPECT_EQ(child, "kinect_rgb_optical_frame");
+  EXPECT_EQ(Vec3(v[0], v[1], v[2]), r.t);
+  EXPECT_EQ(Eigen::Quaterniond(v[6], v[3], v[4], v[5]).coeffs(), r.q.coeffs());
+  // The same numbers in the ROS 2 command line of the comment.
+  EXPECT_NE(text.find("--frame-id nao/torso --child-frame-id kinect_rgb_optical_frame"), std::string::npos) << text;
+  EXPECT_EQ(text.find("WARNING"), std::string::npos);
+  // 90 degrees about z: (0, 0, sin 45, cos 45).
+  const auto z90 = staticTransformOf(Similarity::fromParts(1.0, Mat3(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ())), Vec3::Zero()), "a", "b");
+  EXPECT_NEAR(z90.rotation.z(), std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(z90.rotation.w(), std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(z90.rotation.x(), 0.0, 1e-15);
+}
+
+TEST(StaticTransform, ScaleAwayFromOneIsWarnedAboutWithItsEffect) {
+  const auto q = Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized()));
+  // Within the tolerance: no warning (the shipped calibration's 1.0004 is such a case).
+  EXPECT_TRUE(staticTransformOf(Similarity::fromParts(1.0 + 0.9e-3, q, Vec3::Zero()), "torso", "cam").warning.empty());
+  EXPECT_TRUE(staticTransformOf(Similarity::fromParts(1.0 - 0.9e-3, q, Vec3::Zero()), "torso", "cam").warning.empty());
+  for (const double scale : {1.012, 0.988}) {
+    const auto tf = staticTransformOf(Similarity::fromParts(scale, q, Vec3(0.1, 0.2, 0.3)), "torso", "cam");
+    ASSERT_FALSE(tf.warning.empty()) << scale;
+    EXPECT_NE(tf.warning.find(scale > 1 ? "1.012" : "0.988"), std::string::npos) << tf.warning;
+    EXPECT_NE(tf.warning.find("12 mm off per metre"), std::string::npos) << tf.warning;
+    const std::string text = staticTransformYaml(tf, "c.yaml");
+    EXPECT_NE(text.find("# WARNING: " + tf.warning), std::string::npos);
+    // The rigid part is kept exactly: R and t of the calibration.
+    const ReadTf r = readTfYaml(text);
+    EXPECT_LT((r.q.toRotationMatrix() - q.toRotationMatrix()).cwiseAbs().maxCoeff(), 1e-14);
+    EXPECT_EQ(r.t, Vec3(0.1, 0.2, 0.3));
+  }
+}
+
+TEST(StaticTransform, FrameIdsAreChecked) {
+  for (const char* good : {"torso", "nao/torso", "camera_rgb_optical_frame", "Cam2"})
+    EXPECT_NO_THROW(checkFrameId(good, "option --tf-child")) << good;
+  for (const char* bad : {"", "/torso", "torso/", "a//b", "cam era", "1cam", "_x", "cam-1", "caf\xc3\xa9"}) {
+    try {
+      checkFrameId(bad, "option --tf-child");
+      ADD_FAILURE() << "'" << bad << "' was accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("option --tf-child: '", 0), 0u) << e.what();
+    }
+  }
+  EXPECT_THROW(checkFrameId(std::string(257, 'a'), "x"), ConfigError);
+  EXPECT_THROW(staticTransformOf(Similarity::identity(), "torso", "torso"), ConfigError);
 }
 
 }  // namespace
