@@ -3,7 +3,8 @@
 # into a temporary prefix, checks what was installed, and builds and runs the consumer program
 # tests/package/consumer.cpp (FK, and the perception pipeline on clouds/clear.pcd after a trip through a PCL
 # cloud) three ways:
-#   1. find_package(naograsp CONFIG COMPONENTS kinematics perception) against the installed prefix;
+#   1. find_package(naograsp CONFIG COMPONENTS kinematics perception) against the installed prefix, and
+#      without components for tests/package/consumer_all.cpp (every module: a calibration, a grasp run);
 #   2. pkg-config (naograsp-kinematics, naograsp-perception) against the installed prefix;
 #   3. add_subdirectory() of this source tree (builds only the modules the program links).
 # Usage: scripts/check-package.sh BUILD_DIR [CXX_COMPILER]. Prints one line per step; exits 1 on the first
@@ -59,6 +60,9 @@ quiet cmake -S "$here/tests/package" -B "$work/find_package" "${gen[@]}" -DCMAKE
   -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_PREFIX_PATH="$prefix" -DNAOGRASP_CONSUMER_MODE=find_package
 quiet cmake --build "$work/find_package" --parallel "$jobs"
 run_consumer "$work/find_package/naograsp_consumer" "find_package"
+out=$("$work/find_package/naograsp_consumer_all" "$here/calib/pairs_canonical.csv" "$here/clouds/grasp_clear.pcd" \
+      "$here/calib/calib.yaml" "$here/grasp/grasp.yaml" 2>&1) || { echo "$out" >&2; fail "find_package: every module: the program failed"; }
+log "find_package, every module: $(tr '\n' ';' <<<"$out")"
 
 # 2. pkg-config against the installed prefix.
 pc_flags=$(PKG_CONFIG_PATH="$prefix/$libdir/pkgconfig" pkg-config --cflags --libs naograsp-kinematics naograsp-perception) ||

@@ -1,6 +1,7 @@
 # A tiny program built against naograsp the way a user builds it (scripts/check-package.sh, ctest test
 # `package_consumer`): NAOGRASP_CONSUMER_MODE=find_package uses an installed naograsp (CMAKE_PREFIX_PATH),
 # NAOGRASP_CONSUMER_MODE=subdirectory adds the source tree NAOGRASP_SOURCE with add_subdirectory().
+# consumer.cpp links two modules; consumer_all.cpp (find_package only) all of them.
 # Only the C++ language: the package must not need more of its users.
 cmake_minimum_required(VERSION 3.22)
 project(naograsp_consumer LANGUAGES CXX)
@@ -16,3 +17,10 @@ endif()
 
 add_executable(naograsp_consumer consumer.cpp)
 target_link_libraries(naograsp_consumer PRIVATE naograsp::kinematics naograsp::perception)
+
+# Against the installed package also every module (find_package without components: all of them).
+if(NAOGRASP_CONSUMER_MODE STREQUAL "find_package")
+  find_package(naograsp 0.1 CONFIG REQUIRED)
+  add_executable(naograsp_consumer_all consumer_all.cpp)
+  target_link_libraries(naograsp_consumer_all PRIVATE naograsp::workflow)
+endif()
