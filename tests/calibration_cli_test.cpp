@@ -155,8 +155,13 @@ TEST(CalibrateCli, StaticTfIsWrittenBesideTheCalibrationWithTheScaleWarned) {
   EXPECT_LT((Vec3(t["x"].as<double>(), t["y"].as<double>(), t["z"].as<double>()) - L.translation).norm(), 1e-9);
   // The scale (about 1.01) cannot go into a tf: one warning line on stderr, and the same in the file.
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find("warning: " + tf + ": the calibration's scale 1.01"), std::string::npos) << r.err;
-  EXPECT_NE(fileText(tf).find("# WARNING: the calibration's scale 1.01"), std::string::npos);
+  const std::string said = "warning: " + tf + ": the calibration's scale ";
+  const auto at = r.err.find(said);
+  ASSERT_NE(at, std::string::npos) << r.err;
+  EXPECT_NEAR(std::stod(r.err.substr(at + said.size())), 1.01, 3e-3) << r.err;
+  EXPECT_NE(r.err.find("is not 1"), std::string::npos) << r.err;
+  const std::string warning = r.err.substr(r.err.find("the calibration's scale "));
+  EXPECT_NE(fileText(tf).find("# WARNING: " + warning), std::string::npos) << "the same line in the file";
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["static_transform"]["out"], tf);
   EXPECT_FALSE(j["static_transform"]["warning"].is_null());

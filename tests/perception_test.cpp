@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <type_traits>
 
 #include "naograsp/core/csv.hpp"
 #include "naograsp/core/error.hpp"
@@ -925,7 +926,10 @@ void expectInteropRoundTrip(bool colour, bool label) {
   EXPECT_TRUE(std::isnan(pc.at(1, 1).x));
   EXPECT_EQ(pc.at(2, 0).z, c.xyz[2].z);
   EXPECT_FLOAT_EQ(pc.sensor_origin_.y(), -0.2f);
-  EXPECT_FLOAT_EQ(pc.sensor_orientation_.z(), -0.5f);
+  // viewpoint is (tx ty tz qw qx qy qz); PCL's quaternion is (w, x, y, z).
+  EXPECT_FLOAT_EQ(pc.sensor_orientation_.w(), 0.5f);
+  EXPECT_FLOAT_EQ(pc.sensor_orientation_.y(), -0.5f);
+  EXPECT_FLOAT_EQ(pc.sensor_orientation_.z(), 0.5f);
   const Cloud back = fromPcl(pc);
   ASSERT_EQ(back.width, 3u);
   ASSERT_EQ(back.height, 2u);
@@ -934,14 +938,18 @@ void expectInteropRoundTrip(bool colour, bool label) {
   for (std::size_t i = 0; i < 6; ++i) {
     EXPECT_TRUE(sameFloat(back.xyz[i].x, c.xyz[i].x) && sameFloat(back.xyz[i].y, c.xyz[i].y) &&
                 sameFloat(back.xyz[i].z, c.xyz[i].z)) << i;
-    if (colour) {
+    if constexpr (!std::is_same_v<PointT, pcl::PointXYZ>) {
+      ASSERT_TRUE(colour);
       EXPECT_EQ(back.rgba[i], c.rgba[i]) << i;
       // PCL's named channels agree with our packing (0xAARRGGBB).
       EXPECT_EQ(pc.points[i].r, red(c.rgba[i]));
       EXPECT_EQ(pc.points[i].g, green(c.rgba[i]));
       EXPECT_EQ(pc.points[i].b, blue(c.rgba[i]));
+      EXPECT_EQ(pc.points[i].a, c.rgba[i] >> 24);
     }
-    if (label) EXPECT_EQ(back.label[i], c.label[i]) << i;
+    if (label) {
+      EXPECT_EQ(back.label[i], c.label[i]) << i;
+    }
   }
   for (int k = 0; k < 7; ++k) EXPECT_NEAR(back.viewpoint[k], c.viewpoint[k], 1e-7) << k;
 }
