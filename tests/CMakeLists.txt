@@ -30,5 +30,7 @@ add_test(NAME layering COMMAND bash "${NAOGRASP_SOURCE_DIR}/scripts/check-layeri
 if(NAOGRASP_INSTALL AND NOT NAOGRASP_SANITIZE AND NOT NAOGRASP_BUILD_FUZZ)
   add_test(NAME package_consumer
            COMMAND bash "${NAOGRASP_SOURCE_DIR}/scripts/check-package.sh" "${PROJECT_BINARY_DIR}" "${CMAKE_CXX_COMPILER}")
-  set_tests_properties(package_consumer PROPERTIES TIMEOUT 900)
+  # The longest test (it compiles three small programs and, for add_subdirectory, three modules): a high cost
+  # makes ctest start it first, beside the others, rather than alone at the end.
+  set_tests_properties(package_consumer PROPERTIES TIMEOUT 900 COST 1000)
 endif()
