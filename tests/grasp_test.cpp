@@ -92,6 +92,52 @@ TEST_F(GraspRunTest, ClearSceneIsStraightAndReachesTheTrueCentre) {
   EXPECT_TRUE(r->check.ok()) << r->check.first_problem;
 }
 
+// The hand as NAOqi moves it (interpolated between its keys with zero tangents, like angleInterpolation):
+// fully open from the end of its opening until the arm is at p2, fully closed from the end of closing until
+// the arm is at p4, and open again at the end. (It used to start closing during the approach and opening
+// while still carrying the object.)
+TEST_F(GraspRunTest, TheHandIsOpenUntilP2AndClosedUntilP4AsItIsInterpolated) {
+  for (const std::string scene : {"grasp_clear", "grasp_obstacle"}) {
+    SCOPED_TRACE(scene);
+    const auto c = config();
+    const auto r = run(scene, c);
+    ASSERT_TRUE(r.ok()) << r.message();
+    const auto& tr = r->trajectory;
+    auto lastTime = [&](const std::string& label) {
+      double t = -1.0;
+      for (std::size_t k = 0; k < tr.size(); ++k)
+        if (tr.labels[k] == label) t = tr.times_s[k];
+      return t;
+    };
+    const double t_p2 = lastTime("p2"), t_closed = lastTime("p2_closed"), t_p4 = lastTime("p4"), t_end = lastTime("p4_open");
+    ASSERT_GT(t_p2, 0.0);
+    ASSERT_GT(t_closed, t_p2);
+    ASSERT_GT(t_p4, t_closed);
+    ASSERT_GT(t_end, t_p4);
+    const auto& keys = tr.hand_keys;
+    ASSERT_GE(keys.size(), 2u);
+    auto hand = [&](double t) {
+      if (t <= keys.front().time_s) return keys.front().value;
+      for (std::size_t i = 1; i < keys.size(); ++i) {
+        if (t > keys[i].time_s) continue;
+        const double u = (t - keys[i - 1].time_s) / (keys[i].time_s - keys[i - 1].time_s);
+        return keys[i - 1].value + (keys[i].value - keys[i - 1].value) * u * u * (3.0 - 2.0 * u);
+      }
+      return keys.back().value;
+    };
+    const double opened = keys.front().time_s;
+    ASSERT_LE(opened, t_p2) << "the arm waits for the hand to open";
+    for (int i = 0; i <= 400; ++i) {
+      const double t1 = opened + (t_p2 - opened) * i / 400.0;
+      EXPECT_NEAR(hand(t1), 1.0, 1e-12) << "approach, t = " << t1;
+      const double t2 = t_closed + (t_p4 - t_closed) * i / 400.0;
+      EXPECT_NEAR(hand(t2), 0.0, 1e-12) << "carrying, t = " << t2;
+    }
+    EXPECT_NEAR(hand(t_end), 1.0, 1e-12);
+    EXPECT_LT(hand(0.5 * (t_p2 + t_closed)), 1.0);
+  }
+}
+
 TEST_F(GraspRunTest, ObstacleSceneDetoursAndEverySamplePassesAnIndependentCheck) {
   const auto c = config();
   const auto r = run("grasp_obstacle", c);

@@ -333,6 +333,9 @@ JointTrajectory convertAndTime(const GraspRun& run, const GraspConfig& config, c
     traj.carrying.resize(traj.size(), carrying);
     if (!keys.empty()) q_cur = keys.back();
     if (seg.to == "p2") {
+      // The hand is interpolated between its keys like every joint: without the key "still open on
+      // arrival" it would start closing as soon as it was open, during the approach.
+      if (t > traj.hand_keys.back().time_s) traj.hand_keys.push_back({t, 1.0});
       traj.hand_events.push_back({t, "close", "p2"});
       hold(t + config.trajectory.hand_close_s, "p2_closed", false);
       traj.hand_keys.push_back({t, 0.0});  // closed when the arm leaves p2
@@ -340,6 +343,7 @@ JointTrajectory convertAndTime(const GraspRun& run, const GraspConfig& config, c
     }
   }
   traj.hand_events.push_back({t, "open", "p4"});
+  if (t > traj.hand_keys.back().time_s) traj.hand_keys.push_back({t, 0.0});  // still closed on arrival at p4
   traj.hand_keys.push_back({t + config.trajectory.hand_open_s, 1.0});
   hold(t + config.trajectory.hand_open_s, "p4_open", true);
   return traj;
