@@ -117,25 +117,129 @@ struct View {
     const double fu = (p[axis_u] - u0) / (u1 - u0), fv = (p[axis_v] - v0) / (v1 - v0);
     return {rect.x + static_cast<int>(fu * rect.width), rect.y + rect.height - static_cast<int>(fv * rect.height)};
   }
+  int pxU(double u) const { return rect.x + static_cast<int>((u - u0) / (u1 - u0) * rect.width); }
+  int pxV(double v) const { return rect.y + rect.height - static_cast<int>((v - v0) / (v1 - v0) * rect.height); }
 };
 
+const cv::Scalar kBlack(0, 0, 0), kTarget(60, 60, 220), kArm(90, 170, 90), kShoulder(0, 100, 0), kTorso(150, 90, 40),
+    kStraight(0, 140, 255);
+const cv::Scalar kSegColour[] = {{200, 60, 0}, {160, 0, 160}, {0, 120, 200}, {0, 160, 0}};
+constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+
+void text(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.42) {
+  cv::putText(img, s, at, kFont, scale, kBlack, 1, cv::LINE_AA);
+}
+
+/// Metric ticks every 5 cm on the bottom and left edges (labels in m, torso frame) and the axis names.
+void drawTicks(cv::Mat& img, const View& v, const std::string& u_name, const std::string& v_name) {
+  auto ticks = [](double a, double b) {
+    std::vector<double> t;
+    const double lo = std::min(a, b), hi = std::max(a, b);
+    for (double x = std::ceil(lo / 0.05 - 1e-9) * 0.05; x <= hi + 1e-9; x += 0.05) t.push_back(std::abs(x) < 1e-9 ? 0.0 : x);
+    return t;
+  };
+  char buf[32];
+  for (double u : ticks(v.u0, v.u1)) {
+    const int x = v.pxU(u), y = v.rect.y + v.rect.height;
+    const bool major = std::abs(std::remainder(u, 0.1)) < 1e-6;
+    cv::line(img, {x, y}, {x, y + (major ? 7 : 4)}, kBlack, 1);
+    if (!major) continue;
+    std::snprintf(buf, sizeof buf, "%.1f", u);
+    int base = 0;
+    const cv::Size sz = cv::getTextSize(buf, kFont, 0.38, 1, &base);
+    cv::putText(img, buf, {x - sz.width / 2, y + 8 + sz.height}, kFont, 0.38, kBlack, 1, cv::LINE_AA);
+  }
+  for (double w : ticks(v.v0, v.v1)) {
+    const int x = v.rect.x, y = v.pxV(w);
+    const bool major = std::abs(std::remainder(w, 0.1)) < 1e-6;
+    cv::line(img, {x - (major ? 7 : 4), y}, {x, y}, kBlack, 1);
+    if (!major) continue;
+    std::snprintf(buf, sizeof buf, "%.1f", w);
+    int base = 0;
+    const cv::Size sz = cv::getTextSize(buf, kFont, 0.38, 1, &base);
+    cv::putText(img, buf, {x - 9 - sz.width, y + sz.height / 2}, kFont, 0.38, kBlack, 1, cv::LINE_AA);
+  }
+  int base = 0;
+  const cv::Size su = cv::getTextSize(u_name, kFont, 0.42, 1, &base);
+  text(img, u_name, {v.rect.x + v.rect.width - su.width, v.rect.y + v.rect.height + 34});
+  text(img, v_name, {v.rect.x - 52, v.rect.y + 14});
+}
+
+/// Places text labels next to their points so that no two labels (and no label and another point) overlap:
+/// the first free spot among 8 directions at growing distances; a white box keeps each readable.
+class LabelPlacer {
+ public:
+  explicit LabelPlacer(cv::Rect bounds) : bounds_(bounds) {}
+  void avoidPoint(cv::Point p) { taken_.emplace_back(p.x - 4, p.y - 4, 9, 9); }
+  void place(cv::Mat& img, const std::string& s, cv::Point at) {
+    int base = 0;
+    const cv::Size sz = cv::getTextSize(s, kFont, 0.42, 1, &base);
+    const int w = sz.width + 4, h = sz.height + base + 3;
+    cv::Rect best(at.x + 6, at.y - h - 4, w, h);
+    bool found = false;
+    for (int r = 6; r <= 60 && !found; r += 9) {
+      const cv::Point offs[] = {{r, -h - r / 2}, {r, r / 2}, {-w - r, -h - r / 2}, {-w - r, r / 2},
+                                {-w / 2, -h - r},  {-w / 2, r}, {r, -h / 2},       {-w - r, -h / 2}};
+      for (const cv::Point& o : offs) {
+        const cv::Rect c(at.x + o.x, at.y + o.y, w, h);
+        if ((c & bounds_) != c) continue;
+        bool clash = false;
+        for (const cv::Rect& t : taken_) clash = clash || (c & t).area() > 0;
+        if (!clash) {
+          best = c;
+          found = true;
+          break;
+        }
+      }
+    }
+    taken_.push_back(best);
+    cv::rectangle(img, best, cv::Scalar(255, 255, 255), cv::FILLED);
+    cv::line(img, at, {std::clamp(at.x, best.x, best.x + best.width), std::clamp(at.y, best.y, best.y + best.height)},
+             cv::Scalar(120, 120, 120), 1, cv::LINE_AA);
+    cv::putText(img, s, {best.x + 2, best.y + sz.height + 1}, kFont, 0.42, kBlack, 1, cv::LINE_AA);
+  }
+
+ private:
+  cv::Rect bounds_;
+  std::vector<cv::Rect> taken_;
+};
+
+void drawBoxOutline(cv::Mat& img, const View& v, const mapping::Box& box, const cv::Scalar& colour, bool fill) {
+  std::vector<cv::Point> corners, hull;
+  for (int k = 0; k < 8; ++k) {
+    const Vec3 sgn((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
+    corners.push_back(v.px(box.T_torso_box * Vec3(sgn.cwiseProduct(box.half_extents))));
+  }
+  cv::convexHull(corners, hull);
+  if (fill) cv::fillConvexPoly(img, hull, colour, cv::LINE_AA);
+  else cv::polylines(img, hull, true, colour, 2, cv::LINE_AA);
+}
+
+void dashed(cv::Mat& img, const View& v, const Vec3& a, const Vec3& b, const cv::Scalar& colour) {
+  for (int k = 0; k < 20; k += 2)
+    cv::line(img, v.px(a + (b - a) * (k / 20.0)), v.px(a + (b - a) * ((k + 1) / 20.0)), colour, 2, cv::LINE_AA);
+}
+
+double tableTop(const workflow::GraspRun& r);
+
 std::vector<unsigned char> drawScene(const grasp::GraspConfig& c, const workflow::GraspRun& r) {
-  const int W = 560, H = 560, pad = 30;
-  cv::Mat img(H + 2 * pad, 2 * W + 3 * pad, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int W = 540, H = 540, left = 60, gap = 80, top = 34, below = 44, legend_h = 64;
+  cv::Mat img(top + H + below + legend_h, left + 2 * W + gap + 20, CV_8UC3, cv::Scalar(255, 255, 255));
   // Top view: x up the page, y to the left (as seen from above, robot facing up). Side view: x right, z up.
-  View top{1, 0, 0.15, -0.35, -0.12, 0.38, cv::Rect(pad, pad, W, H)};
-  View side{0, 2, -0.12, 0.38, -0.20, 0.30, cv::Rect(2 * pad + W, pad, W, H)};
-  for (const View* v : {&top, &side}) {
-    cv::rectangle(img, v->rect, cv::Scalar(0, 0, 0), 1);
+  View top_view{1, 0, 0.15, -0.35, -0.12, 0.38, cv::Rect(left, top, W, H)};
+  View side_view{0, 2, -0.12, 0.38, -0.20, 0.30, cv::Rect(left + W + gap, top, W, H)};
+  const auto arm = kinematics::ArmModel::nao(c.side, 4);
+  const double cell = r.map->config().resolution_m;
+  const double table_top = tableTop(r);
+  for (const View* v : {&top_view, &side_view}) {
+    const bool is_top = v == &top_view;
     // Voxels shaded by the coordinate the view hides (height from above, depth from the side), nearest
-    // to the viewer drawn last and darkest.
-    const double cell = r.map->config().resolution_m;
+    // to the viewer drawn last and darkest; table grey, obstacles brown.
     auto leaves = r.map->occupiedLeaves();
     const int hidden = 3 - v->axis_u - v->axis_v;
     const double sign = hidden == 2 ? 1.0 : -1.0;  // from above: high is near; from the side (-y): low y is near
-    std::sort(leaves.begin(), leaves.end(), [&](const auto& a, const auto& b) {
-      return sign * a.center[hidden] < sign * b.center[hidden];
-    });
+    std::sort(leaves.begin(), leaves.end(),
+              [&](const auto& a, const auto& b) { return sign * a.center[hidden] < sign * b.center[hidden]; });
     double lo = 1e9, hi = -1e9;
     for (const auto& l : leaves) {
       lo = std::min(lo, sign * l.center[hidden]);
@@ -144,27 +248,19 @@ std::vector<unsigned char> drawScene(const grasp::GraspConfig& c, const workflow
     for (const auto& leaf : leaves) {
       const double h = 0.5 * std::max(leaf.size_m, cell);
       const double f = hi > lo ? (sign * leaf.center[hidden] - lo) / (hi - lo) : 0.0;
-      const int g = static_cast<int>(215 - 150 * f);
+      const bool obstacle = leaf.center.z() - h > table_top - 1e-9;
+      const cv::Scalar colour = obstacle ? cv::Scalar(70 - 40 * f, 120 - 60 * f, 200 - 90 * f)
+                                         : cv::Scalar(215 - 110 * f, 215 - 110 * f, 215 - 110 * f);
       const cv::Point a = v->px(leaf.center - Vec3::Constant(h)), b = v->px(leaf.center + Vec3::Constant(h));
       cv::rectangle(img, cv::Rect(cv::Point(std::min(a.x, b.x), std::min(a.y, b.y)),
                                   cv::Point(std::max(a.x, b.x), std::max(a.y, b.y))) & v->rect,
-                    cv::Scalar(g, g, g), cv::FILLED);
+                    colour, cv::FILLED);
     }
-    // Target box (its 8 corners' hull).
-    std::vector<cv::Point> corners;
-    for (int k = 0; k < 8; ++k) {
-      const Vec3 s((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
-      corners.push_back(v->px(r.target_box_torso.T_torso_box * Vec3(s.cwiseProduct(r.target_box_torso.half_extents))));
-    }
-    std::vector<cv::Point> hull;
-    cv::convexHull(corners, hull);
-    cv::fillConvexPoly(img, hull, cv::Scalar(60, 60, 220));
+    // Robot body: the torso box (outline) and the shoulder.
+    drawBoxOutline(img, *v, c.collision.torso, kTorso, false);
+    drawBoxOutline(img, *v, r.target_box_torso, kTarget, true);
     // Straight p0 -> p1 for comparison (dashed), arm poses, then the hand path.
-    const Vec3 p0 = r.waypoints[0].position, p1 = r.waypoints[1].position;
-    for (int k = 0; k < 20; k += 2)
-      cv::line(img, v->px(p0 + (p1 - p0) * (k / 20.0)), v->px(p0 + (p1 - p0) * ((k + 1) / 20.0)),
-               cv::Scalar(0, 140, 255), 1, cv::LINE_AA);
-    const auto arm = kinematics::ArmModel::nao(c.side, 4);
+    dashed(img, *v, r.waypoints[0].position, r.waypoints[1].position, kStraight);
     kinematics::ArmData data(arm);
     const std::size_t stride = std::max<std::size_t>(1, r.trajectory.size() / 12);
     for (std::size_t k = 0; k < r.trajectory.size(); k += stride) {
@@ -172,28 +268,62 @@ std::vector<unsigned char> drawScene(const grasp::GraspConfig& c, const workflow
       const Vec3 sh = arm.shoulderPosition();
       const Vec3 el = data.T_torso_link[1].translation(), wr = data.T_torso_link[2].translation(),
                  ha = data.T_torso_link[3].translation();
-      cv::line(img, v->px(sh), v->px(el), cv::Scalar(90, 170, 90), 2, cv::LINE_AA);
-      cv::line(img, v->px(el), v->px(wr), cv::Scalar(90, 170, 90), 2, cv::LINE_AA);
-      cv::line(img, v->px(wr), v->px(ha), cv::Scalar(90, 170, 90), 2, cv::LINE_AA);
+      cv::line(img, v->px(sh), v->px(el), kArm, 2, cv::LINE_AA);
+      cv::line(img, v->px(el), v->px(wr), kArm, 2, cv::LINE_AA);
+      cv::line(img, v->px(wr), v->px(ha), kArm, 2, cv::LINE_AA);
     }
-    const cv::Scalar seg_colour[] = {{200, 60, 0}, {160, 0, 160}, {0, 120, 200}, {0, 160, 0}};
     for (std::size_t s = 0; s < r.segments.size(); ++s) {
       const auto& hp = r.segments[s].hand_path;
-      for (std::size_t i = 1; i < hp.size(); ++i)
-        cv::line(img, v->px(hp[i - 1]), v->px(hp[i]), seg_colour[s % 4], 2, cv::LINE_AA);
+      for (std::size_t i = 1; i < hp.size(); ++i) cv::line(img, v->px(hp[i - 1]), v->px(hp[i]), kSegColour[s % 4], 2, cv::LINE_AA);
     }
+    cv::circle(img, v->px(arm.shoulderPosition()), 6, kShoulder, cv::FILLED, cv::LINE_AA);
+    LabelPlacer labels(v->rect);
     for (const auto& w : r.waypoints) {
-      cv::circle(img, v->px(w.position), 4, cv::Scalar(0, 0, 0), cv::FILLED);
-      cv::putText(img, w.label, v->px(w.position) + cv::Point(5, -5), cv::FONT_HERSHEY_SIMPLEX, 0.45,
-                  cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+      cv::circle(img, v->px(w.position), 4, kBlack, cv::FILLED, cv::LINE_AA);
+      labels.avoidPoint(v->px(w.position));
     }
-    cv::circle(img, v->px(arm.shoulderPosition()), 5, cv::Scalar(0, 100, 0), cv::FILLED);
+    labels.avoidPoint(v->px(arm.shoulderPosition()));
+    for (const auto& w : r.waypoints) labels.place(img, w.label, v->px(w.position));
+    labels.place(img, "shoulder", v->px(arm.shoulderPosition()));
+    labels.place(img, "torso", v->px(c.collision.torso.T_torso_box.translation()));
+    cv::rectangle(img, v->rect, kBlack, 1);
+    text(img, is_top ? "top view, from above: x forward (up), y left" : "side view, from the right: x forward, z up",
+         {v->rect.x, v->rect.y - 10}, 0.5);
+    if (is_top) drawTicks(img, *v, "y (m) <-", "x (m)");
+    else drawTicks(img, *v, "x (m) ->", "z (m)");
   }
-  cv::putText(img, "top view (x up, y left)", {pad + 5, pad + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
-  cv::putText(img, "side view (x right, z up)", {2 * pad + W + 5, pad + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1,
-              cv::LINE_AA);
-  cv::putText(img, "grey: map voxels (darker = nearer the viewer)  red: target  dashed: straight p0-p1  green: arm  lines: hand path",
-              {pad, H + 2 * pad - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1, cv::LINE_AA);
+  // Legend: every colour in the picture.
+  int x = left, y = top + H + below + 18;
+  auto item = [&](const std::string& label, auto&& swatch) {
+    int base = 0;
+    const int w = cv::getTextSize(label, kFont, 0.42, 1, &base).width;
+    if (x + 26 + w > img.cols - 10) {
+      x = left;
+      y += 24;
+    }
+    swatch(cv::Rect(x, y - 10, 20, 12));
+    text(img, label, {x + 26, y});
+    x += 26 + w + 18;
+  };
+  auto filled = [&](cv::Scalar col) { return [&img, col](cv::Rect rc) { cv::rectangle(img, rc, col, cv::FILLED); }; };
+  auto stroke = [&](cv::Scalar col, bool dash) {
+    return [&img, col, dash](cv::Rect rc) {
+      const int yy = rc.y + rc.height / 2;
+      if (!dash) cv::line(img, {rc.x, yy}, {rc.x + rc.width, yy}, col, 2, cv::LINE_AA);
+      else
+        for (int k = 0; k < rc.width; k += 6) cv::line(img, {rc.x + k, yy}, {rc.x + std::min(k + 3, rc.width), yy}, col, 2);
+    };
+  };
+  item("table (map voxels; darker = nearer)", filled(cv::Scalar(160, 160, 160)));
+  item("obstacles above the table", filled(cv::Scalar(50, 90, 150)));
+  item("target (estimated box)", filled(kTarget));
+  item("torso", [&](cv::Rect rc) { cv::rectangle(img, rc, kTorso, 2); });
+  item("shoulder", [&](cv::Rect rc) { cv::circle(img, {rc.x + 10, rc.y + 6}, 6, kShoulder, cv::FILLED, cv::LINE_AA); });
+  item("arm poses", stroke(kArm, false));
+  item("straight p0-p1", stroke(kStraight, true));
+  for (std::size_t s = 0; s < r.segments.size(); ++s)
+    item("hand " + r.segments[s].from + "-" + r.segments[s].to + (r.segments[s].planned ? " (planned)" : ""),
+         stroke(kSegColour[s % 4], false));
   std::vector<unsigned char> png;
   cv::imencode(".png", img, png);
   return png;
@@ -217,26 +347,83 @@ std::string rosTrajectoryText(const workflow::GraspRun& run) {
             start.str() + " (rad); before their first keys the wrist yaw and the hand are taken at their first values."});
 }
 
-std::string sceneToPly(const workflow::GraspRun& r) {
-  const auto leaves = r.map->occupiedLeaves();
-  std::vector<Vec3> path;
-  for (const auto& s : r.segments)
-    for (const auto& p : s.hand_path)
-      if (path.empty() || (path.back() - p).norm() > 1e-12) path.push_back(p);
+/// The height (torso z, m) at and below which map voxels are the table: the target's base plus one voxel
+/// (objects stand on the table); voxels entirely above it are obstacles.
+double tableTop(const workflow::GraspRun& r) {
+  double base_z = 1e9;
+  for (int k = 0; k < 8; ++k) {
+    const Vec3 sgn((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
+    base_z = std::min(base_z, (r.target_box_torso.T_torso_box * Vec3(sgn.cwiseProduct(r.target_box_torso.half_extents))).z());
+  }
+  return base_z + r.map->config().resolution_m;
+}
+
+/// scene.ply: coloured points and polylines (MeshLab, Open3D, CloudCompare): map voxels (table grey,
+/// obstacles brown), the target box's corners and edges (red) and centre, the torso box (blue), the arm at
+/// a dozen poses (green: shoulder-elbow-wrist-hand), and the hand path per segment (the picture's colours).
+std::string sceneToPly(const grasp::GraspConfig& c, const workflow::GraspRun& r) {
+  struct V {
+    Vec3 p;
+    int rgb[3];
+  };
+  std::vector<V> verts;
+  std::vector<std::pair<std::size_t, std::size_t>> edges;
+  auto vertex = [&](const Vec3& p, int red, int green, int blue) {
+    verts.push_back({p, {red, green, blue}});
+    return verts.size() - 1;
+  };
+  const double table_top = tableTop(r);
+  for (const auto& l : r.map->occupiedLeaves()) {
+    const bool obstacle = l.center.z() - 0.5 * l.size_m > table_top - 1e-9;
+    if (obstacle) vertex(l.center, 150, 90, 50);
+    else vertex(l.center, 160, 160, 160);
+  }
+  auto box = [&](const mapping::Box& b, int red, int green, int blue) {
+    std::size_t first = verts.size();
+    for (int k = 0; k < 8; ++k) {
+      const Vec3 sgn((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
+      vertex(b.T_torso_box * Vec3(sgn.cwiseProduct(b.half_extents)), red, green, blue);
+    }
+    for (int a = 0; a < 8; ++a)
+      for (int bit : {1, 2, 4})
+        if (!(a & bit)) edges.emplace_back(first + a, first + (a | bit));
+  };
+  box(r.target_box_torso, 220, 30, 30);
+  vertex(r.target_center_torso, 220, 30, 30);
+  box(c.collision.torso, 40, 90, 150);
+  const auto arm = kinematics::ArmModel::nao(c.side, 4);
+  kinematics::ArmData data(arm);
+  const std::size_t stride = std::max<std::size_t>(1, r.trajectory.size() / 12);
+  for (std::size_t k = 0; k < r.trajectory.size(); k += stride) {
+    kinematics::forwardKinematics(arm, r.trajectory.joints[k], data);
+    std::size_t prev = vertex(arm.shoulderPosition(), 90, 170, 90);
+    for (int link : {1, 2, 3}) {
+      const std::size_t v = vertex(data.T_torso_link[link].translation(), 90, 170, 90);
+      edges.emplace_back(prev, v);
+      prev = v;
+    }
+  }
+  const int seg_rgb[4][3] = {{0, 60, 200}, {160, 0, 160}, {200, 120, 0}, {0, 160, 0}};  // kSegColour as RGB
+  for (std::size_t sgi = 0; sgi < r.segments.size(); ++sgi) {
+    const auto& hp = r.segments[sgi].hand_path;
+    const int* col = seg_rgb[sgi % 4];
+    for (std::size_t i = 0; i < hp.size(); ++i) {
+      const std::size_t v = vertex(hp[i], col[0], col[1], col[2]);
+      if (i > 0) edges.emplace_back(v - 1, v);
+    }
+  }
   std::ostringstream s;
   s.precision(7);
-  s << "ply\nformat ascii 1.0\ncomment naograsp grasp scene: map voxels (grey), target centre (red), hand path (blue "
-       "polyline)\n";
-  s << "element vertex " << leaves.size() + 1 + path.size() << "\nproperty float x\nproperty float y\nproperty float z\n"
+  s << "ply\nformat ascii 1.0\ncomment naograsp grasp scene, torso frame (m): map voxels (table grey, obstacles "
+       "brown), target box and centre (red), torso (blue), arm poses (green), hand path per segment (blue, purple, "
+       "orange, green)\n";
+  s << "element vertex " << verts.size() << "\nproperty float x\nproperty float y\nproperty float z\n"
     << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-  s << "element edge " << (path.empty() ? 0 : path.size() - 1) << "\nproperty int vertex1\nproperty int vertex2\n"
+  s << "element edge " << edges.size() << "\nproperty int vertex1\nproperty int vertex2\n"
     << "end_header\n";
-  for (const auto& l : leaves) s << l.center.x() << " " << l.center.y() << " " << l.center.z() << " 160 160 160\n";
-  const Vec3& t = r.target_center_torso;
-  s << t.x() << " " << t.y() << " " << t.z() << " 220 30 30\n";
-  for (const auto& p : path) s << p.x() << " " << p.y() << " " << p.z() << " 30 60 220\n";
-  const std::size_t base = leaves.size() + 1;
-  for (std::size_t i = 1; i < path.size(); ++i) s << base + i - 1 << " " << base + i << "\n";
+  for (const V& v : verts)
+    s << v.p.x() << " " << v.p.y() << " " << v.p.z() << " " << v.rgb[0] << " " << v.rgb[1] << " " << v.rgb[2] << "\n";
+  for (const auto& [a, b] : edges) s << a << " " << b << "\n";
   return s.str();
 }
 
@@ -251,7 +438,7 @@ json writeOutputs(OutputFolder& folder, const GraspOptions& o, const grasp::Gras
   const json report = reportJson(o, config, run, calib, current);
   const std::string report_text = jsonText(report);
   const auto png = drawScene(config, run);
-  const std::string ply = sceneToPly(run);
+  const std::string ply = sceneToPly(config, run);
   const auto cfg = grasp::toYaml(config);
   // Into the staging folder; published whole by commit() (a full disk or a kill leaves the previous set).
   const auto path = [&](const char* name) { return folder.path(name); };
