@@ -92,7 +92,7 @@ void edt1d(float* f, int n, std::size_t stride, std::vector<int>& v, std::vector
 
 }  // namespace
 
-std::vector<Vec3> sampleWorkspaceJointGrid(const ArmModel& model, double step_rad) {
+std::vector<Vec3> sampleWorkspaceJointGrid(const ArmModel& model, double step_rad, const ProgressFn& progress) {
   if (!(step_rad > 0.0) || !(step_rad <= kPi))
     throw ConfigError("workspace step = " + std::to_string(step_rad) + " rad (must be in (0, pi])");
   int counts[4];
@@ -112,7 +112,7 @@ std::vector<Vec3> sampleWorkspaceJointGrid(const ArmModel& model, double step_ra
   auto at = [&](int i, int k) {
     return model.lowerLimits()[i] + (model.upperLimits()[i] - model.lowerLimits()[i]) * k / (counts[i] - 1);
   };
-  for (int a = 0; a < counts[0]; ++a)
+  for (int a = 0; a < counts[0]; ++a) {
     for (int b = 0; b < counts[1]; ++b)
       for (int c = 0; c < counts[2]; ++c)
         for (int d = 0; d < counts[3]; ++d) {
@@ -123,18 +123,22 @@ std::vector<Vec3> sampleWorkspaceJointGrid(const ArmModel& model, double step_ra
           forwardKinematics(model, q, data);
           out.push_back(data.T_torso_link[static_cast<int>(ArmLink::kHand)].translation());
         }
+    if (progress) progress(static_cast<std::size_t>(a) + 1, static_cast<std::size_t>(counts[0]), "joint grid");
+  }
   return out;
 }
 
-std::vector<Vec3> sampleWorkspaceGeometric(const ArmModel& model, double spacing_m) {
+std::vector<Vec3> sampleWorkspaceGeometric(const ArmModel& model, double spacing_m, const ProgressFn& progress) {
   const Grid g = gridAroundShoulder(model, spacing_m, "workspace spacing_m");
   std::vector<Vec3> out;
-  for (int z = 0; z < g.dims.z(); ++z)
+  for (int z = 0; z < g.dims.z(); ++z) {
     for (int y = 0; y < g.dims.y(); ++y)
       for (int x = 0; x < g.dims.x(); ++x) {
         const Vec3 p = g.origin + spacing_m * Vec3(x + 0.5, y + 0.5, z + 0.5);
         if (reachableByIk(model, p, 64)) out.push_back(p);
       }
+    if (progress) progress(static_cast<std::size_t>(z) + 1, static_cast<std::size_t>(g.dims.z()), "IK grid");
+  }
   return out;
 }
 
@@ -184,7 +188,7 @@ void writeWorkspaceCloud(const std::string& path, const std::vector<Vec3>& point
   throw ConfigError(path + ": unknown point cloud extension (must be .pcd or .ply)");
 }
 
-ReachabilityMap ReachabilityMap::build(const ArmModel& model, double voxel_m) {
+ReachabilityMap ReachabilityMap::build(const ArmModel& model, double voxel_m, const ProgressFn& progress) {
   const Grid g = gridAroundShoulder(model, voxel_m, "reachability voxel_m");
   ReachabilityMap m;
   m.voxel_m_ = voxel_m;
@@ -193,7 +197,7 @@ ReachabilityMap ReachabilityMap::build(const ArmModel& model, double voxel_m) {
   const std::size_t total = static_cast<std::size_t>(g.dims.x()) * g.dims.y() * g.dims.z();
   m.reachable_.assign(total, 0);
   m.distance_m_.assign(total, std::numeric_limits<float>::infinity());
-  for (int z = 0; z < g.dims.z(); ++z)
+  for (int z = 0; z < g.dims.z(); ++z) {
     for (int y = 0; y < g.dims.y(); ++y)
       for (int x = 0; x < g.dims.x(); ++x) {
         const Vec3 p = g.origin + voxel_m * Vec3(x + 0.5, y + 0.5, z + 0.5);
@@ -203,6 +207,8 @@ ReachabilityMap ReachabilityMap::build(const ArmModel& model, double voxel_m) {
           ++m.reachable_count_;
         }
       }
+    if (progress) progress(static_cast<std::size_t>(z) + 1, static_cast<std::size_t>(g.dims.z()), "reachability map");
+  }
   if (m.reachable_count_ == 0) throw ConfigError("reachability map: no reachable voxel (voxel_m too large?)");
   const int nmax = std::max({g.dims.x(), g.dims.y(), g.dims.z()});
   std::vector<int> v(nmax + 1);

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "naograsp/core/progress.hpp"
 #include "naograsp/kinematics/arm_model.hpp"
 
 namespace naograsp::kinematics {
@@ -14,12 +15,13 @@ namespace naograsp::kinematics {
 /// Joint-space iteration: the hand point for every configuration of a regular grid over the joint limits
 /// with about `step_rad` between samples (each joint includes both limits). Wrist yaw is held at 0 (it
 /// moves the hand point by at most 2 HandOffsetZ). Throws ConfigError if step_rad is not in (0, pi].
-std::vector<Vec3> sampleWorkspaceJointGrid(const ArmModel& model, double step_rad);
+/// `progress`, if set, is told after each value of the first joint (done/total of its grid values).
+std::vector<Vec3> sampleWorkspaceJointGrid(const ArmModel& model, double step_rad, const ProgressFn& progress = {});
 
 /// Geometric method: the centres of a cubic grid with `spacing_m` around the shoulder (radius maxReach())
 /// that the analytical position IK reaches within the joint limits. Throws ConfigError if spacing_m <= 0 or
-/// the grid would exceed 2e7 cells.
-std::vector<Vec3> sampleWorkspaceGeometric(const ArmModel& model, double spacing_m);
+/// the grid would exceed 2e7 cells. `progress`, if set, is told after each z layer of the grid.
+std::vector<Vec3> sampleWorkspaceGeometric(const ArmModel& model, double spacing_m, const ProgressFn& progress = {});
 
 /// Writes points as a binary PCD (x y z float) atomically. Throws IoError naming the path.
 void writeWorkspacePcd(const std::string& path, const std::vector<Vec3>& points);
@@ -63,7 +65,8 @@ ReachDistance distanceToReachable(const ArmModel& model, const Vec3& p_torso_m,
 class ReachabilityMap {
  public:
   /// Builds the map for `model` with cubic voxels of `voxel_m` (throws ConfigError if <= 0 or too many).
-  static ReachabilityMap build(const ArmModel& model, double voxel_m);
+  /// `progress`, if set, is told after each z layer of the IK pass (the distance transform is quick).
+  static ReachabilityMap build(const ArmModel& model, double voxel_m, const ProgressFn& progress = {});
 
   /// True if the voxel containing p (torso frame, m) is reachable.
   bool isReachable(const Vec3& p) const;
