@@ -25,3 +25,19 @@ target_link_libraries(naograsp PRIVATE naograsp_app_support)
 target_compile_definitions(naograsp PRIVATE NAOGRASP_VERSION="${PROJECT_VERSION}"
                                             NAOGRASP_SHARED_DIR="${NAOGRASP_SHARED_DIR}"
                                             NAOGRASP_SOURCE_DIR="${NAOGRASP_SOURCE_DIR}")
+
+# The build's commit for `naograsp --version`, taken at every build (not only at configure time).
+set(_build_info "${CMAKE_CURRENT_BINARY_DIR}/naograsp_build_info.hpp")
+add_custom_target(naograsp_build_info
+                  COMMAND "${CMAKE_COMMAND}" -DSRC=${NAOGRASP_SOURCE_DIR} -DOUT=${_build_info}
+                          -P "${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake"
+                  BYPRODUCTS "${_build_info}" COMMENT "naograsp: build commit" VERBATIM)
+add_dependencies(naograsp naograsp_build_info)
+
+# The bash completion script and man page, generated from the command definitions by the command itself.
+add_custom_command(OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/naograsp.bash" "${CMAKE_CURRENT_BINARY_DIR}/naograsp.1"
+                   COMMAND naograsp completion bash --out "${CMAKE_CURRENT_BINARY_DIR}/naograsp.bash"
+                   COMMAND naograsp man --out "${CMAKE_CURRENT_BINARY_DIR}/naograsp.1"
+                   DEPENDS naograsp COMMENT "naograsp: bash completion and man page" VERBATIM)
+add_custom_target(naograsp_docs ALL DEPENDS "${CMAKE_CURRENT_BINARY_DIR}/naograsp.bash"
+                                            "${CMAKE_CURRENT_BINARY_DIR}/naograsp.1")

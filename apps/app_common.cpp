@@ -20,11 +20,64 @@
 #include "naograsp/core/error.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/output_set.hpp"
+#include "naograsp/core/timer.hpp"
 #include "naograsp/core/validate.hpp"
 
 namespace naograsp::app {
 
 std::atomic<bool> g_stop_requested{false};
+Verbosity g_verbosity = Verbosity::kNormal;
+
+namespace {
+/// The command being run (for detail/note), set by setCommand's callback.
+std::string g_command_name;
+}  // namespace
+
+namespace {
+/// One write per line, so lines from worker threads do not interleave.
+void stderrLine(const std::string& what) {
+  std::cerr << ("naograsp " + g_command_name + ": " + printableLine(what) + "\n") << std::flush;
+}
+}  // namespace
+
+void detail(const std::string& what) {
+  if (verbose()) stderrLine(what);
+}
+
+void note(const std::string& what) {
+  if (!quiet()) stderrLine(what);
+}
+
+std::string exitCodeMeaning(int code) {
+  switch (code) {
+    case kExitOk: return "success";
+    case kExitFailure: return "internal error";
+    case kExitBadInput: return "bad option, file or value, or an expected failure (one line on stderr names it)";
+    case kExitNoPath: return "no collision-free path within the budget";
+    case kExitRefused: return "a computed motion failed its IK conversion or independent check: refused, nothing written";
+    case kExitInterrupted: return "stopped by SIGINT/SIGTERM: complete outputs kept, one line says what was not done";
+    default: return "";
+  }
+}
+
+std::string exitStatusText(const std::vector<int>& exit_codes) {
+  std::string f = "Exit status:\n";
+  for (int c : exit_codes) {
+    char code[16];
+    std::snprintf(code, sizeof code, "  %-5d", c);
+    f += code + exitCodeMeaning(c) + "\n";
+  }
+  return f;
+}
+
+void describeCommand(CLI::App* sub, const std::vector<Example>& examples, const std::vector<int>& exit_codes) {
+  std::string f = "\nExamples:\n";
+  for (const Example& e : examples) f += "  " + e.command + "\n      " + e.what + "\n";
+  f += "\n" + exitStatusText(exit_codes) + "\nGlobal options: -q (results, warnings and errors only), -v (details on stderr); naograsp help " +
+       std::string(sub->get_parent() && sub->get_parent()->get_parent() ? sub->get_parent()->get_name() + " " : "") +
+       sub->get_name() + " prints this help.\n";
+  sub->footer(f);
+}
 
 namespace {
 /// Every message is one printable line, whatever bytes the input it echoes holds.
@@ -68,7 +121,12 @@ int guarded(const std::string& command, const std::function<int()>& body) {
 
 void setCommand(CLI::App* sub, const std::string& name, std::function<int()> body) {
   sub->callback([name, body = std::move(body)]() {
+    g_command_name = name;
+    Stopwatch sw;
     const int rc = guarded(name, body);
+    char took[64];
+    std::snprintf(took, sizeof took, "finished in %.1f ms, exit status %d", sw.elapsedMs(), rc);
+    detail(took);
     if (rc != 0) throw CLI::RuntimeError(rc);
   });
 }
@@ -150,6 +208,10 @@ CLI::App& benchGroup(CLI::App& root) {
     if (sub->get_name() == "bench") return *sub;
   CLI::App* b = root.add_subcommand("bench", "Benchmarks: ours beside the peer libraries, in one run");
   b->require_subcommand(1);
+  describeCommand(b,
+                  {{"naograsp bench planners --scenario tests/data/scenarios/plane2d_two_quads.yaml --runs 50",
+                    "our planners beside OMPL's on one scenario"}},
+                  {kExitOk, kExitFailure, kExitBadInput, kExitInterrupted});
   return *b;
 }
 
@@ -187,7 +249,10 @@ void installAbortOnStop(const char* message) {
 }
 
 Progress::Progress(std::string label, std::size_t total)
-    : label_(std::move(label)), total_(total), enabled_(::isatty(STDERR_FILENO) != 0) {}
+    : label_(std::move(label)),
+      total_(total),
+      enabled_(!quiet() && (::isatty(STDERR_FILENO) != 0 || verbose())),
+      lines_(::isatty(STDERR_FILENO) == 0) {}
 
 Progress::~Progress() { finish(); }
 
@@ -195,6 +260,15 @@ void Progress::update(std::size_t done, const std::string& note) {
   if (!enabled_ || finished_) return;
   const int width = 30;
   const double frac = total_ ? static_cast<double>(done) / static_cast<double>(total_) : 1.0;
+  if (lines_) {
+    // Not a terminal (-v): one plain line per tenth, no carriage returns in a log.
+    const int tenth = static_cast<int>(frac * 10.0);
+    if (tenth == last_tenth_) return;
+    last_tenth_ = tenth;
+    std::fprintf(stderr, "%s: %zu/%zu %s\n", label_.c_str(), done, total_, printableLine(note).c_str());
+    std::fflush(stderr);
+    return;
+  }
   const int fill = static_cast<int>(frac * width + 0.5);
   std::fprintf(stderr, "\r%s [%s%s] %zu/%zu %s\x1b[K", label_.c_str(), std::string(fill, '#').c_str(),
                std::string(width - fill, '.').c_str(), done, total_, note.c_str());
@@ -204,7 +278,7 @@ void Progress::update(std::size_t done, const std::string& note) {
 void Progress::finish() {
   if (!enabled_ || finished_) return;
   finished_ = true;
-  std::fprintf(stderr, "\n");
+  if (!lines_) std::fprintf(stderr, "\n");
 }
 
 namespace {

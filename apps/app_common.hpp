@@ -29,6 +29,38 @@ enum ExitCode : int {
   kExitInterrupted = 130,  ///< Stopped by SIGINT/SIGTERM: complete outputs kept, one line says what was not done.
 };
 
+/// What a command prints besides its results, set by the global flags: -q (kQuiet) keeps only the requested
+/// results (the text or JSON a command exists to print, and the files asked for), warnings and errors;
+/// -v (kVerbose) adds details on stderr (inputs read, settings chosen, each stage's time, the run's total)
+/// and progress lines even when stderr is not a terminal.
+enum class Verbosity { kQuiet, kNormal, kVerbose };
+/// The run's verbosity (kNormal unless -q or -v was given).
+extern Verbosity g_verbosity;
+inline bool quiet() { return g_verbosity == Verbosity::kQuiet; }
+inline bool verbose() { return g_verbosity == Verbosity::kVerbose; }
+/// -v only: "naograsp <command>: <what>" as one line on stderr (the command named by the running setCommand).
+void detail(const std::string& what);
+/// Unless -q: `what` as one line on stderr ("naograsp <command>: " before it), e.g. "wrote DIR/bench.log".
+void note(const std::string& what);
+
+/// One example of a command line for a subcommand's --help: the command and what it does.
+struct Example {
+  std::string command;
+  std::string what;
+};
+/// The --help footer of `sub`: its examples (real command lines, run from the repository root) and the
+/// exit statuses it can end with (each explained as in README's list). Every subcommand calls this.
+void describeCommand(CLI::App* sub, const std::vector<Example>& examples, const std::vector<int>& exit_codes);
+/// The one-line meaning of an exit status (for --help and the man page).
+std::string exitCodeMeaning(int code);
+/// "Exit status:" and one line per code with its meaning.
+std::string exitStatusText(const std::vector<int>& exit_codes);
+/// Every exit status of the naograsp command, in the order README lists them.
+inline const std::vector<int>& allExitCodes() {
+  static const std::vector<int> all = {kExitOk, kExitFailure, kExitBadInput, kExitNoPath, kExitRefused, kExitInterrupted};
+  return all;
+}
+
 /// An expected failure with its exit code; thrown by command bodies, printed as one line by `guarded`.
 class CommandError : public std::runtime_error {
  public:
@@ -99,7 +131,8 @@ void installStopHandlers();
 /// must outlive the handler (a string literal). Call installStopHandlers() before writing outputs.
 void installAbortOnStop(const char* message);
 
-/// A one-line progress bar on stderr (only when stderr is a terminal, or when forced).
+/// A one-line progress bar on stderr when stderr is a terminal; with -v also when it is not (then a plain
+/// line per tenth of the work); never with -q.
 class Progress {
  public:
   Progress(std::string label, std::size_t total);
@@ -111,6 +144,8 @@ class Progress {
   std::string label_;
   std::size_t total_;
   bool enabled_;
+  bool lines_;  ///< stderr is no terminal: plain lines instead of a redrawn bar
+  int last_tenth_ = -1;
   bool finished_ = false;
 };
 

@@ -1,11 +1,20 @@
 // naograsp bench planners: Tables 4.1-4.3 of the paper on a scenario, with OMPL's planners on the same
 // problem and checker in the same run; median time to first solution, cost at time checkpoints, time to a
-// target cost, a cost-vs-time plot (Fig. 4.2 / 4.4), and the goals as measured ratios.
+// target cost, a cost-vs-time plot (Fig. 4.2 / 4.4), and the goals as measured ratios. With --out the
+// folder gets bench.json, cost_vs_time.png and bench.log, every run in the text format of OMPL's benchmark
+// logs (ompl::tools::Benchmark::saveResultsToStream), which ompl_benchmark_statistics.py turns into the
+// database Planner Arena (plannerarena.org) reads.
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <iostream>
 #include <limits>
+#include <iterator>
+#include <optional>
 
 #include "app_common.hpp"
 #include "naograsp/core/output_set.hpp"
@@ -15,6 +24,7 @@
 #include "naograsp/core/validate.hpp"
 #include "naograsp/peers/ompl_runner.hpp"
 #include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/timer.hpp"
 #include "naograsp/workflow/planner_benchmark.hpp"
 
 namespace naograsp::app {
@@ -172,6 +182,94 @@ nlohmann::json benchJson(const BenchArgs& a, const planning::Scenario& s, const 
   return j;
 }
 
+/// A label as one word for the log (the reader takes the experiment name's last word, and Planner Arena
+/// names tables after planners): spaces become '_'.
+std::string logWord(const std::string& label) {
+  std::string w = label;
+  std::replace(w.begin(), w.end(), ' ', '_');
+  std::replace(w.begin(), w.end(), '\n', '_');
+  return w;
+}
+
+/// OMPL's PlannerStatus index (the "status" enum of the log) for one of our runs.
+int omplStatusIndex(Status s) {
+  switch (s) {
+    case Status::kOk: return 6;            // Exact solution
+    case Status::kTimeout: return 4;       // Timeout
+    case Status::kInvalidInput: return 1;  // Invalid start
+    case Status::kCancelled: return 8;     // Abort
+    default: return 0;                     // Unknown status
+  }
+}
+
+/// The runs as an OMPL benchmark log: the header (version, experiment, host, start, setup, seed, limits, run
+/// count, total time), OMPL's status enum, then per planner its common properties, the typed run
+/// properties with one "v; v; ...; " line per run, the best-cost progress per run, and ".".
+std::string plannerArenaLog(const BenchArgs& a, const planning::Scenario& s, const std::vector<Entry>& entries,
+                            const workflow::BenchmarkRuns& runs, const std::string& started_at, double total_s) {
+  char host[256] = "unknown";
+  if (::gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
+  std::string o;
+  auto line = [&o](const std::string& l) { o += l + "\n"; };
+  auto g = [](double v) { return std::isfinite(v) ? fmt(v, "%.9g") : std::string(); };
+  line(std::string("naograsp version ") + NAOGRASP_VERSION);
+  line("Experiment " + logWord(s.name));
+  line(std::string("Running on ") + (host[0] ? host : "unknown"));
+  line("Starting at " + started_at);
+  line("<<<|");
+  line("naograsp bench planners, scenario " + printableLine(s.name) + " from " + printableLine(a.scenario));
+  line("budget per run: " + (a.iterations > 0 ? std::to_string(a.iterations) + " iterations, " : std::string()) +
+       fmt(a.time_s, "%g") + " s; seeds " + std::to_string(a.seed) + ".." + std::to_string(a.seed + runs.complete - 1));
+  line("|>>>");
+  line(std::to_string(a.seed) + " is the random seed");
+  line(fmt(a.time_s, "%g") + " seconds per run");
+  line("0 MB per run");  // no memory limit is imposed per run
+  line(std::to_string(runs.complete) + " runs per planner");
+  line(fmt(total_s, "%.6g") + " seconds spent to collect the data");
+  line("1 enum type");
+  line("status|Unknown status|Invalid start|Invalid goal|Unrecognized goal type|Timeout|Approximate solution|"
+       "Exact solution|Crash|Abort|Infeasible");
+  line(std::to_string(entries.size()) + " planners");
+  static const char* kProps[] = {"time REAL",         "status ENUM",           "solved BOOLEAN",
+                                 "solution length REAL", "solution segments INTEGER", "iterations INTEGER",
+                                 "graph states INTEGER", "state checks INTEGER",  "motion checks INTEGER",
+                                 "first solution time REAL", "first solution cost REAL", "seed INTEGER"};
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    line(logWord((entries[i].ours ? "naograsp " : "") + entries[i].label));
+    line("2 common properties");
+    line(std::string("library = ") + (entries[i].ours ? "naograsp" : "ompl"));
+    line("label = " + printableLine(entries[i].label));
+    line(std::to_string(std::size(kProps)) + " properties for each run");
+    for (const char* p : kProps) line(p);
+    const auto& rs = runs.runs[i];
+    line(std::to_string(rs.size()) + " runs");
+    for (std::size_t r = 0; r < rs.size(); ++r) {
+      const planning::PlanResult& pr = rs[r];
+      const bool solved = pr.solved();
+      const std::vector<std::string> values = {
+          g(pr.time_s), std::to_string(omplStatusIndex(pr.status)), solved ? "1" : "0", solved ? g(pr.cost) : "",
+          solved && !pr.path.empty() ? std::to_string(pr.path.size() - 1) : "", std::to_string(pr.iterations),
+          std::to_string(pr.nodes), std::to_string(pr.state_checks), std::to_string(pr.motion_checks),
+          pr.first_solution_time_s >= 0 ? g(pr.first_solution_time_s) : "", g(pr.first_solution_cost),
+          std::to_string(a.seed + r)};
+      std::string l;
+      for (const auto& v : values) l += v + "; ";
+      line(l);
+    }
+    line("2 progress properties for each run");
+    line("best cost REAL");
+    line("time REAL");
+    line(std::to_string(rs.size()) + " runs");
+    for (const auto& pr : rs) {
+      std::string l;
+      for (const planning::CostSample& c : pr.cost_history) l += g(c.cost) + "," + g(c.time_s) + ",;";
+      line(l);
+    }
+    line(".");
+  }
+  return o;
+}
+
 void printTable(const BenchArgs& a, const planning::Scenario& s, const std::vector<Entry>& entries,
                 const workflow::BenchmarkRuns& runs, const workflow::BenchmarkSummary& sum, const nlohmann::json& j,
                 const std::string& out) {
@@ -197,7 +295,7 @@ void printTable(const BenchArgs& a, const planning::Scenario& s, const std::vect
     std::printf("\n");
   }
   std::printf("ratios: %s\n", j["ratios"].dump().c_str());
-  std::printf("wrote %s/bench.json, %s/cost_vs_time.png\n", out.c_str(), out.c_str());
+  if (!out.empty()) note("wrote " + out + "/bench.json, cost_vs_time.png and bench.log");
 }
 
 int runBenchPlanners(const BenchArgs& a) {
@@ -206,8 +304,9 @@ int runBenchPlanners(const BenchArgs& a) {
   if (a.iterations != -1 && a.iterations <= 0) badOption("--iterations", "must be > 0");
   const planning::Scenario s = planning::loadScenario(a.scenario);
   const auto checker = workflow::makeScenarioChecker(s);
-  const std::string out = a.out.empty() ? safeFileName("bench-" + s.name) : a.out;  // a name is no path
-  OutputFolder folder(out, "bench planners");
+  // Files only when asked for: without --out the table (or JSON) is the whole result.
+  std::optional<OutputFolder> folder;
+  if (!a.out.empty()) folder.emplace(a.out, "bench planners");
   installStopHandlers();
   const std::vector<Entry> entries = makeEntries(a);
   if (!a.no_ompl) peers::seedOmpl(a.seed);
@@ -231,9 +330,15 @@ int runBenchPlanners(const BenchArgs& a) {
   // running planner stops at its next poll; the unfinished round is dropped, the complete ones are kept.
   naograsp::keepFreedMemory();
   Progress bar("bench planners", static_cast<std::size_t>(a.runs) * entries.size());
+  const std::time_t start_time = std::time(nullptr);
+  char started_at[32] = "";
+  std::tm start_tm{};
+  if (::gmtime_r(&start_time, &start_tm)) std::strftime(started_at, sizeof started_at, "%Y-%m-%dT%H:%M:%S", &start_tm);
+  Stopwatch total;
   const auto runs = workflow::runBenchmark(contenders, a.runs, a.seed, [] { return g_stop_requested.load(); },
                                            [&bar](std::size_t done, std::size_t, const std::string& l) { bar.update(done, l); });
   bar.finish();
+  const double total_s = total.elapsedS();
   if (!runs) {
     if (runs.status() == Status::kCancelled) throw CommandError(kExitInterrupted, runs.message() + "; nothing written");
     throw CommandError(kExitBadInput, a.scenario + ": " + runs.message());
@@ -243,16 +348,23 @@ int runBenchPlanners(const BenchArgs& a) {
   std::vector<CostCurve> curves;
   for (std::size_t i = 0; i < entries.size(); ++i)
     curves.push_back({entries[i].label, sum.contenders[i].curve_time_s, sum.contenders[i].curve_cost});
-  writeFileAtomic(folder.path("bench.json"), jsonText(j));
-  drawCostPng(folder.path("cost_vs_time.png"), s.name + ": median best cost over " + std::to_string(runs->complete) + " runs",
-              curves, std::isfinite(s.optimum_cost) ? s.optimum_cost : sum.best_cost_found);
-  folder.commit();
+  if (folder) {
+    writeFileAtomic(folder->path("bench.json"), jsonText(j));
+    drawCostPng(folder->path("cost_vs_time.png"),
+                s.name + ": median best cost over " + std::to_string(runs->complete) + " runs", curves,
+                std::isfinite(s.optimum_cost) ? s.optimum_cost : sum.best_cost_found);
+    writeFileAtomic(folder->path("bench.log"), plannerArenaLog(a, s, entries, *runs, started_at, total_s));
+    folder->commit();
+  }
   if (a.json) printJson(j);
-  else printTable(a, s, entries, *runs, sum, j, out);
+  else printTable(a, s, entries, *runs, sum, j, a.out);
   if (runs->interrupted)
     throw CommandError(kExitInterrupted, "interrupted after " + std::to_string(runs->complete) + " of " +
-                                             std::to_string(a.runs) + " runs per planner; wrote " + out +
-                                             "/bench.json and cost_vs_time.png for the complete runs");
+                                             std::to_string(a.runs) + " runs per planner" +
+                                             (a.out.empty() ? std::string(" (nothing written: no --out)")
+                                                            : "; wrote " + a.out +
+                                                                  "/bench.json, cost_vs_time.png and bench.log for "
+                                                                  "the complete runs"));
   return kExitOk;
 }
 
@@ -268,7 +380,9 @@ void register_bench_planners(CLI::App& root) {
   sub->add_option("--iterations", a->iterations,
                   "iteration budget per run instead (OMPL: termination-condition polls); time stays a cap");
   sub->add_option("--seed", a->seed, "first seed")->capture_default_str()->check(nonNegativeNumber());
-  sub->add_option("--out", a->out, "folder for bench.json and cost_vs_time.png (default bench-<scenario name>)");
+  sub->add_option("--out", a->out,
+                  "write bench.json, cost_vs_time.png and bench.log (OMPL's benchmark log format, for "
+                  "ompl_benchmark_statistics.py and Planner Arena) into this folder; without it nothing is written");
   sub->add_flag("--json", a->json, "print the summary as JSON on stdout");
   sub->add_flag("--no-ompl", a->no_ompl, "only our planners");
   sub->add_flag("--ablations", a->ablations,
@@ -278,6 +392,13 @@ void register_bench_planners(CLI::App& root) {
                   "run only these planners (labels as in the table, comma-separated, e.g. "
                   "\"improved RRT*,OMPL RRTConnect\")")
       ->delimiter(',');
+  describeCommand(sub,
+                  {{"naograsp bench planners --scenario tests/data/scenarios/plane2d_two_quads.yaml --runs 50",
+                    "the table of ours beside OMPL's planners (nothing written)"},
+                   {"naograsp bench planners --scenario tests/data/scenarios/plane2d_two_quads.yaml --out bench_out",
+                    "also bench.json, cost_vs_time.png and bench.log (OMPL's benchmark log, for Planner Arena) in "
+                    "bench_out/"}},
+                  {kExitOk, kExitFailure, kExitBadInput, kExitInterrupted});
   setCommand(sub, "bench planners", [a]() { return runBenchPlanners(*a); });
 }
 

@@ -338,6 +338,12 @@ void register_calibrate(CLI::App& root) {
   sub->add_option("--accept-rms-m", a->accept_rms_m, "accept the calibration if the residual RMS is below (m)")
       ->capture_default_str();
 
+  describeCommand(sub,
+                  {{"naograsp calibrate --captures calib/captures --joints calib/captures/joints.csv "
+                    "--marker-offset 0.03,0,0 --marker-radius 0.02 --out calib.yaml",
+                    "calibrate from marker captures with logged joints (how calib/calib.yaml was made)"},
+                   {"naograsp calibrate --pairs calib/pairs_canonical.csv --json", "from common points, summary as JSON"}},
+                  {kExitOk, kExitFailure, kExitBadInput, kExitInterrupted});
   setCommand(sub, "calibrate", [a]() { return runCalibrate(*a); });
 }
 

@@ -1,7 +1,8 @@
 // naograsp cloud FILE_OR_DIR... [--config perception.yaml] [--target-hsv H1:H2,S1:S2,V1:V2] [--hint X,Y,Z]
 //                 [--calib calib.yaml] [--out DIR] [--jobs N] [--json]
-// Runs the perception pipeline on PCD captures, one file or every *.pcd of a folder, and writes for each
-// capture DIR/<stem>/: filtered.pcd, plane_inliers.pcd, cluster_NN.pcd, target.pcd, mask.png,
+// Runs the perception pipeline on PCD captures, one file or every *.pcd of a folder, and prints each target's
+// centre and the colour range used (the one chosen from the H-S histogram unless --target-hsv gives it).
+// Only with --out it writes, for each capture DIR/<stem>/: filtered.pcd, plane_inliers.pcd, cluster_NN.pcd, target.pcd, mask.png,
 // annotated.png (organized clouds only) and report.json; DIR/perception_config.yaml holds the config used.
 // --jobs N processes N captures at once (default: the number of cores); the outputs are byte for byte those
 // of --jobs 1 except report.json's timing_ms values (and the summary's ms column), which are measurements.
@@ -162,10 +163,11 @@ std::vector<NamedFile> encodeOutputs(const std::string& dir, const Cloud& cloud,
 
 struct CloudArgs {
   std::vector<std::string> inputs;
-  std::string config, hsv, calib, out = "naograsp_cloud_out";
+  std::string config, hsv, calib, out;  ///< out: empty writes nothing
   std::vector<double> hint;
   std::string jobs;  ///< --jobs as given; empty: the number of cores
   bool json = false, allow_rejected_calib = false;
+  perception::ColorMode color_mode = perception::ColorMode::kAuto;  ///< As configured (for the summary)
 };
 
 /// --jobs: captures processed at once, 1..256; empty means the number of cores.
@@ -184,7 +186,17 @@ struct Row {
   std::size_t points = 0;
   Vec3 center = Vec3::Zero();
   double ms = 0;
+  std::string hsv;  ///< Colour range used ("none" without colour).
 };
+
+/// How the colour range was chosen, for the summary.
+const char* colourOrigin(perception::ColorMode m) {
+  switch (m) {
+    case perception::ColorMode::kAuto: return "chosen automatically";
+    case perception::ColorMode::kRange: return "given";
+    default: return "colour not used";
+  }
+}
 
 /// The perception parameters from --config, --target-hsv and --hint.
 PerceptionConfig configFrom(const CloudArgs& o) {
@@ -277,13 +289,18 @@ Outcome prepareOne(const CloudArgs& o, const std::string& file, const std::strin
     auto res = runPipeline(cloud, cfg);
     if (!res) throw CommandError(kExitBadInput, file + ": " + res.message());
     nlohmann::json rep = reportJson(file, cloud, res.value(), load_ms);
+    rep["color"]["mode"] = toString(cfg.color.mode);
+    for (const auto& st : res->timing) detail(file + ": " + st.stage + " " + fmtNumber(st.ms) + " ms");
     if (T_torso_camera) {
       addTorsoFrame(rep, res.value(), *T_torso_camera, o.calib);
       rep["calibration_check"] = calibrationJson(*calib);
     }
-    out.dir = o.out + "/" + stem;
-    out.outputs = encodeOutputs(out.dir, cloud, res.value(), rep);
+    if (!o.out.empty()) {  // without --out nothing is encoded or written
+      out.dir = o.out + "/" + stem;
+      out.outputs = encodeOutputs(out.dir, cloud, res.value(), rep);
+    }
     row.status = "ok";
+    row.hsv = res->used_color ? res->hsv.toString() : "none";
     row.points = res->target.indices.size();
     row.center = res->target.center;
     row.ms = res->total_ms;
@@ -296,7 +313,7 @@ Outcome prepareOne(const CloudArgs& o, const std::string& file, const std::strin
 
 /// Writes a prepared capture's outputs; a write error makes it a failed capture, as any other error.
 void commitOne(Outcome& out) {
-  if (out.error) return;
+  if (out.error || out.dir.empty()) return;
   try {
     writeFileSetAtomic(out.dir, out.outputs);
     out.outputs.clear();
@@ -446,22 +463,24 @@ void printResults(const CloudArgs& o, const std::vector<std::string>& files, boo
                                                 {"not_processed", files.size() - rows.size()}} : reports[0]);
   } else if (!folder_mode) {
     const Row& r = rows[0];
-    std::printf("%s: target %zu points, centre (%.4f, %.4f, %.4f) m camera frame, %.2f ms; outputs in %s\n",
-                r.file.c_str(), r.points, r.center.x(), r.center.y(), r.center.z(), r.ms, o.out.c_str());
+    std::printf("%s: target %zu points, centre (%.4f, %.4f, %.4f) m camera frame, colour %s (%s), %.2f ms%s%s\n",
+                r.file.c_str(), r.points, r.center.x(), r.center.y(), r.center.z(), r.hsv.c_str(),
+                colourOrigin(o.color_mode), r.ms, o.out.empty() ? "" : "; outputs in ", o.out.c_str());
   }
   if (folder_mode) {
     // Summary table (stdout unless --json, where it goes to stderr to keep stdout machine-readable).
     FILE* s = o.json ? stderr : stdout;
-    std::fprintf(s, "%-40s %-7s %7s %27s %8s\n", "file", "status", "points", "centre_camera_m", "ms");
+    std::fprintf(s, "%-40s %-7s %7s %27s %8s  %s\n", "file", "status", "points", "centre_camera_m", "ms", "hsv");
     for (const auto& r : rows) {
       if (r.status == "ok")
-        std::fprintf(s, "%-40s %-7s %7zu %8.4f %8.4f %8.4f %8.2f\n", fs::path(r.file).filename().c_str(), "ok",
-                     r.points, r.center.x(), r.center.y(), r.center.z(), r.ms);
+        std::fprintf(s, "%-40s %-7s %7zu %8.4f %8.4f %8.4f %8.2f  %s\n", fs::path(r.file).filename().c_str(), "ok",
+                     r.points, r.center.x(), r.center.y(), r.center.z(), r.ms, r.hsv.c_str());
       else
         std::fprintf(s, "%-40s %-7s %s\n", fs::path(r.file).filename().c_str(), "failed", r.message.c_str());
     }
-    std::fprintf(s, "%zu files, %zu ok, %zu failed%s\n", rows.size(), rows.size() - failed, failed,
-                 rows.size() < files.size() ? " (interrupted)" : "");
+    std::fprintf(s, "%zu files, %zu ok, %zu failed%s; hsv %s%s%s\n", rows.size(), rows.size() - failed, failed,
+                 rows.size() < files.size() ? " (interrupted)" : "", colourOrigin(o.color_mode),
+                 o.out.empty() ? "" : "; outputs in ", o.out.c_str());
   }
 }
 
@@ -477,25 +496,29 @@ int runCloud(const CloudArgs& o) {
   bool folder_mode = false;
   const std::vector<std::string> files = gatherFiles(o, folder_mode);
   // The whole --out folder is one output set: the captures' folders are written into its staging folder
-  // and published together (no stale cluster_03.pcd of an earlier run, no mix of two runs).
-  OutputFolder folder(o.out, "cloud");
+  // and published together (no stale cluster_03.pcd of an earlier run, no mix of two runs). Without --out
+  // nothing is written.
+  std::optional<OutputFolder> folder;
+  if (!o.out.empty()) folder.emplace(o.out, "cloud");
   CloudArgs staged = o;
-  staged.out = folder.staging();
+  if (folder) staged.out = folder->staging();
   const CloudRun run = processFiles(staged, files, folder_mode, jobs, cfg, T_torso_camera, calib);
   const auto& rows = run.rows;
   std::size_t failed = 0;
   for (const auto& r : rows) failed += r.status == "ok" ? 0 : 1;
   if (rows.empty()) throw CommandError(kExitInterrupted, "interrupted before " + files[0] + "; nothing written");
   // Written only once some capture succeeded, so a failing single-file run leaves --out untouched.
-  if (failed < rows.size()) {
-    writeFileAtomic(folder.path("perception_config.yaml"), toYaml(cfg));
-    folder.commit();
+  if (folder && failed < rows.size()) {
+    writeFileAtomic(folder->path("perception_config.yaml"), toYaml(cfg));
+    folder->commit();
   }
   if (rows.size() < files.size())
     std::fprintf(stderr, "naograsp cloud: interrupted: %zu of %zu files not processed (first: %s); the outputs of the %zu "
                  "processed are complete\n", files.size() - rows.size(), files.size(), files[rows.size()].c_str(),
                  rows.size());
-  printResults(o, files, folder_mode, run, failed);
+  CloudArgs shown = o;
+  shown.color_mode = cfg.color.mode;
+  printResults(shown, files, folder_mode, run, failed);
   if (rows.size() < files.size()) return int(kExitInterrupted);
   return failed ? int(kExitBadInput) : 0;
 }
@@ -514,12 +537,20 @@ void register_cloud(CLI::App& root) {
   sub->add_option("--hint", o->hint, "Pick the candidate nearest this point (x y z, cloud frame, m)")->expected(3);
   sub->add_option("--calib", o->calib, "Calibration YAML (T_torso_camera): also report the target in the torso frame");
   addAllowRejectedCalib(sub, o->allow_rejected_calib);
-  sub->add_option("--out", o->out, "Output folder")->capture_default_str();
+  sub->add_option("--out", o->out, "Write each capture's clouds, mask, annotated image and report.json here (one "
+                                  "folder, replaced as a whole); without it nothing is written");
   sub->add_option("--jobs", o->jobs, "Captures processed at once (1 = one after another); outputs are the same "
                                      "whatever the number")
       ->type_name("N")
       ->default_str("number of cores");
   sub->add_flag("--json", o->json, "Print the report(s) as JSON on stdout");
+  describeCommand(sub,
+                  {{"naograsp cloud clouds/grasp_clear.pcd", "the target's centre in one capture (nothing written)"},
+                   {"naograsp cloud clouds/grasp_clear.pcd --calib calib/calib.yaml --json",
+                    "the report as JSON, with the target in the torso frame"},
+                   {"naograsp cloud clouds --out cloud_out --jobs 2",
+                    "every capture of a folder; clouds, masks and reports written to cloud_out/"}},
+                  {kExitOk, kExitFailure, kExitBadInput, kExitInterrupted});
   setCommand(sub, "cloud", [o]() { return runCloud(*o); });
 }
 

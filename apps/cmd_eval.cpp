@@ -189,7 +189,7 @@ void printEval(const EvalArgs& o, const std::vector<FrameEval>& frames, const Ev
     };
     for (const auto& c : cats) line(c, summarize(frames, c));
     line("all", all);
-    if (!o.out.empty()) std::printf("outputs in %s (eval.json, eval.csv, eval.png)\n", o.out.c_str());
+    if (!o.out.empty()) note("outputs in " + o.out + " (eval.json, eval.csv, eval.png)");
   }
 }
 
@@ -230,6 +230,10 @@ void register_eval(CLI::App& root) {
   sub->add_option("--config", o->config, "Perception parameters (YAML)");
   sub->add_option("--out", o->out, "Write eval.json, eval.csv and eval.png here");
   sub->add_flag("--json", o->json, "Print the evaluation as JSON on stdout");
+  describeCommand(sub,
+                  {{"naograsp eval ../shared/clouds/mosd_learn --out eval_out",
+                    "accuracy on the labelled mOSD captures; eval.json, eval.csv and eval.png in eval_out/"}},
+                  {kExitOk, kExitFailure, kExitBadInput, kExitInterrupted});
   setCommand(sub, "eval", [o]() { return runEval(*o); });
 }
 

@@ -32,6 +32,10 @@ void register_fk(CLI::App& root) {
       ->allow_extra_args();
   sub->add_flag("--json", args->json, "print one JSON object (SI units)");
   sub->add_flag("--no-limits", args->no_limits, "accept joint angles outside the joint limits");
+  describeCommand(sub,
+                  {{"naograsp fk --deg 0 -20 0 30", "hand pose of the right arm (4-DOF) in the torso frame, as text"},
+                   {"naograsp fk --arm left --deg 10 20 -30 -40 5 --json", "the left arm with the wrist yaw, as JSON"}},
+                  {kExitOk, kExitFailure, kExitBadInput});
   setCommand(sub, "fk", [args]() {
     using namespace naograsp::kinematics;
     Side side;

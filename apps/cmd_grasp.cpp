@@ -345,6 +345,11 @@ void register_grasp(CLI::App& root) {
   sub->add_option("--seed", opts->seed, "Planner seed (overrides the config)")->check(nonNegativeNumber());
   sub->add_option("--out", opts->out, "Output folder")->required();
   sub->add_flag("--json", opts->json, "Print the report as JSON on stdout");
+  describeCommand(sub,
+                  {{"naograsp grasp clouds/grasp_obstacle.pcd --calib calib/calib.yaml --config grasp/grasp.yaml "
+                    "--out grasp_out",
+                    "the whole grasp run on the bundled obstacle scene; trajectory.json for NAOqi in grasp_out/"}},
+                  {kExitOk, kExitFailure, kExitBadInput, kExitNoPath, kExitRefused, kExitInterrupted});
   setCommand(sub, "grasp", [opts] { return runGraspCommand(*opts); });
 }
 

@@ -216,6 +216,10 @@ void register_ik(CLI::App& root) {
   sub->add_option("--dof", args->dof, "4 (paper) or 5 (with wrist yaw); default: from --seed-deg, else 4");
   sub->add_flag("--numerical", args->numerical, "also solve with the numerical (Levenberg-Marquardt) IK");
   sub->add_flag("--json", args->json, "print one JSON object (SI units)");
+  describeCommand(sub,
+                  {{"naograsp ik --mm 150 -100 80", "joint angles that put the right hand at this torso-frame point"},
+                   {"naograsp ik --mm 150 -100 80 --numerical --json", "also the numerical IK's answer, as JSON"}},
+                  {kExitOk, kExitFailure, kExitBadInput});
   setCommand(sub, "ik", [args]() { return runIk(*args); });
 }
 

@@ -180,6 +180,10 @@ void register_map(CLI::App& root) {
   sub->add_option("--out", a->out, "write the map here (.bt) and a JSON report beside it (.json)");
   sub->add_flag("--json", a->json, "print the report as JSON on stdout");
 
+  describeCommand(sub,
+                  {{"naograsp map clouds/grasp_obstacle.pcd --calib calib/calib.yaml --exclude-target --out map.bt",
+                    "occupancy map of the bundled obstacle scene without the target (map.bt and map.json)"}},
+                  {kExitOk, kExitFailure, kExitBadInput, kExitInterrupted});
   setCommand(sub, "map", [a]() { return runMap(*a); });
 }
 

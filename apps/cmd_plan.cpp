@@ -54,6 +54,10 @@ void register_plan(CLI::App& root) {
   sub->add_flag("--no-prune", a->no_prune, "improved RRT*: keep states that cannot beat the best cost");
   sub->add_flag("--seed-trees", a->seed_trees, "improved RRT*: feed improved paths back into the start tree");
   sub->add_flag("--no-tighten", a->no_tighten, "improved RRT*: no corner-cutting tightening of improved paths");
+  describeCommand(sub,
+                  {{"naograsp plan --scenario tests/data/scenarios/plane2d_two_quads.yaml --planner irrtstar --out plan_out",
+                    "improved RRT* on a 2-D scenario; path.csv, result.json, plan.png and config.json in plan_out/"}},
+                  {kExitOk, kExitFailure, kExitBadInput, kExitNoPath, kExitInterrupted});
   setCommand(sub, "plan", [a]() {
     const planning::PlannerKind p = planning::parsePlannerKind(a->planner, "--planner");
     if (a->iterations != -1 && a->iterations <= 0) badOption("--iterations", "must be > 0");
@@ -109,9 +113,8 @@ void register_plan(CLI::App& root) {
                   << r.first_solution_time_s * 1e3 << " ms, total " << r.time_s * 1e3 << " ms\n";
       else
         std::cout << planning::label(p) << " on " << s.name << ": " << r.message << "\n";
-      std::cout << "wrote " << a->out << "/{result.json,config.json,plan.png" << (r.solved() ? ",path.csv" : "")
-                << "}\n";
     }
+    note("wrote " + a->out + "/{result.json,config.json,plan.png" + (r.solved() ? ",path.csv" : "") + "}");
     // SIGINT/SIGTERM: the planner stopped at its next poll; what it had (best path, trees) is written above.
     if (g_stop_requested)
       throw CommandError(kExitInterrupted, "interrupted after " + std::to_string(r.iterations) + " iterations; wrote " +

@@ -23,6 +23,10 @@ void register_simulate(CLI::App& root) {
   sub->add_option("--truth", o->truth, "Output truth JSON (object centres and boxes, camera pose, seed)");
   sub->add_option("--seed", o->seed, "Noise seed")->capture_default_str()->check(nonNegativeNumber());
   sub->add_flag("--compressed", o->compressed, "Write DATA binary_compressed (LZF) instead of binary");
+  describeCommand(sub,
+                  {{"naograsp simulate clouds/clear.yaml --out clear.pcd --truth clear.truth.json --seed 1",
+                    "render the bundled one-box scene and its ground truth"}},
+                  {kExitOk, kExitFailure, kExitBadInput, kExitInterrupted});
   setCommand(sub, "simulate", [o]() {
     requireDistinctPaths({{"scene", o->scene}, {"--out", o->out}, {"--truth", o->truth}});
     const perception::Scene scene = perception::loadScene(o->scene);

@@ -2,10 +2,13 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 
 #include "app_common.hpp"
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/progress.hpp"
 #include "naograsp/core/timer.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/kinematics/workspace.hpp"
 
 namespace naograsp::app {
@@ -45,6 +48,12 @@ void register_workspace(CLI::App& root) {
       ->capture_default_str();
   sub->add_option("--dof", args->dof, "4 or 5")->capture_default_str();
   sub->add_flag("--json", args->json, "print a JSON summary");
+  describeCommand(sub,
+                  {{"naograsp workspace --method joint --step-deg 5 --out workspace.pcd",
+                    "hand points of a 5-degree joint grid of the right arm"},
+                   {"naograsp workspace --arm left --method map --spacing-mm 10 --out workspace.ply --json",
+                    "centres of the left arm's reachability voxels, summary as JSON"}},
+                  {kExitOk, kExitFailure, kExitBadInput, kExitInterrupted});
   setCommand(sub, "workspace", [args]() {
     using namespace naograsp::kinematics;
     Side side;
@@ -69,16 +78,24 @@ void register_workspace(CLI::App& root) {
     Stopwatch sw;
     std::vector<Vec3> pts;
     std::size_t map_voxels = 0;
+    // Progress on stderr (a bar on a terminal, lines with -v, nothing with -q): a fine grid takes a minute.
+    std::optional<Progress> bar;
+    const ProgressFn progress = [&bar](std::size_t done, std::size_t total, const std::string& item) {
+      if (!bar) bar.emplace("workspace", total);
+      bar->update(done, item);
+    };
     if (args->method == "joint") {
-      pts = sampleWorkspaceJointGrid(model, degToRad(args->step_deg));
+      pts = sampleWorkspaceJointGrid(model, degToRad(args->step_deg), progress);
     } else if (args->method == "geometric") {
-      pts = sampleWorkspaceGeometric(model, args->spacing_mm / 1000.0);
+      pts = sampleWorkspaceGeometric(model, args->spacing_mm / 1000.0, progress);
     } else {
-      const ReachabilityMap map = ReachabilityMap::build(model, args->spacing_mm / 1000.0);
+      const ReachabilityMap map = ReachabilityMap::build(model, args->spacing_mm / 1000.0, progress);
       pts = map.reachableCentres();
       map_voxels = static_cast<std::size_t>(map.dims().prod());
     }
+    if (bar) bar->finish();
     const double compute_ms = sw.elapsedMs();
+    detail(std::to_string(pts.size()) + " points in " + fmtNumber(compute_ms) + " ms");
     installStopHandlers();
     writeWorkspaceCloud(args->out, pts);
     Vec3 lo = Vec3::Constant(1e9), hi = Vec3::Constant(-1e9);

@@ -110,9 +110,18 @@ TEST_F(Round2, AScenarioNameCannotMakeBenchWriteOutsideItsFolder) {
   EXPECT_EQ(std::system(cmd.c_str()), 0);
   EXPECT_FALSE(fs::exists(tmp_ + "/escaped"));
   EXPECT_FALSE(fs::exists(fs::path(tmp_).parent_path() / "escaped"));
+  // Without --out nothing is written at all (the name makes no folder); with it, only that folder.
   int inside = 0;
   for (const auto& e : fs::directory_iterator(work)) inside += e.is_directory() ? 1 : 0;
-  EXPECT_EQ(inside, 1) << "the bench folder belongs in the working folder";
+  EXPECT_EQ(inside, 0) << "bench planners without --out wrote a folder";
+  const std::string with_out = "cd " + q(work) + " && '" + std::string(NAOGRASP_APP) +
+                               "' bench planners --scenario s.yaml --runs 1 --time-s 0.05 --no-ompl --out b >/dev/null 2>&1";
+  EXPECT_EQ(std::system(with_out.c_str()), 0);
+  EXPECT_TRUE(fs::exists(work + "/b/bench.json"));
+  EXPECT_FALSE(fs::exists(tmp_ + "/escaped"));
+  inside = 0;
+  for (const auto& e : fs::directory_iterator(work)) inside += e.is_directory() ? 1 : 0;
+  EXPECT_EQ(inside, 1);
 }
 
 // Class 5: strictness of YAML and PCD.
