@@ -237,6 +237,13 @@ TEST(CommandLine, CompletionAndManPageCoverEveryCommandAndOption) {
     EXPECT_EQ(readFile(built + "naograsp.bash"), comp.out);
     EXPECT_EQ(readFile(built + "naograsp.1"), man.out);
   }
+  // groff reads the page without a warning, where it is installed.
+  writeFileAtomic(dir + "/naograsp.1", man.out);
+  if (std::system("command -v groff >/dev/null 2>&1") == 0) {
+    const std::string g = "groff -man -Tutf8 -ww -z " + q(dir + "/naograsp.1") + " >" + q(dir + "/groff.txt") + " 2>&1";
+    EXPECT_EQ(std::system(g.c_str()), 0);
+    EXPECT_EQ(readFile(dir + "/groff.txt"), "");
+  }
   const auto bad = runApp("completion zsh");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("zsh"), std::string::npos) << bad.err;
