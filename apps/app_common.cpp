@@ -141,6 +141,18 @@ void requireFinite(const std::string& option, const std::vector<double>& values)
       badOption(option, "value " + std::to_string(i + 1) + " is not a finite number");
 }
 
+const char* colourOrigin(perception::ColorMode m) {
+  switch (m) {
+    case perception::ColorMode::kAuto: return "chosen automatically";
+    case perception::ColorMode::kRange: return "given";
+    default: return "colour not used";
+  }
+}
+
+std::string colourSummary(const perception::PerceptionResult& r, perception::ColorMode m) {
+  return r.used_color ? r.hsv.toString() + " (" + colourOrigin(m) + ")" : std::string("not used");
+}
+
 nlohmann::json toJson(const Eigen::VectorXd& v) {
   nlohmann::json j = nlohmann::json::array();
   for (Eigen::Index i = 0; i < v.size(); ++i) j.push_back(v[i]);

@@ -12,6 +12,7 @@
 
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/types.hpp"
+#include "naograsp/perception/pipeline.hpp"
 
 namespace cv {
 class Mat;
@@ -83,6 +84,12 @@ void setCommand(CLI::App* sub, const std::string& name, std::function<int()> bod
 [[noreturn]] void badOption(const std::string& option, const std::string& what);
 /// Throws unless every value is finite, naming the option and the index of the offending value.
 void requireFinite(const std::string& option, const std::vector<double>& values);
+
+/// How the target's colour range was chosen, for summaries: "chosen automatically" (the H-S histogram),
+/// "given" (--target-hsv or color.range) or "colour not used".
+const char* colourOrigin(perception::ColorMode m);
+/// "H1:H2,S1:S2,V1:V2 (chosen automatically)", or "not used" when the run used no colour.
+std::string colourSummary(const perception::PerceptionResult& r, perception::ColorMode m);
 
 /// Converts a JSON-able Eigen vector.
 nlohmann::json toJson(const Eigen::VectorXd& v);

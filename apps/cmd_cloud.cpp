@@ -186,17 +186,10 @@ struct Row {
   std::size_t points = 0;
   Vec3 center = Vec3::Zero();
   double ms = 0;
-  std::string hsv;  ///< Colour range used ("none" without colour).
+  std::string hsv;     ///< Colour range used ("none" without colour).
+  std::string colour;  ///< The range and how it was chosen (colourSummary).
 };
 
-/// How the colour range was chosen, for the summary.
-const char* colourOrigin(perception::ColorMode m) {
-  switch (m) {
-    case perception::ColorMode::kAuto: return "chosen automatically";
-    case perception::ColorMode::kRange: return "given";
-    default: return "colour not used";
-  }
-}
 
 /// The perception parameters from --config, --target-hsv and --hint.
 PerceptionConfig configFrom(const CloudArgs& o) {
@@ -301,6 +294,7 @@ Outcome prepareOne(const CloudArgs& o, const std::string& file, const std::strin
     }
     row.status = "ok";
     row.hsv = res->used_color ? res->hsv.toString() : "none";
+    row.colour = colourSummary(res.value(), cfg.color.mode);
     row.points = res->target.indices.size();
     row.center = res->target.center;
     row.ms = res->total_ms;
@@ -463,9 +457,9 @@ void printResults(const CloudArgs& o, const std::vector<std::string>& files, boo
                                                 {"not_processed", files.size() - rows.size()}} : reports[0]);
   } else if (!folder_mode) {
     const Row& r = rows[0];
-    std::printf("%s: target %zu points, centre (%.4f, %.4f, %.4f) m camera frame, colour %s (%s), %.2f ms%s%s\n",
-                r.file.c_str(), r.points, r.center.x(), r.center.y(), r.center.z(), r.hsv.c_str(),
-                colourOrigin(o.color_mode), r.ms, o.out.empty() ? "" : "; outputs in ", o.out.c_str());
+    std::printf("%s: target %zu points, centre (%.4f, %.4f, %.4f) m camera frame, colour %s, %.2f ms%s%s\n",
+                r.file.c_str(), r.points, r.center.x(), r.center.y(), r.center.z(), r.colour.c_str(), r.ms,
+                o.out.empty() ? "" : "; outputs in ", o.out.c_str());
   }
   if (folder_mode) {
     // Summary table (stdout unless --json, where it goes to stderr to keep stdout machine-readable).

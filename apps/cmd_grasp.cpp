@@ -310,7 +310,8 @@ int runGraspCommand(const GraspOptions& o) {
   if (o.json) {
     printJson(report);
   } else {
-    std::cout << "target centre (torso): " << run.target_center_torso.transpose() << " m\n";
+    std::cout << "target centre (torso): " << run.target_center_torso.transpose() << " m; colour "
+              << colourSummary(run.perception, config.perception.color.mode) << "\n";
     if (run.current_joints_assumed)
       std::cout << "current joints: assumed at start_joints_deg (no --joints-deg given)\n";
     for (const auto& s : run.segments)
