@@ -45,7 +45,7 @@ void detail(const std::string& what) {
 }
 
 void note(const std::string& what) {
-  if (!quiet()) stderrLine(what);
+  if (!quiet()) std::cout << what << "\n";
 }
 
 std::string exitCodeMeaning(int code) {

@@ -41,7 +41,8 @@ inline bool quiet() { return g_verbosity == Verbosity::kQuiet; }
 inline bool verbose() { return g_verbosity == Verbosity::kVerbose; }
 /// -v only: "naograsp <command>: <what>" as one line on stderr (the command named by the running setCommand).
 void detail(const std::string& what);
-/// Unless -q: `what` as one line on stderr ("naograsp <command>: " before it), e.g. "wrote DIR/bench.log".
+/// Unless -q: `what` as one line on stdout, e.g. "wrote DIR/bench.log", after a command's text results
+/// (never under --json, whose stdout is one JSON document).
 void note(const std::string& what);
 
 /// One example of a command line for a subcommand's --help: the command and what it does.

@@ -113,8 +113,8 @@ void register_plan(CLI::App& root) {
                   << r.first_solution_time_s * 1e3 << " ms, total " << r.time_s * 1e3 << " ms\n";
       else
         std::cout << planning::label(p) << " on " << s.name << ": " << r.message << "\n";
+      note("wrote " + a->out + "/{result.json,config.json,plan.png" + (r.solved() ? ",path.csv" : "") + "}");
     }
-    note("wrote " + a->out + "/{result.json,config.json,plan.png" + (r.solved() ? ",path.csv" : "") + "}");
     // SIGINT/SIGTERM: the planner stopped at its next poll; what it had (best path, trees) is written above.
     if (g_stop_requested)
       throw CommandError(kExitInterrupted, "interrupted after " + std::to_string(r.iterations) + " iterations; wrote " +

@@ -176,13 +176,15 @@ TEST(CommandLine, QuietKeepsOnlyResultsAndVerboseAddsDetails) {
   const std::string scen = q(test::sourceDir() + "/tests/data/scenarios/plane2d_two_quads.yaml");
   const auto normal = runApp("plan --scenario " + scen + " --iterations 3000 --out " + q(dir + "/a"));
   ASSERT_EQ(normal.exit_code, 0) << normal.err;
-  EXPECT_NE(normal.err.find("wrote "), std::string::npos) << normal.err;
+  EXPECT_NE(normal.out.find("\nwrote "), std::string::npos) << normal.out;
+  EXPECT_TRUE(normal.err.empty()) << normal.err;
   const auto quiet = runApp("-q plan --scenario " + scen + " --iterations 3000 --out " + q(dir + "/b"));
   ASSERT_EQ(quiet.exit_code, 0) << quiet.err;
   EXPECT_TRUE(quiet.err.empty()) << quiet.err;
   // The result is printed alike (up to the measured times).
   EXPECT_EQ(quiet.out.substr(0, quiet.out.find(", first path")), normal.out.substr(0, normal.out.find(", first path")));
   EXPECT_NE(quiet.out.find("cost "), std::string::npos) << quiet.out;
+  EXPECT_EQ(quiet.out.find("wrote "), std::string::npos) << quiet.out;
   EXPECT_TRUE(fs::exists(dir + "/b/result.json"));
 
   // Workspace progress: lines on a non-terminal stderr with -v, nothing with -q; the result either way.
@@ -231,9 +233,10 @@ TEST(CommandLine, CompletionAndManPageCoverEveryCommandAndOption) {
   const std::string cmd = "bash " + q(dir + "/t.sh") + " >" + q(dir + "/o.txt") + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << readFile(dir + "/o.txt");
   EXPECT_EQ(readFile(dir + "/o.txt"), "--calib\nplanners\nworkspace\n");
-  // The build wrote the same files (apps/CMakeLists.txt, target naograsp_docs).
+  // The build wrote the same files (apps/CMakeLists.txt, target naograsp_docs), unless only the program
+  // was rebuilt since (then the files are older than it).
   const std::string built = std::string(NAOGRASP_BINARY_DIR) + "/apps/";
-  if (fs::exists(built + "naograsp.bash")) {
+  if (fs::exists(built + "naograsp.1") && fs::last_write_time(built + "naograsp.1") >= fs::last_write_time(NAOGRASP_APP)) {
     EXPECT_EQ(readFile(built + "naograsp.bash"), comp.out);
     EXPECT_EQ(readFile(built + "naograsp.1"), man.out);
   }

@@ -285,7 +285,8 @@ TEST(PlanCli, NegativeBudgetsAndSeedsAreRefusedNamingTheOption) {
       {"plan --scenario " + s + " --seed -1", "--seed"},
       {"bench planners --scenario " + s + " --seed -1 --no-ompl", "--seed"},
       {"bench planners --scenario " + s + " --time-s -0.5 --no-ompl", "--time-s"},
-      {"simulate --scene '" + test::sourceDir() + "/clouds/grasp_clear.yaml' --seed -1", "--seed"},
+      // The scene is simulate's positional argument (there is no --scene: now named as an unknown option).
+      {"simulate '" + test::sourceDir() + "/clouds/grasp_clear.yaml' --seed -1", "--seed"},
   };
   for (const auto& [args, option] : cases) {
     const auto r = test::runApp(args + " --out '" + out + "/o'");
