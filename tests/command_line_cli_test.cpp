@@ -66,37 +66,32 @@ std::set<std::string> optionsInHelp(const std::string& help) {
 
 std::size_t lines(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
 
+/// `naograsp args` fails with exit status 2 and one line on stderr holding `message`, before any
+/// "required" complaint, with nothing on stdout.
+void expectRefusedNaming(const std::string& args, const std::string& message) {
+  const auto r = runApp(args);
+  EXPECT_EQ(r.exit_code, 2) << args;
+  EXPECT_NE(r.err.find(message), std::string::npos) << args << ": " << r.err;
+  EXPECT_EQ(r.err.find("required"), std::string::npos) << args << ": " << r.err;
+  EXPECT_EQ(lines(r.err), 1u) << args << ": " << r.err;
+  EXPECT_TRUE(r.out.empty()) << args << ": " << r.out;
+}
+
 TEST(CommandLine, AnUnknownCommandIsNamedWithTheCommandList) {
+  expectRefusedNaming("nosuch", "naograsp: unknown command 'nosuch' (commands: ");
   const auto r = runApp("nosuch");
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("unknown command 'nosuch'"), std::string::npos) << r.err;
   for (const char* c : {"fk", "cloud", "bench", "grasp"}) EXPECT_NE(r.err.find(c), std::string::npos) << c << ": " << r.err;
-  EXPECT_EQ(r.err.find("required"), std::string::npos) << r.err;
-  EXPECT_EQ(lines(r.err), 1u) << r.err;
-  EXPECT_TRUE(r.out.empty()) << r.out;
-
-  const auto b = runApp("bench nosuch --scenario x.yaml");
-  EXPECT_EQ(b.exit_code, 2);
-  EXPECT_NE(b.err.find("naograsp bench: unknown command 'nosuch' (commands: planners)"), std::string::npos) << b.err;
-
+  expectRefusedNaming("bench nosuch --scenario x.yaml", "naograsp bench: unknown command 'nosuch' (commands: planners)");
   const auto none = runApp("");
   EXPECT_EQ(none.exit_code, 2);
   EXPECT_NE(none.err.find("a command is required (commands: "), std::string::npos) << none.err;
 }
 
 TEST(CommandLine, AnUnknownOptionIsNamedBeforeMissingRequiredOnes) {
-  const auto r = runApp("fk --bogus");
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("naograsp fk: unknown option '--bogus'"), std::string::npos) << r.err;
-  EXPECT_EQ(r.err.find("required"), std::string::npos) << r.err;
-  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  expectRefusedNaming("fk --bogus", "naograsp fk: unknown option '--bogus'");
   // A near miss is suggested, an option value given with = is still the same option.
-  const auto near = runApp("fk --deg 0 -20 0 30 --arn=left");
-  EXPECT_EQ(near.exit_code, 2);
-  EXPECT_NE(near.err.find("unknown option '--arn' (did you mean --arm?)"), std::string::npos) << near.err;
-  const auto sub = runApp("bench planners --runs 2 --bogus-flag");
-  EXPECT_EQ(sub.exit_code, 2);
-  EXPECT_NE(sub.err.find("naograsp bench planners: unknown option '--bogus-flag'"), std::string::npos) << sub.err;
+  expectRefusedNaming("fk --deg 0 -20 0 30 --arn=left", "unknown option '--arn' (did you mean --arm?)");
+  expectRefusedNaming("bench planners --runs 2 --bogus-flag", "naograsp bench planners: unknown option '--bogus-flag'");
   // Negative numbers are values, not options; the global flags are accepted after the command.
   const auto ok = runApp("fk --deg 0 -20 0 30 -q");
   EXPECT_EQ(ok.exit_code, 0) << ok.err;
