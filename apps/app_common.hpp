@@ -12,6 +12,7 @@
 
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/types.hpp"
+#include "naograsp/perception/pipeline.hpp"
 
 namespace cv {
 class Mat;
@@ -28,6 +29,39 @@ enum ExitCode : int {
   kExitRefused = 4,     ///< A computed motion failed its IK conversion or independent check: refused, nothing written.
   kExitInterrupted = 130,  ///< Stopped by SIGINT/SIGTERM: complete outputs kept, one line says what was not done.
 };
+
+/// What a command prints besides its results, set by the global flags: -q (kQuiet) keeps only the requested
+/// results (the text or JSON a command exists to print, and the files asked for), warnings and errors;
+/// -v (kVerbose) adds details on stderr (inputs read, settings chosen, each stage's time, the run's total)
+/// and progress lines even when stderr is not a terminal.
+enum class Verbosity { kQuiet, kNormal, kVerbose };
+/// The run's verbosity (kNormal unless -q or -v was given).
+extern Verbosity g_verbosity;
+inline bool quiet() { return g_verbosity == Verbosity::kQuiet; }
+inline bool verbose() { return g_verbosity == Verbosity::kVerbose; }
+/// -v only: "naograsp <command>: <what>" as one line on stderr (the command named by the running setCommand).
+void detail(const std::string& what);
+/// Unless -q: `what` as one line on stdout, e.g. "wrote DIR/bench.log", after a command's text results
+/// (never under --json, whose stdout is one JSON document).
+void note(const std::string& what);
+
+/// One example of a command line for a subcommand's --help: the command and what it does.
+struct Example {
+  std::string command;
+  std::string what;
+};
+/// The --help footer of `sub`: its examples (real command lines, run from the repository root) and the
+/// exit statuses it can end with (each explained as in README's list). Every subcommand calls this.
+void describeCommand(CLI::App* sub, const std::vector<Example>& examples, const std::vector<int>& exit_codes);
+/// The one-line meaning of an exit status (for --help and the man page).
+std::string exitCodeMeaning(int code);
+/// "Exit status:" and one line per code with its meaning.
+std::string exitStatusText(const std::vector<int>& exit_codes);
+/// Every exit status of the naograsp command, in the order README lists them.
+inline const std::vector<int>& allExitCodes() {
+  static const std::vector<int> all = {kExitOk, kExitFailure, kExitBadInput, kExitNoPath, kExitRefused, kExitInterrupted};
+  return all;
+}
 
 /// An expected failure with its exit code; thrown by command bodies, printed as one line by `guarded`.
 class CommandError : public std::runtime_error {
@@ -51,6 +85,12 @@ void setCommand(CLI::App* sub, const std::string& name, std::function<int()> bod
 [[noreturn]] void badOption(const std::string& option, const std::string& what);
 /// Throws unless every value is finite, naming the option and the index of the offending value.
 void requireFinite(const std::string& option, const std::vector<double>& values);
+
+/// How the target's colour range was chosen, for summaries: "chosen automatically" (the H-S histogram),
+/// "given" (--target-hsv or color.range) or "colour not used".
+const char* colourOrigin(perception::ColorMode m);
+/// "H1:H2,S1:S2,V1:V2 (chosen automatically)", or "not used" when the run used no colour.
+std::string colourSummary(const perception::PerceptionResult& r, perception::ColorMode m);
 
 /// Converts a JSON-able Eigen vector.
 nlohmann::json toJson(const Eigen::VectorXd& v);
@@ -99,7 +139,8 @@ void installStopHandlers();
 /// must outlive the handler (a string literal). Call installStopHandlers() before writing outputs.
 void installAbortOnStop(const char* message);
 
-/// A one-line progress bar on stderr (only when stderr is a terminal, or when forced).
+/// A one-line progress bar on stderr when stderr is a terminal; with -v also when it is not (then a plain
+/// line per tenth of the work); never with -q.
 class Progress {
  public:
   Progress(std::string label, std::size_t total);
@@ -111,6 +152,8 @@ class Progress {
   std::string label_;
   std::size_t total_;
   bool enabled_;
+  bool lines_;  ///< stderr is no terminal: plain lines instead of a redrawn bar
+  int last_tenth_ = -1;
   bool finished_ = false;
 };
 

@@ -519,7 +519,8 @@ int runGraspCommand(const GraspOptions& o) {
   if (o.json) {
     printJson(report);
   } else {
-    std::cout << "target centre (torso): " << run.target_center_torso.transpose() << " m\n";
+    std::cout << "target centre (torso): " << run.target_center_torso.transpose() << " m; colour "
+              << colourSummary(run.perception, config.perception.color.mode) << "\n";
     if (run.current_joints_assumed)
       std::cout << "current joints: assumed at start_joints_deg (no --joints-deg given)\n";
     for (const auto& s : run.segments)
@@ -555,6 +556,11 @@ void register_grasp(CLI::App& root) {
   sub->add_option("--seed", opts->seed, "Planner seed (overrides the config)")->check(nonNegativeNumber());
   sub->add_option("--out", opts->out, "Output folder")->required();
   sub->add_flag("--json", opts->json, "Print the report as JSON on stdout");
+  describeCommand(sub,
+                  {{"naograsp grasp clouds/grasp_obstacle.pcd --calib calib/calib.yaml --config grasp/grasp.yaml "
+                    "--out grasp_out",
+                    "the whole grasp run on the bundled obstacle scene; trajectory.json for NAOqi in grasp_out/"}},
+                  {kExitOk, kExitFailure, kExitBadInput, kExitNoPath, kExitRefused, kExitInterrupted});
   setCommand(sub, "grasp", [opts] { return runGraspCommand(*opts); });
 }
 
