@@ -45,9 +45,11 @@ struct CostCurve {
   std::string label;
   std::vector<double> time_s;  ///< Increasing.
   std::vector<double> cost;    ///< Same length; infinity where no path yet.
+  double success = -1.0;       ///< Share of runs that found a path (shown in the legend when >= 0).
 };
-/// Cost against log time, one coloured curve per planner, with an optional reference line. Atomic write.
+/// Cost against log time, one coloured curve per planner, with an optional reference line (labelled
+/// `reference_label`), round ticks, axis labels with units and a legend sized to fit. Atomic write.
 void drawCostPng(const std::string& path, const std::string& title, const std::vector<CostCurve>& curves,
-                 double reference_cost);
+                 double reference_cost, const std::string& reference_label = "reference");
 
 }  // namespace naograsp::app

@@ -348,12 +348,14 @@ int runBenchPlanners(const BenchArgs& a) {
   const nlohmann::json j = benchJson(a, s, entries, *runs, sum);
   std::vector<CostCurve> curves;
   for (std::size_t i = 0; i < entries.size(); ++i)
-    curves.push_back({entries[i].label, sum.contenders[i].curve_time_s, sum.contenders[i].curve_cost});
+    curves.push_back({entries[i].label, sum.contenders[i].curve_time_s, sum.contenders[i].curve_cost,
+                      sum.contenders[i].success});
   if (folder) {
     writeFileAtomic(folder->path("bench.json"), jsonText(j));
     drawCostPng(folder->path("cost_vs_time.png"),
                 s.name + ": median best cost over " + std::to_string(runs->complete) + " runs", curves,
-                std::isfinite(s.optimum_cost) ? s.optimum_cost : sum.best_cost_found);
+                std::isfinite(s.optimum_cost) ? s.optimum_cost : sum.best_cost_found,
+                std::isfinite(s.optimum_cost) ? "optimum (scenario)" : "best cost found");
     writeFileAtomic(folder->path("bench.log"), plannerArenaLog(a, s, entries, *runs, started_at, total_s));
     folder->commit();
   }

@@ -3,7 +3,7 @@
 // Runs the perception pipeline on PCD captures, one file or every *.pcd of a folder, and prints each target's
 // centre and the colour range used (the one chosen from the H-S histogram unless --target-hsv gives it).
 // Only with --out it writes, for each capture DIR/<stem>/: filtered.pcd, plane_inliers.pcd, cluster_NN.pcd, target.pcd, mask.png,
-// annotated.png (organized clouds only) and report.json; DIR/perception_config.yaml holds the config used.
+// annotated.png (a projection for unorganized clouds) and report.json; DIR/perception_config.yaml holds the config used.
 // --jobs N processes N captures at once (default: the number of cores); the outputs are byte for byte those
 // of --jobs 1 except report.json's timing_ms values (and the summary's ms column), which are measurements.
 #include <opencv2/core.hpp>
@@ -107,6 +107,134 @@ cv::Rect pixelRect(const Cloud& c, const std::vector<int>& idx) {
   return cv::Rect(x0, y0, std::max(1, x1 - x0 + 1), std::max(1, y1 - y0 + 1));
 }
 
+/// The picture of a capture: the camera image for organized clouds; for unorganized ones a projection
+/// (perspective from the sensor origin when the points lie in front of it, else a view from above),
+/// nearest point per pixel. `index` receives the point shown at each pixel (-1: none).
+cv::Mat captureImage(const Cloud& cloud, cv::Mat& index) {
+  if (cloud.organized()) {
+    const int W = int(cloud.width), H = int(cloud.height);
+    cv::Mat img(H, W, CV_8UC3, cv::Scalar(0, 0, 0));
+    index = cv::Mat(H, W, CV_32SC1);
+    for (int i = 0; i < W * H; ++i) {
+      const bool ok = cloud.xyz[std::size_t(i)].finite();
+      index.at<int>(i / W, i % W) = ok ? i : -1;
+      if (!ok) continue;
+      const std::uint32_t c = cloud.hasColor() ? cloud.rgba[std::size_t(i)] : 0xFFA0A0A0u;
+      img.at<cv::Vec3b>(i / W, i % W) = cv::Vec3b(c & 0xFF, (c >> 8) & 0xFF, (c >> 16) & 0xFF);
+    }
+    return img;
+  }
+  const int W = 640, H = 480;
+  std::size_t in_front = 0, finite = 0;
+  for (const auto& p : cloud.xyz)
+    if (p.finite()) {
+      ++finite;
+      in_front += p.z > 0.05f;
+    }
+  const bool perspective = finite > 0 && in_front >= 0.9 * double(finite);
+  // u, v and depth of a point; the bounds of u, v fitted to the image.
+  auto uvd = [&](const Vec3& p) -> Vec3 {
+    if (perspective) return Vec3(p.x() / p.z(), p.y() / p.z(), p.z());
+    return Vec3(p.x(), -p.y(), -p.z());  // from above: x right, y up the page, nearest = highest
+  };
+  double u0 = 1e30, u1 = -1e30, v0 = 1e30, v1 = -1e30;
+  for (const auto& p : cloud.xyz) {
+    if (!p.finite() || (perspective && !(p.z > 0.05f))) continue;
+    const Vec3 q = uvd(p.vec());
+    u0 = std::min(u0, q.x()), u1 = std::max(u1, q.x()), v0 = std::min(v0, q.y()), v1 = std::max(v1, q.y());
+  }
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(0, 0, 0));
+  index = cv::Mat(H, W, CV_32SC1, cv::Scalar(-1));
+  if (!(u1 > u0) || !(v1 > v0)) return img;
+  const double scale = std::min((W - 20) / (u1 - u0), (H - 20) / (v1 - v0));
+  cv::Mat depth(H, W, CV_64FC1, cv::Scalar(1e30));
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const auto& p = cloud.xyz[i];
+    if (!p.finite() || (perspective && !(p.z > 0.05f))) continue;
+    const Vec3 q = uvd(p.vec());
+    const int x = int(10 + (q.x() - u0) * scale), y = int(10 + (q.y() - v0) * scale);
+    // A 2x2 splat keeps sparse clouds readable.
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dx = 0; dx < 2; ++dx) {
+        const int xx = x + dx, yy = y + dy;
+        if (xx < 0 || yy < 0 || xx >= W || yy >= H || depth.at<double>(yy, xx) <= q.z()) continue;
+        depth.at<double>(yy, xx) = q.z();
+        index.at<int>(yy, xx) = int(i);
+        const std::uint32_t c = cloud.hasColor() ? cloud.rgba[i] : 0xFFA0A0A0u;
+        img.at<cv::Vec3b>(yy, xx) = cv::Vec3b(c & 0xFF, (c >> 8) & 0xFF, (c >> 16) & 0xFF);
+      }
+  }
+  return img;
+}
+
+/// annotated.png: the capture with the target outlined (its pixels untouched), the clusters boxed, the pixel
+/// nearest the visible centroid marked, and a legend banner with readable text.
+cv::Mat annotate(const Cloud& cloud, const PerceptionResult& r) {
+  cv::Mat index;
+  cv::Mat img = captureImage(cloud, index);
+  const int W = img.cols, H = img.rows;
+  std::vector<char> is_target(cloud.size(), 0);
+  for (int i : r.target.indices) is_target[std::size_t(i)] = 1;
+  std::vector<int> cluster_of(cloud.size(), -1);
+  for (std::size_t k = 0; k < r.clusters.size(); ++k)
+    for (int i : r.clusters[k]) cluster_of[std::size_t(i)] = int(k);
+  cv::Mat tmask(H, W, CV_8UC1, cv::Scalar(0));
+  std::vector<cv::Rect> boxes(r.clusters.size());
+  std::vector<bool> seen(r.clusters.size(), false);
+  int best_px = -1;
+  double best_d = 1e30;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const int i = index.at<int>(y, x);
+      if (i < 0) continue;
+      if (is_target[std::size_t(i)]) {
+        tmask.at<std::uint8_t>(y, x) = 255;
+        const double d = (cloud.xyz[std::size_t(i)].vec() - r.target.centroid).squaredNorm();
+        if (d < best_d) best_d = d, best_px = y * W + x;
+      }
+      const int k = cluster_of[std::size_t(i)];
+      if (k < 0) continue;
+      const cv::Rect px(x, y, 1, 1);
+      boxes[std::size_t(k)] = seen[std::size_t(k)] ? (boxes[std::size_t(k)] | px) : px;
+      seen[std::size_t(k)] = true;
+    }
+  const int thick = std::max(1, W / 320);
+  for (std::size_t k = 0; k < boxes.size(); ++k)
+    if (seen[k]) cv::rectangle(img, boxes[k], cv::Scalar(0, 220, 255), thick);
+  // The target's outline: a dark stroke under a bright one, so it shows on any background.
+  cv::Mat closed;
+  cv::morphologyEx(tmask, closed, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(closed, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::drawContours(img, contours, -1, cv::Scalar(0, 0, 0), thick + 2, cv::LINE_AA);
+  cv::drawContours(img, contours, -1, cv::Scalar(0, 255, 0), thick, cv::LINE_AA);
+  if (best_px >= 0) {
+    const cv::Point c(best_px % W, best_px / W);
+    cv::drawMarker(img, c, cv::Scalar(0, 0, 0), cv::MARKER_CROSS, 16, thick + 2);
+    cv::drawMarker(img, c, cv::Scalar(255, 0, 255), cv::MARKER_CROSS, 16, thick);
+  }
+  // Banner: dark background, white text sized to the image.
+  const double fs = std::max(0.45, W / 1100.0);
+  const Vec3& c = r.target.center;
+  char line1[160];
+  if (r.target.indices.empty()) std::snprintf(line1, sizeof line1, "no target");
+  else
+    std::snprintf(line1, sizeof line1, "target: %zu points, centre (%.3f, %.3f, %.3f) m, camera frame", r.target.indices.size(),
+                  c.x(), c.y(), c.z());
+  const std::string line2 = std::string("green outline: target   magenta cross: nearest the visible centroid   yellow: ") +
+                            std::to_string(r.clusters.size()) + " clusters" +
+                            (cloud.organized() ? "" : "   (unorganized cloud: projected)");
+  int base = 0;
+  const int lh = cv::getTextSize("Ag", cv::FONT_HERSHEY_SIMPLEX, fs, 1, &base).height + base + 8;
+  cv::Mat banner(2 * lh + 6, W, CV_8UC3, cv::Scalar(40, 40, 40));
+  cv::putText(banner, line1, {6, lh - base - 2}, cv::FONT_HERSHEY_SIMPLEX, fs, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  cv::putText(banner, line2, {6, 2 * lh - base - 2}, cv::FONT_HERSHEY_SIMPLEX, fs * 0.85, cv::Scalar(230, 230, 230), 1,
+              cv::LINE_AA);
+  cv::Mat out;
+  cv::vconcat(banner, img, out);
+  return out;
+}
+
 /// One capture's outputs, encoded in memory, to be written as one crash-safe set (writeFileSetAtomic: all
 /// flushed together, renamed into place, report.json last, one folder sync). `dir` names them in errors.
 std::vector<NamedFile> encodeOutputs(const std::string& dir, const Cloud& cloud, const PerceptionResult& r,
@@ -130,33 +258,8 @@ std::vector<NamedFile> encodeOutputs(const std::string& dir, const Cloud& cloud,
     else
       for (int i : r.target.indices) mask.data[i] = 255;
     files.push_back({"mask.png", encodePng(dir + "/mask.png", mask)});
-    cv::Mat bgra(H, W, CV_8UC4, const_cast<std::uint32_t*>(cloud.rgba.data()));
-    cv::Mat img;
-    cv::cvtColor(bgra, img, cv::COLOR_BGRA2BGR);
-    for (int i = 0; i < W * H; ++i)
-      if (!cloud.xyz[std::size_t(i)].finite()) img.at<cv::Vec3b>(i / W, i % W) = cv::Vec3b(0, 0, 0);
-    for (int i : r.target.indices) {
-      cv::Vec3b& p = img.at<cv::Vec3b>(i / W, i % W);
-      p = cv::Vec3b(p[0] / 2, std::uint8_t(std::min(255, p[1] / 2 + 128)), p[2] / 2);
-    }
-    for (const auto& c : r.clusters) cv::rectangle(img, pixelRect(cloud, c), cv::Scalar(0, 220, 255), 1);
-    const cv::Rect tr = pixelRect(cloud, r.target.indices);
-    cv::rectangle(img, tr, cv::Scalar(0, 255, 0), 2);
-    // Mark the target pixel nearest the visible centroid.
-    int best = r.target.indices.empty() ? 0 : r.target.indices[0];
-    double bd = 1e30;
-    for (int i : r.target.indices) {
-      const double d = (cloud.xyz[std::size_t(i)].vec() - r.target.centroid).squaredNorm();
-      if (d < bd) bd = d, best = i;
-    }
-    cv::drawMarker(img, cv::Point(best % W, best / W), cv::Scalar(255, 0, 255), cv::MARKER_CROSS, 14, 2);
-    const Vec3& c = r.target.center;
-    char label[96];
-    std::snprintf(label, sizeof label, "centre %.3f %.3f %.3f m", c.x(), c.y(), c.z());
-    cv::putText(img, label, cv::Point(std::max(0, tr.x), std::max(12, tr.y - 6)), cv::FONT_HERSHEY_SIMPLEX, 0.45,
-                cv::Scalar(0, 255, 0), 1);
-    files.push_back({"annotated.png", encodePng(dir + "/annotated.png", img)});
   }
+  if (!cloud.empty()) files.push_back({"annotated.png", encodePng(dir + "/annotated.png", annotate(cloud, r))});
   files.push_back({"report.json", jsonText(report)});
   return files;
 }

@@ -18,10 +18,13 @@ foreach(_t IN LISTS _tests)
   endif()
   gtest_discover_tests(${_n} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
-# crash_safety_test decodes the PNG outputs with OpenCV to check they are complete.
-if(TARGET crash_safety_test)
-  target_link_libraries(crash_safety_test PRIVATE opencv_imgcodecs)
-endif()
+# crash_safety_test decodes the PNG outputs with OpenCV to check they are complete; perception_cli_test reads
+# the pictures' pixels.
+foreach(_n crash_safety_test perception_cli_test)
+  if(TARGET ${_n})
+    target_link_libraries(${_n} PRIVATE opencv_imgcodecs opencv_imgproc opencv_core)
+  endif()
+endforeach()
 # The layering rules of DEVELOPERS.md over the #include lines (which module may include which).
 add_test(NAME layering COMMAND bash "${NAOGRASP_SOURCE_DIR}/scripts/check-layering.sh" "${NAOGRASP_SOURCE_DIR}")
 # The library as users get it: installs this build into a temporary prefix and builds a small program against

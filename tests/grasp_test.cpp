@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <array>
+#include <map>
 #include <fstream>
 #include <sstream>
 #include <nlohmann/json.hpp>
@@ -532,6 +534,43 @@ TEST(GraspCli, WritesEveryOutputAndTheReportSaysTheChecksPassed) {
     }
   // stdout is the same report as the file.
   EXPECT_EQ(json::parse(r.out)["trajectory"], report["trajectory"]);
+  // scene.ply: a well-formed coloured PLY whose obstacle voxels (brown) are the true obstacle, not the
+  // table (grey), with the target (red), the arm (green) and edges between existing vertices.
+  std::istringstream ply(readFile(out + "/scene.ply"));
+  std::string line;
+  std::size_t n_vert = 0, n_edge = 0;
+  while (std::getline(ply, line) && line != "end_header") {
+    std::istringstream ls(line);
+    std::string a, b;
+    std::size_t n = 0;
+    if (ls >> a >> b >> n && a == "element") (b == "vertex" ? n_vert : n_edge) = n;
+  }
+  ASSERT_GT(n_vert, 100u);
+  ASSERT_GT(n_edge, 10u);
+  const Truth truth = loadTruth(repo("clouds/grasp_obstacle.truth.json"));
+  std::map<std::array<int, 3>, int> colours;
+  int brown_on_obstacle = 0, brown = 0;
+  for (std::size_t k = 0; k < n_vert; ++k) {
+    Vec3 p;
+    std::array<int, 3> c{};
+    ASSERT_TRUE(ply >> p.x() >> p.y() >> p.z() >> c[0] >> c[1] >> c[2]) << "vertex " << k;
+    ++colours[c];
+    if (c == std::array<int, 3>{150, 90, 50}) {
+      ++brown;
+      brown_on_obstacle += mapping::distancePointBox(p, truth.obstacles.at(0)) < 0.02;
+    }
+  }
+  for (std::size_t k = 0; k < n_edge; ++k) {
+    std::size_t a = 0, b = 0;
+    ASSERT_TRUE(ply >> a >> b) << "edge " << k;
+    ASSERT_LT(a, n_vert);
+    ASSERT_LT(b, n_vert);
+  }
+  EXPECT_GT(colours[{160, 160, 160}], 100) << "table voxels";
+  EXPECT_GE(brown, 10) << "obstacle voxels";
+  EXPECT_GE(brown_on_obstacle, 0.9 * brown) << "brown voxels away from the true obstacle";
+  EXPECT_GE(colours[{220, 30, 30}], 9) << "target box corners and centre";
+  EXPECT_GE(colours[{90, 170, 90}], 8) << "arm poses";
   fs::remove_all(out);
 }
 

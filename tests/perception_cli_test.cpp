@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/core.hpp>
 
 #include <cstdlib>
 #include <filesystem>
@@ -75,6 +77,60 @@ TEST(CloudCli, SingleFileWritesEveryOutputAndTheReportKeys) {
   // No temporary files are left behind.
   for (const auto& e : fs::recursive_directory_iterator(dir + "/out"))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+  fs::remove_all(dir);
+}
+
+// annotated.png outlines the target instead of painting over it, under a text banner; unorganized clouds
+// get a projected picture with the same outline.
+TEST(CloudCli, AnnotatedPictureOutlinesTheTargetAndExistsForUnorganizedClouds) {
+  const std::string dir = test::makeTempDir("cloudpng");
+  ASSERT_EQ(test::runApp("simulate " + q(scene("obstacle")) + " --out " + q(dir + "/cap.pcd") + " --seed 2").exit_code, 0);
+  ASSERT_EQ(test::runApp("cloud " + q(dir + "/cap.pcd") + " --out " + q(dir + "/out") + " --target-hsv 170:10,100:255,50:255")
+                .exit_code,
+            0);
+  const perception::Cloud cap = perception::loadPcd(dir + "/cap.pcd");
+  const cv::Mat png = cv::imread(dir + "/out/cap/annotated.png", cv::IMREAD_COLOR);
+  const cv::Mat mask = cv::imread(dir + "/out/cap/mask.png", cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(png.empty());
+  ASSERT_EQ(png.cols, int(cap.width));
+  const int banner = png.rows - int(cap.height);
+  ASSERT_GT(banner, 20) << "a text banner above the image";
+  int target = 0, untouched = 0, green_near = 0;
+  for (int y = 0; y < mask.rows; ++y)
+    for (int x = 0; x < mask.cols; ++x) {
+      const cv::Vec3b a = png.at<cv::Vec3b>(y + banner, x);
+      const std::uint32_t c = cap.rgba[std::size_t(y) * cap.width + x];
+      if (mask.at<std::uint8_t>(y, x)) {
+        ++target;
+        untouched += a == cv::Vec3b(c & 0xFF, (c >> 8) & 0xFF, (c >> 16) & 0xFF);
+      }
+      if (a == cv::Vec3b(0, 255, 0)) {
+        cv::Mat near = mask(cv::Rect(std::max(0, x - 4), std::max(0, y - 4), 9, 9) & cv::Rect(0, 0, mask.cols, mask.rows));
+        green_near += cv::countNonZero(near) > 0;
+      }
+    }
+  ASSERT_GT(target, 100);
+  EXPECT_GT(untouched, target / 2) << "the target's pixels are painted over";
+  EXPECT_GT(green_near, 20) << "no outline along the target";
+  // The same capture without its image shape.
+  perception::Cloud flat;
+  std::size_t n = 0;
+  for (const auto& p : cap.xyz) n += p.finite();
+  flat.resize(std::uint32_t(n), 1, true);
+  for (std::size_t i = 0, k = 0; i < cap.size(); ++i)
+    if (cap.xyz[i].finite()) {
+      flat.xyz[k] = cap.xyz[i];
+      flat.rgba[k++] = cap.rgba[i];
+    }
+  perception::savePcd(dir + "/flat.pcd", flat);
+  const auto r = test::runApp("cloud " + q(dir + "/flat.pcd") + " --out " + q(dir + "/out2") + " --target-hsv 170:10,100:255,50:255");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const cv::Mat proj = cv::imread(dir + "/out2/flat/annotated.png", cv::IMREAD_COLOR);
+  ASSERT_FALSE(proj.empty()) << "no picture for an unorganized cloud";
+  cv::Mat green;
+  cv::inRange(proj, cv::Scalar(0, 255, 0), cv::Scalar(0, 255, 0), green);
+  EXPECT_GT(cv::countNonZero(green), 20);
+  EXPECT_FALSE(fs::exists(dir + "/out2/flat/mask.png"));
   fs::remove_all(dir);
 }
 
