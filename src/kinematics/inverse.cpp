@@ -262,19 +262,84 @@ namespace {
 // |H - E| = |h| (elbow to hand point). Parametrising that circle by the swivel angle phi, every joint follows in
 // closed form: shoulder roll from E_y (asin), shoulder pitch from E_x/E_z, elbow roll from the forearm's
 // component along the upper arm (acos), elbow yaw from the rest (atan2). Branches: b = 2 * shoulder + elbow.
-// The family is one closed curve per branch, so the nearest in-limits solution is a 1-D problem on the circle:
-// coarse samples with the cost's derivative (from the null space of the position Jacobian), Illinois root
-// solves for the derivative's zeros and for the limit boundaries, and a margin-maximum search for feasible
-// intervals narrower than the sampling. The idea of the swivel parametrisation is Tolani, Goswami and Badler,
-// "Real-time inverse kinematics techniques for anthropomorphic limbs" (Graphical Models 62, 2000).
+// The idea of the swivel parametrisation is Tolani, Goswami and Badler, "Real-time inverse kinematics
+// techniques for anthropomorphic limbs" (Graphical Models 62, 2000).
+//
+// The nearest in-limits member is a 1-D problem on the circle, solved per branch:
+// - Shoulder pitch and roll limits in closed form: E_y is a sinusoid in phi (roll = asin(E_y / |e|) - psi), and
+//   the pitch limits are half-planes in (E_x, E_z), also sinusoids; their in-limit sets are arcs.
+// - The elbow roll moves little along the circle (|forearm . upper-arm axis - k0| <= |sin psi| r |P| / |e|):
+//   a branch whose whole elbow-roll range is inside (outside) the limits needs no check (is dropped).
+// - The remaining limits (elbow yaw, and elbow roll when needed) as smooth margins cos(q - centre) - cos(half
+//   width), sampled on the in-limit arcs; boundaries by safeguarded Newton steps on their analytic derivatives.
+// - The cost (weighted squared distance to the seed) with its analytic derivative (null space of the position
+//   Jacobian): Illinois root solves of the derivative where it changes sign, cubic Hermite models elsewhere.
 
-constexpr int kSwivelSamples = 16;     // uniform samples of the swivel circle
-constexpr int kMaxSamples = 48;        // with refinement where the joints move fast
-constexpr double kMaxJointStep = 0.6;  // rad between neighbouring samples before refining
+constexpr double kSwivelStep = 2.0 * kPi / 12.0;  // rad of swivel between uniform samples of an arc
+constexpr int kMaxPoints = 40;                    // samples per arc, with refinement where joints move fast
+constexpr double kMaxJointStep = 0.6;             // rad between neighbouring samples before refining
 constexpr int kBranches = 4;
-constexpr double kFarOutside = -1e3;  // margin of a swivel angle where a branch is undefined
-constexpr double kLimitSlack = 1e-10;  // rad
-constexpr double kPrune = 0.3;        // a joint this far (rad) outside its limits: skip the remaining joints
+constexpr double kLimitSlack = 1e-10;  // margin (about rad) accepted as within the limits; clamped afterwards
+constexpr double kPhiTol = 1e-10;
+
+// Elementary functions after Cephes (S. L. Moshier), full double precision in the ranges used here and several
+// times cheaper than glibc's correctly rounded ones, which dominated the profile.
+inline double atanUnit(double x) {  // 0 <= x <= 1
+  double y = 0.0, more = 0.0;
+  if (x > 0.66) {
+    y = kPi / 4;
+    more = 0.5 * 6.123233995736765886130e-17;
+    x = (x - 1.0) / (x + 1.0);
+  }
+  const double z = x * x;
+  const double p =
+      (((-8.750608600031904122785e-1 * z - 1.615753718733365076637e1) * z - 7.500855792314704667340e1) * z -
+       1.228866684490136173410e2) * z - 6.485021904942025371773e1;
+  const double q = ((((z + 2.485846490142306297962e1) * z + 1.650270098316988542046e2) * z +
+                     4.328810604912902668951e2) * z + 4.853903996359136964868e2) * z + 1.945506571482613964425e2;
+  return y + (x * (z * p / q) + x + more);
+}
+
+inline double fastAtan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double hi = std::max(ax, ay);
+  if (!(hi > 0.0)) return 0.0;
+  double a = atanUnit(std::min(ax, ay) / hi);
+  if (ay > ax) a = kPi / 2 - a;
+  if (x < 0.0) a = kPi - a;
+  return y < 0.0 ? -a : a;
+}
+
+// sin and cos of |x| <= a few turns.
+inline void fastSinCos(double x, double& s, double& c) {
+  const double ax = std::abs(x);
+  double y = std::floor(ax * (4.0 / kPi));
+  int j = static_cast<int>(y);
+  if (j & 1) {
+    ++j;
+    y += 1.0;
+  }
+  j &= 7;
+  const double z = ((ax - y * 7.85398125648498535156e-1) - y * 3.77489470793079817668e-8) -
+                   y * 2.69515142907905952645e-15;
+  const double zz = z * z;
+  const double sp = z + z * zz *
+                            (((((1.58962301576546568060e-10 * zz - 2.50507477628578072866e-8) * zz +
+                                2.75573136213857245213e-6) * zz - 1.98412698295895385996e-4) * zz +
+                              8.33333333332211858878e-3) * zz - 1.66666666666666307295e-1);
+  const double cp = 1.0 - 0.5 * zz +
+                    zz * zz *
+                        (((((-1.13585365213876817300e-11 * zz + 2.08757008419747316778e-9) * zz -
+                            2.75573141792967388112e-7) * zz + 2.48015872888517045348e-5) * zz -
+                          1.38888888888730564116e-3) * zz + 4.16666666666665929218e-2);
+  switch (j) {
+    case 0: s = sp; c = cp; break;
+    case 2: s = cp; c = -sp; break;
+    case 4: s = -sp; c = -cp; break;
+    default: s = -cp; c = sp; break;
+  }
+  if (x < 0.0) s = -s;
+}
 
 struct SwivelProblem {
   Vec3 P;               // target - shoulder
@@ -285,186 +350,240 @@ struct SwivelProblem {
   double psi = 0.0, cos_psi = 1.0, sin_psi = 0.0;  // e = a (cos psi, sin psi, 0)
   double rho_h = 0.0, gamma = 0.0, cos_gamma = 1.0, sin_gamma = 0.0;  // (h.x, h.y) = rho_h (cos, sin) gamma
   double lo[4], hi[4], w[4], s[4];
-  bool derivative = true;
 };
 
-// One branch at one swivel angle. Trivially constructible (arrays of them live on the stack per query); every
-// field is written by swivelBranch.
+// A joint's limits as a smooth margin: q in [lo, hi] iff cos(q - centre) - cos(half width) >= 0.
+struct Wedge {
+  double cc = 1.0, sc = 0.0, cos_half = -1.0;
+  Wedge() = default;
+  Wedge(double lo, double hi) {
+    const double centre = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
+    fastSinCos(centre, sc, cc);
+    double s_half;
+    fastSinCos(half, s_half, cos_half);
+  }
+  double margin(double cq, double sq) const { return cq * cc + sq * sc - cos_half; }
+  double slope(double cq, double sq) const { return cq * sc - sq * cc; }  // d margin / dq = -sin(q - centre)
+};
+
+// One branch at one swivel angle. Trivially constructible (arrays of them live on the stack per query).
 struct SwivelPoint {
   double phi;
-  bool exists;
+  bool exists;     // false past the stretched / folded elbow
   double q[4];
-  double margin;   // min over joints of the distance inside the limits (< 0 outside)
-  double dmargin;  // its derivative in phi (of the active joint)
-  double cost;     // weighted squared joint distance to the seed (4 joints)
+  double cost;     // weighted squared joint distance to the seed (4 joints); infinite if !exists
   double dcost;    // d cost / d phi
-  // Within the limits up to kLimitSlack (clamped afterwards), so that a family touching a corner of the limits
-  // at a single swivel angle is still found.
-  bool feasible() const { return exists && margin >= -kLimitSlack; }
+  double g;        // margin of the sampled limits (elbow yaw, elbow roll when active); -1 if !exists
+  double dg;       // its derivative in phi (0: unknown)
+  bool feasible() const { return exists && g >= -kLimitSlack; }
 };
-
-// Elbow on the circle and its tangent, shared by the branches.
-struct SwivelPrefix {
-  double phi;
-  Vec3 D, G, T;  // E - S, H - E, dE/dphi
-};
-
-inline SwivelPrefix swivelPrefix(const SwivelProblem& pb, double phi) {
-  const double c = std::cos(phi), s = std::sin(phi);
-  SwivelPrefix x;
-  x.phi = phi;
-  x.D = pb.c + pb.r * (c * pb.u + s * pb.v);
-  x.G = pb.P - x.D;
-  x.T = pb.r * (c * pb.v - s * pb.u);
-  return x;
-}
 
 inline double det3(const Vec3& a, const Vec3& b, const Vec3& c) { return a.dot(b.cross(c)); }
 
-// Limit margin of joint i and the sign of its derivative's contribution (+1 nearer the lower limit).
-inline double jointMargin(const SwivelProblem& pb, int i, double q, double& sign) {
-  const double below = q - pb.lo[i], above = pb.hi[i] - q;
-  sign = below < above ? 1.0 : -1.0;
-  return std::min(below, above);
-}
+// The branch's constants for one query.
+struct SwivelBranch {
+  const SwivelProblem* pb;
+  int shoulder, elbow;
+  bool check_roll;  // elbow-roll limits may bind somewhere on the circle
+  Wedge yaw, roll;
+};
 
-// The branches selected by `mask` (bit b = 2 * shoulder + elbow) at one swivel angle, into out[b]. The
-// transcendental work is shared: one atan2 each for shoulder roll and pitch (the second shoulder branch
-// follows as q2' = pi - 2 psi - q2, q1' = q1 + pi), one acos per shoulder branch for the elbow roll, one atan2
-// per branch for the elbow yaw. Writes q (wrapped), margin, cost and (if pb.derivative) their derivatives; a
-// branch more than kPrune outside a limit keeps only the margin of the joints computed so far.
-void swivelEval(const SwivelProblem& pb, const SwivelPrefix& x, int mask, SwivelPoint* out) {
-  for (int b = 0; b < kBranches; ++b) {
-    if (!(mask >> b & 1)) continue;
-    SwivelPoint& o = out[b];
-    o.phi = x.phi;
-    o.exists = false;
-    o.q[0] = o.q[1] = o.q[2] = o.q[3] = 0.0;
-    o.margin = kFarOutside;
-    o.dmargin = 0.0;
-    o.cost = std::numeric_limits<double>::infinity();
-    o.dcost = 0.0;
+// Joints, cost, margin and their derivatives of one branch at the swivel angle phi (cos, sin given).
+void swivelEval(const SwivelBranch& br, double phi, double cphi, double sphi, SwivelPoint& o) {
+  const SwivelProblem& pb = *br.pb;
+  o.phi = phi;
+  o.exists = false;
+  o.cost = std::numeric_limits<double>::infinity();
+  o.dcost = 0.0;
+  o.g = -1.0;
+  o.dg = 0.0;
+  o.q[0] = o.q[1] = o.q[2] = o.q[3] = 0.0;
+  const Vec3 D = pb.c + pb.r * (cphi * pb.u + sphi * pb.v);  // E - S
+  const Vec3 G = pb.P - D;                                   // H - E
+  const Vec3 T = pb.r * (cphi * pb.v - sphi * pb.u);         // dE / dphi
+  const double sb = std::clamp(D.y() / pb.a, -1.0, 1.0);     // D_y = a sin(q2 + psi)
+  const double cb0 = std::sqrt(std::max(0.0, (1.0 - sb) * (1.0 + sb)));
+  const double cb = br.shoulder ? -cb0 : cb0;
+  const double m = pb.a * cb;  // (Rz(q2) e)_x
+  if (std::abs(m) < 1e-12) return;  // elbow on the pitch axis: pitch undefined
+  const double c2 = cb * pb.cos_psi + sb * pb.sin_psi, s2 = sb * pb.cos_psi - cb * pb.sin_psi;
+  const double c1 = D.x() / m, s1 = -D.z() / m;  // Ry(q1)^T D = (m, D_y, 0)
+  // Forearm in the shoulder link frame: w = Rz(q2)^T Ry(q1)^T G = Rx(q3) Rz(q4) h.
+  const double gx = c1 * G.x() - s1 * G.z(), gy = G.y(), gz = s1 * G.x() + c1 * G.z();
+  const double wx = c2 * gx + s2 * gy, wy = -s2 * gx + c2 * gy, wz = gz;
+  const double ca = wx / pb.rho_h;
+  if (ca > 1.0 + 1e-12 || ca < -1.0 - 1e-12) return;
+  const double cac = std::clamp(ca, -1.0, 1.0);
+  const double sa = std::sqrt(std::max(0.0, (1.0 - cac) * (1.0 + cac)));
+  const double sgn = br.elbow ? -1.0 : 1.0;
+  // cos/sin(q4) for q4 = +-alpha - gamma.
+  const double c4 = cac * pb.cos_gamma + sgn * sa * pb.sin_gamma;
+  const double s4 = sgn * sa * pb.cos_gamma - cac * pb.sin_gamma;
+  const double ty = s4 * pb.h.x() + c4 * pb.h.y(), tz = pb.h.z();
+  const double t2 = ty * ty + tz * tz;
+  if (t2 < 1e-24) return;
+  // Rx(q3) (ty, tz) = (wy, wz).
+  const double cr = ty * wz - tz * wy, dt = ty * wy + tz * wz;
+  const double c3 = dt / t2, s3 = cr / t2;
+  o.exists = true;
+  o.q[0] = fastAtan2(s1, c1);
+  o.q[1] = fastAtan2(s2, c2);
+  o.q[2] = fastAtan2(cr, dt);
+  o.q[3] = fastAtan2(s4, c4);
+  o.cost = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const double d = o.q[i] - pb.s[i];
+    o.cost += pb.w[i] * d * d;
   }
-  const Vec3& D = x.D;
-  const Vec3& G = x.G;
-  const double sb = std::clamp(D.y() / pb.a, -1.0, 1.0);  // D_y = a sin(q2 + psi)
-  const double cb0 = std::sqrt(std::max(0.0, 1.0 - sb * sb));
-  const double rxz2 = D.x() * D.x() + D.z() * D.z();
-  if (rxz2 < 1e-24 || pb.a * cb0 < 1e-12) return;  // elbow on the pitch axis: pitch undefined
-  double q2_0 = 0.0, q1_0 = 0.0;
-  bool have_angles = false;
-  for (int shoulder = 0; shoulder < 2; ++shoulder) {
-    if (!(mask >> (2 * shoulder) & 3)) continue;
-    const double cb = shoulder ? -cb0 : cb0;
-    const double m = pb.a * cb;  // (Rz(q2) e)_x
-    const double c2 = cb * pb.cos_psi + sb * pb.sin_psi, s2 = sb * pb.cos_psi - cb * pb.sin_psi;
-    const double c1 = D.x() / m, s1 = -D.z() / m;  // Ry(q1)^T D = (m, D_y, 0)
-    if (!have_angles) {
-      // Angles of the first shoulder branch; the second one's follow without trigonometry.
-      const double c2f = cb0 * pb.cos_psi + sb * pb.sin_psi, s2f = sb * pb.cos_psi - cb0 * pb.sin_psi;
-      q2_0 = std::atan2(s2f, c2f);
-      q1_0 = std::atan2(-D.z(), D.x());
-      have_angles = true;
-    }
-    const double q2 = shoulder ? wrapPi(kPi - 2.0 * pb.psi - q2_0) : q2_0;
-    double sign2;
-    const double m2 = jointMargin(pb, 1, q2, sign2);
-    if (m2 < -kPrune) {
-      // Far outside the roll limits: the margin of the roll alone, its derivative dq2 = T_y / (a cos b).
-      for (int elbow = 0; elbow < 2; ++elbow) {
-        SwivelPoint& o = out[2 * shoulder + elbow];
-        if (!(mask >> (2 * shoulder + elbow) & 1)) continue;
-        o.exists = true;
-        o.q[1] = q2;
-        o.margin = m2;
-        o.dmargin = sign2 * x.T.y() / m;
-      }
-      continue;
-    }
-    const double q1 = shoulder ? wrapPi(q1_0 + kPi) : q1_0;
-    double sign1;
-    const double m1 = jointMargin(pb, 0, q1, sign1);
-    // Forearm in the shoulder link frame: w = Rz(q2)^T Ry(q1)^T G = Rx(q3) Rz(q4) h.
-    const double gx = c1 * G.x() - s1 * G.z(), gy = G.y(), gz = s1 * G.x() + c1 * G.z();
-    const double wx = c2 * gx + s2 * gy, wy = -s2 * gx + c2 * gy, wz = gz;
-    const double ca = wx / pb.rho_h;
-    const bool stretched = ca > 1.0 + 1e-12 || ca < -1.0 - 1e-12;
-    const double cac = std::clamp(ca, -1.0, 1.0);
-    const double alpha = std::acos(cac), sa = std::sqrt(std::max(0.0, 1.0 - cac * cac));
-    for (int elbow = 0; elbow < 2; ++elbow) {
-      const int b = 2 * shoulder + elbow;
-      if (!(mask >> b & 1)) continue;
-      SwivelPoint& o = out[b];
-      const double sgn = elbow ? -1.0 : 1.0;
-      const double q4 = wrapPi(sgn * alpha - pb.gamma);
-      double sign4;
-      const double m4 = jointMargin(pb, 3, q4, sign4);
-      o.q[0] = q1;
-      o.q[1] = q2;
-      o.q[3] = q4;
-      if (stretched || m4 < -kPrune) {
-        // No solution at this swivel (past the stretched or folded elbow), or far outside the elbow roll
-        // limits: the margin of the joints known so far (negative), no derivative.
-        o.exists = !stretched;
-        o.margin = std::min({m1, m2, m4, stretched ? -1e-9 : 0.0});
-        continue;
-      }
-      // cos/sin(q4) for q4 = +-alpha - gamma.
-      const double c4 = cac * pb.cos_gamma + sgn * sa * pb.sin_gamma;
-      const double s4 = sgn * sa * pb.cos_gamma - cac * pb.sin_gamma;
-      const double ty = s4 * pb.h.x() + c4 * pb.h.y(), tz = pb.h.z();
-      const double t2 = ty * ty + tz * tz;
-      if (t2 < 1e-24) continue;
-      // Rx(q3) (ty, tz) = (wy, wz).
-      const double cr = ty * wz - tz * wy, dt = ty * wy + tz * wz;
-      const double q3 = std::atan2(cr, dt);
-      double sign3;
-      const double m3 = jointMargin(pb, 2, q3, sign3);
-      o.exists = true;
-      o.q[2] = q3;
-      const double ms[4] = {m1, m2, m3, m4}, signs[4] = {sign1, sign2, sign3, sign4};
-      int active = 0;
-      o.cost = 0.0;
-      for (int i = 0; i < 4; ++i) {
-        if (ms[i] < ms[active]) active = i;
-        const double d = o.q[i] - pb.s[i];
-        o.cost += pb.w[i] * d * d;
-      }
-      o.margin = ms[active];
-      if (!pb.derivative) continue;
-      // Joint velocity along the family: the null vector of the 3x4 position Jacobian (generalised cross
-      // product), scaled so that the elbow moves along the circle at dE/dphi.
-      const double c3 = dt / t2, s3 = cr / t2;
-      const Vec3 z1(0.0, 1.0, 0.0), z2(s1, 0.0, c1);
-      const Vec3 z3(c1 * c2, s2, -s1 * c2);
-      // z4 = Ry(q1) Rz(q2) (0, -s3, c3).
-      const double ax = s2 * s3, ay = -c2 * s3, az = c3;
-      const Vec3 z4(c1 * ax + s1 * az, ay, -s1 * ax + c1 * az);
-      const Vec3& P = pb.P;
-      const Vec3 J1 = z1.cross(P), J2 = z2.cross(P), J3 = z3.cross(G), J4 = z4.cross(G);
-      const double n1 = det3(J2, J3, J4), n2 = -det3(J1, J3, J4), n3 = det3(J1, J2, J4), n4 = -det3(J1, J2, J3);
-      const Vec3 Ed = n1 * z1.cross(D) + n2 * z2.cross(D);
-      const double e2 = Ed.squaredNorm();
-      const double lambda = e2 > 1e-30 ? x.T.dot(Ed) / e2 : 0.0;
-      const double dq[4] = {lambda * n1, lambda * n2, lambda * n3, lambda * n4};
-      o.dcost = 0.0;
-      for (int i = 0; i < 4; ++i) o.dcost += 2.0 * pb.w[i] * (o.q[i] - pb.s[i]) * dq[i];
-      o.dmargin = signs[active] * dq[active];
+  // Joint velocity along the family: the null vector of the 3x4 position Jacobian (generalised cross
+  // product), scaled so that the elbow moves along the circle at dE/dphi.
+  const Vec3 z1(0.0, 1.0, 0.0), z2(s1, 0.0, c1);
+  const Vec3 z3(c1 * c2, s2, -s1 * c2);
+  // z4 = Ry(q1) Rz(q2) (0, -s3, c3).
+  const double ax = s2 * s3, ay = -c2 * s3, az = c3;
+  const Vec3 z4(c1 * ax + s1 * az, ay, -s1 * ax + c1 * az);
+  const Vec3& P = pb.P;
+  const Vec3 J1 = z1.cross(P), J2 = z2.cross(P), J3 = z3.cross(G), J4 = z4.cross(G);
+  const double n1 = det3(J2, J3, J4), n2 = -det3(J1, J3, J4), n3 = det3(J1, J2, J4), n4 = -det3(J1, J2, J3);
+  const Vec3 Ed = n1 * z1.cross(D) + n2 * z2.cross(D);
+  const double e2 = Ed.squaredNorm();
+  const double lambda = e2 > 1e-30 ? T.dot(Ed) / e2 : 0.0;
+  const double dq[4] = {lambda * n1, lambda * n2, lambda * n3, lambda * n4};
+  for (int i = 0; i < 4; ++i) o.dcost += 2.0 * pb.w[i] * (o.q[i] - pb.s[i]) * dq[i];
+  o.g = br.yaw.margin(c3, s3);
+  o.dg = br.yaw.slope(c3, s3) * dq[2];
+  if (br.check_roll) {
+    const double g4 = br.roll.margin(c4, s4);
+    if (g4 < o.g) {
+      o.g = g4;
+      o.dg = br.roll.slope(c4, s4) * dq[3];
     }
   }
 }
 
-inline void swivelAt(const SwivelProblem& pb, double phi, int b, SwivelPoint& out) {
-  SwivelPoint tmp[kBranches];
-  swivelEval(pb, swivelPrefix(pb, phi), 1 << b, tmp);
-  out = tmp[b];
+inline void swivelAt(const SwivelBranch& br, double phi, SwivelPoint& out) {
+  double s, c;
+  fastSinCos(phi, s, c);
+  swivelEval(br, phi, c, s, out);
+}
+
+// Sets of swivel angles: sorted disjoint intervals within [-pi, pi].
+struct ArcSet {
+  static constexpr int kCap = 8;
+  int n = 0;
+  double a[kCap], b[kCap];
+  void add(double x, double y) {
+    if (n < kCap && y >= x) {
+      a[n] = x;
+      b[n] = y;
+      ++n;
+    }
+  }
+  static ArcSet full() {
+    ArcSet s;
+    s.add(-kPi, kPi);
+    return s;
+  }
+};
+
+// The arc {phi : C + A cos phi + B sin phi >= 0}.
+ArcSet sinusoidArc(double C, double A, double B) {
+  ArcSet s;
+  const double R = std::sqrt(A * A + B * B);
+  if (C >= R) return ArcSet::full();
+  if (C < -R) return s;
+  const double centre = fastAtan2(B, A);
+  const double half = fastAtan2(std::sqrt(std::max(0.0, (R - C) * (R + C))), -C);  // acos(-C / R)
+  double lo = centre - half;
+  if (lo < -kPi) lo += 2.0 * kPi;
+  const double hi = lo + 2.0 * half;
+  if (hi <= kPi) {
+    s.add(lo, hi);
+  } else {
+    s.add(-kPi, hi - 2.0 * kPi);
+    s.add(lo, kPi);
+  }
+  return s;
+}
+
+ArcSet intersect(const ArcSet& x, const ArcSet& y) {
+  ArcSet s;
+  int i = 0, j = 0;
+  while (i < x.n && j < y.n) {
+    const double lo = std::max(x.a[i], y.a[j]), hi = std::min(x.b[i], y.b[j]);
+    if (lo <= hi) s.add(lo, hi);
+    if (x.b[i] < y.b[j]) ++i;
+    else ++j;
+  }
+  return s;
+}
+
+ArcSet unite(const ArcSet& x, const ArcSet& y) {
+  ArcSet all;
+  double a[2 * ArcSet::kCap], b[2 * ArcSet::kCap];
+  int n = 0;
+  for (int i = 0; i < x.n; ++i, ++n) a[n] = x.a[i], b[n] = x.b[i];
+  for (int i = 0; i < y.n; ++i, ++n) a[n] = y.a[i], b[n] = y.b[i];
+  int idx[2 * ArcSet::kCap];
+  for (int i = 0; i < n; ++i) idx[i] = i;
+  std::sort(idx, idx + n, [&](int p, int q) { return a[p] < a[q]; });
+  for (int k = 0; k < n; ++k) {
+    const int i = idx[k];
+    if (all.n > 0 && a[i] <= all.b[all.n - 1]) all.b[all.n - 1] = std::max(all.b[all.n - 1], b[i]);
+    else all.add(a[i], b[i]);
+  }
+  return all;
+}
+
+// Linear function k . D(phi) of the elbow as a sinusoid (C, A, B).
+inline void alongElbow(const SwivelProblem& pb, const Vec3& k, double offset, double& C, double& A, double& B) {
+  C = k.dot(pb.c) + offset;
+  A = pb.r * k.dot(pb.u);
+  B = pb.r * k.dot(pb.v);
+}
+
+// Swivel angles where the shoulder joints of a shoulder branch are within their limits (closed form).
+ArcSet shoulderArcs(const SwivelProblem& pb, int shoulder) {
+  // Roll: beta = q2 + psi (branch 0) or pi - psi - q2 (branch 1) in [-pi/2, pi/2], D_y = a sin(beta).
+  const double b0 = shoulder ? kPi - pb.psi - pb.hi[1] : pb.lo[1] + pb.psi;
+  const double b1 = shoulder ? kPi - pb.psi - pb.lo[1] : pb.hi[1] + pb.psi;
+  ArcSet roll;
+  for (double k : {-2.0 * kPi, 0.0, 2.0 * kPi}) {
+    const double lo = std::max(b0 + k, -kPi / 2), hi = std::min(b1 + k, kPi / 2);
+    if (lo > hi) continue;
+    double C, A, B;
+    double s_lo, s_hi, unused;
+    fastSinCos(lo, s_lo, unused);
+    fastSinCos(hi, s_hi, unused);
+    alongElbow(pb, Vec3::UnitY(), -pb.a * s_lo, C, A, B);
+    const ArcSet above = sinusoidArc(C, A, B);
+    alongElbow(pb, -Vec3::UnitY(), pb.a * s_hi, C, A, B);
+    roll = unite(roll, intersect(above, sinusoidArc(C, A, B)));
+  }
+  // Pitch: theta = atan2(-D_z, D_x) = q1 - shoulder pi in [lo - shoulder pi, hi - shoulder pi]. The half-plane
+  // cross(dir(l), (D_x, -D_z)) >= 0 is theta in [l, l + pi].
+  const double width = pb.hi[0] - pb.lo[0];
+  if (width >= 2.0 * kPi) return roll;
+  const double l0 = pb.lo[0] - shoulder * kPi, l1 = pb.hi[0] - shoulder * kPi;
+  auto halfPlane = [&](double l, double sign) {
+    double C, A, B;
+    double sl, cl;
+    fastSinCos(l, sl, cl);
+    alongElbow(pb, sign * Vec3(-sl, 0.0, -cl), 0.0, C, A, B);
+    return sinusoidArc(C, A, B);
+  };
+  // Narrow range: both half-planes; wide range: the complement of the excluded wedge (hi, lo + 2 pi).
+  const ArcSet pitch = width < kPi ? intersect(halfPlane(l0, 1.0), halfPlane(l1, -1.0))
+                                   : unite(halfPlane(l1, -1.0), halfPlane(l0, 1.0));
+  ArcSet out = intersect(roll, pitch);
+  return out;
 }
 
 // Root of g(phi) on the bracket [a, b] (g(a), g(b) of opposite signs) by the Illinois variant of regula
 // falsi, one branch evaluated per step. Returns the final bracket end whose g has the sign of g(a) when
 // `keep_a_side`, else the last iterate; `evals` counts branch evaluations.
 template <class Fn, class Stop>
-SwivelPoint illinois(const SwivelProblem& pb, int b, SwivelPoint A, SwivelPoint B, const Fn& g, double tol,
+SwivelPoint illinois(const SwivelBranch& br, SwivelPoint A, SwivelPoint B, const Fn& g, double tol,
                      bool keep_a_side, int& evals, const Stop& stop) {
   double ga = g(A), gb = g(B);
   SwivelPoint last = A;
@@ -474,9 +593,10 @@ SwivelPoint illinois(const SwivelProblem& pb, int b, SwivelPoint A, SwivelPoint 
     const double lo = std::min(A.phi, B.phi), hi = std::max(A.phi, B.phi);
     if (!(x > lo && x < hi)) x = 0.5 * (A.phi + B.phi);
     SwivelPoint X;
-    swivelAt(pb, x, b, X);
+    swivelAt(br, x, X);
     ++evals;
     const double gx = g(X);
+    const double step = std::abs(x - last.phi);
     last = X;
     if (gx == 0.0 || stop(X)) return X;
     if ((gx < 0.0) == (ga < 0.0)) {
@@ -490,14 +610,15 @@ SwivelPoint illinois(const SwivelProblem& pb, int b, SwivelPoint A, SwivelPoint 
       if (side == 1) ga *= 0.5;
       side = 1;
     }
+    if (step < 0.01 * tol) break;
   }
   return keep_a_side ? A : last;
 }
 
 template <class Fn>
-SwivelPoint illinois(const SwivelProblem& pb, int b, const SwivelPoint& A, const SwivelPoint& B, const Fn& g,
-                     double tol, bool keep_a_side, int& evals) {
-  return illinois(pb, b, A, B, g, tol, keep_a_side, evals, [](const SwivelPoint&) { return false; });
+SwivelPoint illinois(const SwivelBranch& br, const SwivelPoint& A, const SwivelPoint& B, const Fn& g, double tol,
+                     bool keep_a_side, int& evals) {
+  return illinois(br, A, B, g, tol, keep_a_side, evals, [](const SwivelPoint&) { return false; });
 }
 
 struct SwivelBest {
@@ -507,8 +628,8 @@ struct SwivelBest {
   double near_margin = -std::numeric_limits<double>::infinity();  // the least infeasible point offered
   double near_q[4] = {0, 0, 0, 0};
   void offer(const SwivelPoint& p) {
-    if (p.exists && std::isfinite(p.cost) && p.margin > near_margin) {
-      near_margin = p.margin;
+    if (p.exists && p.g > near_margin) {
+      near_margin = p.g;
       std::copy(p.q, p.q + 4, near_q);
     }
     if (p.feasible() && p.cost < cost) {
@@ -518,254 +639,237 @@ struct SwivelBest {
   }
 };
 
-constexpr double kPhiTol = 1e-10;
-
-double dmarginOf(const SwivelPoint& p) { return p.exists ? p.dmargin : 0.0; }
+double dmarginOf(const SwivelPoint& p) { return p.exists ? p.dg : 0.0; }
 double dcostOf(const SwivelPoint& p) { return p.dcost; }
 
-// Minimum over a feasible swivel interval [L, R] (both ends feasible, no limit crossed in between as far as the
-// samples tell): the ends, a zero of the cost's derivative where it changes sign, and, when the cubic Hermite
-// model of the cost has an interior minimum below the best so far, that minimum and the derivative's zero next
-// to it.
-void minimiseInterval(const SwivelProblem& pb, int b, const SwivelPoint& L, const SwivelPoint& R, SwivelBest& best) {
-  best.offer(L);
-  best.offer(R);
-  if (L.dcost < 0.0 && R.dcost > 0.0) {
-    const SwivelPoint X = illinois(pb, b, L, R, dcostOf, kPhiTol, false, best.evals);
-    best.offer(X);
-    return;
-  }
-  // No sign change: a minimum inside needs the derivative to change sign twice. Cubic Hermite model on
-  // t in [0, 1]: f(t) with f(0) = L.cost, f(1) = R.cost, f'(0) = h L.dcost, f'(1) = h R.dcost.
+// Cubic Hermite model of the cost between two points: f(t), t in [0, 1], from the costs and derivatives at the
+// ends. Writes the model's interior local minimum (t, value); false if it has none inside.
+// The model's error grows with the segment (fourth power of its length): kModelTrust of the model's depth below
+// the lower end is allowed as error when deciding whether the segment can beat the best so far.
+constexpr double kModelTrust = 0.5;
+bool hermiteMinimum(const SwivelPoint& L, const SwivelPoint& R, double& t, double& fm) {
   const double h = R.phi - L.phi;
   const double d0 = h * L.dcost, d1 = h * R.dcost, f0 = L.cost, f1 = R.cost;
   // f'(t) = 3 A t^2 + 2 B t + d0 with A = d0 + d1 + 2 (f0 - f1), B = 3 (f1 - f0) - 2 d0 - d1.
   const double A = d0 + d1 + 2.0 * (f0 - f1), B = 3.0 * (f1 - f0) - 2.0 * d0 - d1;
+  // The roots of f' are (-B +- sq) / (3 A), sq = sqrt(B^2 - 3 A d0), with f'' = +-2 sq there: the local minimum
+  // is the + root, written without cancellation (and valid as A -> 0).
   const double disc = B * B - 3.0 * A * d0;
-  if (std::abs(A) < 1e-300 || disc <= 0.0) return;
+  if (disc <= 0.0) return false;
   const double sq = std::sqrt(disc);
-  // The local minimum of the cubic is where f'' = 6 A t + 2 B > 0.
-  const double t = (-B + (A > 0.0 ? sq : -sq)) / (3.0 * A);
-  if (!(t > 0.0 && t < 1.0)) return;
-  const double fm = f0 + t * (d0 + t * (B + t * A));
-  if (fm >= best.cost) return;
+  if (B >= 0.0) t = -d0 / (B + sq);
+  else t = (sq - B) / (3.0 * A);
+  if (!(t > 0.0 && t < 1.0)) return false;
+  fm = f0 + t * (d0 + t * (B + t * A));
+  fm -= kModelTrust * std::max(0.0, std::min(f0, f1) - fm);
+  return true;
+}
+
+// Zero of the cost's derivative inside the bracket (lo, hi) (derivative < 0 at lo, > 0 at hi) by secant steps
+// from the points a (latest) and b, bisection when a step leaves the bracket. Every iterate is offered.
+void secantMinimum(const SwivelBranch& br, SwivelPoint a, SwivelPoint b, double lo, double hi, SwivelBest& best) {
+  for (int it = 0; it < 40; ++it) {
+    const double denom = a.dcost - b.dcost;
+    double x = denom != 0.0 ? a.phi - a.dcost * (a.phi - b.phi) / denom : 0.5 * (lo + hi);
+    if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);
+    SwivelPoint X;
+    swivelAt(br, x, X);
+    ++best.evals;
+    best.offer(X);
+    if (!X.exists) return;
+    if (X.dcost < 0.0) lo = x;
+    else hi = x;
+    const double step = std::abs(x - a.phi);
+    b = a;
+    a = X;
+    if (step < 1e-10 || X.dcost == 0.0 || hi - lo < 1e-12) return;
+  }
+}
+
+// Minimum over a feasible swivel interval [L, R] (both ends feasible, no limit crossed in between as far as the
+// samples tell): the ends, and, when the cubic Hermite model of the cost has an interior minimum below the best
+// so far, the derivative's zero next to it (secant steps started at the model's minimum).
+void minimiseInterval(const SwivelBranch& br, const SwivelPoint& L, const SwivelPoint& R, SwivelBest& best) {
+  best.offer(L);
+  best.offer(R);
+  double t, fm;
+  if (!hermiteMinimum(L, R, t, fm) || fm >= best.cost) return;
   SwivelPoint X;
-  swivelAt(pb, L.phi + t * h, b, X);
+  swivelAt(br, L.phi + t * (R.phi - L.phi), X);
   ++best.evals;
   if (!X.feasible()) return;
   best.offer(X);
-  if (X.dcost < 0.0 && R.dcost > 0.0) best.offer(illinois(pb, b, X, R, dcostOf, kPhiTol, false, best.evals));
-  else if (L.dcost < 0.0 && X.dcost > 0.0) best.offer(illinois(pb, b, L, X, dcostOf, kPhiTol, false, best.evals));
+  const double lo = std::min(L.phi, R.phi), hi = std::max(L.phi, R.phi);
+  const bool increasing = R.phi > L.phi;  // the derivative's sign along +phi
+  const SwivelPoint& left = increasing ? L : R;
+  const SwivelPoint& right = increasing ? R : L;
+  if (X.dcost < 0.0 && right.dcost > 0.0) secantMinimum(br, X, right, X.phi, hi, best);
+  else if (left.dcost < 0.0 && X.dcost > 0.0) secantMinimum(br, X, left, lo, X.phi, best);
 }
 
-// Limit boundary between a feasible and an infeasible swivel angle: the feasible-side end of the margin's zero.
-SwivelPoint boundary(const SwivelProblem& pb, int b, const SwivelPoint& feasible, const SwivelPoint& outside, int& evals) {
-  // Bracket with g = -margin so that the kept side (a, negative g) is the feasible one.
-  if (feasible.margin == 0.0) return feasible;
-  auto g = [](const SwivelPoint& p) { return -p.margin; };
-  SwivelPoint X = illinois(pb, b, feasible, outside, g, kPhiTol, true, evals);
-  return X;
+// Limit boundary between a feasible and an infeasible swivel angle: Newton steps on the margin (its analytic
+// derivative) kept inside the bracket, regula falsi or bisection otherwise; returns a feasible point.
+SwivelPoint boundary(const SwivelBranch& br, const SwivelPoint& feasible, const SwivelPoint& outside, int& evals) {
+  if (feasible.g <= 0.0) return feasible;
+  SwivelPoint in = feasible, out = outside, last = feasible;
+  for (int it = 0; it < 60; ++it) {
+    const double lo = std::min(in.phi, out.phi), hi = std::max(in.phi, out.phi);
+    if (hi - lo <= kPhiTol) break;
+    double x = last.dg != 0.0 ? last.phi - last.g / last.dg : lo - 1.0;
+    if (!(x > lo && x < hi) && out.exists && out.g != in.g) x = (in.phi * out.g - out.phi * in.g) / (out.g - in.g);
+    if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);
+    SwivelPoint X;
+    swivelAt(br, x, X);
+    ++evals;
+    const double step = std::abs(x - last.phi);
+    (X.feasible() ? in : out) = X;
+    last = X;
+    if (step < kPhiTol && X.feasible()) break;
+  }
+  return in;
 }
 
 // Whether the margin can cross zero between two samples where it has an extremum (sign +1: a maximum between
 // two infeasible samples, -1: a minimum between two feasible ones): the tangents at both ends meet beyond
-// -kSlack on the far side of zero (the margin is the minimum of a few smooth joint margins, so the tangent
-// construction is exact where the active joint is near linear; the slack covers curvature).
+// -kSlack on the far side of zero (the slack covers curvature).
 bool crossingPossible(const SwivelPoint& A, const SwivelPoint& B, double sign) {
   constexpr double kSlack = 0.02;
-  const double slope = A.dmargin - B.dmargin;
+  const double slope = A.dg - B.dg;
   if (slope == 0.0) return false;
-  const double t = (B.margin - A.margin + B.dmargin * (A.phi - B.phi)) / slope;  // phi - A.phi of the crossing
+  const double t = (B.g - A.g + B.dg * (A.phi - B.phi)) / slope;  // phi - A.phi of the crossing
   const double h = B.phi - A.phi;
-  const double peak = t <= 0.0 ? A.margin : (t >= h ? B.margin : A.margin + A.dmargin * t);
+  const double peak = t <= 0.0 ? A.g : (t >= h ? B.g : A.g + A.dg * t);
   return sign * peak > -kSlack;
 }
 
+struct Interval {
+  SwivelPoint L, R;
+  const SwivelBranch* br;
+};
+constexpr int kMaxIntervals = 2;
+
+// Feasible pieces between two neighbouring samples of one branch.
+void feasiblePieces(const SwivelBranch& br, const SwivelPoint& A, const SwivelPoint& B, Interval* out, int& ni,
+                    int& evals) {
+  if (ni + 2 > kMaxIntervals) return;
+  const bool fa = A.feasible(), fb = B.feasible();
+  if (fa && fb) {
+    // The margin may dip below zero between two feasible samples (a joint passes its limit and returns).
+    if (A.dg < 0.0 && B.dg > 0.0 && crossingPossible(A, B, -1.0)) {
+      const SwivelPoint X = illinois(br, A, B, dmarginOf, 1e-9, false, evals,
+                                     [](const SwivelPoint& p) { return !p.feasible(); });
+      if (!X.feasible()) {
+        out[ni++] = {A, boundary(br, A, X, evals), &br};
+        out[ni++] = {boundary(br, B, X, evals), B, &br};
+        return;
+      }
+    }
+    out[ni++] = {A, B, &br};
+  } else if (fa != fb) {
+    const SwivelPoint Bd = boundary(br, fa ? A : B, fa ? B : A, evals);
+    if (fa) out[ni++] = {A, Bd, &br};
+    else out[ni++] = {Bd, B, &br};
+  } else if (A.exists && B.exists && A.dg > 0.0 && B.dg < 0.0 && crossingPossible(A, B, 1.0)) {
+    // A feasible island narrower than the sampling: the margin's maximum between two infeasible samples.
+    const SwivelPoint X = illinois(br, A, B, dmarginOf, 1e-9, false, evals,
+                                   [](const SwivelPoint& p) { return p.feasible(); });
+    if (X.feasible()) {
+      out[ni++] = {boundary(br, X, A, evals), X, &br};
+      out[ni++] = {X, boundary(br, X, B, evals), &br};
+    }
+  }
+}
+
 // Nearest in-limits member of the swivel family to the seed, over all branches. Returns false if no swivel
-// angle of any branch is within the limits (as far as the samples and the margin-maximum search can tell).
+// angle of any branch is within the limits (as far as the arcs, samples and margin searches can tell).
 bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
-  // Uniform samples, refined where some joint of a branch moves by more than kMaxJointStep between two
-  // samples (the shoulder swings fast near its singularity, and features narrower than the sampling hide
-  // there), up to kMaxSamples.
-  struct Sample {
-    SwivelPoint at[kBranches];
+  const Vec3 n = pb.P.normalized();
+  const double dist = pb.P.norm();
+  // Elbow roll along the circle: cos(q4 + gamma) = (forearm . upper-arm axis) / rho_h within k0 +- eps.
+  const double k0 = pb.cos_psi * (pb.c.dot(n) * dist - pb.a * pb.a) / pb.a;
+  const double eps = std::abs(pb.sin_psi) * pb.r * dist / pb.a + 1e-12;
+  const double ca_lo = (k0 - eps) / pb.rho_h, ca_hi = (k0 + eps) / pb.rho_h;
+  auto acosOf = [](double x) {
+    x = std::clamp(x, -1.0, 1.0);
+    return fastAtan2(std::sqrt(std::max(0.0, (1.0 - x) * (1.0 + x))), x);
   };
-  std::array<Sample, kMaxSamples + 1> smp;
-  int ns = 0;
-  auto sampleAt = [&](double phi, Sample& out) {
-    swivelEval(pb, swivelPrefix(pb, phi), (1 << kBranches) - 1, out.at);
-    ++best.evals;
+  const double alpha_lo = acosOf(ca_hi), alpha_hi = acosOf(ca_lo);
+  struct Segment {
+    SwivelPoint A, B;
+    const SwivelBranch* br;
+    double estimate;  // minimum of the cost's Hermite model over the segment (limits not considered)
   };
-  for (int k = 0; k < kSwivelSamples; ++k) sampleAt(-kPi + 2.0 * kPi * k / kSwivelSamples, smp[ns++]);
-  smp[ns] = smp[0];
-  for (auto& p : smp[ns].at) p.phi += 2.0 * kPi;
-  auto jump = [&](const Sample& x, const Sample& y) {
-    double j = 0.0;
-    for (int b = 0; b < kBranches; ++b) {
-      const SwivelPoint &A = x.at[b], &B = y.at[b];
-      if (!A.exists || !B.exists || !std::isfinite(A.cost) || !std::isfinite(B.cost)) continue;
-      for (int i = 0; i < 4; ++i) j = std::max(j, std::abs(A.q[i] - B.q[i]));
+  constexpr int kMaxSegments = 96;
+  Segment segments[kMaxSegments];
+  int nseg = 0;
+  SwivelPoint pts[kMaxPoints];
+  SwivelBranch branches[kBranches];
+  const Wedge yaw(pb.lo[2], pb.hi[2]), roll(pb.lo[3], pb.hi[3]);
+  for (int b = 0; b < kBranches; ++b) {
+    SwivelBranch& br = branches[b];
+    br = SwivelBranch{&pb, b >> 1, b & 1, true, yaw, roll};
+    // Elbow-roll range of this branch: q4 = +-alpha - gamma, an interval of length alpha_hi - alpha_lo.
+    const double len = alpha_hi - alpha_lo;
+    const double q4_start = wrapPi(br.elbow ? -alpha_hi - pb.gamma : alpha_lo - pb.gamma);
+    bool overlaps = false;
+    for (double k : {-2.0 * kPi, 0.0, 2.0 * kPi})
+      overlaps = overlaps || (q4_start + k <= pb.hi[3] + kLimitSlack && q4_start + k + len >= pb.lo[3] - kLimitSlack);
+    if (!overlaps) continue;
+    br.check_roll = !(q4_start >= pb.lo[3] && q4_start + len <= pb.hi[3]);
+    ArcSet arcs = shoulderArcs(pb, br.shoulder);
+    // Join the pieces cut at +-pi.
+    if (arcs.n >= 2 && arcs.a[0] == -kPi && arcs.b[arcs.n - 1] == kPi) {
+      arcs.b[arcs.n - 1] = arcs.b[0] + 2.0 * kPi;
+      for (int i = 1; i < arcs.n; ++i) arcs.a[i - 1] = arcs.a[i], arcs.b[i - 1] = arcs.b[i];
+      --arcs.n;
     }
-    return j;
-  };
-  for (int k = 0; k < ns && ns < kMaxSamples;) {
-    if (jump(smp[k], smp[k + 1]) > kMaxJointStep && smp[k + 1].at[0].phi - smp[k].at[0].phi > 1e-3) {
-      for (int j = ns; j > k; --j) smp[j + 1] = smp[j];
-      sampleAt(0.5 * (smp[k].at[0].phi + smp[k + 2].at[0].phi), smp[k + 1]);
-      ++ns;
-    } else {
-      ++k;
-    }
-  }
-  // Feasible intervals between samples, each as (left end, right end); boundaries solved where feasibility
-  // changes, narrow feasible islands found at maxima of the margin between two infeasible samples.
-  struct Interval {
-    SwivelPoint L, R;
-    int b;
-  };
-  std::array<Interval, 4 * kMaxSamples> intervals;
-  int ni = 0;
-  auto pair = [&](const SwivelPoint& A, const SwivelPoint& B, int b, int depth, auto& self) -> void {
-    if (depth > 2) return;
-    if (ni + 2 > static_cast<int>(intervals.size())) return;
-    const bool fa = A.feasible(), fb = B.feasible();
-    if (A.exists != B.exists) {
-      // One end past the stretched/folded elbow: find where the branch ends (bisection on existence) and
-      // look at the existing part, unless it is clearly outside the limits.
-      const SwivelPoint& X = A.exists ? A : B;
-      if (X.margin < -0.1 && !X.feasible()) return;
-      SwivelPoint in = X, out = A.exists ? B : A;
-      for (int it = 0; it < 40 && std::abs(out.phi - in.phi) > kPhiTol; ++it) {
-        SwivelPoint M;
-        swivelAt(pb, 0.5 * (in.phi + out.phi), b, M);
-        ++best.evals;
-        (M.exists ? in : out) = M;
-      }
-      // The analytic derivatives degenerate at the stretched elbow: use the secant slope of the margin
-      // just inside the end of the branch.
-      SwivelPoint near;
-      swivelAt(pb, in.phi + (X.phi < in.phi ? -1e-6 : 1e-6), b, near);
-      ++best.evals;
-      if (near.exists && near.phi != in.phi) {
-        in.dmargin = (in.margin - near.margin) / (in.phi - near.phi);
-        in.dcost = (in.cost - near.cost) / (in.phi - near.phi);
-      }
-      if (A.exists) self(A, in, b, depth + 1, self);
-      else self(in, B, b, depth + 1, self);
-      return;
-    }
-    if (!A.exists) return;
-    if (fa && fb) {
-      // The margin may dip below zero between two feasible samples (a joint passes its limit and returns).
-      if (A.dmargin < 0.0 && B.dmargin > 0.0 && crossingPossible(A, B, -1.0)) {
-        const SwivelPoint X = illinois(pb, b, A, B, dmarginOf, 1e-9, false, best.evals,
-                                       [](const SwivelPoint& p) { return !p.feasible(); });
-        if (!X.feasible()) {
-          intervals[ni++] = {A, boundary(pb, b, A, X, best.evals), b};
-          intervals[ni++] = {boundary(pb, b, B, X, best.evals), B, b};
-          return;
-        }
-      }
-      if (depth == 0) {
-        // A minimum and a maximum of the margin between the samples: probe where an end's tangent reaches zero.
-        for (const SwivelPoint* E : {&A, &B}) {
-          const double dir = E == &A ? 1.0 : -1.0;
-          const double slope = dir * E->dmargin;
-          if (!(slope < 0.0)) continue;
-          const double t = -E->margin / slope;
-          if (t >= B.phi - A.phi) continue;
-          SwivelPoint X;
-          swivelAt(pb, E->phi + dir * std::min(1.5 * t, 0.5 * (B.phi - A.phi) + 0.5 * t), b, X);
+    for (int k = 0; k < arcs.n; ++k) {
+      const double a = arcs.a[k], len_arc = arcs.b[k] - arcs.a[k];
+      const int segs = std::clamp(static_cast<int>(std::ceil(len_arc / kSwivelStep)), 1, kMaxPoints / 2);
+      int np = 0;
+      for (int j = 0; j <= segs; ++j) swivelAt(br, a + len_arc * j / segs, pts[np++]);
+      best.evals += segs + 1;
+      // Refine where some joint moves by more than kMaxJointStep between samples (the shoulder swings fast
+      // near its singularity, and features narrower than the sampling hide there).
+      for (int j = 0; j + 1 < np && np < kMaxPoints;) {
+        const SwivelPoint &A = pts[j], &B = pts[j + 1];
+        double jump = 0.0;
+        if (A.exists && B.exists)
+          for (int i = 0; i < 4; ++i) jump = std::max(jump, std::abs(A.q[i] - B.q[i]));
+        if (jump > kMaxJointStep && B.phi - A.phi > 1e-3) {
+          for (int i = np; i > j + 1; --i) pts[i] = pts[i - 1];
+          swivelAt(br, 0.5 * (A.phi + pts[j + 2].phi), pts[j + 1]);
+          ++np;
           ++best.evals;
-          if (!X.feasible()) {
-            self(A, X, b, depth + 1, self);
-            self(X, B, b, depth + 1, self);
-            return;
-          }
-        }
-      }
-      intervals[ni++] = {A, B, b};
-    } else if (fa != fb) {
-      const SwivelPoint Bd = boundary(pb, b, fa ? A : B, fa ? B : A, best.evals);
-      if (fa) intervals[ni++] = {A, Bd, b};
-      else intervals[ni++] = {Bd, B, b};
-    } else if (A.dmargin > 0.0 && B.dmargin < 0.0 && crossingPossible(A, B, 1.0)) {
-      // A feasible island narrower than the sampling: the margin's maximum between two infeasible samples.
-      const SwivelPoint X = illinois(pb, b, A, B, dmarginOf, 1e-9, false, best.evals,
-                                     [](const SwivelPoint& p) { return p.feasible(); });
-      if (X.feasible()) {
-        intervals[ni++] = {boundary(pb, b, X, A, best.evals), X, b};
-        intervals[ni++] = {X, boundary(pb, b, X, B, best.evals), b};
-      }
-    } else if (depth == 0) {
-      // The margin may have a minimum and a maximum between the samples (a joint wrapping past +-pi, or a
-      // fast swing near the shoulder singularity): probe where an end's tangent reaches zero.
-      for (const SwivelPoint* E : {&A, &B}) {
-        const double dir = E == &A ? 1.0 : -1.0;  // into the interval
-        const double slope = dir * E->dmargin;
-        if (!(slope > 0.0) || E->margin < -0.1) continue;
-        const double t = -E->margin / slope;
-        if (t >= B.phi - A.phi) continue;
-        SwivelPoint X;
-        swivelAt(pb, E->phi + dir * std::min(1.5 * t, 0.5 * (B.phi - A.phi) + 0.5 * t), b, X);
-        ++best.evals;
-        if (X.feasible()) {
-          intervals[ni++] = {boundary(pb, b, X, A, best.evals), X, b};
-          intervals[ni++] = {X, boundary(pb, b, X, B, best.evals), b};
-          return;
-        }
-        if (X.exists && dir * X.dmargin < 0.0) {
-          self(E == &A ? A : X, E == &A ? X : B, b, depth + 1, self);
-          return;
-        }
-      }
-    }
-  };
-  for (int b = 0; b < kBranches; ++b)
-    for (int k = 0; k < ns; ++k) pair(smp[k].at[b], smp[k + 1].at[b], b, 0, pair);
-  if (ni == 0) {
-    // Nothing feasible seen: the in-limits part of the family may be a point or a sliver at a corner of the
-    // limits. Maximise the margin around the best sample of each branch (golden section) before giving up.
-    for (int b = 0; b < kBranches; ++b) {
-      int kb = -1;
-      for (int k = 0; k < ns; ++k) best.offer(smp[k].at[b]);
-      for (int k = 0; k < ns; ++k)
-        if (smp[k].at[b].exists && std::isfinite(smp[k].at[b].cost) &&
-            (kb < 0 || smp[k].at[b].margin > smp[kb].at[b].margin))
-          kb = k;
-      if (kb < 0 || smp[kb].at[b].margin < -kPrune) continue;
-      const double lo_phi = kb > 0 ? smp[kb - 1].at[b].phi : smp[ns - 1].at[b].phi - 2.0 * kPi;
-      double x0 = lo_phi, x1 = smp[kb + 1].at[b].phi;
-      const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-      SwivelPoint P1, P2;
-      swivelAt(pb, x1 - g * (x1 - x0), b, P1);
-      swivelAt(pb, x0 + g * (x1 - x0), b, P2);
-      for (int it = 0; it < 80 && x1 - x0 > 1e-13 && !P1.feasible() && !P2.feasible(); ++it) {
-        if (P1.margin > P2.margin) {
-          x1 = P2.phi;
-          P2 = P1;
-          swivelAt(pb, x1 - g * (x1 - x0), b, P1);
         } else {
-          x0 = P1.phi;
-          P1 = P2;
-          swivelAt(pb, x0 + g * (x1 - x0), b, P2);
+          ++j;
         }
-        best.evals += 1;
       }
-      best.offer(P1);
-      best.offer(P2);
+      for (int j = 0; j < np; ++j) best.offer(pts[j]);
+      for (int j = 0; j + 1 < np && nseg < kMaxSegments; ++j) {
+        Segment& sg = segments[nseg++];
+        sg = {pts[j], pts[j + 1], &br, -std::numeric_limits<double>::infinity()};
+        const SwivelPoint &A = sg.A, &B = sg.B;
+        if (A.exists && B.exists) {
+          double t, fm;
+          sg.estimate = std::min(A.cost, B.cost);
+          if (hermiteMinimum(A, B, t, fm)) sg.estimate = std::min(sg.estimate, fm);
+        }
+      }
     }
-    return std::isfinite(best.cost);
   }
-  // Cheapest intervals first so that the Hermite test prunes the others.
-  std::array<int, 4 * kMaxSamples> order;
-  for (int i = 0; i < ni; ++i) order[i] = i;
-  std::sort(order.begin(), order.begin() + ni, [&](int x, int y) {
-    return std::min(intervals[x].L.cost, intervals[x].R.cost) < std::min(intervals[y].L.cost, intervals[y].R.cost);
-  });
-  for (int i = 0; i < ni; ++i) {
-    const Interval& iv = intervals[order[i]];
-    minimiseInterval(pb, iv.b, iv.L, iv.R, best);
+  // Segments in the order of their model's minimum, each split into its feasible pieces and minimised only while
+  // the model says it can beat the best so far (boundaries are solved only for those).
+  int order[kMaxSegments];
+  for (int i = 0; i < nseg; ++i) order[i] = i;
+  std::sort(order, order + nseg, [&](int x, int y) { return segments[x].estimate < segments[y].estimate; });
+  for (int i = 0; i < nseg; ++i) {
+    const Segment& sg = segments[order[i]];
+    if (sg.estimate >= best.cost) break;
+    Interval pieces[2];
+    int np = 0;
+    feasiblePieces(*sg.br, sg.A, sg.B, pieces, np, best.evals);
+    for (int k = 0; k < np; ++k) minimiseInterval(*sg.br, pieces[k].L, pieces[k].R, best);
   }
   return std::isfinite(best.cost);
 }
@@ -813,16 +917,17 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
     const Vec3 e = model.elbowOffset();
     const double L = model.dimensions().lower_arm_length_m;
     const Vec3 hw = model.handOffsetFromWrist();
-    const double c5 = std::cos(q5), s5 = std::sin(q5);
+    double c5, s5;
+    fastSinCos(q5, s5, c5);
     pb.h = Vec3(L + hw.x(), c5 * hw.y() - s5 * hw.z(), s5 * hw.y() + c5 * hw.z());
     pb.a = e.norm();
     pb.cos_psi = e.x() / pb.a;
     pb.sin_psi = e.y() / pb.a;
-    pb.rho_h = std::hypot(pb.h.x(), pb.h.y());
-    pb.gamma = std::atan2(pb.h.y(), pb.h.x());
-    pb.cos_gamma = std::cos(pb.gamma);
-    pb.sin_gamma = std::sin(pb.gamma);
-    pb.psi = std::atan2(e.y(), e.x());
+    pb.rho_h = std::sqrt(pb.h.x() * pb.h.x() + pb.h.y() * pb.h.y());
+    pb.gamma = fastAtan2(pb.h.y(), pb.h.x());
+    pb.cos_gamma = pb.h.x() / pb.rho_h;
+    pb.sin_gamma = pb.h.y() / pb.rho_h;
+    pb.psi = fastAtan2(e.y(), e.x());
     pb.P = P;
     for (int i = 0; i < 4; ++i) {
       pb.lo[i] = model.lowerLimits()[i];
@@ -851,7 +956,8 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
     pb.u = ref.normalized();
     pb.v = nrm.cross(pb.u);
     SwivelBest sb;
-    if (solveSwivel(pb, sb)) {
+    const bool swivel_ok = solveSwivel(pb, sb);
+    if (swivel_ok) {
       for (int i = 0; i < 4; ++i) best[i] = std::clamp(sb.q[i], pb.lo[i], pb.hi[i]);
       if (n == 5) best[4] = q5;
     } else {
