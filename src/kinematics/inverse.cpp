@@ -83,6 +83,23 @@ int solveShoulder(const Vec3& v, const Vec3& d, double q1[2], double q2[2]) {
   return n;
 }
 
+inline void fastSinCos(double x, double& s, double& c);
+
+// Hand point of q in the URDF form of the chain (same as forwardKinematics, checked in the tests; a fraction of
+// its cost): S + Ry(q1) Rz(q2) (e + Rx(q3) Rz(q4) (T(L,0,0) + Rx(q5) hw)).
+Vec3 handPointUrdf(const ArmModel& model, const JointVector& q) {
+  double s[5] = {0, 0, 0, 0, 0}, c[5] = {1, 1, 1, 1, 1};
+  for (int i = 0; i < model.dof(); ++i) fastSinCos(q[i], s[i], c[i]);
+  const Vec3 hw = model.handOffsetFromWrist();
+  Vec3 v(model.dimensions().lower_arm_length_m + hw.x(), c[4] * hw.y() - s[4] * hw.z(), s[4] * hw.y() + c[4] * hw.z());
+  v = Vec3(c[3] * v.x() - s[3] * v.y(), s[3] * v.x() + c[3] * v.y(), v.z());  // Rz(q4)
+  v = Vec3(v.x(), c[2] * v.y() - s[2] * v.z(), s[2] * v.y() + c[2] * v.z());  // Rx(q3)
+  v += model.elbowOffset();
+  v = Vec3(c[1] * v.x() - s[1] * v.y(), s[1] * v.x() + c[1] * v.y(), v.z());  // Rz(q2)
+  v = Vec3(c[0] * v.x() + s[0] * v.z(), v.y(), -s[0] * v.x() + c[0] * v.z());  // Ry(q1)
+  return model.shoulderPosition() + v;
+}
+
 double jointDistance2(const JointVector& a, const JointVector& b, const JointVector& w) {
   double s = 0.0;
   for (int i = 0; i < a.size(); ++i) {
@@ -275,9 +292,9 @@ namespace {
 // - The cost (weighted squared distance to the seed) with its analytic derivative (null space of the position
 //   Jacobian): Illinois root solves of the derivative where it changes sign, cubic Hermite models elsewhere.
 
-constexpr double kSwivelStep = 2.0 * kPi / 12.0;  // rad of swivel between uniform samples of an arc
+constexpr double kSwivelStep = 2.0 * kPi / 6.0;  // rad of swivel between uniform samples of an arc
 constexpr int kMaxPoints = 40;                    // samples per arc, with refinement where joints move fast
-constexpr double kMaxJointStep = 0.6;             // rad between neighbouring samples before refining
+constexpr double kMaxJointStep = 1.5;             // rad between neighbouring samples before refining
 constexpr int kBranches = 4;
 constexpr double kLimitSlack = 1e-10;  // margin (about rad) accepted as within the limits; clamped afterwards
 constexpr double kPhiTol = 1e-10;
@@ -640,7 +657,6 @@ struct SwivelBest {
 };
 
 double dmarginOf(const SwivelPoint& p) { return p.exists ? p.dg : 0.0; }
-double dcostOf(const SwivelPoint& p) { return p.dcost; }
 
 // Cubic Hermite model of the cost between two points: f(t), t in [0, 1], from the costs and derivatives at the
 // ends. Writes the model's interior local minimum (t, value); false if it has none inside.
@@ -674,7 +690,6 @@ void secantMinimum(const SwivelBranch& br, SwivelPoint a, SwivelPoint b, double 
     if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);
     SwivelPoint X;
     swivelAt(br, x, X);
-    ++best.evals;
     best.offer(X);
     if (!X.exists) return;
     if (X.dcost < 0.0) lo = x;
@@ -682,7 +697,8 @@ void secantMinimum(const SwivelBranch& br, SwivelPoint a, SwivelPoint b, double 
     const double step = std::abs(x - a.phi);
     b = a;
     a = X;
-    if (step < 1e-10 || X.dcost == 0.0 || hi - lo < 1e-12) return;
+    // Superlinear: after a step below 1e-6 rad the iterate is within about 1e-10 rad.
+    if (step < 1e-6 || X.dcost == 0.0 || hi - lo < 1e-12) return;
   }
 }
 
@@ -720,11 +736,10 @@ SwivelPoint boundary(const SwivelBranch& br, const SwivelPoint& feasible, const 
     if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);
     SwivelPoint X;
     swivelAt(br, x, X);
-    ++evals;
     const double step = std::abs(x - last.phi);
     (X.feasible() ? in : out) = X;
     last = X;
-    if (step < kPhiTol && X.feasible()) break;
+    if (step < 1e-5 && X.feasible()) break;  // quadratic: the iterate is within about 1e-10 rad
   }
   return in;
 }
@@ -827,14 +842,20 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
       const double a = arcs.a[k], len_arc = arcs.b[k] - arcs.a[k];
       const int segs = std::clamp(static_cast<int>(std::ceil(len_arc / kSwivelStep)), 1, kMaxPoints / 2);
       int np = 0;
-      for (int j = 0; j <= segs; ++j) swivelAt(br, a + len_arc * j / segs, pts[np++]);
-      best.evals += segs + 1;
+      const bool whole = len_arc >= 2.0 * kPi;  // the last sample is the first one again
+      for (int j = 0; j <= segs - (whole ? 1 : 0); ++j) swivelAt(br, a + len_arc * j / segs, pts[np++]);
+      best.evals += np;
+      if (whole) {
+        pts[np] = pts[0];
+        pts[np++].phi += 2.0 * kPi;
+      }
       // Refine where some joint moves by more than kMaxJointStep between samples (the shoulder swings fast
       // near its singularity, and features narrower than the sampling hide there).
       for (int j = 0; j + 1 < np && np < kMaxPoints;) {
         const SwivelPoint &A = pts[j], &B = pts[j + 1];
         double jump = 0.0;
-        if (A.exists && B.exists)
+        // Not deep outside the limits (there the margin's tangents still reveal an island).
+        if (A.exists && B.exists && std::max(A.g, B.g) > -0.25)
           for (int i = 0; i < 4; ++i) jump = std::max(jump, std::abs(A.q[i] - B.q[i]));
         if (jump > kMaxJointStep && B.phi - A.phi > 1e-3) {
           for (int i = np; i > j + 1; --i) pts[i] = pts[i - 1];
@@ -999,7 +1020,7 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
                                             "no solution within the joint limits reaches the target");
     }
   }
-  const double err = (handPosition(model, best) - target_torso_m).norm();
+  const double err = (handPointUrdf(model, best) - target_torso_m).norm();
   if (err > options.tolerance_m) {
     char buf[120];
     std::snprintf(buf, sizeof buf, "best solution misses the target by %.3g m", err);

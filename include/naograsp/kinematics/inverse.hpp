@@ -63,8 +63,10 @@ struct PositionIkOptions {
 /// path points give continuous motion. The wrist yaw of a 5-DOF arm keeps the seed's value (clamped).
 /// The family is parametrised by the elbow swivel angle (the elbow centre on its circle about the
 /// shoulder-hand axis), every joint in closed form per swivel angle; the nearest member is found by a 1-D
-/// search on that circle (samples refined where joints move fast, Illinois root solves for the cost's
-/// stationary points and the limit boundaries). With options.elbow_yaw_rad the elbow yaw is fixed instead.
+/// search on that circle: the shoulder limits as arcs in closed form, the elbow-roll range bounded per branch,
+/// the elbow-yaw (and, where it can bind, elbow-roll) limits and the cost sampled with analytic derivatives,
+/// Newton steps for the limit boundaries and secant steps for the cost's stationary points, taken only on the
+/// segments whose cubic model can beat the best so far. With options.elbow_yaw_rad the elbow yaw is fixed.
 /// Fails with kUnreachable (out of reach or no in-limits solution), kInvalidInput (bad seed/target).
 Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_torso_m, const JointVector& seed,
                                     const PositionIkOptions& options = {});
