@@ -301,27 +301,24 @@ constexpr double kPhiTol = 1e-10;
 
 // Elementary functions after Cephes (S. L. Moshier), full double precision in the ranges used here and several
 // times cheaper than glibc's correctly rounded ones, which dominated the profile.
-inline double atanUnit(double x) {  // 0 <= x <= 1
-  double y = 0.0, more = 0.0;
-  if (x > 0.66) {
-    y = kPi / 4;
-    more = 0.5 * 6.123233995736765886130e-17;
-    x = (x - 1.0) / (x + 1.0);
-  }
+// atan(x) + base for the reduced argument |x| <= tan(pi/8) + a little (Cephes atan's rational approximation).
+inline double atanReduced(double x, double base, double more) {
   const double z = x * x;
   const double p =
       (((-8.750608600031904122785e-1 * z - 1.615753718733365076637e1) * z - 7.500855792314704667340e1) * z -
        1.228866684490136173410e2) * z - 6.485021904942025371773e1;
   const double q = ((((z + 2.485846490142306297962e1) * z + 1.650270098316988542046e2) * z +
                      4.328810604912902668951e2) * z + 4.853903996359136964868e2) * z + 1.945506571482613964425e2;
-  return y + (x * (z * p / q) + x + more);
+  return base + (x * (z * p / q) + x + more);
 }
 
 inline double fastAtan2(double y, double x) {
   const double ax = std::abs(x), ay = std::abs(y);
-  const double hi = std::max(ax, ay);
+  const double hi = std::max(ax, ay), lo = std::min(ax, ay);
   if (!(hi > 0.0)) return 0.0;
-  double a = atanUnit(std::min(ax, ay) / hi);
+  // atan(lo / hi) in [0, pi/4]; above 0.66 as pi/4 + atan((lo - hi) / (lo + hi)), one division either way.
+  double a = lo > 0.66 * hi ? atanReduced((lo - hi) / (lo + hi), kPi / 4, 0.5 * 6.123233995736765886130e-17)
+                            : atanReduced(lo / hi, 0.0, 0.0);
   if (ay > ax) a = kPi / 2 - a;
   if (x < 0.0) a = kPi - a;
   return y < 0.0 ? -a : a;
@@ -363,9 +360,9 @@ struct SwivelProblem {
   Vec3 c, u, v;         // elbow circle (relative to the shoulder): c + r (cos phi u + sin phi v)
   double r = 0.0;
   Vec3 h;               // hand point in the elbow link frame before elbow roll (wrist yaw applied)
-  double a = 0.0;       // |e|
+  double a = 0.0, inv_a = 0.0;  // |e|, 1 / |e|
   double psi = 0.0, cos_psi = 1.0, sin_psi = 0.0;  // e = a (cos psi, sin psi, 0)
-  double rho_h = 0.0, gamma = 0.0, cos_gamma = 1.0, sin_gamma = 0.0;  // (h.x, h.y) = rho_h (cos, sin) gamma
+  double rho_h = 0.0, inv_rho_h = 0.0, gamma = 0.0, cos_gamma = 1.0, sin_gamma = 0.0;  // (h.x, h.y) = rho_h (cos, sin) gamma
   double lo[4], hi[4], w[4], s[4];
 };
 
@@ -418,17 +415,18 @@ void swivelEval(const SwivelBranch& br, double phi, double cphi, double sphi, Sw
   const Vec3 D = pb.c + pb.r * (cphi * pb.u + sphi * pb.v);  // E - S
   const Vec3 G = pb.P - D;                                   // H - E
   const Vec3 T = pb.r * (cphi * pb.v - sphi * pb.u);         // dE / dphi
-  const double sb = std::clamp(D.y() / pb.a, -1.0, 1.0);     // D_y = a sin(q2 + psi)
+  const double sb = std::clamp(D.y() * pb.inv_a, -1.0, 1.0);  // D_y = a sin(q2 + psi)
   const double cb0 = std::sqrt(std::max(0.0, (1.0 - sb) * (1.0 + sb)));
   const double cb = br.shoulder ? -cb0 : cb0;
   const double m = pb.a * cb;  // (Rz(q2) e)_x
   if (std::abs(m) < 1e-12) return;  // elbow on the pitch axis: pitch undefined
   const double c2 = cb * pb.cos_psi + sb * pb.sin_psi, s2 = sb * pb.cos_psi - cb * pb.sin_psi;
-  const double c1 = D.x() / m, s1 = -D.z() / m;  // Ry(q1)^T D = (m, D_y, 0)
+  const double inv_m = 1.0 / m;
+  const double c1 = D.x() * inv_m, s1 = -D.z() * inv_m;  // Ry(q1)^T D = (m, D_y, 0)
   // Forearm in the shoulder link frame: w = Rz(q2)^T Ry(q1)^T G = Rx(q3) Rz(q4) h.
   const double gx = c1 * G.x() - s1 * G.z(), gy = G.y(), gz = s1 * G.x() + c1 * G.z();
   const double wx = c2 * gx + s2 * gy, wy = -s2 * gx + c2 * gy, wz = gz;
-  const double ca = wx / pb.rho_h;
+  const double ca = wx * pb.inv_rho_h;
   if (ca > 1.0 + 1e-12 || ca < -1.0 - 1e-12) return;
   const double cac = std::clamp(ca, -1.0, 1.0);
   const double sa = std::sqrt(std::max(0.0, (1.0 - cac) * (1.0 + cac)));
@@ -441,7 +439,8 @@ void swivelEval(const SwivelBranch& br, double phi, double cphi, double sphi, Sw
   if (t2 < 1e-24) return;
   // Rx(q3) (ty, tz) = (wy, wz).
   const double cr = ty * wz - tz * wy, dt = ty * wy + tz * wz;
-  const double c3 = dt / t2, s3 = cr / t2;
+  const double inv_t2 = 1.0 / t2;
+  const double c3 = dt * inv_t2, s3 = cr * inv_t2;
   o.exists = true;
   o.q[0] = fastAtan2(s1, c1);
   o.q[1] = fastAtan2(s2, c2);
@@ -768,6 +767,33 @@ void feasiblePieces(const SwivelBranch& br, const SwivelPoint& A, const SwivelPo
                     int& evals) {
   if (ni + 2 > kMaxIntervals) return;
   const bool fa = A.feasible(), fb = B.feasible();
+  if (A.exists != B.exists && !fa && !fb) {
+    // One end past the stretched elbow, where the two elbow-roll branches meet: the part of a branch next to
+    // that end can be within the limits although the sample is not (a sliver of elbow roll beyond the other
+    // branch's limit). Bisection for the end of the branch (the derivatives degenerate there), then the
+    // boundary between it and the existing sample.
+    SwivelPoint in = A.exists ? A : B, gone = A.exists ? B : A;
+    for (int it = 0; it < 40 && std::abs(gone.phi - in.phi) > kPhiTol; ++it) {
+      SwivelPoint M;
+      swivelAt(br, 0.5 * (in.phi + gone.phi), M);
+      ++evals;
+      (M.exists ? in : gone) = M;
+    }
+    if (!in.feasible()) return;
+    const SwivelPoint& X = A.exists ? A : B;
+    // The analytic derivatives degenerate at the stretched elbow: secant slopes just inside the end instead.
+    SwivelPoint near;
+    swivelAt(br, in.phi + (X.phi < in.phi ? -1e-6 : 1e-6), near);
+    ++evals;
+    if (near.exists && near.phi != in.phi) {
+      in.dg = (in.g - near.g) / (in.phi - near.phi);
+      in.dcost = (in.cost - near.cost) / (in.phi - near.phi);
+    }
+    const SwivelPoint Bd = boundary(br, in, X, evals);
+    if (A.exists) out[ni++] = {Bd, in, &br};
+    else out[ni++] = {in, Bd, &br};
+    return;
+  }
   if (fa && fb) {
     // The margin may dip below zero between two feasible samples (a joint passes its limit and returns).
     if (A.dg < 0.0 && B.dg > 0.0 && crossingPossible(A, B, -1.0)) {
@@ -871,7 +897,11 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
         Segment& sg = segments[nseg++];
         sg = {pts[j], pts[j + 1], &br, -std::numeric_limits<double>::infinity()};
         const SwivelPoint &A = sg.A, &B = sg.B;
-        if (A.exists && B.exists) {
+        if (A.exists != B.exists) {
+          // No model past the end of the branch: the existing end's tangent over the segment.
+          const SwivelPoint& X = A.exists ? A : B;
+          sg.estimate = X.cost - std::abs(X.dcost) * (B.phi - A.phi);
+        } else if (A.exists && B.exists) {
           double t, fm;
           sg.estimate = std::min(A.cost, B.cost);
           if (hermiteMinimum(A, B, t, fm)) sg.estimate = std::min(sg.estimate, fm);
@@ -945,6 +975,8 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
     pb.cos_psi = e.x() / pb.a;
     pb.sin_psi = e.y() / pb.a;
     pb.rho_h = std::sqrt(pb.h.x() * pb.h.x() + pb.h.y() * pb.h.y());
+    pb.inv_rho_h = 1.0 / pb.rho_h;
+    pb.inv_a = 1.0 / pb.a;
     pb.gamma = fastAtan2(pb.h.y(), pb.h.x());
     pb.cos_gamma = pb.h.x() / pb.rho_h;
     pb.sin_gamma = pb.h.y() / pb.rho_h;
