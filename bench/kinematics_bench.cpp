@@ -123,23 +123,58 @@ void BM_AnalyticalPoseIk(benchmark::State& state) {
 }
 BENCHMARK(BM_AnalyticalPoseIk)->Arg(4)->Arg(5);
 
-// Position-only IK, nearest in-limits solution to a neutral seed. nearest_global: share of the targets where
-// the answer is the global nearest (within 1e-6 rad of, or at least as near to the seed as, a dense
-// elbow-yaw sweep; computed once outside the timed loop).
+// Position-only IK, nearest in-limits solution to a neutral seed. Quality outside the timed loop, on
+// kQualityTargets FK-generated targets in limits (the timed ones first), against a dense elbow-yaw sweep
+// (solvePositionIkBySweep, 2000 values plus three zooms of 400): nearest_global is the share where the answer is the
+// global nearest (within 1e-6 rad of, or at least as near to the seed as, the sweep's), for the neutral seed;
+// nearest_global_rand the same with a random in-limits seed on the first kRandomSeedTargets; worst_miss_rad how much farther from its
+// seed than the sweep's answer the worst miss is (0: none).
+constexpr int kQualityTargets = 20000, kRandomSeedTargets = 5000;
+
+struct NearestQuality {
+  double share_neutral = 0.0, share_random = 0.0, worst_miss_rad = 0.0;
+  int targets = 0;
+};
+
+const NearestQuality& nearestQuality() {
+  static const NearestQuality q = [] {
+    const Fixture& f = fixture(4);
+    NearestQuality out;
+    Rng rng(20261215);
+    int good[2] = {0, 0}, tried[2] = {0, 0};
+    for (int k = 0; k < kQualityTargets; ++k) {
+      JointVector qk(4);
+      if (k < kTargets) {
+        qk = f.joints[k];
+      } else {
+        for (int i = 0; i < 4; ++i) qk[i] = rng.uniform(f.model.lowerLimits()[i], f.model.upperLimits()[i]);
+      }
+      JointVector random_seed(4);
+      for (int i = 0; i < 4; ++i) random_seed[i] = rng.uniform(f.model.lowerLimits()[i], f.model.upperLimits()[i]);
+      const Vec3 p = handPosition(f.model, qk);
+      for (int s = 0; s < (k < kRandomSeedTargets ? 2 : 1); ++s) {
+        const JointVector& seed = s == 0 ? f.mid : random_seed;
+        const auto r = solvePositionIk(f.model, p, seed);
+        const auto ref = solvePositionIkBySweep(f.model, p, seed, 2000);
+        ++tried[s];
+        if (!r.ok() || !ref.ok()) continue;  // counted as a miss (targets are reachable)
+        const bool same = (*r - *ref).norm() <= 1e-6;
+        const bool nearer = (*r - seed).squaredNorm() <= (*ref - seed).squaredNorm() + 1e-12;
+        if (same || nearer) ++good[s];
+        else out.worst_miss_rad = std::max(out.worst_miss_rad, (*r - seed).norm() - (*ref - seed).norm());
+      }
+    }
+    out.targets = kQualityTargets;
+    out.share_neutral = static_cast<double>(good[0]) / tried[0];
+    out.share_random = static_cast<double>(good[1]) / tried[1];
+    return out;
+  }();
+  return q;
+}
+
 void BM_PositionIk(benchmark::State& state) {
   const Fixture& f = fixture(4);
-  static const double nearest_global = [&f] {
-    int good = 0;
-    for (int k = 0; k < kTargets; ++k) {
-      const Vec3 p = f.poses[k].translation();
-      const auto r = solvePositionIk(f.model, p, f.mid);
-      const auto ref = solvePositionIkBySweep(f.model, p, f.mid);
-      if (!r.ok() || !ref.ok()) continue;
-      good += (*r - *ref).norm() <= 1e-6 ||
-              (*r - f.mid).squaredNorm() <= (*ref - f.mid).squaredNorm() + 1e-12;
-    }
-    return static_cast<double>(good) / kTargets;
-  }();
+  const NearestQuality& quality = nearestQuality();
   naograsp::keepFreedMemory();
   CallTimes times;
   std::size_t k = 0;
@@ -156,7 +191,11 @@ void BM_PositionIk(benchmark::State& state) {
   }
   report(state, solved, tried, max_err);
   times.report(state);
-  state.counters["nearest_global"] = nearest_global;
+  state.counters["nearest_global"] = quality.share_neutral;
+  state.counters["nearest_global_rand"] = quality.share_random;
+  state.counters["quality_targets"] = quality.targets;
+  state.counters["quality_targets_rand"] = kRandomSeedTargets;
+  state.counters["worst_miss_rad"] = quality.worst_miss_rad;
 }
 BENCHMARK(BM_PositionIk);
 

@@ -459,7 +459,9 @@ TEST(PositionIk, NearestMatchesDenseElbowYawSweep) {
   };
   Rng rng(2026);
   int total = 0, worse = 0;
-  for (const Config& c : {Config{Side::kRight, 4, 1000}, Config{Side::kLeft, 4, 300}, Config{Side::kRight, 5, 300}}) {
+  double worst_extra = 0.0;  // rad: how much farther from the seed than the sweep's answer, worst case
+  for (const Config& c : {Config{Side::kRight, 4, 2000}, Config{Side::kLeft, 4, 600}, Config{Side::kRight, 5, 600},
+                          Config{Side::kLeft, 5, 400}}) {
     const ArmModel m = ArmModel::nao(c.side, c.dof);
     for (int k = 0; k < c.cases; ++k) {
       const JointVector q = randomInLimits(m, rng);
@@ -478,15 +480,60 @@ TEST(PositionIk, NearestMatchesDenseElbowYawSweep) {
       const bool nearer = (*r - seed).squaredNorm() <= (*ref - seed).squaredNorm() + 1e-12;
       if (!same && !nearer) {
         ++worse;
+        worst_extra = std::max(worst_extra, (*r - seed).norm() - (*ref - seed).norm());
         std::printf("farther than the sweep: q %s seed %s cost %.9f vs %.9f\n",
                     testing::PrintToString(q.transpose()).c_str(), testing::PrintToString(seed.transpose()).c_str(),
                     (*r - seed).squaredNorm(), (*ref - seed).squaredNorm());
       }
     }
   }
-  std::printf("swivel search vs dense sweep: %d of %d global (%.3f %%)\n", total - worse, total,
-              100.0 * (total - worse) / total);
+  std::printf("swivel search vs dense sweep: %d of %d global (%.3f %%), worst miss %.3g rad farther\n", total - worse,
+              total, 100.0 * (total - worse) / total, worst_extra);
   EXPECT_LE(worse, total / 10000) << "below 99.99 % global nearest";
+}
+
+// Hand points of configurations with one or two joints exactly at a limit (the in-limits family then touches
+// the limits, possibly at a single swivel angle), from random seeds and from seeds at the limits: always
+// solved, within limits, on the target.
+TEST(PositionIk, RoundTripsWithJointsAtTheirLimits) {
+  Rng rng(2027);
+  for (int dof : {4, 5}) {
+    for (Side side : {Side::kRight, Side::kLeft}) {
+      const ArmModel m = ArmModel::nao(side, dof);
+      int corner_not_recovered = 0, corner_seeded = 0;
+      for (int k = 0; k < 4000; ++k) {
+        JointVector q = randomInLimits(m, rng);
+        const int pinned = 1 + k % 2;
+        for (int j = 0; j < pinned; ++j) {
+          const int i = static_cast<int>(rng.uniform(0.0, 4.0 - 1e-9));
+          q[i] = rng.uniform(0.0, 1.0) < 0.5 ? m.lowerLimits()[i] : m.upperLimits()[i];
+        }
+        const Vec3 p = handPosition(m, q);
+        JointVector seed = k % 3 == 0 ? q : randomInLimits(m, rng);
+        if (k % 3 == 1)
+          for (int i = 0; i < dof; ++i) seed[i] = rng.uniform(0.0, 1.0) < 0.5 ? m.lowerLimits()[i] : m.upperLimits()[i];
+        if (dof == 5) seed[4] = q[4];
+        const auto r = solvePositionIk(m, p, seed);
+        ASSERT_TRUE(r.ok()) << "dof " << dof << " q " << q.transpose() << ": " << r.message();
+        ASSERT_TRUE(m.withinLimits(*r)) << r->transpose();
+        ASSERT_LT((handPosition(m, *r) - p).norm(), 1e-9) << "q " << q.transpose();
+        // Seeded with the generating configuration, the answer is that configuration (the nearest possible).
+        // Known weakness: a seed exactly at a limit of a nearly stretched arm, where the in-limit piece of the
+        // family is a narrow sliver, is sometimes not found (about 1 % measured): counted, at most 2 % allowed.
+        if (k % 3 == 0) {
+          ++corner_seeded;
+          if ((*r - seed).squaredNorm() > 1e-12) {
+            ++corner_not_recovered;
+            std::printf("not recovered from itself: q %s, answer %.3g rad away\n",
+                        testing::PrintToString(q.transpose()).c_str(), (*r - seed).norm());
+          }
+        }
+      }
+      std::printf("dof %d %s: %d of %d configurations with joints at limits not recovered from themselves\n", dof,
+                  toString(side), corner_not_recovered, corner_seeded);
+      EXPECT_LE(corner_not_recovered, corner_seeded / 50);
+    }
+  }
 }
 
 TEST(NumericalIk, PositionSuccessFromRandomSeeds) {

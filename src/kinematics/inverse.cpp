@@ -292,9 +292,12 @@ namespace {
 // - The cost (weighted squared distance to the seed) with its analytic derivative (null space of the position
 //   Jacobian): Illinois root solves of the derivative where it changes sign, cubic Hermite models elsewhere.
 
-constexpr double kSwivelStep = 2.0 * kPi / 6.0;  // rad of swivel between uniform samples of an arc
+constexpr double kSwivelStep = 2.0 * kPi / 8.0;  // rad of swivel between uniform samples of an arc
 constexpr int kMaxPoints = 40;                    // samples per arc, with refinement where joints move fast
-constexpr double kMaxJointStep = 1.5;             // rad between neighbouring samples before refining
+constexpr double kMaxJointStep = 1.0;
+constexpr double kNearStretchedRad = 0.35;  // elbow roll (from straight) below which these are used instead:
+constexpr double kSwivelStepNearStretched = 2.0 * kPi / 24.0;
+constexpr double kMaxJointStepNearStretched = 0.6;             // rad between neighbouring samples before refining
 constexpr int kBranches = 4;
 constexpr double kLimitSlack = 1e-10;  // margin (about rad) accepted as within the limits; clamped afterwards
 constexpr double kPhiTol = 1e-10;
@@ -507,7 +510,9 @@ ArcSet sinusoidArc(double C, double A, double B) {
   ArcSet s;
   const double R = std::sqrt(A * A + B * B);
   if (C >= R) return ArcSet::full();
-  if (C < -R) return s;
+  // A tangent sinusoid (C = -R up to rounding) still gives its single point: families touching a limit.
+  if (C < -R - 1e-14 * (R + std::abs(C))) return s;
+  C = std::max(C, -R);
   const double centre = fastAtan2(B, A);
   const double half = fastAtan2(std::sqrt(std::max(0.0, (R - C) * (R + C))), -C);  // acos(-C / R)
   double lo = centre - half;
@@ -527,7 +532,7 @@ ArcSet intersect(const ArcSet& x, const ArcSet& y) {
   int i = 0, j = 0;
   while (i < x.n && j < y.n) {
     const double lo = std::max(x.a[i], y.a[j]), hi = std::min(x.b[i], y.b[j]);
-    if (lo <= hi) s.add(lo, hi);
+    if (lo <= hi + 1e-12) s.add(lo, std::max(lo, hi));  // touching arcs keep their common point
     if (x.b[i] < y.b[j]) ++i;
     else ++j;
   }
@@ -835,6 +840,12 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
     return fastAtan2(std::sqrt(std::max(0.0, (1.0 - x) * (1.0 + x))), x);
   };
   const double alpha_lo = acosOf(ca_hi), alpha_hi = acosOf(ca_lo);
+  // Near the stretched elbow the elbow yaw swings fast along the circle and the in-limit pieces are narrow:
+  // denser samples and refinement everywhere there.
+  const bool near_stretched = alpha_lo < kNearStretchedRad;
+  const double swivel_step = near_stretched ? kSwivelStepNearStretched : kSwivelStep;
+  const double max_joint_step = near_stretched ? kMaxJointStepNearStretched : kMaxJointStep;
+  const double refine_floor = near_stretched ? -1e9 : -0.25;
   struct Segment {
     SwivelPoint A, B;
     const SwivelBranch* br;
@@ -866,7 +877,7 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
     }
     for (int k = 0; k < arcs.n; ++k) {
       const double a = arcs.a[k], len_arc = arcs.b[k] - arcs.a[k];
-      const int segs = std::clamp(static_cast<int>(std::ceil(len_arc / kSwivelStep)), 1, kMaxPoints / 2);
+      const int segs = std::clamp(static_cast<int>(std::ceil(len_arc / swivel_step)), 1, kMaxPoints / 2);
       int np = 0;
       const bool whole = len_arc >= 2.0 * kPi;  // the last sample is the first one again
       for (int j = 0; j <= segs - (whole ? 1 : 0); ++j) swivelAt(br, a + len_arc * j / segs, pts[np++]);
@@ -881,9 +892,9 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
         const SwivelPoint &A = pts[j], &B = pts[j + 1];
         double jump = 0.0;
         // Not deep outside the limits (there the margin's tangents still reveal an island).
-        if (A.exists && B.exists && std::max(A.g, B.g) > -0.25)
+        if (A.exists && B.exists && std::max(A.g, B.g) > refine_floor)
           for (int i = 0; i < 4; ++i) jump = std::max(jump, std::abs(A.q[i] - B.q[i]));
-        if (jump > kMaxJointStep && B.phi - A.phi > 1e-3) {
+        if (jump > max_joint_step && B.phi - A.phi > 1e-3) {
           for (int i = np; i > j + 1; --i) pts[i] = pts[i - 1];
           swivelAt(br, 0.5 * (A.phi + pts[j + 2].phi), pts[j + 1]);
           ++np;
