@@ -213,23 +213,26 @@ cv::Mat annotate(const Cloud& cloud, const PerceptionResult& r) {
     cv::drawMarker(img, c, cv::Scalar(0, 0, 0), cv::MARKER_CROSS, 16, thick + 2);
     cv::drawMarker(img, c, cv::Scalar(255, 0, 255), cv::MARKER_CROSS, 16, thick);
   }
-  // Banner: dark background, white text sized to the image.
-  const double fs = std::max(0.45, W / 1100.0);
+  // Banner: dark background, white text as large as fits the image's width.
   const Vec3& c = r.target.center;
   char line1[160];
   if (r.target.indices.empty()) std::snprintf(line1, sizeof line1, "no target");
   else
-    std::snprintf(line1, sizeof line1, "target: %zu points, centre (%.3f, %.3f, %.3f) m, camera frame", r.target.indices.size(),
-                  c.x(), c.y(), c.z());
-  const std::string line2 = std::string("green outline: target   magenta cross: nearest the visible centroid   yellow: ") +
-                            std::to_string(r.clusters.size()) + " clusters" +
-                            (cloud.organized() ? "" : "   (unorganized cloud: projected)");
+    std::snprintf(line1, sizeof line1, "target: %zu points, centre (%.3f, %.3f, %.3f) m (camera frame)",
+                  r.target.indices.size(), c.x(), c.y(), c.z());
+  const std::vector<std::string> lines = {
+      line1, "green outline: the target   magenta cross: nearest the visible centroid",
+      "yellow boxes: " + std::to_string(r.clusters.size()) + " clusters" +
+          (cloud.organized() ? std::string() : std::string("   (unorganized cloud, projected)"))};
+  double fs = 0.6;
   int base = 0;
-  const int lh = cv::getTextSize("Ag", cv::FONT_HERSHEY_SIMPLEX, fs, 1, &base).height + base + 8;
-  cv::Mat banner(2 * lh + 6, W, CV_8UC3, cv::Scalar(40, 40, 40));
-  cv::putText(banner, line1, {6, lh - base - 2}, cv::FONT_HERSHEY_SIMPLEX, fs, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
-  cv::putText(banner, line2, {6, 2 * lh - base - 2}, cv::FONT_HERSHEY_SIMPLEX, fs * 0.85, cv::Scalar(230, 230, 230), 1,
-              cv::LINE_AA);
+  for (const auto& l : lines)
+    while (fs > 0.3 && cv::getTextSize(l, cv::FONT_HERSHEY_SIMPLEX, fs, 1, &base).width > W - 12) fs -= 0.02;
+  const int lh = cv::getTextSize("Ag", cv::FONT_HERSHEY_SIMPLEX, fs, 1, &base).height + base + 6;
+  cv::Mat banner(int(lines.size()) * lh + 6, W, CV_8UC3, cv::Scalar(40, 40, 40));
+  for (std::size_t k = 0; k < lines.size(); ++k)
+    cv::putText(banner, lines[k], {6, int(k + 1) * lh - base}, cv::FONT_HERSHEY_SIMPLEX, fs,
+                k == 0 ? cv::Scalar(255, 255, 255) : cv::Scalar(225, 225, 225), 1, cv::LINE_AA);
   cv::Mat out;
   cv::vconcat(banner, img, out);
   return out;

@@ -566,11 +566,13 @@ TEST(GraspCli, WritesEveryOutputAndTheReportSaysTheChecksPassed) {
     ASSERT_LT(a, n_vert);
     ASSERT_LT(b, n_vert);
   }
-  EXPECT_GT(colours[{160, 160, 160}], 100) << "table voxels";
+  using Rgb = std::array<int, 3>;
+  const Rgb grey{160, 160, 160}, red{220, 30, 30}, green{90, 170, 90};
+  EXPECT_GT(colours[grey], 100) << "table voxels";
   EXPECT_GE(brown, 10) << "obstacle voxels";
   EXPECT_GE(brown_on_obstacle, 0.9 * brown) << "brown voxels away from the true obstacle";
-  EXPECT_GE(colours[{220, 30, 30}], 9) << "target box corners and centre";
-  EXPECT_GE(colours[{90, 170, 90}], 8) << "arm poses";
+  EXPECT_GE(colours[red], 9) << "target box corners and centre";
+  EXPECT_GE(colours[green], 8) << "arm poses";
   fs::remove_all(out);
 }
 

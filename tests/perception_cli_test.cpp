@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cstdlib>
 #include <filesystem>
@@ -95,12 +96,15 @@ TEST(CloudCli, AnnotatedPictureOutlinesTheTargetAndExistsForUnorganizedClouds) {
   ASSERT_EQ(png.cols, int(cap.width));
   const int banner = png.rows - int(cap.height);
   ASSERT_GT(banner, 20) << "a text banner above the image";
+  // The target's inside (4 px away from its edge, where the outline is drawn).
+  cv::Mat inside;
+  cv::erode(mask, inside, cv::getStructuringElement(cv::MORPH_RECT, {9, 9}));
   int target = 0, untouched = 0, green_near = 0;
   for (int y = 0; y < mask.rows; ++y)
     for (int x = 0; x < mask.cols; ++x) {
       const cv::Vec3b a = png.at<cv::Vec3b>(y + banner, x);
       const std::uint32_t c = cap.rgba[std::size_t(y) * cap.width + x];
-      if (mask.at<std::uint8_t>(y, x)) {
+      if (inside.at<std::uint8_t>(y, x)) {
         ++target;
         untouched += a == cv::Vec3b(c & 0xFF, (c >> 8) & 0xFF, (c >> 16) & 0xFF);
       }
@@ -110,7 +114,7 @@ TEST(CloudCli, AnnotatedPictureOutlinesTheTargetAndExistsForUnorganizedClouds) {
       }
     }
   ASSERT_GT(target, 100);
-  EXPECT_GT(untouched, target / 2) << "the target's pixels are painted over";
+  EXPECT_GT(untouched, 0.5 * target) << "the target's pixels are painted over (only the centroid cross and cluster boxes may cross them)";
   EXPECT_GT(green_near, 20) << "no outline along the target";
   // The same capture without its image shape.
   perception::Cloud flat;
