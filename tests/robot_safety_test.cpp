@@ -370,12 +370,15 @@ TEST(RobotOutput, TheTrajectoryStartsFromTheCurrentJointsAndCommandsHandAndWrist
   ASSERT_GT(t_p1, 0);
   const auto hand_t = traj["timeLists"][5].get<std::vector<double>>();
   const auto hand_v = traj["angleLists"][5].get<std::vector<double>>();
-  ASSERT_EQ(hand_t.size(), 3u);
-  EXPECT_EQ(hand_v, (std::vector<double>{1.0, 0.0, 1.0}));
+  // Keys: open, still open on arrival at p2, closed when the arm leaves p2, still closed on arrival at p4,
+  // open (angleInterpolation moves between keys: without the hold keys the hand would move all the way).
+  ASSERT_EQ(hand_t.size(), 5u);
+  EXPECT_EQ(hand_v, (std::vector<double>{1.0, 1.0, 0.0, 0.0, 1.0}));
   EXPECT_LE(hand_t[0], t_p2 - 1e-9);  // open before the arm arrives at the object
-  EXPECT_GE(hand_t[1], t_p2);          // closing starts at p2 ...
-  EXPECT_NEAR(hand_t[1], t_closed, 1e-9);
-  EXPECT_GT(hand_t[2], t_p4);
+  EXPECT_NEAR(hand_t[1], t_p2, 1e-9);  // closing starts at p2 ...
+  EXPECT_NEAR(hand_t[2], t_closed, 1e-9);
+  EXPECT_NEAR(hand_t[3], t_p4, 1e-9);  // opening starts at p4
+  EXPECT_GT(hand_t[4], t_p4);
   // Wrist held at the 4-DOF model's value for the whole run.
   for (const auto& w : traj["angleLists"][4]) EXPECT_EQ(w.get<double>(), 0.0);
 }

@@ -518,6 +518,9 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   Rng rng(config.planner.seed);
   JointVector q_prev = run.start_joints;
   auto add = [&](SegR seg, Stopwatch& sw) -> std::optional<R> {
+    // A stop request makes the checkers answer "not valid" (StateChecker::setCancel): whatever a segment
+    // reports after one is a consequence of the stop, not of the scene.
+    if (cancel && cancel()) return R::failure(Status::kCancelled, "cancelled while planning");
     if (!seg) return R::failure(seg.status(), seg.message());
     seg->length_m = polylineLength(seg->hand_path);
     if (!seg->joints.empty()) q_prev = seg->joints.back();
