@@ -260,8 +260,7 @@ void drawPlanPng(const std::string& path, const Scenario& s, const PlanResult& r
   cv::putText(legend, buf, {8, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   int x = 8 + cv::getTextSize(buf, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, nullptr).width + 30;
   auto key = [&](const std::string& label, const cv::Scalar& col, int kind) {
-    if (kind == 0) cv::line(legend, {x, 13}, {x + 22, 13}, col, kind == 0 ? 3 : 1, cv::LINE_AA);
-    else if (kind == 1) cv::line(legend, {x, 13}, {x + 22, 13}, col, 1, cv::LINE_AA);
+    if (kind <= 1) cv::line(legend, {x, 13}, {x + 22, 13}, col, kind == 0 ? 3 : 1, cv::LINE_AA);
     else if (kind == 2) cv::rectangle(legend, {x, 6}, {x + 22, 20}, col, cv::FILLED);
     else if (kind == 3) cv::circle(legend, {x + 11, 13}, 6, col, -1, cv::LINE_AA);
     else cv::circle(legend, {x + 11, 13}, 6, col, 2, cv::LINE_AA);

@@ -98,15 +98,6 @@ std::string encodePng(const std::string& name, const cv::Mat& img) {
   return std::string(buf.begin(), buf.end());
 }
 
-cv::Rect pixelRect(const Cloud& c, const std::vector<int>& idx) {
-  int x0 = int(c.width), y0 = int(c.height), x1 = 0, y1 = 0;
-  for (int i : idx) {
-    const int x = i % int(c.width), y = i / int(c.width);
-    x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
-  }
-  return cv::Rect(x0, y0, std::max(1, x1 - x0 + 1), std::max(1, y1 - y0 + 1));
-}
-
 /// The picture of a capture: the camera image for organized clouds; for unorganized ones a projection
 /// (perspective from the sensor origin when the points lie in front of it, else a view from above),
 /// nearest point per pixel. `index` receives the point shown at each pixel (-1: none).

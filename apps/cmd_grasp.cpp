@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -204,12 +205,27 @@ class LabelPlacer {
   std::vector<cv::Rect> taken_;
 };
 
-void drawBoxOutline(cv::Mat& img, const View& v, const mapping::Box& box, const cv::Scalar& colour, bool fill) {
-  std::vector<cv::Point> corners, hull;
+/// The 8 corners of `box` (torso frame); corner k has +x when bit 0 is set, +y bit 1, +z bit 2.
+std::array<Vec3, 8> boxCorners(const mapping::Box& box) {
+  std::array<Vec3, 8> c;
   for (int k = 0; k < 8; ++k) {
     const Vec3 sgn((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
-    corners.push_back(v.px(box.T_torso_box * Vec3(sgn.cwiseProduct(box.half_extents))));
+    c[std::size_t(k)] = box.T_torso_box * Vec3(sgn.cwiseProduct(box.half_extents));
   }
+  return c;
+}
+
+/// The height (torso z, m) at and below which map voxels are the table: the target's base plus one voxel
+/// (objects stand on the table); voxels entirely above it are obstacles.
+double tableTop(const workflow::GraspRun& r) {
+  double base_z = 1e9;
+  for (const Vec3& c : boxCorners(r.target_box_torso)) base_z = std::min(base_z, c.z());
+  return base_z + r.map->config().resolution_m;
+}
+
+void drawBoxOutline(cv::Mat& img, const View& v, const mapping::Box& box, const cv::Scalar& colour, bool fill) {
+  std::vector<cv::Point> corners, hull;
+  for (const Vec3& c : boxCorners(box)) corners.push_back(v.px(c));
   cv::convexHull(corners, hull);
   if (fill) cv::fillConvexPoly(img, hull, colour, cv::LINE_AA);
   else cv::polylines(img, hull, true, colour, 2, cv::LINE_AA);
@@ -219,8 +235,6 @@ void dashed(cv::Mat& img, const View& v, const Vec3& a, const Vec3& b, const cv:
   for (int k = 0; k < 20; k += 2)
     cv::line(img, v.px(a + (b - a) * (k / 20.0)), v.px(a + (b - a) * ((k + 1) / 20.0)), colour, 2, cv::LINE_AA);
 }
-
-double tableTop(const workflow::GraspRun& r);
 
 std::vector<unsigned char> drawScene(const grasp::GraspConfig& c, const workflow::GraspRun& r) {
   const int W = 540, H = 540, left = 60, gap = 80, top = 34, below = 44, legend_h = 64;
@@ -347,17 +361,6 @@ std::string rosTrajectoryText(const workflow::GraspRun& run) {
             start.str() + " (rad); before their first keys the wrist yaw and the hand are taken at their first values."});
 }
 
-/// The height (torso z, m) at and below which map voxels are the table: the target's base plus one voxel
-/// (objects stand on the table); voxels entirely above it are obstacles.
-double tableTop(const workflow::GraspRun& r) {
-  double base_z = 1e9;
-  for (int k = 0; k < 8; ++k) {
-    const Vec3 sgn((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
-    base_z = std::min(base_z, (r.target_box_torso.T_torso_box * Vec3(sgn.cwiseProduct(r.target_box_torso.half_extents))).z());
-  }
-  return base_z + r.map->config().resolution_m;
-}
-
 /// scene.ply: coloured points and polylines (MeshLab, Open3D, CloudCompare): map voxels (table grey,
 /// obstacles brown), the target box's corners and edges (red) and centre, the torso box (blue), the arm at
 /// a dozen poses (green: shoulder-elbow-wrist-hand), and the hand path per segment (the picture's colours).
@@ -379,11 +382,8 @@ std::string sceneToPly(const grasp::GraspConfig& c, const workflow::GraspRun& r)
     else vertex(l.center, 160, 160, 160);
   }
   auto box = [&](const mapping::Box& b, int red, int green, int blue) {
-    std::size_t first = verts.size();
-    for (int k = 0; k < 8; ++k) {
-      const Vec3 sgn((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
-      vertex(b.T_torso_box * Vec3(sgn.cwiseProduct(b.half_extents)), red, green, blue);
-    }
+    const std::size_t first = verts.size();
+    for (const Vec3& c : boxCorners(b)) vertex(c, red, green, blue);
     for (int a = 0; a < 8; ++a)
       for (int bit : {1, 2, 4})
         if (!(a & bit)) edges.emplace_back(first + a, first + (a | bit));
