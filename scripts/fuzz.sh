@@ -14,7 +14,7 @@ shift || true
 build=${NAOGRASP_FUZZ_DIR:-$here/build-fuzz}
 if [[ ! -f "$build/CMakeCache.txt" ]]; then
   CC=clang CXX=clang++ cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DNAOGRASP_BUILD_FUZZ=ON -DNAOGRASP_BUILD_TESTS=OFF -DNAOGRASP_BUILD_BENCH=OFF -DNAOGRASP_BUILD_APPS=OFF \
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG" -DNAOGRASP_BUILD_FUZZ=ON -DNAOGRASP_BUILD_TESTS=OFF -DNAOGRASP_BUILD_BENCH=OFF -DNAOGRASP_BUILD_APPS=OFF \
     -DNAOGRASP_WITH_PEERS=OFF
 fi
 targets=("$@")

@@ -15,8 +15,9 @@ if [[ "${NAOGRASP_SKIP_SANITIZERS:-0}" != "1" ]]; then
   # The sanitizer pass needs no benchmarks; it runs first so that the last line printed is the summary of
   # the full Release suite below.
   asan=${NAOGRASP_ASAN_DIR:-$here/build-asan}
+  # -g1 (line tables, which is all a sanitizer report needs) instead of -g: a third less compile time.
   NAOGRASP_BUILD_DIR=$asan bash "$here/scripts/build.sh" -DNAOGRASP_SANITIZE=ON -DNAOGRASP_BUILD_BENCH=OFF \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG"
   echo "== test suite under AddressSanitizer + UndefinedBehaviorSanitizer =="
   (cd "$asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
      NAOGRASP_SANITIZED=1 ctest --output-on-failure --parallel "$(nproc)" --timeout 1800)
