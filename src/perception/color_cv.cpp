@@ -25,24 +25,14 @@ void setImageThreads(int n) { cv::setNumThreads(n > 0 ? n : -1); }
 std::vector<std::uint8_t> hsvOfPoints(const Cloud& c, const std::vector<int>& idx) {
   std::vector<std::uint8_t> out(idx.size() * 3);
   if (idx.empty() || !c.hasColor()) return out;
-  if (c.organized()) {
-    const Roi r = boundingRoi(c, idx, 0);
-    cv::Mat bgra(int(c.height), int(c.width), CV_8UC4, const_cast<std::uint32_t*>(c.rgba.data()));
-    cv::Mat hsv;
-    cv::cvtColor(bgra(cv::Rect(r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0)), hsv, cv::COLOR_BGR2HSV);
-    const int W = int(c.width);
-    for (std::size_t k = 0; k < idx.size(); ++k) {
-      const cv::Vec3b v = hsv.at<cv::Vec3b>(idx[k] / W - r.y0, idx[k] % W - r.x0);
-      out[3 * k] = v[0], out[3 * k + 1] = v[1], out[3 * k + 2] = v[2];
-    }
-  } else {
-    cv::Mat strip(1, int(idx.size()), CV_8UC4);
-    auto* px = strip.ptr<std::uint32_t>(0);
-    for (std::size_t k = 0; k < idx.size(); ++k) px[k] = c.rgba[std::size_t(idx[k])];
-    cv::Mat hsv;
-    cv::cvtColor(strip, hsv, cv::COLOR_BGR2HSV);
-    std::memcpy(out.data(), hsv.ptr<std::uint8_t>(0), out.size());
-  }
+  // The points' colours gathered into one strip and converted at once, organized or not: the conversion is
+  // per pixel, and the points' bounding rectangle in an image is often several times their number.
+  cv::Mat strip(1, int(idx.size()), CV_8UC4);
+  auto* px = strip.ptr<std::uint32_t>(0);
+  for (std::size_t k = 0; k < idx.size(); ++k) px[k] = c.rgba[std::size_t(idx[k])];
+  cv::Mat hsv;
+  cv::cvtColor(strip, hsv, cv::COLOR_BGR2HSV);
+  std::memcpy(out.data(), hsv.ptr<std::uint8_t>(0), out.size());
   return out;
 }
 
@@ -142,10 +132,12 @@ std::vector<int> filterMask(const Cloud& cloud, std::vector<std::uint8_t>& mask,
         std::swap(a, b);
   std::fill(mask.begin(), mask.end(), 0);
   const int W = int(cloud.width);
+  detail::RowCursor rc(W);
   for (int i : allowed) {
-    const int x = i % W, y = i / W;
+    int x, y;
+    rc.at(i, x, y);
     if (x < r.x0 || x >= r.x1 || y < r.y0 || y >= r.y1) continue;
-    if (a.at<std::uint8_t>(i / W - r.y0, i % W - r.x0) == 0) continue;
+    if (a.at<std::uint8_t>(y - r.y0, x - r.x0) == 0) continue;
     mask[std::size_t(i)] = 255;
     out.push_back(i);
   }

@@ -511,13 +511,23 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
       }
     }
   }
-  // Sorted output by scanning the target's rows (cheaper than sorting a compact region's indices).
-  int lo = int(cloud.size()), hi = -1;
-  for (int i : grown) lo = std::min(lo, i), hi = std::max(hi, i);
+  // Sorted output by scanning the target's rectangle, branch-free (cheaper than sorting a compact region's
+  // indices, and than testing every pixel of its rows). Every target pixel is in `grown` once, so that is the
+  // count, and all of them lie in the rectangle.
   std::vector<int> out;
-  out.reserve(grown.size());
-  for (int i = lo; i <= hi; ++i)
-    if (state[std::size_t(i)] == 2) out.push_back(i);
+  if (grown.empty()) return out;
+  int x0 = W, y0 = H, x1 = -1, y1 = -1;
+  for (int i : grown) x0 = std::min(x0, i % W), x1 = std::max(x1, i % W), y0 = std::min(y0, i / W), y1 = std::max(y1, i / W);
+  out.resize(grown.size() + 1);  // one slot more: the branch-free loop writes one past the last target pixel
+  int* o = out.data();
+  std::size_t m = 0;
+  const std::uint8_t* stp = state.data();
+  for (int y = y0; y <= y1; ++y)
+    for (int j = y * W + x0, e = y * W + x1; j <= e; ++j) {
+      o[m] = j;
+      m += stp[j] == 2 ? 1 : 0;
+    }
+  out.resize(m);
   return out;
 }
 
@@ -532,17 +542,25 @@ std::vector<int> occludedParts(const Cloud& cloud, const std::vector<std::vector
     for (std::size_t k = 0; k < c.size(); k += step) s.push_back(c[k]);
     return s;
   };
+  // Column and row of each sampled pixel, found once (not two divisions per pair).
+  auto columnsRows = [&](const std::vector<int>& s, std::vector<long>& x, std::vector<long>& y) {
+    x.resize(s.size()), y.resize(s.size());
+    for (std::size_t k = 0; k < s.size(); ++k) x[k] = s[k] % W, y[k] = s[k] / W;
+  };
   const std::vector<int> ts = sample(candidates[std::size_t(target)]);
+  std::vector<long> tx, ty, cx, cy;
+  columnsRows(ts, tx, ty);
   for (int k = 0; k < int(candidates.size()); ++k) {
     if (k == target || int(candidates[std::size_t(k)].size()) < min_points) continue;
     const std::vector<int> cs = sample(candidates[std::size_t(k)]);
+    columnsRows(cs, cx, cy);
     // Nearest pixel pair in the image.
     int bi = -1, bj = -1;
     long best = std::numeric_limits<long>::max();
-    for (int i : ts)
-      for (int j : cs) {
-        const long dx = i % W - j % W, dy = i / W - j / W, d = dx * dx + dy * dy;
-        if (d < best) best = d, bi = i, bj = j;
+    for (std::size_t a = 0; a < ts.size(); ++a)
+      for (std::size_t b = 0; b < cs.size(); ++b) {
+        const long dx = tx[a] - cx[b], dy = ty[a] - cy[b], d = dx * dx + dy * dy;
+        if (d < best) best = d, bi = ts[a], bj = cs[b];
       }
     if (bi < 0) continue;
     const Xyz& a = cloud.xyz[std::size_t(bi)];

@@ -2,6 +2,7 @@
 // (neighbours are pixels); unorganized clouds use a sorted hash grid. See pipeline.hpp for the stage list.
 #include "naograsp/perception/pipeline.hpp"
 #include "perception/grid_index.hpp"
+#include "perception/pixel_rect.hpp"
 
 #include <Eigen/Eigenvalues>
 
@@ -11,6 +12,7 @@
 #include <memory>
 #include <numeric>
 #include <cstdio>
+#include <cstring>
 
 #include "naograsp/core/timer.hpp"
 
@@ -31,12 +33,26 @@ float dist2f(const Xyz& a, const Xyz& b) {
   return dx * dx + dy * dy + dz * dz;
 }
 
+std::size_t quantileRank(std::size_t n, double q) {
+  return std::min(n - 1, static_cast<std::size_t>(q * double(n - 1) + 0.5));
+}
+
 // The q-quantile of v; reorders v (a permutation, so several quantiles may be taken in turn).
 double percentile(std::vector<double>& v, double q) {
   if (v.empty()) return 0;
-  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * double(v.size() - 1) + 0.5));
+  const std::size_t k = quantileRank(v.size(), q);
   std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
   return v[k];
+}
+
+// The q0- and q1-quantiles of v (q0 <= q1), the same values as two percentile() calls: the second
+// selection runs on the part above the first rank only.
+std::pair<double, double> percentiles(std::vector<double>& v, double q0, double q1) {
+  if (v.empty()) return {0, 0};
+  const std::size_t k0 = quantileRank(v.size(), q0), k1 = quantileRank(v.size(), q1);
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k0), v.end());
+  if (k1 > k0) std::nth_element(v.begin() + std::ptrdiff_t(k0) + 1, v.begin() + std::ptrdiff_t(k1), v.end());
+  return {v[k0], v[k1]};
 }
 
 // Least-squares plane through the points of `idx` within `thr` of (n, d); returns false if too few.
@@ -209,24 +225,45 @@ Result<PlaneFit> fitPlane(const Cloud& cloud, const std::vector<int>& idx, const
     std::size_t n_pos = 0, n_neg = 0;
     fit.inliers.resize(idx.size());
     std::size_t m = 0;
-    float part[4] = {0, 0, 0, 0};  // four sums break the add-latency chain; each flushed to double per block
+    // By blocks: the heights first (the only gather), then the sums over the block (straight selects the
+    // compiler vectorises), then the output lists (scalar, branch-free). Each pass is short and in L1.
+    constexpr std::size_t kBlock = 512;
+    float hb[kBlock];
+    const int* ip = idx.data();
+    const Xyz* xyz = cloud.xyz.data();
+    int* inl = fit.inliers.data();
     const std::size_t n_idx = idx.size();
-    for (std::size_t k0 = 0; k0 < n_idx; k0 += 1024) {
-      const std::size_t k1 = std::min(n_idx, k0 + 1024);
-      for (std::size_t k = k0; k < k1; ++k) {
-        const int i = idx[k];
-        const Xyz& q = cloud.xyz[std::size_t(i)];
-        const float h = nx * q.x + ny * q.y + nz * q.z + fd;
+    for (std::size_t k0 = 0; k0 < n_idx; k0 += kBlock) {
+      const std::size_t nb = std::min(n_idx - k0, kBlock);
+      for (std::size_t t = 0; t < nb; ++t) {
+        const Xyz& q = xyz[ip[k0 + t]];
+        hb[t] = nx * q.x + ny * q.y + nz * q.z + fd;
+      }
+      float sq[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // eight lanes: no add-latency chain, and vectorisable
+      std::uint32_t up[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      std::size_t t = 0;
+      for (; t + 8 <= nb; t += 8)
+        for (int l = 0; l < 8; ++l) {
+          const float h = hb[t + std::size_t(l)];
+          const bool in = std::abs(h) < fthr;
+          sq[l] += in ? h * h : 0.0f;
+          up[l] += (!in && h > 0) ? 1u : 0u;
+        }
+      for (; t < nb; ++t) {
+        const float h = hb[t];
         const bool in = std::abs(h) < fthr;
-        fit.inliers[m] = i;
-        m += in ? 1 : 0;
-        part[k & 3] += in ? h * h : 0.0f;
-        above += (!in && h > 0) ? 1 : 0;
+        sq[0] += in ? h * h : 0.0f;
+        up[0] += (!in && h > 0) ? 1u : 0u;
+      }
+      for (int l = 0; l < 8; ++l) ss += double(sq[l]), above += up[l];
+      for (std::size_t t = 0; t < nb; ++t) {
+        const float h = hb[t];
+        const int i = ip[k0 + t];
+        inl[m] = i;
+        m += std::abs(h) < fthr ? 1 : 0;
         if (want_pos) pos[n_pos] = i, n_pos += (h > lo && h < hi) ? 1 : 0;
         if (want_neg) neg[n_neg] = i, n_neg += (-h > lo && -h < hi) ? 1 : 0;
       }
-      ss += double(part[0]) + double(part[1]) + double(part[2]) + double(part[3]);
-      part[0] = part[1] = part[2] = part[3] = 0;
     }
     below = n_idx - m - above;
     fit.inliers.resize(m);
@@ -269,27 +306,39 @@ std::vector<int> removeOutliers(const Cloud& cloud, const std::vector<int>& idx,
     std::vector<std::uint8_t> mark(cloud.size(), 0);
     for (int i : idx) mark[std::size_t(i)] = 1;
     const int off[8] = {-W - 1, -W, -W + 1, -1, 1, W - 1, W, W + 1};
+    const Xyz* xyz = cloud.xyz.data();
+    const std::uint8_t* mk = mark.data();
+    detail::RowCursor rc(W);
     for (std::size_t k = 0; k < idx.size(); ++k) {
-      const int i = idx[k], x = i % W, y = i / W;
-      float sum = 0;
-      int cnt = 0;
-      const Xyz& a = cloud.xyz[std::size_t(i)];
+      const int i = idx[k];
+      int x, y;
+      rc.at(i, x, y);
+      const Xyz& a = xyz[i];
       if (w == 1 && x > 0 && x < W - 1 && y > 0 && y < H - 1) {
-        // The common case, branch-free: eight fixed neighbours, square roots in one vector pass.
-        float d2[8];
+        // The common case, branch-free: eight fixed neighbours, distances of unmarked ones selected to 0,
+        // square roots in one vector pass.
+        float d2[8], on[8];
         for (int m = 0; m < 8; ++m) {
-          const std::size_t j = std::size_t(i + off[m]);
-          const bool on = mark[j] != 0;
-          const float dd = dist2f(a, cloud.xyz[j]);
-          d2[m] = on ? dd : 0.0f;
-          cnt += on ? 1 : 0;
+          const int j = i + off[m];
+          // Selected by a bit mask (a NaN beside a missing pixel is cleared, not multiplied by 0), which the
+          // compiler keeps branch-free; a conditional here becomes a mispredicted branch.
+          const float dd = dist2f(a, xyz[j]);
+          const std::uint32_t keep = 0u - std::uint32_t(mk[j]);
+          std::uint32_t bits;
+          std::memcpy(&bits, &dd, 4);
+          bits &= keep;
+          std::memcpy(&d2[m], &bits, 4);
+          on[m] = float(mk[j]);
         }
         float r[8];
         for (int m = 0; m < 8; ++m) r[m] = std::sqrt(d2[m]);
-        sum = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));  // a tree, not a chain
-        if (cnt) md[k] = double(sum) / cnt;
+        const float sum = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));  // a tree, not a chain
+        const float cnt = ((on[0] + on[1]) + (on[2] + on[3])) + ((on[4] + on[5]) + (on[6] + on[7]));
+        md[k] = cnt > 0 ? double(sum) / double(cnt) : inf;
         continue;
       }
+      float sum = 0;
+      int cnt = 0;
       for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
         for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) {
           const int j = yy * W + xx;
@@ -408,9 +457,11 @@ std::vector<std::vector<int>> euclideanClusters(const Cloud& cloud, const std::v
     // Neighbours are the pixels of the (2w+1)^2 window: no search structure needed. Only the half window
     // before the pixel in raster order (rows above, and the left part of its own row) is offered.
     const int W = int(cloud.width), w = p.window_px;
+    detail::RowCursor rc(W);
     connectedClusters(cloud, idx, tol2, p,
                       [&](int i, const auto& visit) {
-                        const int x = i % W, y = i / W;
+                        int x, y;
+                        rc.at(i, x, y);
                         const int x0 = std::max(0, x - w), x1 = std::min(W - 1, x + w);
                         for (int yy = std::max(0, y - w); yy < y; ++yy)
                           for (int xx = x0; xx <= x1; ++xx) visit(yy * W + xx);
@@ -573,10 +624,11 @@ TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, c
     C += v * v.transpose();
   }
   const double q0 = p.edge_percentile, q1 = 1.0 - p.edge_percentile;
-  const double a_lo = percentile(a, q0), a_hi = percentile(a, q1);
-  const double b_lo = percentile(b, q0), b_hi = percentile(b, q1);
-  const double h_top = std::max(0.0, percentile(h, q1));
-  const double h_bottom = std::max(0.0, percentile(h, q0));
+  const auto [a_lo, a_hi] = percentiles(a, q0, q1);
+  const auto [b_lo, b_hi] = percentiles(b, q0, q1);
+  const auto [h_q0, h_q1] = percentiles(h, q0, q1);
+  const double h_top = std::max(0.0, h_q1);
+  const double h_bottom = std::max(0.0, h_q0);
   const double width = b_hi - b_lo;
   t.height_m = h_top;
   auto fallback = [&](const std::string& why) {
@@ -696,15 +748,15 @@ Result<PerceptionResult> runPipeline(const Cloud& cloud, const PerceptionConfig&
   std::vector<int> idx = removeNaN(cloud);
   lap("nan_removal");
   if (idx.empty()) return fail(Status::kInvalidInput, "nan_removal", "every point is NaN");
-  idx = cropBox(cloud, idx, cfg.crop);
+  if (cfg.crop.enabled) idx = cropBox(cloud, idx, cfg.crop);  // (disabled, it would return a copy)
   lap("crop");
   if (idx.empty()) return fail(Status::kNotFound, "crop", "no point inside the crop box");
   if (!cloud.organized()) idx = voxelGrid(cloud, idx, cfg.voxel);
   lap("voxel");
-  res.filtered = idx;
   Rng rng(cfg.seed);
   std::vector<int> above;  // stage 5 (abovePlane) comes out of the plane's final pass over the points
   auto plane = fitPlane(cloud, idx, cfg.plane, rng, &cfg.above, &above);
+  res.filtered = std::move(idx);  // not needed after the plane (moved, not copied: 200k indices)
   lap("plane");
   if (!plane) return stageFail("plane", plane);
   res.plane = std::move(plane.value());
