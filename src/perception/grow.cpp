@@ -22,10 +22,11 @@ float dist2(const Xyz& a, const Xyz& b) {
   return dx * dx + dy * dy + dz * dz;
 }
 
-bool hueIn(int h, const HsvRange& r) { return r.h_lo <= r.h_hi ? (h >= r.h_lo && h <= r.h_hi) : (h >= r.h_lo || h <= r.h_hi); }
-
 bool conflicts(const std::uint8_t* v, const HsvRange& r, const GrowParams& p) {
-  return v[1] >= p.conflict_saturation && v[2] >= r.v_lo && !hueIn(v[0], r);
+  // & rather than &&: three cheap tests, no short-circuit branches (the loops over every above point).
+  const int h = v[0];
+  const bool in = r.h_lo <= r.h_hi ? ((h >= r.h_lo) & (h <= r.h_hi)) : ((h >= r.h_lo) | (h <= r.h_hi));
+  return (v[1] >= p.conflict_saturation) & (v[2] >= r.v_lo) & !in;
 }
 
 using detail::boundingRect;
@@ -460,12 +461,19 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
   // specks on a face). A 4-connected region of the target's rectangle that does not reach the rectangle's
   // edge joins, as far as its pixels are in the domain and at the range of the target around them (a hole
   // through which the background shows stays out). A neighbouring object is never enclosed.
+  // The target's rectangle (the holes joined below lie inside it, so it also bounds the output scan).
+  int x0 = W, y0 = H, x1 = -1, y1 = -1;
+  for (int i : grown) {
+    const int y = i / W, x = i - y * W;
+    x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  }
   if (!grown.empty()) {
-    int x0 = W, y0 = H, x1 = -1, y1 = -1;
-    for (int i : grown) x0 = std::min(x0, i % W), x1 = std::max(x1, i % W), y0 = std::min(y0, i / W), y1 = std::max(y1, i / W);
     const int rw = x1 - x0 + 1, rh = y1 - y0 + 1;
     std::vector<int> comp(std::size_t(rw) * std::size_t(rh), -1);  // -1 unvisited, -2 target
-    for (int i : grown) comp[std::size_t(i / W - y0) * rw + std::size_t(i % W - x0)] = -2;
+    for (int i : grown) {
+      const int y = i / W, x = i - y * W;
+      comp[std::size_t(y - y0) * rw + std::size_t(x - x0)] = -2;
+    }
     std::vector<int> stack2, members;
     for (int start = 0; start < rw * rh; ++start) {
       if (comp[std::size_t(start)] != -1) continue;
@@ -516,8 +524,6 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
   // count, and all of them lie in the rectangle.
   std::vector<int> out;
   if (grown.empty()) return out;
-  int x0 = W, y0 = H, x1 = -1, y1 = -1;
-  for (int i : grown) x0 = std::min(x0, i % W), x1 = std::max(x1, i % W), y0 = std::min(y0, i / W), y1 = std::max(y1, i / W);
   out.resize(grown.size() + 1);  // one slot more: the branch-free loop writes one past the last target pixel
   int* o = out.data();
   std::size_t m = 0;
