@@ -57,7 +57,9 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io filters sample_consensus segmentation search kdtree)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)  # imgcodecs: the tests decode our PNGs
+# PNG encoding (perception/png.hpp) is ours, on zlib: OpenCV's imgcodecs loads ~140 shared libraries at start.
+find_package(ZLIB REQUIRED)
 find_package(octomap REQUIRED)
 find_package(fcl REQUIRED)
 find_package(Ceres REQUIRED)

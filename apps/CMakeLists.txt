@@ -18,7 +18,7 @@ naograsp_all_modules(_mods)
 add_library(naograsp_app_support STATIC ${_app_support})
 target_include_directories(naograsp_app_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(naograsp_app_support PUBLIC ${_mods} CLI11::CLI11 nlohmann_json::nlohmann_json naograsp_peer_deps
-                                                  opencv_core opencv_imgproc opencv_imgcodecs)
+                                                  opencv_core opencv_imgproc)
 add_executable(naograsp main.cpp ${_cmd_sources})
 target_include_directories(naograsp PRIVATE "${CMAKE_CURRENT_BINARY_DIR}")
 target_link_libraries(naograsp PRIVATE naograsp_app_support)

@@ -6,7 +6,6 @@
 #endif
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include <filesystem>
 #include <cerrno>
@@ -18,6 +17,7 @@
 #include <iostream>
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/perception/png.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/output_set.hpp"
 #include "naograsp/core/timer.hpp"
@@ -200,15 +200,18 @@ void requireDistinctPaths(const std::vector<std::pair<std::string, std::string>>
 }
 
 void writePng(const std::string& path, const cv::Mat& img) {
-  std::vector<unsigned char> png;
-  bool ok = false;
+  std::string png;
   try {
-    ok = cv::imencode(".png", img, png);
-  } catch (const cv::Exception& e) {
+    png = pngBytes(img);
+  } catch (const std::exception& e) {
     throw IoError(path + ": cannot encode the PNG image (" + printableLine(e.what(), 200) + ")");
   }
-  if (!ok) throw IoError(path + ": cannot encode the PNG image");
-  writeFileAtomic(path, std::string(png.begin(), png.end()));
+  writeFileAtomic(path, png);
+}
+
+std::string pngBytes(const cv::Mat& img) {
+  if (img.depth() != CV_8U) throw std::invalid_argument("encodePng: not an 8-bit image");
+  return perception::encodePng(img.cols, img.rows, img.channels(), img.ptr<std::uint8_t>(0), img.step[0]);
 }
 
 std::string jsonText(const nlohmann::json& j) { return utf8Json(j).dump(2) + "\n"; }

@@ -1,6 +1,5 @@
 #include "app_plan_common.hpp"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>

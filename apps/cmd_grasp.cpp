@@ -1,7 +1,6 @@
 // naograsp grasp: the main job. Capture -> target -> torso frame -> map -> planned, IK-converted, timed
 // arm trajectory for NAOqi, with a report, a picture and a PLY of the scene. All outputs are computed first
 // and then written atomically; a failed run writes nothing.
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -338,9 +337,8 @@ std::vector<unsigned char> drawScene(const grasp::GraspConfig& c, const workflow
   for (std::size_t s = 0; s < r.segments.size(); ++s)
     item("hand " + r.segments[s].from + "-" + r.segments[s].to + (r.segments[s].planned ? " (planned)" : ""),
          stroke(kSegColour[s % 4], false));
-  std::vector<unsigned char> png;
-  cv::imencode(".png", img, png);
-  return png;
+  const std::string png = pngBytes(img);
+  return std::vector<unsigned char>(png.begin(), png.end());
 }
 
 /// The run as a trajectory_msgs/JointTrajectory YAML document (joint_trajectory.yaml), with how to use it.

@@ -5,7 +5,7 @@ set -euo pipefail
 
 required=(build-essential cmake ninja-build pkg-config lld clang libclang-rt-14-dev
   libpcl-dev libeigen3-dev libopencv-dev liboctomap-dev libdynamicedt3d-dev libfcl-dev libceres-dev
-  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev)
+  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev zlib1g-dev)
 # Peers and reference checks: the project builds without them, tests and benchmarks use them where present.
 optional=(libompl-dev liburdfdom-dev liborocos-kdl-dev)
 

@@ -19,8 +19,8 @@ foreach(_t IN LISTS _tests)
   gtest_discover_tests(${_n} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
 # crash_safety_test decodes the PNG outputs with OpenCV to check they are complete; perception_cli_test reads
-# the pictures' pixels.
-foreach(_n crash_safety_test perception_cli_test)
+# the pictures' pixels; perception_test decodes our PNG encoder's files.
+foreach(_n crash_safety_test perception_cli_test perception_test)
   if(TARGET ${_n})
     target_link_libraries(${_n} PRIVATE opencv_imgcodecs opencv_imgproc opencv_core)
   endif()

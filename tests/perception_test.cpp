@@ -2,6 +2,9 @@
 // captures), and the pipeline's accuracy on simulated and real (mOSD) scenes.
 #include <gtest/gtest.h>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -20,6 +23,7 @@
 #include "naograsp/perception/pcl_convert.hpp"
 #include "naograsp/peers/pcl_reference.hpp"
 #include "naograsp/perception/pipeline.hpp"
+#include "naograsp/perception/png.hpp"
 #include "test_support.hpp"
 
 namespace naograsp::perception {
@@ -74,6 +78,33 @@ TEST(Lzf, RoundTripsRandomAndRepetitiveBuffers) {
     ASSERT_EQ(back, buf) << "trial " << t;
     if (alphabet == 1 && n > 1000) EXPECT_LT(comp.size(), n / 20);
   }
+}
+
+// Our encoder's files decode, with OpenCV's (libpng's) decoder, to exactly the pixels given: grey, BGR and
+// BGRA, odd sizes, random and flat content, and rows of a sub-image (a stride longer than the row).
+TEST(Png, RandomImagesDecodeToTheSamePixels) {
+  naograsp::Rng rng(17);
+  for (int trial = 0; trial < 60; ++trial) {
+    const int ch = trial % 3 == 0 ? 1 : trial % 3 == 1 ? 3 : 4;
+    const int w = int(rng.uniformInt(1, 97)), h = int(rng.uniformInt(1, 61));
+    cv::Mat big(h + 3, w + 5, CV_8UC(ch));
+    for (int y = 0; y < big.rows; ++y)
+      for (int x = 0; x < big.cols * ch; ++x)
+        big.ptr<std::uint8_t>(y)[x] = trial % 5 == 0 ? std::uint8_t(200) : std::uint8_t(rng.uniformInt(0, 255));
+    const cv::Mat img = big(cv::Rect(2, 1, w, h));  // not continuous: the stride is the big image's
+    const std::string png = encodePng(w, h, ch, img.ptr<std::uint8_t>(0), img.step[0]);
+    const std::vector<std::uint8_t> bytes(png.begin(), png.end());
+    const cv::Mat back = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(back.rows, h) << "trial " << trial;
+    ASSERT_EQ(back.cols, w);
+    ASSERT_EQ(back.channels(), ch);
+    ASSERT_EQ(back.depth(), CV_8U);
+    EXPECT_EQ(cv::norm(back, img, cv::NORM_INF), 0.0) << "trial " << trial << ": " << w << " x " << h << " x " << ch;
+  }
+  EXPECT_THROW(encodePng(0, 5, 3, nullptr, 0), std::invalid_argument);
+  const std::uint8_t px[8] = {};
+  EXPECT_THROW(encodePng(2, 1, 2, px, 4), std::invalid_argument);  // two channels: not a layout we encode
+  EXPECT_THROW(encodePng(2, 1, 3, px, 4), std::invalid_argument);  // rows shorter than 2 x 3 bytes
 }
 
 TEST(Pcd, RoundTripsAllEncodingsOrganizedAndNot) {

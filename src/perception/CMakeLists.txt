@@ -3,7 +3,7 @@
 naograsp_module(NAME perception
   PUBLIC_DEPS naograsp_core pcl_common
   PRIVATE_DEPS pcl_io pcl_filters pcl_segmentation pcl_search pcl_kdtree pcl_sample_consensus
-               opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+               opencv_core opencv_imgproc ZLIB::ZLIB nlohmann_json::nlohmann_json)
 # The pipeline's inner loops take square roots of values that are never negative; without errno handling
 # the compiler can vectorise them (measured in bench/perception_bench).
 target_compile_options(naograsp_perception PRIVATE -fno-math-errno)

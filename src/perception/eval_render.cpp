@@ -1,8 +1,9 @@
 // The evaluation picture: per evaluated target a tile (truth vs found over the grey image), an error
 // histogram and the summary lines. OpenCV stays in this file.
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "naograsp/perception/png.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -109,9 +110,7 @@ std::string renderEvalPng(const std::vector<FrameEval>& frames) {
     t.copyTo(canvas(cv::Rect(int(k % kCols) * kTileW, head + int(k / kCols) * kTileH, kTileW, kTileH)));
   }
   histogram(frames, width).copyTo(canvas(cv::Rect(0, head + rows * kTileH, width, 200)));
-  std::vector<unsigned char> buf;
-  if (!cv::imencode(".png", canvas, buf)) throw IoError("renderEvalPng: PNG encoding failed");
-  return std::string(buf.begin(), buf.end());
+  return encodePng(canvas.cols, canvas.rows, canvas.channels(), canvas.ptr<std::uint8_t>(0), canvas.step[0]);
 }
 
 }  // namespace naograsp::perception
