@@ -7,7 +7,6 @@
 // --jobs N processes N captures at once (default: the number of cores); the outputs are byte for byte those
 // of --jobs 1 except report.json's timing_ms values (and the summary's ms column), which are measurements.
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -91,11 +90,13 @@ void addTorsoFrame(nlohmann::json& j, const PerceptionResult& r, const calibrati
   j["plane"]["normal_torso"] = toJson(Vec3(T_torso_camera.applyDirection(r.plane.normal)));
 }
 
-/// The PNG bytes cv::imwrite would write (same encoder, same default parameters: zlib level 1).
+/// The PNG bytes of a picture (perception::encodePng).
 std::string encodePng(const std::string& name, const cv::Mat& img) {
-  std::vector<std::uint8_t> buf;
-  if (!cv::imencode(".png", img, buf)) throw IoError(name + ": cannot encode PNG");
-  return std::string(buf.begin(), buf.end());
+  try {
+    return pngBytes(img);
+  } catch (const std::exception& e) {
+    throw IoError(name + ": cannot encode PNG (" + std::string(e.what()) + ")");
+  }
 }
 
 /// The picture of a capture: the camera image for organized clouds; for unorganized ones a projection
@@ -406,7 +407,8 @@ Outcome prepareOne(const CloudArgs& o, const std::string& file, const std::strin
 void commitOne(Outcome& out) {
   if (out.error || out.dir.empty()) return;
   try {
-    writeFileSetAtomic(out.dir, out.outputs);
+    // Inside the --out folder's staging folder: its commit flushes every file in one batch.
+    writeFileSetAtomic(out.dir, out.outputs, FlushToDisk::kLater);
     out.outputs.clear();
   } catch (...) {
     fail(out);

@@ -100,7 +100,7 @@ bool writeAll(int fd, const char* data, std::size_t size) {
 
 }  // namespace
 
-void writeFileSetAtomic(const std::string& dir, const std::vector<NamedFile>& files) {
+void writeFileSetAtomic(const std::string& dir, const std::vector<NamedFile>& files, FlushToDisk flush) {
   std::error_code ec;
   const bool existed = fs::is_directory(dir, ec);
   ensureDirectory(dir);
@@ -134,19 +134,25 @@ void writeFileSetAtomic(const std::string& dir, const std::vector<NamedFile>& fi
     if (fd < 0) failWith(pending.back().path, "cannot write");
     if (!writeAll(fd, f.contents.data(), f.contents.size())) failWith(pending.back().path, "cannot write");
   }
+  const bool now = flush == FlushToDisk::kNow;
 #if defined(__linux__)
   // Start the write-back of every file at once, so that the flushes below wait for one batch of I/O rather
   // than one file after another.
-  for (const Pending& p : pending) ::sync_file_range(p.fd, 0, 0, SYNC_FILE_RANGE_WRITE);
+  if (now)
+    for (const Pending& p : pending) ::sync_file_range(p.fd, 0, 0, SYNC_FILE_RANGE_WRITE);
 #endif
   for (Pending& p : pending) {
-    if (::fsync(p.fd) != 0) failWith(p.path, "cannot flush to disk");
-    ::close(p.fd);
+    if (now && ::fsync(p.fd) != 0) failWith(p.path, "cannot flush to disk");
+    if (::close(p.fd) != 0) {
+      p.fd = -1;
+      failWith(p.path, "cannot write");
+    }
     p.fd = -1;
   }
   for (; renamed < pending.size(); ++renamed)
     if (std::rename(pending[renamed].tmp.c_str(), pending[renamed].path.c_str()) != 0)
       failWith(pending[renamed].path, "cannot rename temporary file into place");
+  if (!now) return;
   syncDirectory(dir);
   if (!existed) syncDirectory(fs::path(dir).parent_path());
 }

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -138,10 +139,36 @@ std::string OutputFolder::folder(const std::string& name) const {
 
 void OutputFolder::commit() {
   if (committed_) return;
-  // Files were flushed as they were written (writeFileAtomic); now their folder entries.
+  // Every file to disk in batches of up to 256 open files (written with FlushToDisk::kLater, or flushed
+  // already: then this costs nothing): the write-back of a whole batch is started before the first wait.
+  // Then the folders' entries. A file that cannot be flushed stops the commit.
   std::error_code ec;
-  for (const auto& e : fs::recursive_directory_iterator(staging_, ec))
-    if (e.is_directory(ec)) syncPath(e.path().string(), true);
+  std::vector<std::string> files, folders;
+  for (const auto& e : fs::recursive_directory_iterator(staging_, ec)) {
+    if (e.is_directory(ec)) folders.push_back(e.path().string());
+    else if (e.is_regular_file(ec)) files.push_back(e.path().string());
+  }
+  for (std::size_t b0 = 0; b0 < files.size(); b0 += 256) {
+    const std::size_t b1 = std::min(files.size(), b0 + 256);
+    std::vector<int> fds;
+    auto fail = [&](std::size_t k) {
+      const std::string w = why();
+      for (int fd : fds) ::close(fd);
+      throw IoError(withPublishedPaths(files[k]) + ": cannot flush to disk (" + w + ")");
+    };
+    for (std::size_t k = b0; k < b1; ++k) {
+      const int fd = ::open(files[k].c_str(), O_RDONLY | O_CLOEXEC);
+      if (fd < 0) fail(k);
+      fds.push_back(fd);
+#if defined(__linux__)
+      ::sync_file_range(fd, 0, 0, SYNC_FILE_RANGE_WRITE);
+#endif
+    }
+    for (std::size_t k = b0; k < b1; ++k)
+      if (::fsync(fds[k - b0]) != 0) fail(k);
+    for (int fd : fds) ::close(fd);
+  }
+  for (const std::string& d : folders) syncPath(d, true);
   syncPath(staging_, true);
   struct stat st {};
   if (::lstat(dir_.c_str(), &st) == 0) {

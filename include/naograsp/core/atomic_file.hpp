@@ -34,7 +34,12 @@ struct NamedFile {
 /// A reader sees each file complete, or its earlier version; a process killed before the renames leaves
 /// only temporaries. On failure the temporaries are removed and IoError names the file; files already
 /// renamed stay (they are complete).
-void writeFileSetAtomic(const std::string& dir, const std::vector<NamedFile>& files);
+/// FlushToDisk::kLater skips the flush (and the folder syncs): for files inside an OutputFolder's staging
+/// folder, whose commit() flushes every file of the set in one batch before publishing it. The renames stay,
+/// so a reader of the staging folder still never sees a partial file.
+enum class FlushToDisk { kNow, kLater };
+void writeFileSetAtomic(const std::string& dir, const std::vector<NamedFile>& files,
+                        FlushToDisk flush = FlushToDisk::kNow);
 
 /// Throws IoError unless `path` is absent or a regular file: an output never replaces a symbolic link, a
 /// device node (/dev/stdout), a FIFO or a folder (renaming over it would delete it).
