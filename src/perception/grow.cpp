@@ -524,14 +524,15 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
   // count, and all of them lie in the rectangle.
   std::vector<int> out;
   if (grown.empty()) return out;
-  out.resize(grown.size() + 1);  // one slot more: the branch-free loop writes one past the last target pixel
+  const std::size_t cap = grown.size();
+  out.resize(cap + 1);  // one slot more: the branch-free loop writes one past the last target pixel
   int* o = out.data();
   std::size_t m = 0;
   const std::uint8_t* stp = state.data();
   for (int y = y0; y <= y1; ++y)
     for (int j = y * W + x0, e = y * W + x1; j <= e; ++j) {
       o[m] = j;
-      m += stp[j] == 2 ? 1 : 0;
+      m += (stp[j] == 2) & (m < cap) ? 1 : 0;  // never past the buffer, even if the count were wrong
     }
   out.resize(m);
   return out;
