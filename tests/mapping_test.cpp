@@ -133,6 +133,55 @@ TEST(DistanceField, IsALowerBoundAndTightWithinOneCellDiagonal) {
   }
 }
 
+// Over a ray-cast map (free space everywhere, pruned leaves) the field sees every occupied leaf and only
+// those: the occupied-only walk of the octree must not miss a leaf behind free space. Checked against the
+// map's own list of occupied leaves: the bound property, and the voxel grid cell by cell.
+TEST(DistanceField, OnARayCastMapMatchesTheOccupiedLeavesAndItsVoxelGridIsTheirs) {
+  const Vec3 origin(-0.1, 0.0, 0.35);
+  const std::vector<std::pair<Vec3, Vec3>> boxes = {{Vec3(0.15, -0.15, 0.0), Vec3(0.25, -0.05, 0.12)},
+                                                    {Vec3(0.10, 0.05, 0.0), Vec3(0.16, 0.11, 0.20)}};
+  OccupancyMap map;
+  map.insertScan(simulateScan(origin, boxes, 0.0), origin);
+  ASSERT_GT(map.summary().free_leaves, 1000u) << "the map must hold free space";
+  const auto leaves = map.occupiedLeaves();
+  ASSERT_GT(leaves.size(), 200u);
+  DistanceFieldParams p;
+  p.min_m = Vec3(-0.2, -0.3, -0.1);
+  p.max_m = Vec3(0.4, 0.3, 0.3);
+  p.subdivision = 2;
+  const DistanceField field(map, p);
+  Rng rng(22);
+  int tested = 0;
+  for (int k = 0; k < 6000; ++k) {
+    const Vec3 q(rng.uniform(-0.19, 0.39), rng.uniform(-0.29, 0.29), rng.uniform(-0.09, 0.29));
+    double truth = std::numeric_limits<double>::infinity();
+    for (const auto& l : leaves) truth = std::min(truth, distanceToLeaf(q, l));
+    // The field ignores occupied space outside its region: only points whose nearest leaf is certainly
+    // inside it are compared.
+    const Vec3 far_end = field.origin() + field.cellSize() * Vec3(double(field.nx()), double(field.ny()), double(field.nz()));
+    if (std::min((q - field.origin()).minCoeff(), (far_end - q).minCoeff()) <= truth + 0.02) continue;
+    ++tested;
+    const double bound = field.lowerBound(q);
+    ASSERT_LE(bound, truth + 1e-6) << q.transpose();
+    ASSERT_GE(bound, truth - field.cellSize() * std::sqrt(3.0) - 1e-6) << q.transpose();
+  }
+  EXPECT_GT(tested, 800);
+  const double vs = field.voxelSize();
+  ASSERT_DOUBLE_EQ(vs, map.config().resolution_m);
+  std::size_t occupied = 0;
+  for (std::int64_t z = 0; z < field.voxelsZ(); ++z)
+    for (std::int64_t y = 0; y < field.voxelsY(); ++y)
+      for (std::int64_t x = 0; x < field.voxelsX(); ++x) {
+        const Vec3 c = field.origin() + vs * Vec3(x + 0.5, y + 0.5, z + 0.5);
+        bool in_leaf = false;
+        for (const auto& l : leaves) in_leaf = in_leaf || ((c - l.center).cwiseAbs().maxCoeff() < l.size_m / 2);
+        ASSERT_EQ(field.voxelOccupied(x, y, z), in_leaf) << c.transpose();
+        occupied += in_leaf;
+      }
+  EXPECT_GT(occupied, 200u);
+  EXPECT_FALSE(field.voxelOccupied(-1, 0, 0));
+}
+
 // ---------------------------------------------------------------------------------------------------------
 // Map building
 
@@ -191,6 +240,41 @@ TEST(OccupancyMap, FastInsertMarksHitsOccupiedAndRaysFreeLikeStock) {
   const auto a = fast.summary(), b = stock.summary();
   EXPECT_NEAR(double(a.occupied_voxels), double(b.occupied_voxels), 0.01 * double(b.occupied_voxels));
   EXPECT_NEAR(double(a.free_voxels), double(b.free_voxels), 0.05 * double(b.free_voxels));
+}
+
+// excludePoints keeps exactly the points outside every grown region (rotated boxes and capsules), in order,
+// whatever shortcut it takes inside: compared with the definition on random points near the regions' edges.
+TEST(OccupancyMap, ExcludePointsEqualsItsDefinition) {
+  Rng rng(24);
+  for (int trial = 0; trial < 20; ++trial) {
+    ExclusionRegions ex;
+    ex.margin_m = rng.uniform(0.0, 0.03);
+    for (int i = 0; i < 2; ++i) {
+      Box b;
+      b.T_torso_box = Pose(Eigen::AngleAxisd(rng.uniform(0, 3), Vec3(rng.uniform(-1, 1), 1, 0).normalized()));
+      b.T_torso_box.translation() = Vec3(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2));
+      b.half_extents = Vec3(rng.uniform(0.01, 0.1), rng.uniform(0.01, 0.1), rng.uniform(0.01, 0.1));
+      ex.boxes.push_back(b);
+      const Vec3 a(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2));
+      ex.capsules.push_back({a, a + Vec3(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)),
+                             rng.uniform(0.01, 0.05)});
+    }
+    std::vector<Vec3> pts, expected;
+    for (int k = 0; k < 4000; ++k) {
+      const Vec3 p(rng.uniform(-0.35, 0.35), rng.uniform(-0.35, 0.35), rng.uniform(-0.35, 0.35));
+      pts.push_back(p);
+      bool drop = false;
+      for (const Box& b : ex.boxes) drop = drop || distancePointBox(p, b) <= ex.margin_m;
+      for (const Capsule& c : ex.capsules) drop = drop || distancePointSegment(p, c.a, c.b) <= c.radius + ex.margin_m;
+      if (!drop) expected.push_back(p);
+    }
+    std::size_t removed = 0;
+    const auto kept = excludePoints(pts, ex, &removed);
+    ASSERT_EQ(kept.size(), expected.size()) << "trial " << trial;
+    for (std::size_t i = 0; i < kept.size(); ++i) ASSERT_EQ(kept[i], expected[i]) << "trial " << trial;
+    EXPECT_EQ(removed, pts.size() - kept.size());
+    EXPECT_GT(removed, 0u);
+  }
 }
 
 TEST(OccupancyMap, TargetAndOwnArmPointsAreExcluded) {
@@ -459,6 +543,50 @@ TEST(ArmChecker, FastThenExactAsksFclOnlyAboutUnsurePartsAndStillEqualsFcl) {
   EXPECT_GT(unsure, 500);
   EXPECT_GT(partial, unsure / 2) << "most unsure states should leave some part to the fast checker";
   EXPECT_GT(blocked, 200);
+}
+
+// The exact refinement of unsure states: every part it clears is free for FCL on its own, every state it
+// calls colliding collides for FCL, and it decides most of what the field's bound left unsure (with and
+// without a held object, whose bit it must leave to FCL).
+TEST(ArmChecker, RefinedUnsurePartsAgreeWithFclAndMostAreDecided) {
+  const ArmModel arm = ArmModel::nao(Side::kRight, 4);
+  const ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
+  Rng rng(43);
+  const Checkers c = makeCheckers(arm, cfg, clutter(rng, 25));
+  HeldObject held;
+  held.attached = true;
+  held.T_hand_object.translation() = Vec3(0.03, 0.0, 0.0);
+  held.half_extents = Vec3(0.02, 0.025, 0.03);
+  const ArmStateChecker carry_both(*c.both, held), carry_exact(*c.exact, held);
+  int unsure_parts = 0, decided_parts = 0, collisions = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const JointVector q = randomState(arm, rng);
+    for (const ArmStateChecker* both : {static_cast<const ArmStateChecker*>(c.both.get()), &carry_both}) {
+      const ArmStateChecker& exact = both == c.both.get() ? *c.exact : carry_exact;
+      unsigned parts = 0;
+      if (both->fast()->classify(q, parts) != FastVerdict::kUnsure) continue;
+      const unsigned before = parts;
+      const FastVerdict v = both->fast()->refineUnsure(q, parts);
+      if (v == FastVerdict::kCollision) {
+        ++collisions;
+        ASSERT_NE(exact.exact()->check(q), CollisionKind::kNone) << q.transpose();
+        continue;
+      }
+      ASSERT_EQ(parts & ~before, 0u) << "refinement only clears bits";
+      if (both == &carry_both) ASSERT_EQ(parts >> kNumArmParts, before >> kNumArmParts) << "held bit left to FCL";
+      for (int p = 0; p < kNumArmParts; ++p) {
+        if (!((before >> p) & 1u)) continue;
+        ++unsure_parts;
+        if ((parts >> p) & 1u) continue;
+        ++decided_parts;
+        ASSERT_EQ(exact.exact()->check(q, 1u << p), CollisionKind::kNone) << "part " << p << " " << q.transpose();
+      }
+      EXPECT_EQ(v == FastVerdict::kFree, parts == 0u);
+    }
+  }
+  EXPECT_GT(collisions, 200);
+  EXPECT_GT(unsure_parts, 500);
+  EXPECT_GT(decided_parts, unsure_parts / 2) << "most unsure parts should be decided without FCL";
 }
 
 TEST(ArmChecker, MotionChecksFindAnObstacleBetweenFreeEnds) {

@@ -407,6 +407,73 @@ FastVerdict FastArmChecker::classify(const JointVector& q, unsigned& unsure_part
   return unsure_parts ? FastVerdict::kUnsure : FastVerdict::kFree;
 }
 
+FastVerdict FastArmChecker::refineUnsure(const JointVector& q, unsigned& unsure_parts) const {
+  constexpr unsigned kArmBits = (1u << kNumArmParts) - 1;
+  if ((unsure_parts & kArmBits) == 0) return unsure_parts ? FastVerdict::kUnsure : FastVerdict::kFree;
+  kinematics::ArmData data(arm_);
+  std::array<Capsule, kNumArmParts> caps;
+  armCapsules(arm_, config_, q, data, caps);
+  constexpr double kSure = 1e-4;  // as classify: a centre this much deeper than R is a collision for FCL too
+  const DistanceField* f = field_.get();
+  for (int p = kNumArmParts - 1; p >= 0; --p) {
+    if (!((unsure_parts >> p) & 1u)) continue;
+    const double R = caps[p].radius, r = sphere_radius_[p];
+    const Vec3 step = (caps[p].b - caps[p].a) / (n_spheres_[p] - 1);
+    bool clear = true;
+    // d: the exact distance from centre c to a solid. Below R - kSure: the capsule holds the ball of radius R
+    // around c, so it is in collision; at most r (+ slack): this sphere of the cover is not clear.
+    auto test = [&](double d) {
+      if (d < R - kSure) return true;
+      if (d <= r + kEps) clear = false;
+      return false;
+    };
+    for (int i = 0; i < n_spheres_[p]; ++i) {
+      const Vec3 c = caps[p].a + step * i;
+      if (config_.self_collision) {
+        if (test(distancePointBox(c, config_.torso))) return FastVerdict::kCollision;
+        if (config_.has_head && test((c - config_.head.center).norm() - config_.head.radius))
+          return FastVerdict::kCollision;
+        if (config_.has_other_shoulder &&
+            test((c - config_.other_shoulder.center).norm() - config_.other_shoulder.radius))
+          return FastVerdict::kCollision;
+      }
+      if (config_.has_table && test(signedDistance(config_.table, c))) return FastVerdict::kCollision;
+      for (const Box& b : config_.static_boxes)
+        if (test(distancePointBox(c, b))) return FastVerdict::kCollision;
+      for (const Sphere& sp : config_.static_spheres)
+        if (test((c - sp.center).norm() - sp.radius)) return FastVerdict::kCollision;
+      if (!f || f->lowerBound(c) > r + kEps) continue;  // the field already clears this sphere of the map
+      // Every voxel within r + kEps of c meets the cube of that half-size around c; all of them must lie
+      // in the voxel grid, else the grid cannot tell.
+      const double reach = r + kEps, vs = f->voxelSize();
+      std::int64_t v0[3], v1[3];
+      bool inside = true;
+      for (int a = 0; a < 3; ++a) {
+        const double lo = (c[a] - reach - f->origin()[a]) / vs, hi = (c[a] + reach - f->origin()[a]) / vs;
+        const std::int64_t n = a == 0 ? f->voxelsX() : (a == 1 ? f->voxelsY() : f->voxelsZ());
+        if (!(lo >= 0.0) || !(hi < static_cast<double>(n))) inside = false;
+        v0[a] = static_cast<std::int64_t>(std::floor(lo));
+        v1[a] = static_cast<std::int64_t>(std::floor(hi));
+      }
+      if (!inside) {
+        clear = false;
+        continue;
+      }
+      for (std::int64_t z = v0[2]; z <= v1[2]; ++z)
+        for (std::int64_t y = v0[1]; y <= v1[1]; ++y)
+          for (std::int64_t x = v0[0]; x <= v1[0]; ++x) {
+            if (!f->voxelOccupied(x, y, z)) continue;
+            // Point to axis-aligned voxel cube distance.
+            const Vec3 lo = f->origin() + vs * Vec3(double(x), double(y), double(z));
+            const Vec3 d = (lo - c).cwiseMax(c - (lo + Vec3::Constant(vs))).cwiseMax(0.0);
+            if (test(d.norm())) return FastVerdict::kCollision;
+          }
+    }
+    if (clear) unsure_parts &= ~(1u << p);
+  }
+  return unsure_parts ? FastVerdict::kUnsure : FastVerdict::kFree;
+}
+
 bool FastArmChecker::handPointBlocked(const Vec3& c) const {
   // classify()'s "certainly colliding" test for one centre on the hand capsule's axis.
   constexpr double kSure = 1e-4;
@@ -468,10 +535,12 @@ bool ArmStateChecker::stateFree(const JointVector& q) const {
     case CheckMode::kFast: return fast_->isFree(q);
     case CheckMode::kExact: return exact_->isFree(q);
     case CheckMode::kFastThenExact: {
-      // FCL only for the parts whose sphere cover could not be cleared: the others are certainly free
-      // (the same certificate that makes a whole state kFree).
+      // FCL only for the parts whose sphere cover could not be cleared, first by the field's bound, then
+      // by exact distances to the solids and voxels near each sphere: the others are certainly free (the
+      // same certificate that makes a whole state kFree).
       unsigned parts = 0;
-      const FastVerdict v = fast_->classify(q, parts);
+      FastVerdict v = fast_->classify(q, parts);
+      if (v == FastVerdict::kUnsure) v = fast_->refineUnsure(q, parts);
       return v == FastVerdict::kFree || (v == FastVerdict::kUnsure && exact_->check(q, parts) == CollisionKind::kNone);
     }
   }

@@ -5,7 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <new>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "naograsp/core/error.hpp"
 #include "naograsp/mapping/occupancy_map.hpp"
@@ -13,6 +18,24 @@
 namespace naograsp::mapping {
 
 namespace detail {
+
+void* allocateLarge(std::size_t bytes) {
+  constexpr std::size_t kLarge = std::size_t(1) << 20, kHuge = std::size_t(2) << 20;
+  if (bytes < kLarge) {
+    void* p = std::malloc(bytes ? bytes : 1);
+    if (!p) throw std::bad_alloc();
+    return p;
+  }
+  const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+  void* p = nullptr;
+  if (posix_memalign(&p, kHuge, rounded) != 0 || !p) throw std::bad_alloc();
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  (void)madvise(p, rounded, MADV_HUGEPAGE);  // advice only: without huge pages the memory is the same
+#endif
+  return p;
+}
+
+void freeLarge(void* p) noexcept { std::free(p); }
 
 void squaredDistance1d(float* f, std::int64_t n, std::int64_t stride, float* d, std::int64_t* v, float* z) {
   constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -53,6 +76,50 @@ void squaredDistance1d(float* f, std::int64_t n, std::int64_t stride, float* d, 
 
 }  // namespace detail
 
+namespace {
+
+/// Calls fn(centre, edge) for every occupied leaf whose cube meets the box [lo, hi] (and possibly a few more
+/// next to it). Subtrees are skipped as FCL's octree collision skips them: an inner node holds the largest
+/// occupancy below it, so one under the threshold has no occupied leaf (free and unknown space is never
+/// walked, unlike OctoMap's leaf iterator, which visits every free leaf in the box).
+template <typename Fn>
+void forEachOccupiedLeaf(const octomap::OcTree& tree, const Vec3& lo, const Vec3& hi, Fn&& fn) {
+  const octomap::OcTreeNode* root = tree.getRoot();
+  if (!root) return;
+  const unsigned depth_max = tree.getTreeDepth();
+  const octomap::key_type max_val = static_cast<octomap::key_type>(1u << (depth_max - 1));
+  struct Item {
+    const octomap::OcTreeNode* node;
+    octomap::OcTreeKey key;
+    unsigned depth;
+  };
+  std::vector<Item> stack{{root, octomap::OcTreeKey(max_val, max_val, max_val), 0}};
+  while (!stack.empty()) {
+    const Item top = stack.back();
+    stack.pop_back();
+    if (!tree.isNodeOccupied(top.node)) continue;
+    const double size = tree.getNodeSize(top.depth);
+    const Vec3 c(tree.keyToCoord(top.key[0], top.depth), tree.keyToCoord(top.key[1], top.depth),
+                 tree.keyToCoord(top.key[2], top.depth));
+    // A little slack: a leaf touching the box is passed on (the caller clips to its grid).
+    const double h = size / 2 + 1e-9;
+    if ((c.array() + h < lo.array()).any() || (c.array() - h > hi.array()).any()) continue;
+    if (top.depth == depth_max || !tree.nodeHasChildren(top.node)) {
+      fn(c, size);
+      continue;
+    }
+    const octomap::key_type offset = static_cast<octomap::key_type>(max_val >> (top.depth + 1));
+    for (int i = 7; i >= 0; --i) {
+      if (!tree.nodeChildExists(top.node, static_cast<unsigned>(i))) continue;
+      Item child{tree.getNodeChild(top.node, static_cast<unsigned>(i)), {}, top.depth + 1};
+      octomap::computeChildKey(static_cast<unsigned>(i), offset, top.key, child.key);
+      stack.push_back(child);
+    }
+  }
+}
+
+}  // namespace
+
 DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams& params) {
   if (params.subdivision < 1 || params.subdivision > 4)
     throw ConfigError("distance field: subdivision = " + std::to_string(params.subdivision) + " (must be 1..4)");
@@ -83,12 +150,25 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
   // The occupied cells' cubes are written directly (the map is sparse: far fewer writes than separable
   // passes over the whole grid, the same set of sites).
   dist_.assign(static_cast<std::size_t>(n), kInf);
-  std::vector<std::uint8_t> occ(static_cast<std::size_t>(n), 0);
-  const octomap::point3d bmin(float(lo.x()), float(lo.y()), float(lo.z())), bmax(float(hi.x()), float(hi.y()), float(hi.z()));
-  for (auto it = tree->begin_leafs_bbx(bmin, bmax), end = tree->end_leafs_bbx(); it != end; ++it) {
-    if (!tree->isNodeOccupied(*it)) continue;
-    const double h = it.getSize() / 2;
-    const Vec3 c(it.getX(), it.getY(), it.getZ());
+  std::vector<std::uint8_t, detail::LargeAllocator<std::uint8_t>> occ(static_cast<std::size_t>(n), 0);
+  voxel_ = res;
+  vnx_ = nx_ / params.subdivision;
+  vny_ = ny_ / params.subdivision;
+  vnz_ = nz_ / params.subdivision;
+  vox_.assign(static_cast<std::size_t>(vnx_ * vny_ * vnz_), 0);
+  forEachOccupiedLeaf(*tree, lo, hi, [&](const Vec3& c, double size) {
+    const double h = size / 2;
+    {
+      std::int64_t v0[3], v1[3];
+      for (int a = 0; a < 3; ++a) {
+        const std::int64_t na = a == 0 ? vnx_ : (a == 1 ? vny_ : vnz_);
+        v0[a] = std::max<std::int64_t>(0, std::llround((c[a] - h - lo[a]) / res));
+        v1[a] = std::min<std::int64_t>(na, std::llround((c[a] + h - lo[a]) / res));
+      }
+      for (std::int64_t z = v0[2]; z < v1[2]; ++z)
+        for (std::int64_t y = v0[1]; y < v1[1]; ++y)
+          for (std::int64_t x = v0[0]; x < v1[0]; ++x) vox_[static_cast<std::size_t>((z * vny_ + y) * vnx_ + x)] = 1;
+    }
     std::int64_t a0[3], a1[3];
     for (int a = 0; a < 3; ++a) {
       const std::int64_t na = a == 0 ? nx_ : (a == 1 ? ny_ : nz_);
@@ -108,7 +188,7 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
               for (std::int64_t dx = std::max<std::int64_t>(0, x - 1); dx <= std::min(nx_ - 1, x + 1); ++dx)
                 dist_[idx(dx, dy, dz)] = 0.0f;
         }
-  }
+  });
 
   const std::int64_t m = std::max({nx_, ny_, nz_});
   std::vector<float> d(static_cast<std::size_t>(m)), zz(static_cast<std::size_t>(m + 1));
@@ -118,12 +198,39 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
     for (std::int64_t y = 0; y < ny_; ++y) detail::squaredDistance1d(f + idx(0, y, z), nx_, 1, d.data(), v.data(), zz.data());
   for (std::int64_t z = 0; z < nz_; ++z)
     for (std::int64_t x = 0; x < nx_; ++x) detail::squaredDistance1d(f + idx(x, 0, z), ny_, nx_, d.data(), v.data(), zz.data());
-  for (std::int64_t y = 0; y < ny_; ++y)
+  // The z pass reads lines with a stride of a whole xy plane: each element would be a cache miss. One xz
+  // slice at a time is copied into a buffer where every z line is contiguous, transformed there and copied
+  // back (the same arithmetic on the same values: the same result).
+  std::vector<float> slice(static_cast<std::size_t>(nx_ * nz_));
+  for (std::int64_t y = 0; y < ny_; ++y) {
+    for (std::int64_t z = 0; z < nz_; ++z) {
+      const float* row = f + idx(0, y, z);
+      for (std::int64_t x = 0; x < nx_; ++x) slice[static_cast<std::size_t>(x * nz_ + z)] = row[x];
+    }
     for (std::int64_t x = 0; x < nx_; ++x)
-      detail::squaredDistance1d(f + idx(x, y, 0), nz_, nx_ * ny_, d.data(), v.data(), zz.data());
+      detail::squaredDistance1d(slice.data() + x * nz_, nz_, 1, d.data(), v.data(), zz.data());
+    for (std::int64_t z = 0; z < nz_; ++z) {
+      float* row = f + idx(0, y, z);
+      for (std::int64_t x = 0; x < nx_; ++x) row[x] = slice[static_cast<std::size_t>(x * nz_ + z)];
+    }
+  }
 
   // Squared cell units to metres. With no occupied cell at all the field stays infinite (free everywhere).
-  for (float& x : dist_) x = std::isfinite(x) ? static_cast<float>(std::sqrt(double(x)) * cell_) : kInf;
+  // The squared distances are sums of squared integers (exact in float up to 2^24), so a table of their
+  // square roots gives the same values as computing each one.
+  const std::int64_t max_sq = nx_ * nx_ + ny_ * ny_ + nz_ * nz_;
+  std::vector<float> root_of;
+  if (max_sq < (std::int64_t(1) << 24)) {
+    root_of.resize(static_cast<std::size_t>(max_sq + 1));
+    for (std::int64_t k = 0; k <= max_sq; ++k)
+      root_of[static_cast<std::size_t>(k)] = static_cast<float>(std::sqrt(double(k)) * cell_);
+  }
+  for (float& x : dist_) {
+    if (!std::isfinite(x)) continue;
+    const auto k = static_cast<std::int64_t>(x);
+    x = k >= 0 && k < static_cast<std::int64_t>(root_of.size()) && float(k) == x ? root_of[static_cast<std::size_t>(k)]
+                                                                                 : static_cast<float>(std::sqrt(double(x)) * cell_);
+  }
 }
 
 }  // namespace naograsp::mapping

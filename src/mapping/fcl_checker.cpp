@@ -9,6 +9,7 @@
 #include <fcl/narrowphase/distance.h>
 #include <octomap/OcTree.h>
 
+#include <atomic>
 #include <limits>
 
 #include "naograsp/kinematics/forward.hpp"
@@ -76,6 +77,7 @@ struct FclArmChecker::Impl {
   std::size_t scene_boxes = 0;
   std::shared_ptr<fcl::Halfspaced> table;
   std::shared_ptr<fcl::Boxd> held;  // the held object, when attached
+  mutable std::atomic<std::uint64_t> checks{0};  // statistics only
   explicit Impl(const kinematics::ArmModel& a) : arm(a) {}
 
   CollisionKind sceneHit(const fcl::CollisionGeometryd* g, const fcl::Transform3d& tf) const {
@@ -123,8 +125,11 @@ FclArmChecker::~FclArmChecker() = default;
 FclArmChecker::FclArmChecker(FclArmChecker&&) noexcept = default;
 FclArmChecker& FclArmChecker::operator=(FclArmChecker&&) noexcept = default;
 
+std::uint64_t FclArmChecker::checkCount() const { return impl_->checks.load(std::memory_order_relaxed); }
+
 CollisionKind FclArmChecker::check(const JointVector& q, unsigned parts) const {
   const Impl& m = *impl_;
+  m.checks.fetch_add(1, std::memory_order_relaxed);
   auto tested = [&](int p) { return (parts >> p) & 1u; };
   kinematics::ArmData data(m.arm);
   std::array<Capsule, kNumArmParts> caps;

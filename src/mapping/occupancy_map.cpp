@@ -585,19 +585,31 @@ std::vector<Vec3> excludePoints(const std::vector<Vec3>& points, const Exclusion
   out.reserve(points.size());
   std::size_t n_removed = 0;
   const double m = regions.margin_m;
+  // A bounding sphere per region (grown regions lie inside it): a point outside every one needs no exact
+  // test, which most points of a capture are. Padded so rounding can never skip a point the exact test drops.
+  struct Bound {
+    Vec3 center;
+    double radius_sq;
+  };
+  std::vector<Bound> box_bounds, capsule_bounds;
+  for (const Box& b : regions.boxes) {
+    const double r = b.half_extents.norm() + m + 1e-9;
+    box_bounds.push_back({b.T_torso_box.translation(), r * r});
+  }
+  for (const Capsule& c : regions.capsules) {
+    const double r = 0.5 * (c.b - c.a).norm() + c.radius + m + 1e-9;
+    capsule_bounds.push_back({0.5 * (c.a + c.b), r * r});
+  }
   for (const Vec3& p : points) {
     bool drop = false;
-    for (const Box& b : regions.boxes)
-      if (distancePointBox(p, b) <= m) {
-        drop = true;
-        break;
-      }
-    if (!drop)
-      for (const Capsule& c : regions.capsules)
-        if (distancePointSegment(p, c.a, c.b) <= c.radius + m) {
-          drop = true;
-          break;
-        }
+    for (std::size_t i = 0; i < regions.boxes.size() && !drop; ++i)
+      drop = (p - box_bounds[i].center).squaredNorm() <= box_bounds[i].radius_sq &&
+             distancePointBox(p, regions.boxes[i]) <= m;
+    for (std::size_t i = 0; i < regions.capsules.size() && !drop; ++i) {
+      const Capsule& c = regions.capsules[i];
+      drop = (p - capsule_bounds[i].center).squaredNorm() <= capsule_bounds[i].radius_sq &&
+             distancePointSegment(p, c.a, c.b) <= c.radius + m;
+    }
     if (drop)
       ++n_removed;
     else

@@ -12,6 +12,7 @@
 /// ArmStateChecker puts them behind planning's StateChecker interface, and offers Cartesian queries.
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -129,6 +130,15 @@ class FastArmChecker {
   /// ArmPart p, bit kNumArmParts for the held object): every other part's sphere cover is certainly clear
   /// of every solid, so the exact checker would find that part free.
   FastVerdict classify(const JointVector& q, unsigned& unsure) const;
+  /// After classify(q, unsure) answered kUnsure: decides the arm parts in `unsure` exactly where their
+  /// sphere cover allows, with exact distances from every sphere centre to every solid (the map's occupied
+  /// voxels as boxes, from the field's voxel grid, instead of the field's bound, which can be a cell
+  /// diagonal short). A part whose spheres are all clear of every solid is free (its bit is cleared); a
+  /// part with a centre deeper than its capsule radius inside a solid is in collision (kCollision). The
+  /// same certificates as classify's, without the field's slack, so FCL agrees with both answers; what
+  /// stays unsure (contact within about a millimetre, spheres leaving the field's region, the held object's
+  /// bit) is left in `unsure` for the exact checker. Returns kFree when nothing is left.
+  FastVerdict refineUnsure(const JointVector& q, unsigned& unsure) const;
   /// Collision of an arbitrary sphere (torso frame) with the table, boxes and map (not the body solids).
   bool sphereFree(const Vec3& center, double radius) const;
   /// True only if every arm state whose hand point is at `p` is certainly in collision: the hand capsule
@@ -186,6 +196,8 @@ class FclArmChecker {
   /// Smallest distance (m) between the arm's capsules and the map's occupied voxels by fcl::distance
   /// (about 1,000 calls per second; for diagnostics). Infinity without a map; <= 0 in collision.
   double mapDistance(const JointVector& q) const;
+  /// States checked so far by check() (all threads; for statistics: the benchmarks' exact-check counts).
+  std::uint64_t checkCount() const;
 
  private:
   struct Impl;

@@ -8,6 +8,7 @@
 /// squared distance is separable per axis, and dilating by one cell turns centre-to-centre distance into
 /// cell-to-cell gap distance.
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -16,6 +17,30 @@
 namespace naograsp::mapping {
 
 class OccupancyMap;
+
+namespace detail {
+/// Memory for large arrays that are filled once and then only read (the field): blocks of 1 MiB and more
+/// are 2 MiB-aligned and marked for transparent huge pages where Linux offers them, so that a field of a
+/// few megabytes costs a handful of page faults instead of one per 4 KiB page (measured here: about 30 ms
+/// of faults for a 7.6 MB field, most of building it). Elsewhere, or below 1 MiB, plain heap memory.
+void* allocateLarge(std::size_t bytes);
+/// Frees what allocateLarge returned.
+void freeLarge(void* p) noexcept;
+/// std::allocator-compatible wrapper of allocateLarge / freeLarge.
+template <typename T>
+struct LargeAllocator {
+  using value_type = T;
+  LargeAllocator() = default;
+  template <typename U>
+  LargeAllocator(const LargeAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) { return static_cast<T*>(allocateLarge(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t) noexcept { freeLarge(p); }
+  template <typename U>
+  bool operator==(const LargeAllocator<U>&) const noexcept { return true; }
+  template <typename U>
+  bool operator!=(const LargeAllocator<U>&) const noexcept { return false; }
+};
+}  // namespace detail
 
 /// Settings of a distance field.
 struct DistanceFieldParams {
@@ -54,6 +79,18 @@ class DistanceField {
   std::int64_t nx() const { return nx_; }
   std::int64_t ny() const { return ny_; }
   std::int64_t nz() const { return nz_; }
+  /// The map's occupied voxels over the grid's region, at the map's resolution (the field's grid has
+  /// `subdivision` cells per voxel edge): voxel (i, j, k) is the cube of edge voxelSize() with its low
+  /// corner at origin() + voxelSize() * (i, j, k). False outside the region. For exact tests of the few
+  /// spheres the field's bound cannot decide.
+  bool voxelOccupied(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    if (i < 0 || j < 0 || k < 0 || i >= vnx_ || j >= vny_ || k >= vnz_) return false;
+    return vox_[static_cast<std::size_t>((k * vny_ + j) * vnx_ + i)] != 0;
+  }
+  double voxelSize() const { return voxel_; }
+  std::int64_t voxelsX() const { return vnx_; }
+  std::int64_t voxelsY() const { return vny_; }
+  std::int64_t voxelsZ() const { return vnz_; }
   /// Number of occupied cells (before dilation) found in the region.
   std::size_t occupiedCells() const { return occupied_cells_; }
   /// Memory used by the distances (bytes).
@@ -64,7 +101,10 @@ class DistanceField {
   double cell_ = 0, inv_cell_ = 0;
   std::int64_t nx_ = 0, ny_ = 0, nz_ = 0;
   std::size_t occupied_cells_ = 0;
-  std::vector<float> dist_;
+  std::vector<float, detail::LargeAllocator<float>> dist_;
+  double voxel_ = 0;
+  std::int64_t vnx_ = 0, vny_ = 0, vnz_ = 0;
+  std::vector<std::uint8_t> vox_;
 };
 
 namespace detail {
