@@ -1,6 +1,6 @@
 // The whole grasp run, capture to checked trajectory, on the bundled scenes (issue goal: <= 1 s on the
 // obstacle scene; the paper needed about 17 s for the arm planning alone). Counters give the per-stage
-// breakdown in milliseconds (mean over the iterations).
+// breakdown in milliseconds (mean over the iterations) and the exact (FCL) state checks.
 //   build/bench/grasp_bench --benchmark_min_time=2
 #include <benchmark/benchmark.h>
 
@@ -24,7 +24,7 @@ void runScene(benchmark::State& state, const std::string& scene, grasp::Planning
   config.planner.space = space;
   const auto T = calibration::loadCalibration(repo("calib/calib.yaml"));
   std::map<std::string, double> stage_ms;
-  double planned = 0;
+  double planned = 0, exact_checks = 0, check_exact = 0;
   for (auto _ : state) {
     state.PauseTiming();
     const auto cloud = perception::loadPcd(repo("clouds/" + scene + ".pcd"));  // loading is timed apart below
@@ -36,11 +36,17 @@ void runScene(benchmark::State& state, const std::string& scene, grasp::Planning
     }
     for (const auto& s : r->timing) stage_ms[s.stage] += s.ms;
     for (const auto& s : r->segments) planned += s.planned;
+    exact_checks += static_cast<double>(r->exact_checks);
+    check_exact += static_cast<double>(r->check.exact_checks);
     benchmark::DoNotOptimize(r->trajectory.times_s.data());
   }
   const double n = static_cast<double>(state.iterations());
   for (const auto& [stage, ms] : stage_ms) state.counters[stage + "_ms"] = ms / n;
   state.counters["planned_segments"] = planned / n;
+  // FCL state checks: those the planning, conversion and keyframe stages could not leave to the fast
+  // checker, and the independent check's (all FCL by design).
+  state.counters["fcl_states"] = exact_checks / n;
+  state.counters["fcl_states_check"] = check_exact / n;
 }
 
 void BM_GraspObstacleCartesian(benchmark::State& s) { runScene(s, "grasp_obstacle", grasp::PlanningSpace::kCartesian); }

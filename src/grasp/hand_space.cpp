@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 
 #include "naograsp/core/sampling.hpp"
 #include "naograsp/kinematics/inverse.hpp"
@@ -16,6 +17,34 @@ HandIkMap::HandIkMap(const kinematics::ArmModel& arm, JointVector reference, con
       checker_(checker),
       arm_checker_(dynamic_cast<const mapping::ArmStateChecker*>(checker)),
       samples_(std::max(1, redundancy_samples)) {}
+
+std::size_t HandIkMap::PointHash::operator()(const Vec3& p) const noexcept {
+  std::size_t h = 0;
+  for (int i = 0; i < 3; ++i) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &p[i], sizeof bits);
+    h ^= std::hash<std::uint64_t>()(bits) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+  }
+  return h;
+}
+
+bool HandIkMap::PointEq::operator()(const Vec3& a, const Vec3& b) const noexcept {
+  return std::memcmp(a.data(), b.data(), 3 * sizeof(double)) == 0;
+}
+
+std::optional<JointVector> HandIkMap::solve(const Vec3& p) const {
+  constexpr std::size_t kMaxEntries = 1 << 16;
+  {
+    const std::lock_guard<std::mutex> lock(cache_->mutex);
+    const auto it = cache_->answers.find(p);
+    if (it != cache_->answers.end()) return it->second;
+  }
+  auto q = solveNear(p, reference_);
+  const std::lock_guard<std::mutex> lock(cache_->mutex);
+  if (cache_->answers.size() >= kMaxEntries) cache_->answers.clear();
+  cache_->answers.emplace(p, q);
+  return q;
+}
 
 bool HandIkMap::reachable(const Vec3& p) const { return kinematics::solvePositionIk(arm_, p, reference_).ok(); }
 
@@ -82,12 +111,25 @@ bool HandSpaceChecker::isMotionValid(const JointVector& a, const JointVector& b)
     q[static_cast<std::size_t>(i)] = std::move(*s);
     return true;
   };
+  // Between two solved samples j < k the jumps of the k - j steps add up to at least |q_k - q_j| (per
+  // joint), so |q_k - q_j| > (k - j) * max_jump already means some step jumps too far: the edge is
+  // rejected before the samples between are solved (the bound is padded against rounding, so it never
+  // rejects an edge the step-by-step test below would pass).
+  auto spanOk = [&](std::int64_t j, std::int64_t k) {
+    const double bound = static_cast<double>(k - j) * max_jump_rad_;
+    return (q[k] - q[j]).cwiseAbs().maxCoeff() <= bound * (1.0 + 1e-9) + 1e-12;
+  };
   if (!solve(0) || !solve(n)) return false;
+  if (!spanOk(0, n)) return false;
   std::int64_t top = 1;
   while (top * 2 < n) top *= 2;
   for (std::int64_t s = top; s >= 1; s /= 2)
-    for (std::int64_t i = s; i < n; i += 2 * s)
-      if ((i / s) % 2 == 1 && !solve(i)) return false;
+    for (std::int64_t i = s; i < n; i += 2 * s) {
+      if ((i / s) % 2 != 1) continue;
+      if (!solve(i)) return false;
+      // Solved so far: 0, n and the multiples of 2s, so i - s and min(i + s, n) are.
+      if (!spanOk(i - s, i) || !spanOk(i, std::min(i + s, n))) return false;
+    }
   for (std::int64_t i = 1; i <= n; ++i)
     if ((q[i] - q[i - 1]).cwiseAbs().maxCoeff() > max_jump_rad_) return false;
   // The arm moves between the two samples in joint space; check that motion, not only the samples. The

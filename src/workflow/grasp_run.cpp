@@ -113,6 +113,13 @@ class Phase {
     exact_ = make(std::make_unique<mapping::ArmStateChecker>(*base.exact_.joints, held_));
     if (base.fast_.joints) fast_ = make(std::make_unique<mapping::ArmStateChecker>(*base.fast_.joints, held_));
   }
+  /// FCL state checks made by this phase's checkers so far.
+  std::uint64_t exactChecks() const {
+    std::uint64_t n = 0;
+    for (const Set* s : {&exact_, &fast_})
+      if (s->joints && s->joints->exact()) n += s->joints->exact()->checkCount();
+    return n;
+  }
   /// The checkers to use now: fast-then-exact once built, else exact.
   const Set& current() const { return fast_.joints ? fast_ : exact_; }
   /// The fast-then-exact checkers, built on first use (for planners, which check many states).
@@ -570,6 +577,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
 
   // 6. Keyframes, timing, wrist and hand.
   run.trajectory = convertAndTime(run, config, current, *free_phase.current().joints, *carry_phase.current().joints);
+  run.exact_checks = free_phase.exactChecks() + carry_phase.exactChecks();
   stages.mark("trajectory");
 
   // 7. The independent check, and the hand at the grasp point.

@@ -8,7 +8,9 @@
 /// (so an edge never hides a branch switch of the IK) and the joint motion between them is free.
 
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <unordered_map>
 #include <vector>
 
 #include "naograsp/kinematics/arm_model.hpp"
@@ -25,7 +27,10 @@ class HandIkMap {
   HandIkMap(const kinematics::ArmModel& arm, JointVector reference, const planning::StateChecker* checker = nullptr,
             int redundancy_samples = 32);
   /// Joints placing the hand point at p (torso frame), or nullopt if no free in-limits solution exists.
-  std::optional<JointVector> solve(const Vec3& p) const { return solveNear(p, reference_); }
+  /// Answers are remembered per point (bit for bit): planners ask for the same points again and again (a
+  /// new tree node, then each edge to it; the path's points when it is converted), and the answer is a
+  /// deterministic function of p, so a repeated question costs a lookup (thread-safe).
+  std::optional<JointVector> solve(const Vec3& p) const;
   /// As solve, but nearest to `seed` instead of the reference (for continuity along a path).
   std::optional<JointVector> solveNear(const Vec3& p, const JointVector& seed) const;
   /// True if some in-limits solution reaches p, free or not.
@@ -44,6 +49,18 @@ class HandIkMap {
   const planning::StateChecker* checker_;
   const mapping::ArmStateChecker* arm_checker_;  ///< checker_ when it is the arm model's checker.
   int samples_;
+  struct PointHash {
+    std::size_t operator()(const Vec3& p) const noexcept;
+  };
+  struct PointEq {
+    bool operator()(const Vec3& a, const Vec3& b) const noexcept;
+  };
+  /// solve()'s answers so far (bounded: cleared when it grows past a limit).
+  struct Cache {
+    std::mutex mutex;
+    std::unordered_map<Vec3, std::optional<JointVector>, PointHash, PointEq> answers;
+  };
+  std::unique_ptr<Cache> cache_ = std::make_unique<Cache>();
 };
 
 /// planning::StateChecker over 3-D hand positions. Thread-safe (const; the arm checker is thread-safe).

@@ -82,6 +82,9 @@ struct GraspRun {
   double final_hand_error_m = 0.0;           ///< |FK(joints at p2) - p2|.
   std::vector<StageTiming> timing;
   double total_ms = 0.0;
+  /// Exact (FCL) state checks of the arm checkers, from the waypoints to the keyframes (the independent
+  /// check's own count is check.exact_checks): what the fast checker could not decide.
+  std::uint64_t exact_checks = 0;
 };
 
 // ---- The stages, in the order runGrasp calls them. Each returns a Result; runGrasp stops at the first
