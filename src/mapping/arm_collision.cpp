@@ -459,15 +459,37 @@ FastVerdict FastArmChecker::refineUnsure(const JointVector& q, unsigned& unsure_
         clear = false;
         continue;
       }
-      for (std::int64_t z = v0[2]; z <= v1[2]; ++z)
-        for (std::int64_t y = v0[1]; y <= v1[1]; ++y)
+      // Point to voxel-cube distance, squared and per axis (a cube's distance is the norm of the three
+      // axis gaps); rows whose gaps alone exceed the reach are skipped.
+      double gap[3][32];
+      for (int a = 0; a < 3; ++a) {
+        if (v1[a] - v0[a] >= 32) inside = false;
+        for (std::int64_t k = v0[a]; k <= v1[a] && k - v0[a] < 32; ++k) {
+          const double lo = f->origin()[a] + vs * static_cast<double>(k);
+          const double g = std::max({lo - c[a], c[a] - (lo + vs), 0.0});
+          gap[a][k - v0[a]] = g * g;
+        }
+      }
+      if (!inside) {  // a reach of more than 31 voxels: not what this test is for
+        clear = false;
+        continue;
+      }
+      const double reach_sq = reach * reach;
+      const double hit_sq = R - kSure > 0 ? (R - kSure) * (R - kSure) : -1.0;
+      for (std::int64_t z = v0[2]; z <= v1[2]; ++z) {
+        const double gz = gap[2][z - v0[2]];
+        if (gz > reach_sq) continue;
+        for (std::int64_t y = v0[1]; y <= v1[1]; ++y) {
+          const double gyz = gz + gap[1][y - v0[1]];
+          if (gyz > reach_sq) continue;
           for (std::int64_t x = v0[0]; x <= v1[0]; ++x) {
-            if (!f->voxelOccupied(x, y, z)) continue;
-            // Point to axis-aligned voxel cube distance.
-            const Vec3 lo = f->origin() + vs * Vec3(double(x), double(y), double(z));
-            const Vec3 d = (lo - c).cwiseMax(c - (lo + Vec3::Constant(vs))).cwiseMax(0.0);
-            if (test(d.norm())) return FastVerdict::kCollision;
+            const double d_sq = gyz + gap[0][x - v0[0]];
+            if (d_sq > reach_sq || !f->voxelOccupied(x, y, z)) continue;
+            if (d_sq < hit_sq) return FastVerdict::kCollision;
+            clear = false;
           }
+        }
+      }
     }
     if (clear) unsure_parts &= ~(1u << p);
   }

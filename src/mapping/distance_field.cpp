@@ -156,6 +156,8 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
   vny_ = ny_ / params.subdivision;
   vnz_ = nz_ / params.subdivision;
   vox_.assign(static_cast<std::size_t>(vnx_ * vny_ * vnz_), 0);
+  // The x and y passes leave a z plane without sites infinite: such planes are skipped.
+  std::vector<std::uint8_t> plane_has_site(static_cast<std::size_t>(nz_), 0);
   forEachOccupiedLeaf(*tree, lo, hi, [&](const Vec3& c, double size) {
     const double h = size / 2;
     {
@@ -184,6 +186,8 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
           ++occupied_cells_;
           o = 1;
           for (std::int64_t dz = std::max<std::int64_t>(0, z - 1); dz <= std::min(nz_ - 1, z + 1); ++dz)
+            plane_has_site[static_cast<std::size_t>(dz)] = 1;
+          for (std::int64_t dz = std::max<std::int64_t>(0, z - 1); dz <= std::min(nz_ - 1, z + 1); ++dz)
             for (std::int64_t dy = std::max<std::int64_t>(0, y - 1); dy <= std::min(ny_ - 1, y + 1); ++dy)
               for (std::int64_t dx = std::max<std::int64_t>(0, x - 1); dx <= std::min(nx_ - 1, x + 1); ++dx)
                 dist_[idx(dx, dy, dz)] = 0.0f;
@@ -194,10 +198,11 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
   std::vector<float> d(static_cast<std::size_t>(m)), zz(static_cast<std::size_t>(m + 1));
   std::vector<std::int64_t> v(static_cast<std::size_t>(m));
   float* f = dist_.data();
-  for (std::int64_t z = 0; z < nz_; ++z)
+  for (std::int64_t z = 0; z < nz_; ++z) {
+    if (!plane_has_site[static_cast<std::size_t>(z)]) continue;
     for (std::int64_t y = 0; y < ny_; ++y) detail::squaredDistance1d(f + idx(0, y, z), nx_, 1, d.data(), v.data(), zz.data());
-  for (std::int64_t z = 0; z < nz_; ++z)
     for (std::int64_t x = 0; x < nx_; ++x) detail::squaredDistance1d(f + idx(x, 0, z), ny_, nx_, d.data(), v.data(), zz.data());
+  }
   // The z pass reads lines with a stride of a whole xy plane: each element would be a cache miss. One xz
   // slice at a time is copied into a buffer where every z line is contiguous, transformed there and copied
   // back (the same arithmetic on the same values: the same result).
