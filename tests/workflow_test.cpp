@@ -4,6 +4,7 @@
 // errors name the file the value came from with the value printed as %g.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "naograsp/calibration/similarity.hpp"
@@ -95,6 +96,36 @@ TEST(ScenarioChecker, ArmScenariosUseTheGraspRunsArmModelInsideTheBounds) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("check_resolution = 1e-05"), std::string::npos) << e.what();
   }
+}
+
+TEST(ScenarioChecker, ArmMotionBetweenValidStatesAgreesWithTheFullMotionCheck) {
+  // The planners skip re-checking ends they know valid; between valid states that must change nothing,
+  // and the scenario's bounds still apply. Reference: the exact arm model sampled at the same step.
+  const auto s = planning::loadScenario(repo("tests/data/scenarios/nao_right_arm_box.yaml"));
+  const auto checker = workflow::makeScenarioChecker(s);
+  const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
+  const mapping::ArmStateChecker reference(arm, workflow::scenarioArmConfig(s), nullptr, mapping::CheckMode::kExact);
+  Rng rng(17);
+  int pairs = 0, valid_motions = 0;
+  while (pairs < 400) {
+    JointVector a(4), b(4);
+    for (int j = 0; j < 4; ++j) {
+      a[j] = rng.uniform(s.problem.low[j], s.problem.high[j]);
+      b[j] = std::clamp(a[j] + rng.uniform(-0.6, 0.6), s.problem.low[j], s.problem.high[j]);
+    }
+    if (!checker->isValid(a) || !checker->isValid(b)) continue;
+    ++pairs;
+    const bool full = checker->isMotionValid(a, b);
+    ASSERT_EQ(checker->isMotionValidBetweenValid(a, b), full) << a.transpose() << " -> " << b.transpose();
+    ASSERT_EQ(reference.isMotionValid(a, b), full) << a.transpose() << " -> " << b.transpose();
+    valid_motions += full;
+  }
+  EXPECT_GT(valid_motions, 40);
+  EXPECT_LT(valid_motions, 390);
+  auto narrow = s;
+  narrow.problem.high[0] = s.problem.start[0] - 0.01;
+  const auto bounded = workflow::makeScenarioChecker(narrow);
+  EXPECT_FALSE(bounded->isMotionValidBetweenValid(s.problem.goal, s.problem.start));
 }
 
 TEST(Workflows, MapFromCapturesHonoursCancelAndReportsProgress) {

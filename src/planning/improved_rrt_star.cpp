@@ -91,7 +91,7 @@ void rewireTree(Context& ctx, Tree& t, double r, StarScratch& s) {
     }
     std::sort(s.cand.begin(), s.cand.end());
     for (const auto& [c, i] : s.cand)
-      if (ctx.motion(t.at(i), t.at(j))) {
+      if (ctx.motionBetweenValid(t.at(i), t.at(j))) {
         t.reparent(j, i, c);
         break;
       }
@@ -219,7 +219,7 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
         dist(problem.start.data(), x_new, dim) + dist(x_new, problem.goal.data(), dim) >=
             r.cost + problem.goal_radius)
       continue;
-    if (!ctx.valid(x_new) || !ctx.motion(ta.at(n), x_new)) continue;
+    if (!ctx.valid(x_new) || !ctx.motionBetweenValid(ta.at(n), x_new)) continue;
     const int a_new = insert(ta, n, x_new);
     // A path through a_new costs at least this much; skip the connect step when it cannot help.
     const double lower = ta.cost(a_new) + dist(x_new, (a_is_start ? problem.goal : problem.start).data(), dim);
@@ -232,10 +232,15 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
           linked = true;
           break;
         }
-        steer(tb.at(b), x_new, settings.step, dim, y);
-        if (full > settings.step && !ctx.valid(y)) break;
-        if (!ctx.motion(tb.at(b), y)) break;
-        b = insert(tb, b, full <= settings.step ? x_new : y);
+        // The last piece ends exactly on x_new (valid); an intermediate one on y, checked first.
+        const double* target = x_new;
+        if (full > settings.step) {
+          steer(tb.at(b), x_new, settings.step, dim, y);
+          if (!ctx.valid(y)) break;
+          target = y;
+        }
+        if (!ctx.motionBetweenValid(tb.at(b), target)) break;
+        b = insert(tb, b, target);
         if (full <= settings.step) {
           linked = true;
           break;

@@ -45,7 +45,7 @@ inline int insertStar(Context& ctx, Tree& t, int from, const double* x_new, doub
       if (c < best_cost) s.cand.emplace_back(c, static_cast<int>(k));
     } else {
       // Eager: check every neighbour's edge, so Rewire needs no further checks.
-      const bool ok = ctx.motion(t.at(i), x_new);
+      const bool ok = ctx.motionBetweenValid(t.at(i), x_new);
       s.known[k] = ok ? 1 : 0;
       if (ok && c < best_cost) {
         best_cost = c;
@@ -56,7 +56,7 @@ inline int insertStar(Context& ctx, Tree& t, int from, const double* x_new, doub
   if (lazy && !s.cand.empty()) {
     std::sort(s.cand.begin(), s.cand.end());
     for (const auto& [c, k] : s.cand) {
-      const bool ok = ctx.motion(t.at(s.near[k]), x_new);
+      const bool ok = ctx.motionBetweenValid(t.at(s.near[k]), x_new);
       s.known[k] = ok ? 1 : 0;
       if (ok) {
         best_cost = c;
@@ -71,7 +71,7 @@ inline int insertStar(Context& ctx, Tree& t, int from, const double* x_new, doub
     if (j == best_parent) continue;
     const double c = best_cost + dist(t.at(j), x_new, dim);
     if (c >= t.cost(j) - 1e-12) continue;
-    if (s.known[k] < 0) s.known[k] = ctx.motion(x_new, t.at(j)) ? 1 : 0;
+    if (s.known[k] < 0) s.known[k] = ctx.motionBetweenValid(x_new, t.at(j)) ? 1 : 0;
     if (s.known[k] == 1) {
       t.reparent(j, id, c);
       rewired = true;

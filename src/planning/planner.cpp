@@ -298,7 +298,7 @@ PlanResult planRrt(const PlanProblem& problem, const StateChecker& checker, cons
       ctx.sampleUniform(x_rand);
     const int n = t.nearest(x_rand);
     if (steer(t.at(n), x_rand, settings.step, dim, x_new) <= 0.0) continue;
-    if (!ctx.valid(x_new) || !ctx.motion(t.at(n), x_new)) continue;
+    if (!ctx.valid(x_new) || !ctx.motionBetweenValid(t.at(n), x_new)) continue;
     const int id = t.add(x_new, n, t.cost(n) + dist(t.at(n), x_new, dim));
     if (Eigen::Map<const Eigen::VectorXd>(x_new, dim).operator-(problem.goal).norm() <= problem.goal_radius) {
       t.branch(id, branch);
@@ -342,7 +342,7 @@ PlanResult planRrtStar(const PlanProblem& problem, const StateChecker& checker, 
       ctx.sampleUniform(x_rand);
     const int n = t.nearest(x_rand);
     if (steer(t.at(n), x_rand, settings.step, dim, x_new) <= 0.0) continue;
-    if (!ctx.valid(x_new) || !ctx.motion(t.at(n), x_new)) continue;
+    if (!ctx.valid(x_new) || !ctx.motionBetweenValid(t.at(n), x_new)) continue;
     bool rewired = false;
     const double rad = starRadius(settings, gamma, dim, t.size());
     const int id = insertStar(ctx, t, n, x_new, rad, settings.lazy, scratch, rewired);

@@ -18,6 +18,9 @@ class BoundedArmChecker final : public StateChecker {
   bool isMotionValid(const JointVector& a, const JointVector& b) const override {
     return inside(a) && inside(b) && arm_.isMotionValid(a, b);  // the bounds are a box: convex
   }
+  bool isMotionValidBetweenValid(const JointVector& a, const JointVector& b) const override {
+    return inside(a) && inside(b) && arm_.isMotionValidBetweenValid(a, b);
+  }
   void setCancel(CancelFn cancel) override { arm_.setCancel(std::move(cancel)); }
 
  private:
