@@ -173,9 +173,15 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
     const double before = r.cost;
     offerPath(ctx, r, p, it);
     if (settings.shortcut) {
-      std::uint64_t mc = 0;
-      p = shortcutPath(p, checker, settings.shortcut_attempts, rng, &mc);
-      r.motion_checks += mc;
+      // In chunks, each result offered at once: the cost falls while shortcutting goes on (the chunks
+      // draw the same random numbers as one call with all the attempts).
+      constexpr int kChunk = 10;
+      for (int done = 0; done < settings.shortcut_attempts; done += kChunk) {
+        std::uint64_t mc = 0;
+        p = shortcutPath(p, checker, std::min(kChunk, settings.shortcut_attempts - done), rng, &mc);
+        r.motion_checks += mc;
+        offerPath(ctx, r, p, it);
+      }
     }
     if (tighten) {
       std::uint64_t mc = 0;
