@@ -4,7 +4,6 @@
 // errors name the file the value came from with the value printed as %g.
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <filesystem>
 
 #include "naograsp/calibration/similarity.hpp"
@@ -111,7 +110,7 @@ TEST(ScenarioChecker, ArmMotionBetweenValidStatesAgreesWithTheFullMotionCheck) {
     JointVector a(4), b(4);
     for (int j = 0; j < 4; ++j) {
       a[j] = rng.uniform(s.problem.low[j], s.problem.high[j]);
-      b[j] = std::clamp(a[j] + rng.uniform(-0.6, 0.6), s.problem.low[j], s.problem.high[j]);
+      b[j] = rng.uniform(s.problem.low[j], s.problem.high[j]);
     }
     if (!checker->isValid(a) || !checker->isValid(b)) continue;
     ++pairs;
@@ -120,8 +119,8 @@ TEST(ScenarioChecker, ArmMotionBetweenValidStatesAgreesWithTheFullMotionCheck) {
     ASSERT_EQ(reference.isMotionValid(a, b), full) << a.transpose() << " -> " << b.transpose();
     valid_motions += full;
   }
-  EXPECT_GT(valid_motions, 40);
-  EXPECT_LT(valid_motions, 390);
+  EXPECT_GT(valid_motions, 40);  // both answers occur
+  EXPECT_LT(valid_motions, 360);
   auto narrow = s;
   narrow.problem.high[0] = s.problem.start[0] - 0.01;
   const auto bounded = workflow::makeScenarioChecker(narrow);
