@@ -33,6 +33,7 @@ planning::PlannerSettings scenarioPlannerSettings(const Scenario& s, const PlanO
   st.informed = o.informed;
   st.shortcut = o.shortcut;
   st.connect_first = o.connect_first;
+  st.bridge = o.bridge;
   st.prune = o.prune;
   st.seed_trees = o.seed_trees;
   st.tighten = o.tighten;

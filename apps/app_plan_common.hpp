@@ -22,6 +22,7 @@ struct PlanOptions {
   bool shortcut = true;       ///< Improved RRT*: shortcut each improved path.
   bool grid = true;           ///< RRT*s: grid neighbour search (false = brute force).
   bool connect_first = true;  ///< Improved RRT*: plain RRT-Connect growth until the first path.
+  bool bridge = true;         ///< Improved RRT*: direct bridges (start-goal edge, informed states) before the first path.
   bool prune = true;          ///< Improved RRT*: drop states that cannot beat the best cost.
   bool seed_trees = false;    ///< Improved RRT*: feed improved paths back into the start tree.
   bool tighten = true;        ///< Improved RRT*: corner-cutting tightening of each improved path.

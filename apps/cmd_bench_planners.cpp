@@ -83,6 +83,7 @@ std::vector<Entry> makeEntries(const BenchArgs& a) {
     };
     for (const Off& off : {Off{"improved RRT* -grid", &PlanOptions::grid},
                            Off{"improved RRT* -connect", &PlanOptions::connect_first},
+                           Off{"improved RRT* -bridge", &PlanOptions::bridge},
                            Off{"improved RRT* -informed", &PlanOptions::informed},
                            Off{"improved RRT* -lazy", &PlanOptions::lazy},
                            Off{"improved RRT* -shortcut", &PlanOptions::shortcut},
@@ -96,7 +97,7 @@ std::vector<Entry> makeEntries(const BenchArgs& a) {
     o.seed_trees = true;
     entries.push_back({"improved RRT* +seed", true, PlannerKind::kImprovedRrtStar, o});
     o = base;
-    o.informed = o.shortcut = o.connect_first = o.prune = o.seed_trees = o.tighten = false;
+    o.informed = o.shortcut = o.connect_first = o.bridge = o.prune = o.seed_trees = o.tighten = false;
     entries.push_back({"improved RRT* plain", true, PlannerKind::kImprovedRrtStar, o});
   }
   if (!a.no_ompl)
@@ -389,7 +390,7 @@ void register_bench_planners(CLI::App& root) {
   sub->add_flag("--json", a->json, "print the summary as JSON on stdout");
   sub->add_flag("--no-ompl", a->no_ompl, "only our planners");
   sub->add_flag("--ablations", a->ablations,
-                "also the improved RRT* with each option switched in turn (-grid -connect -informed -lazy -shortcut -prune -tighten +seed, and all off), and RRT* without grid");
+                "also the improved RRT* with each option switched in turn (-grid -connect -bridge -informed -lazy -shortcut -prune -tighten +seed, and all off), and RRT* without grid");
   sub->add_flag("--fixed-radius", a->fixed_radius, "our RRT*s use the scenario's fixed neighbor_radius");
   sub->add_option("--planners", a->only,
                   "run only these planners (labels as in the table, comma-separated, e.g. "

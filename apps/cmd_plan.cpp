@@ -26,6 +26,7 @@ struct PlanArgs {
   bool no_shortcut = false;
   bool no_grid = false;
   bool no_connect = false;
+  bool no_bridge = false;
   bool no_prune = false;
   bool seed_trees = false;
   bool no_tighten = false;
@@ -51,6 +52,8 @@ void register_plan(CLI::App& root) {
   sub->add_flag("--no-shortcut", a->no_shortcut, "improved RRT*: no path shortcutting");
   sub->add_flag("--no-grid", a->no_grid, "RRT*: brute-force neighbour search (for comparison)");
   sub->add_flag("--no-connect", a->no_connect, "improved RRT*: RRT* insertion from the start (no plain connect phase)");
+  sub->add_flag("--no-bridge", a->no_bridge,
+                "improved RRT*: no direct bridges (start-goal edge, informed states) before the first path");
   sub->add_flag("--no-prune", a->no_prune, "improved RRT*: keep states that cannot beat the best cost");
   sub->add_flag("--seed-trees", a->seed_trees, "improved RRT*: feed improved paths back into the start tree");
   sub->add_flag("--no-tighten", a->no_tighten, "improved RRT*: no corner-cutting tightening of improved paths");
@@ -79,6 +82,7 @@ void register_plan(CLI::App& root) {
     o.shortcut = !a->no_shortcut;
     o.grid = !a->no_grid;
     o.connect_first = !a->no_connect;
+    o.bridge = !a->no_bridge;
     o.prune = !a->no_prune;
     o.seed_trees = a->seed_trees;
     o.tighten = !a->no_tighten;
@@ -91,7 +95,7 @@ void register_plan(CLI::App& root) {
                           {"step", s.step}, {"radius", a->fixed_radius ? "fixed" : "karaman_frazzoli"},
                           {"neighbor_radius", s.neighbor_radius}, {"informed", o.informed}, {"lazy", o.lazy},
                           {"shortcut", o.shortcut}, {"grid", o.grid},
-                          {"connect_first", o.connect_first}, {"prune", o.prune}, {"seed_trees", o.seed_trees},
+                          {"connect_first", o.connect_first}, {"bridge", o.bridge}, {"prune", o.prune}, {"seed_trees", o.seed_trees},
                           {"tighten", o.tighten}};
     if (a->time_s > 0) cfg["time_s"] = a->time_s;
     else cfg["iterations"] = stop.max_iterations;

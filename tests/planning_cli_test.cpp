@@ -205,7 +205,7 @@ TEST(BenchPlannersCli, AblationsRunEveryVariantAndTheFilterKeepsOnlyNamedPlanner
     EXPECT_EQ(p["success_rate"].get<double>(), 1.0) << p["name"];
     EXPECT_GE(p["mean_cost"].get<double>(), 53.266 - 1e-3) << p["name"];  // reference.optimum_cost
   }
-  for (const char* n : {"RRT* (no grid)", "improved RRT* -grid", "improved RRT* -connect", "improved RRT* -informed",
+  for (const char* n : {"RRT* (no grid)", "improved RRT* -grid", "improved RRT* -connect", "improved RRT* -bridge", "improved RRT* -informed",
                         "improved RRT* -lazy", "improved RRT* -shortcut", "improved RRT* -prune",
                         "improved RRT* -tighten", "improved RRT* +seed", "improved RRT* plain"}) {
     EXPECT_TRUE(names.count(n)) << n;
@@ -236,7 +236,7 @@ TEST(BenchPlannersCli, AblationsRunEveryVariantAndTheFilterKeepsOnlyNamedPlanner
 TEST(ArmScenario, EveryImprovedRrtStarOptionGivesPathsThatRevalidateFiner) {
   const planning::Scenario s = planning::loadScenario(scen("nao_right_arm_box.yaml"));
   const ExactArm arm(s);
-  for (const char* flags : {"--no-connect", "--no-prune", "--seed-trees", "--no-informed --no-shortcut"}) {
+  for (const char* flags : {"--no-connect", "--no-bridge", "--no-prune", "--seed-trees", "--no-informed --no-shortcut"}) {
     SCOPED_TRACE(flags);
     const std::string out = test::makeTempDir("planarmopt");
     const auto r = test::runApp("plan --scenario '" + scen("nao_right_arm_box.yaml") +

@@ -597,6 +597,46 @@ TEST(Planners, ConnectPhaseFindsValidFirstPathsOnEveryScenario) {
   }
 }
 
+TEST(Planners, BridgesTakeAFreeStraightEdgeAtOnceAndOtherwiseAShortDetourInTheFirstBatch) {
+  ImprovedRrtStarSettings st;
+  st.step = 0.5;
+  st.shortcut = false;
+  st.tighten = false;
+  st.stop_at_first = true;
+  // Nothing in the way: the straight edge is the first (and optimal) path, at the first iteration.
+  const Scenario open = parseScenario(std::string(kBase2d), "open.yaml");
+  const double straight = (open.problem.goal - open.problem.start).norm() - open.problem.goal_radius;
+  {
+    ScenarioChecker chk(open);
+    Rng rng(1);
+    const PlanResult r = planImprovedRrtStar(open.problem, chk, st, rng, StopCondition::iterations(5000));
+    expectValidPath(open, r);
+    EXPECT_EQ(r.first_solution_iteration, 1u);
+    EXPECT_EQ(r.path.size(), 2u);
+    EXPECT_NEAR(r.cost, straight, 1e-9);
+    ImprovedRrtStarSettings off = st;
+    off.bridge = false;
+    Rng rng2(1);
+    const PlanResult c = planImprovedRrtStar(open.problem, chk, off, rng2, StopCondition::iterations(5000));
+    expectValidPath(open, c);
+    EXPECT_GT(c.cost, straight + 1e-6);  // RRT-Connect's first step heads for a random sample
+  }
+  // A disc on the straight line: detours through the first batch's states (drawn within 1.2 x the
+  // straight distance, cheapest first) clear it; the first batch ends at iteration 17.
+  const Scenario disc = parseScenario(std::string(kBase2d) + "obstacles:\n  - sphere: {center: [5, 5], radius: 1}\n",
+                                      "disc.yaml");
+  ScenarioChecker chk(disc);
+  const double cmin = (disc.problem.goal - disc.problem.start).norm();
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Rng rng(seed);
+    const PlanResult r = planImprovedRrtStar(disc.problem, chk, st, rng, StopCondition::iterations(5000));
+    expectValidPath(disc, r);
+    EXPECT_LE(r.first_solution_iteration, 17u);
+    EXPECT_LE(r.first_solution_cost, 1.2 * cmin);
+  }
+}
+
 TEST(Planners, HandOverFromTheConnectPhaseOnlyLowersTheCost) {
   // Same seed: the run with a larger budget continues the one that stopped at its first path, so the
   // first-path cost is the same and, after the trees are rewired and RRT* takes over, the cost only falls.
@@ -628,6 +668,7 @@ TEST(Planners, EveryAblationSettingProducesValidPathsAndNeverRisingCosts) {
       {"full", [](ImprovedRrtStarSettings&) {}},
       {"-grid", [](ImprovedRrtStarSettings& v) { v.use_grid = false; }},
       {"-connect", [](ImprovedRrtStarSettings& v) { v.connect_first = false; }},
+      {"-bridge", [](ImprovedRrtStarSettings& v) { v.bridge = false; }},
       {"-informed", [](ImprovedRrtStarSettings& v) { v.informed = false; }},
       {"-lazy", [](ImprovedRrtStarSettings& v) { v.lazy = false; }},
       {"-shortcut", [](ImprovedRrtStarSettings& v) { v.shortcut = false; }},
@@ -635,7 +676,7 @@ TEST(Planners, EveryAblationSettingProducesValidPathsAndNeverRisingCosts) {
       {"+seed", [](ImprovedRrtStarSettings& v) { v.seed_trees = true; }},
       {"-tighten", [](ImprovedRrtStarSettings& v) { v.tighten = false; }},
       {"plain", [](ImprovedRrtStarSettings& v) {
-         v.informed = v.shortcut = v.connect_first = v.prune = v.tighten = false;
+         v.informed = v.shortcut = v.connect_first = v.bridge = v.prune = v.tighten = false;
        }},
       {"fixed radius", [](ImprovedRrtStarSettings& v) { v.radius_mode = RadiusMode::kFixed; }},
   };

@@ -7,6 +7,7 @@
 // random shortcutting of each improved path, and feeding each improved path back into the start tree.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "naograsp/core/sampling.hpp"
 #include "naograsp/planning/planner.hpp"
@@ -70,6 +71,58 @@ class InformedSampler {
   double vv_;
 };
 
+/// Bridge candidates for the connect phase: batches of kBatch states drawn in the informed ellipsoid of a
+/// cost bound c_k = |goal - start| (1 + kSlack0 2^k) that doubles its slack after each batch (uniform in
+/// the bounds once the ellipsoid holds more volume than they do), each batch handed out cheapest
+/// (|start - x| + |x - goal|) first, as BIT* orders its edges by the heuristic.
+class BridgeQueue {
+ public:
+  static constexpr int kBatch = 16;
+  static constexpr double kSlack0 = 0.2;
+
+  BridgeQueue(const PlanProblem& pb, InformedSampler& informed)
+      : pb_(pb), informed_(informed), dim_(pb.dim()), cmin_((pb.goal - pb.start).norm()) {
+    box_volume_ = 1.0;
+    for (int i = 0; i < dim_; ++i) box_volume_ *= pb.high[i] - pb.low[i];
+    unit_ball_ = std::pow(kPi, dim_ / 2.0) / std::tgamma(dim_ / 2.0 + 1.0);
+  }
+
+  /// Writes the next candidate to `out`.
+  void next(Context& ctx, double* out) {
+    if (pos_ == order_.size()) refill(ctx);
+    const std::size_t k = order_[pos_++].second;
+    std::copy(states_.begin() + static_cast<std::ptrdiff_t>(k * dim_),
+              states_.begin() + static_cast<std::ptrdiff_t>((k + 1) * dim_), out);
+  }
+
+ private:
+  void refill(Context& ctx) {
+    const double c = cmin_ * (1.0 + kSlack0 * std::pow(2.0, std::min(round_, 60)));
+    ++round_;
+    const double r2 = 0.5 * std::sqrt(c * c - cmin_ * cmin_);
+    const bool uniform = !(unit_ball_ * 0.5 * c * std::pow(r2, dim_ - 1) < box_volume_);
+    states_.resize(static_cast<std::size_t>(kBatch * dim_));
+    order_.clear();
+    for (int k = 0; k < kBatch; ++k) {
+      double* x = states_.data() + static_cast<std::size_t>(k * dim_);
+      if (uniform || !informed_.sample(ctx, c, x)) ctx.sampleUniform(x);
+      order_.emplace_back(dist(pb_.start.data(), x, dim_) + dist(x, pb_.goal.data(), dim_), k);
+    }
+    std::sort(order_.begin(), order_.end());
+    pos_ = 0;
+  }
+
+  const PlanProblem& pb_;
+  InformedSampler& informed_;
+  int dim_;
+  double cmin_;
+  double box_volume_ = 0.0, unit_ball_ = 0.0;
+  int round_ = 0;
+  std::vector<double> states_;
+  std::vector<std::pair<double, std::size_t>> order_;
+  std::size_t pos_ = 0;
+};
+
 }  // namespace
 }  // namespace detail
 
@@ -119,6 +172,7 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
   ts.add(problem.start.data(), -1, 0.0);
   tg.add(problem.goal.data(), -1, 0.0);
   InformedSampler informed(problem);
+  BridgeQueue bridges(problem, informed);
   StarScratch scratch;
   std::vector<std::pair<int, int>> links;  // (start-tree node, goal-tree node) at the same state
   std::vector<JointVector> path, tail;
@@ -202,6 +256,49 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
     if (settings.seed_trees && (settings.shortcut || tighten)) seedTrees(r.path);
   };
 
+  // Until the first path: the straight start-goal edge, then bridges from the queue (the bridge setting).
+  auto tryDirect = [&]() {
+    if (!ctx.motionBetweenValid(problem.start.data(), problem.goal.data())) return;
+    const int a = insert(ts, 0, problem.goal.data());
+    links.emplace_back(a, 0);
+    offerLink(a, 0);
+  };
+  auto tryBridge = [&]() {
+    bridges.next(ctx, x_rand);
+    if (!ctx.valid(x_rand)) return;
+    // Each side joins the node through which the state is cheapest to reach (cost-to-come plus the
+    // straight edge; a scan, the connect phase's trees being small), else its nearest node. Both sides
+    // are tried whatever the first answers: a one-sided bridge still grows that tree.
+    auto join = [&](const Tree& t, int& n) {
+      n = 0;
+      double bc = std::numeric_limits<double>::infinity();
+      for (int i = 0; i < t.size(); ++i) {
+        const double c = t.cost(i) + dist(t.at(i), x_rand, dim);
+        if (c < bc) {
+          bc = c;
+          n = i;
+        }
+      }
+      if (ctx.motionBetweenValid(t.at(n), x_rand)) return true;
+      const int nn = t.nearest(x_rand);
+      if (nn == n) return false;
+      n = nn;
+      return ctx.motionBetweenValid(t.at(n), x_rand);
+    };
+    int ns = 0, ng = 0;
+    const bool to_s = join(ts, ns);
+    const bool to_g = join(tg, ng);
+    const int a = to_s ? insert(ts, ns, x_rand) : -1;
+    const int b = to_g ? insert(tg, ng, x_rand) : -1;
+    if (a >= 0 && b >= 0) {
+      links.emplace_back(a, b);
+      offerLink(a, b);
+    }
+  };
+  constexpr std::uint64_t kAllBridges = 4 * BridgeQueue::kBatch;  // the first rounds: bridges only
+  constexpr std::uint64_t kBridgeEvery = 4;                       // then one iteration in four
+  std::uint64_t grown = 0;  // growth iterations (the trees take turns on these)
+
   if (problem.inGoal(problem.start)) {
     r.path = {problem.start};
     r.cost = 0.0;
@@ -213,7 +310,18 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
     if (settings.stop_at_first && !r.path.empty()) break;
     if (!star && !r.path.empty()) switchToStar();
     ++it;
-    const bool a_is_start = (it & 1u) != 0;
+    if (settings.bridge && r.path.empty()) {
+      if (it == 1) {
+        tryDirect();
+        continue;
+      }
+      if (it <= kAllBridges || it % kBridgeEvery == 0) {
+        tryBridge();
+        continue;
+      }
+    }
+    ++grown;
+    const bool a_is_start = (grown & 1u) != 0;
     Tree& ta = a_is_start ? ts : tg;
     Tree& tb = a_is_start ? tg : ts;
     if (!(settings.informed && !r.path.empty() &&

@@ -8,7 +8,8 @@
 ///   neighbour search plus two trees grown towards each other and connected (after Kuffner & LaValle's
 ///   RRT-Connect, ICRA 2000, and Klemm et al.'s RRT*-Connect, ROBIO 2015), rewiring in both, anytime.
 ///   Optional: informed sampling (Gammell et al., "Informed RRT*", IROS 2014), lazy parent selection
-///   (checks candidate edges in cost order only until one is valid), and path shortcutting.
+///   (checks candidate edges in cost order only until one is valid), direct bridges between the trees
+///   before the first path, and path shortcutting.
 ///
 /// Trees are flat arrays (coordinates, parent index, cost, first-child/next-sibling), never pointer trees.
 /// Path cost is Euclidean length from the start to the first point inside the goal ball.
@@ -93,6 +94,13 @@ struct ImprovedRrtStarSettings : RrtStarSettings {
   /// Until the first path, grow the trees as plain RRT-Connect (nearest parent, greedy connect, no
   /// ChooseParent/Rewire); at the first path both trees are rewired once and RRT* insertion takes over.
   bool connect_first = true;
+  /// Until the first path, also try direct bridges (after BIT*'s heuristic ordering of straight edges,
+  /// Gammell et al., IJRR 2020, and RRT-Connect's direct connection): first the straight start-goal edge,
+  /// then batches of states drawn in the informed ellipsoid of a growing cost bound, tried cheapest
+  /// (|start - x| + |x - goal|) first, each joined by a straight edge of any length to the node of each
+  /// tree through which it is cheapest to reach (else the nearest node). All of the first four batches'
+  /// iterations, and later every fourth, are bridge attempts.
+  bool bridge = true;
   /// After the first path, drop a new state before insertion when even a straight line through it
   /// (|start - x| + |x - goal|) cannot beat the best cost, and skip the connect step when the new node's
   /// cost-to-come plus the distance to the other root cannot beat it.
