@@ -420,6 +420,56 @@ TEST(ArmChecker, FastIsConservativeAgainstFclOnRandomStates) {
               disagreements, 100.0 * disagreements / n);
 }
 
+// The fast checker skips, per arm part, the scene solids beyond the part's bounding ball; its answers must
+// equal a brute-force test of every sphere of the cover against every solid (table, boxes, spheres).
+TEST(ArmChecker, FastCheckerEqualsEverySphereAgainstEverySolid) {
+  const ArmModel arm = ArmModel::nao(Side::kRight, 4);
+  ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
+  cfg.self_collision = false;
+  cfg.has_table = true;
+  cfg.table.normal = Vec3::UnitZ();
+  cfg.table.offset = -0.12;
+  cfg.static_boxes = {axisBox(Vec3(0.12, -0.2, 0.0), Vec3(0.25, -0.05, 0.08)),
+                      axisBox(Vec3(0.0, -0.35, 0.05), Vec3(0.1, -0.25, 0.2))};
+  Box turned = axisBox(Vec3(0.15, -0.1, -0.1), Vec3(0.25, 0.0, 0.0));
+  turned.T_torso_box.linear() = Eigen::AngleAxisd(0.6, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  cfg.static_boxes.push_back(turned);
+  cfg.static_spheres = {{Vec3(0.2, -0.25, 0.15), 0.04}, {Vec3(0.05, -0.2, -0.05), 0.03}};
+  const FastArmChecker fast(arm, cfg, nullptr);
+  constexpr double kEps = 1e-6, kSure = 1e-4;  // the checker's slack and "certain" margin
+  Rng rng(23);
+  int hits = 0, unsure = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const JointVector q = randomState(arm, rng);
+    const auto caps = armCapsules(arm, cfg, q);
+    bool hit = false, certain = false, close = false;
+    for (int p = 0; p < kNumArmParts; ++p) {
+      const int n = fast.spheresPerPart(static_cast<ArmPart>(p));
+      const double r = fast.sphereRadius(static_cast<ArmPart>(p)), R = caps[p].radius;
+      for (int i = 0; i < n; ++i) {
+        const Vec3 c = caps[p].a + (caps[p].b - caps[p].a) * (double(i) / (n - 1));
+        std::vector<double> d = {signedDistance(cfg.table, c)};
+        for (const Box& b : cfg.static_boxes) d.push_back(distancePointBox(c, b));
+        for (const Sphere& sp : cfg.static_spheres) d.push_back((c - sp.center).norm() - sp.radius);
+        for (const double x : d) {
+          hit |= x <= r + kEps;
+          certain |= x < R - kSure;
+          close |= x <= r + kEps;
+        }
+      }
+    }
+    ASSERT_EQ(fast.isFree(q), !hit) << q.transpose();
+    const FastVerdict v = fast.classify(q);
+    const FastVerdict want = certain ? FastVerdict::kCollision : close ? FastVerdict::kUnsure : FastVerdict::kFree;
+    ASSERT_EQ(v, want) << q.transpose();
+    hits += hit;
+    unsure += v == FastVerdict::kUnsure;
+  }
+  EXPECT_GT(hits, 1000);  // the solids matter
+  EXPECT_LT(hits, 19000);
+  EXPECT_GT(unsure, 10);
+}
+
 // The fast-then-exact checker sends FCL only the parts whose sphere cover the fast checker could not clear;
 // each cleared part must be free for FCL on its own, and the verdict must equal FCL's on the whole arm,
 // with and without a held object. The hand point test (a hand certainly in collision) must be confirmed

@@ -298,21 +298,44 @@ bool FastArmChecker::sphereHitsBody(const Vec3& c, double r) const {
   return false;
 }
 
-bool FastArmChecker::sphereHitsScene(const Vec3& c, double r, CollisionKind& kind) const {
-  if (config_.has_table && signedDistance(config_.table, c) <= r + kEps) {
+namespace {
+inline bool nearBit(std::uint64_t mask, std::size_t i) { return (mask >> std::min<std::size_t>(i, 63)) & 1u; }
+}  // namespace
+
+FastArmChecker::SceneNear FastArmChecker::sceneNear(const Vec3& mid, double reach) const {
+  // The callers' tests accept a distance up to r + kEps; a solid is dropped only beyond reach + kEps
+  // plus a margin far above rounding.
+  const double far = reach + kEps + 1e-9;
+  SceneNear n;
+  n.table = config_.has_table && signedDistance(config_.table, mid) <= far;
+  n.boxes = 0;
+  for (std::size_t i = 0; i < config_.static_boxes.size(); ++i)
+    if (i >= 63 || distancePointBox(mid, config_.static_boxes[i]) <= far) n.boxes |= std::uint64_t{1} << std::min<std::size_t>(i, 63);
+  n.spheres = 0;
+  for (std::size_t i = 0; i < config_.static_spheres.size(); ++i) {
+    const Sphere& s = config_.static_spheres[i];
+    if (i >= 63 || (mid - s.center).norm() - s.radius <= far) n.spheres |= std::uint64_t{1} << std::min<std::size_t>(i, 63);
+  }
+  return n;
+}
+
+bool FastArmChecker::sphereHitsScene(const Vec3& c, double r, CollisionKind& kind, const SceneNear& near) const {
+  if (config_.has_table && near.table && signedDistance(config_.table, c) <= r + kEps) {
     kind = CollisionKind::kTable;
     return true;
   }
-  for (const Box& b : config_.static_boxes)
-    if (distancePointBox(c, b) <= r + kEps) {
+  for (std::size_t i = 0; i < config_.static_boxes.size(); ++i)
+    if (nearBit(near.boxes, i) && distancePointBox(c, config_.static_boxes[i]) <= r + kEps) {
       kind = CollisionKind::kStaticBox;
       return true;
     }
-  for (const Sphere& s : config_.static_spheres)
-    if ((c - s.center).norm() <= r + s.radius + kEps) {
+  for (std::size_t i = 0; i < config_.static_spheres.size(); ++i) {
+    const Sphere& s = config_.static_spheres[i];
+    if (nearBit(near.spheres, i) && (c - s.center).norm() <= r + s.radius + kEps) {
       kind = CollisionKind::kStaticSphere;
       return true;
     }
+  }
   if (field_ && field_->lowerBound(c) <= r + kEps) {
     kind = CollisionKind::kMap;
     return true;
@@ -338,9 +361,13 @@ CollisionKind FastArmChecker::check(const JointVector& q) const {
   }
   CollisionKind kind = CollisionKind::kNone;
   for (int p = kNumArmParts - 1; p >= 0; --p) {
+    // The part's spheres lie in the ball of radius half length + sphere radius about its middle:
+    // solids beyond it are skipped for all of them (same answers, a few tests instead of one per sphere).
+    const Vec3 mid = 0.5 * (caps[p].a + caps[p].b);
+    const SceneNear near = sceneNear(mid, 0.5 * (caps[p].b - caps[p].a).norm() + sphere_radius_[p]);
     const Vec3 step = (caps[p].b - caps[p].a) / (n_spheres_[p] - 1);
     for (int i = 0; i < n_spheres_[p]; ++i)
-      if (sphereHitsScene(caps[p].a + step * i, sphere_radius_[p], kind)) return kind;
+      if (sphereHitsScene(caps[p].a + step * i, sphere_radius_[p], kind, near)) return kind;
   }
   return heldHit(data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]);
 }
@@ -368,6 +395,8 @@ FastVerdict FastArmChecker::classify(const JointVector& q, unsigned& unsure_part
     const Vec3 mid = 0.5 * (caps[p].a + caps[p].b);
     const double bound = 0.5 * (caps[p].b - caps[p].a).norm() + r;
     const bool near_body = config_.self_collision && sphereHitsBody(mid, bound);
+    // Solids beyond the part's bounding ball can neither collide with nor come within r of a centre.
+    const SceneNear near = sceneNear(mid, bound);
     for (int i = 0; i < n_spheres_[p]; ++i) {
       const Vec3 c = caps[p].a + step * i;
       auto test = [&](double d) {  // d: distance (or its bound) from c to a solid
@@ -383,11 +412,13 @@ FastVerdict FastArmChecker::classify(const JointVector& q, unsigned& unsure_part
             test((c - config_.other_shoulder.center).norm() - config_.other_shoulder.radius))
           return FastVerdict::kCollision;
       }
-      if (config_.has_table && test(signedDistance(config_.table, c))) return FastVerdict::kCollision;
-      for (const Box& b : config_.static_boxes)
-        if (test(distancePointBox(c, b))) return FastVerdict::kCollision;
-      for (const Sphere& sp : config_.static_spheres)
-        if (test((c - sp.center).norm() - sp.radius)) return FastVerdict::kCollision;
+      if (config_.has_table && near.table && test(signedDistance(config_.table, c))) return FastVerdict::kCollision;
+      for (std::size_t k = 0; k < config_.static_boxes.size(); ++k)
+        if (nearBit(near.boxes, k) && test(distancePointBox(c, config_.static_boxes[k]))) return FastVerdict::kCollision;
+      for (std::size_t k = 0; k < config_.static_spheres.size(); ++k) {
+        const Sphere& sp = config_.static_spheres[k];
+        if (nearBit(near.spheres, k) && test((c - sp.center).norm() - sp.radius)) return FastVerdict::kCollision;
+      }
       if (field_) {
         const double lb = field_->lowerBound(c);
         if (lb <= r + kEps) {

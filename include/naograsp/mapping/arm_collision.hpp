@@ -12,6 +12,7 @@
 /// ArmStateChecker puts them behind planning's StateChecker interface, and offers Cartesian queries.
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -148,7 +149,19 @@ class FastArmChecker {
 
  private:
   bool sphereHitsBody(const Vec3& c, double r) const;
-  bool sphereHitsScene(const Vec3& c, double r, CollisionKind& kind) const;
+  /// The scene solids (table, static boxes, static spheres) that may come within `reach` of `mid`:
+  /// those farther are missed by every sphere of radius r inside the ball of radius reach - r about mid
+  /// (distance to a convex solid is 1-Lipschitz), so a part's spheres need not test them.
+  struct SceneNear {
+    bool table = true;
+    std::uint64_t boxes = ~std::uint64_t{0};    ///< Bit i: box i (bit 63: box 63 and all after it).
+    std::uint64_t spheres = ~std::uint64_t{0};  ///< Likewise for the static spheres.
+  };
+  SceneNear sceneNear(const Vec3& mid, double reach) const;
+  bool sphereHitsScene(const Vec3& c, double r, CollisionKind& kind) const {
+    return sphereHitsScene(c, r, kind, SceneNear{});
+  }
+  bool sphereHitsScene(const Vec3& c, double r, CollisionKind& kind, const SceneNear& near) const;
   /// The held object's cover at hand pose T: kNone, or what one of its spheres hits (body: kSelf).
   CollisionKind heldHit(const Pose& T_torso_hand) const;
   kinematics::ArmModel arm_;

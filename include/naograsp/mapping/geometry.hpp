@@ -48,7 +48,8 @@ inline double distancePointSegment(const Vec3& p, const Vec3& a, const Vec3& b) 
 
 /// Distance from `p` to the box's solid (0 inside) (m).
 inline double distancePointBox(const Vec3& p, const Box& box) {
-  const Vec3 local = box.T_torso_box.inverse(Eigen::Isometry) * p;
+  // R^T (p - t): the box frame's coordinates without forming the inverse transform (hot in the fast checker).
+  const Vec3 local = box.T_torso_box.linear().transpose() * (p - box.T_torso_box.translation());
   const Vec3 excess = (local.cwiseAbs() - box.half_extents).cwiseMax(0.0);
   return excess.norm();
 }
