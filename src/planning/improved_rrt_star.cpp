@@ -2,9 +2,11 @@
 // start and one at the goal centre, extended alternately; after each extension the other tree is grown
 // greedily towards the new node (RRT-Connect's connect step, with RRT* insertion so both trees rewire).
 // Anytime: it keeps improving until the stop condition. Options: plain RRT-Connect growth until the first
-// path (Kuffner & LaValle 2000; the trees are rewired once when RRT* insertion takes over), informed
-// sampling (Gammell et al. 2014), pruning of states that cannot beat the best cost, lazy parent checks,
-// random shortcutting of each improved path, and feeding each improved path back into the start tree.
+// path (Kuffner & LaValle 2000; the trees are rewired once when RRT* insertion takes over), direct bridges
+// before the first path (the straight start-goal edge, then informed states tried cheapest first, as BIT*
+// orders its edges: Gammell et al., IJRR 2020), informed sampling (Gammell et al. 2014), pruning of states
+// that cannot beat the best cost, lazy parent checks, random shortcutting of each improved path (offered
+// chunk by chunk), and feeding each improved path back into the start tree.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -267,12 +269,15 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
     bridges.next(ctx, x_rand);
     if (!ctx.valid(x_rand)) return;
     // Each side joins the node through which the state is cheapest to reach (cost-to-come plus the
-    // straight edge; a scan, the connect phase's trees being small), else its nearest node. Both sides
-    // are tried whatever the first answers: a one-sided bridge still grows that tree.
+    // straight edge, by a scan while the tree is small), else its nearest node. Both sides are tried
+    // whatever the first answers: a one-sided bridge still grows that tree.
     auto join = [&](const Tree& t, int& n) {
-      n = 0;
+      constexpr int kScanUpTo = 1024;  // beyond, a scan per bridge would make long searches quadratic
+      const int nn = t.nearest(x_rand);
+      n = nn;
+      const int scan = t.size() <= kScanUpTo ? t.size() : 0;
       double bc = std::numeric_limits<double>::infinity();
-      for (int i = 0; i < t.size(); ++i) {
+      for (int i = 0; i < scan; ++i) {
         const double c = t.cost(i) + dist(t.at(i), x_rand, dim);
         if (c < bc) {
           bc = c;
@@ -280,7 +285,6 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
         }
       }
       if (ctx.motionBetweenValid(t.at(n), x_rand)) return true;
-      const int nn = t.nearest(x_rand);
       if (nn == n) return false;
       n = nn;
       return ctx.motionBetweenValid(t.at(n), x_rand);
