@@ -73,6 +73,10 @@ planning::PlanResult runPlanner(const GraspPlannerConfig& pc, const planning::Pl
   planning::PlannerSettings s;
   s.step = step;
   s.stop_at_first = pc.stop_at_first;
+  // No direct bridges here: they win the arm scenario's anytime race (first path and early cost), but the
+  // grasp run keeps its first hand-space path and shortcuts it, and the bridged first paths cost it more
+  // shortcutting (grasp_bench, obstacle scene, same session: 137-143 ms with bridges, 119-123 ms without).
+  s.bridge = false;
   return planning::plan(pc.kind, problem, checker, s, rng, stop);
 }
 
