@@ -475,6 +475,25 @@ std::shared_ptr<OccupancyMap> clutter(Rng& rng, int n_boxes) {
   return map;
 }
 
+// The right arm's checkers in a random clutter of 25 solids, bare and holding a 4 x 5 x 6 cm box 3 cm in
+// front of the hand: pairs() gives (fast-then-exact, FCL alone) for both.
+struct CarryCheckers {
+  Checkers c;
+  HeldObject held;
+  std::unique_ptr<ArmStateChecker> carry_both, carry_exact;
+  CarryCheckers(const ArmModel& arm, Rng& rng)
+      : c(makeCheckers(arm, defaultArmCollisionConfig(Side::kRight), clutter(rng, 25))) {
+    held.attached = true;
+    held.T_hand_object.translation() = Vec3(0.03, 0.0, 0.0);
+    held.half_extents = Vec3(0.02, 0.025, 0.03);
+    carry_both = std::make_unique<ArmStateChecker>(*c.both, held);
+    carry_exact = std::make_unique<ArmStateChecker>(*c.exact, held);
+  }
+  std::vector<std::pair<const ArmStateChecker*, const ArmStateChecker*>> pairs() const {
+    return {{c.both.get(), c.exact.get()}, {carry_both.get(), carry_exact.get()}};
+  }
+};
+
 TEST(ArmChecker, FastIsConservativeAgainstFclOnRandomStates) {
   const ArmModel arm = ArmModel::nao(Side::kRight, 5);
   const ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
@@ -560,19 +579,14 @@ TEST(ArmChecker, FastCheckerEqualsEverySphereAgainstEverySolid) {
 // by FCL for every arm state that puts the hand there.
 TEST(ArmChecker, FastThenExactAsksFclOnlyAboutUnsurePartsAndStillEqualsFcl) {
   const ArmModel arm = ArmModel::nao(Side::kRight, 4);
-  const ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
   Rng rng(41);
-  const Checkers c = makeCheckers(arm, cfg, clutter(rng, 25));
-  HeldObject held;
-  held.attached = true;
-  held.T_hand_object.translation() = Vec3(0.03, 0.0, 0.0);
-  held.half_extents = Vec3(0.02, 0.025, 0.03);
-  const ArmStateChecker carry_both(*c.both, held), carry_exact(*c.exact, held);
+  const CarryCheckers cc(arm, rng);
+  const Checkers& c = cc.c;
   int unsure = 0, partial = 0, blocked = 0;
   for (int k = 0; k < 20000; ++k) {
     const JointVector q = randomState(arm, rng);
-    for (const ArmStateChecker* both : {static_cast<const ArmStateChecker*>(c.both.get()), &carry_both}) {
-      const ArmStateChecker& exact = both == c.both.get() ? *c.exact : carry_exact;
+    for (const auto& [both, exact_ptr] : cc.pairs()) {
+      const ArmStateChecker& exact = *exact_ptr;
       ASSERT_EQ(both->isValid(q), exact.isValid(q)) << q.transpose();
       unsigned parts = 0;
       if (both->fast()->classify(q, parts) != FastVerdict::kUnsure) continue;
@@ -600,19 +614,14 @@ TEST(ArmChecker, FastThenExactAsksFclOnlyAboutUnsurePartsAndStillEqualsFcl) {
 // without a held object, whose bit it must leave to FCL).
 TEST(ArmChecker, RefinedUnsurePartsAgreeWithFclAndMostAreDecided) {
   const ArmModel arm = ArmModel::nao(Side::kRight, 4);
-  const ArmCollisionConfig cfg = defaultArmCollisionConfig(Side::kRight);
   Rng rng(43);
-  const Checkers c = makeCheckers(arm, cfg, clutter(rng, 25));
-  HeldObject held;
-  held.attached = true;
-  held.T_hand_object.translation() = Vec3(0.03, 0.0, 0.0);
-  held.half_extents = Vec3(0.02, 0.025, 0.03);
-  const ArmStateChecker carry_both(*c.both, held), carry_exact(*c.exact, held);
+  const CarryCheckers cc(arm, rng);
+  const Checkers& c = cc.c;
   int unsure_parts = 0, decided_parts = 0, collisions = 0;
   for (int k = 0; k < 20000; ++k) {
     const JointVector q = randomState(arm, rng);
-    for (const ArmStateChecker* both : {static_cast<const ArmStateChecker*>(c.both.get()), &carry_both}) {
-      const ArmStateChecker& exact = both == c.both.get() ? *c.exact : carry_exact;
+    for (const auto& [both, exact_ptr] : cc.pairs()) {
+      const ArmStateChecker& exact = *exact_ptr;
       unsigned parts = 0;
       if (both->fast()->classify(q, parts) != FastVerdict::kUnsure) continue;
       const unsigned before = parts;
@@ -623,7 +632,7 @@ TEST(ArmChecker, RefinedUnsurePartsAgreeWithFclAndMostAreDecided) {
         continue;
       }
       ASSERT_EQ(parts & ~before, 0u) << "refinement only clears bits";
-      if (both == &carry_both) ASSERT_EQ(parts >> kNumArmParts, before >> kNumArmParts) << "held bit left to FCL";
+      if (both == cc.carry_both.get()) ASSERT_EQ(parts >> kNumArmParts, before >> kNumArmParts) << "held bit left to FCL";
       for (int p = 0; p < kNumArmParts; ++p) {
         if (!((before >> p) & 1u)) continue;
         ++unsure_parts;

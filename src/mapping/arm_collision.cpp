@@ -300,6 +300,15 @@ bool FastArmChecker::sphereHitsBody(const Vec3& c, double r) const {
 
 namespace {
 inline bool nearBit(std::uint64_t mask, std::size_t i) { return (mask >> std::min<std::size_t>(i, 63)) & 1u; }
+
+// The robot's own solids (torso, head, other shoulder) in turn: true as soon as `test`, given the distance
+// (or its bound) from centre c to one of them, calls it a collision.
+template <class Test>
+bool bodyHit(const ArmCollisionConfig& cfg, const Vec3& c, Test&& test) {
+  if (test(distancePointBox(c, cfg.torso))) return true;
+  if (cfg.has_head && test((c - cfg.head.center).norm() - cfg.head.radius)) return true;
+  return cfg.has_other_shoulder && test((c - cfg.other_shoulder.center).norm() - cfg.other_shoulder.radius);
+}
 }  // namespace
 
 FastArmChecker::SceneNear FastArmChecker::sceneNear(const Vec3& mid, double reach) const {
@@ -404,14 +413,7 @@ FastVerdict FastArmChecker::classify(const JointVector& q, unsigned& unsure_part
         if (d <= r + kEps) unsure = true;
         return false;
       };
-      if (near_body) {
-        if (test(distancePointBox(c, config_.torso))) return FastVerdict::kCollision;
-        if (config_.has_head && test((c - config_.head.center).norm() - config_.head.radius))
-          return FastVerdict::kCollision;
-        if (config_.has_other_shoulder &&
-            test((c - config_.other_shoulder.center).norm() - config_.other_shoulder.radius))
-          return FastVerdict::kCollision;
-      }
+      if (near_body && bodyHit(config_, c, test)) return FastVerdict::kCollision;
       if (config_.has_table && near.table && test(signedDistance(config_.table, c))) return FastVerdict::kCollision;
       for (std::size_t k = 0; k < config_.static_boxes.size(); ++k)
         if (nearBit(near.boxes, k) && test(distancePointBox(c, config_.static_boxes[k]))) return FastVerdict::kCollision;
@@ -460,14 +462,7 @@ FastVerdict FastArmChecker::refineUnsure(const JointVector& q, unsigned& unsure_
     };
     for (int i = 0; i < n_spheres_[p]; ++i) {
       const Vec3 c = caps[p].a + step * i;
-      if (config_.self_collision) {
-        if (test(distancePointBox(c, config_.torso))) return FastVerdict::kCollision;
-        if (config_.has_head && test((c - config_.head.center).norm() - config_.head.radius))
-          return FastVerdict::kCollision;
-        if (config_.has_other_shoulder &&
-            test((c - config_.other_shoulder.center).norm() - config_.other_shoulder.radius))
-          return FastVerdict::kCollision;
-      }
+      if (config_.self_collision && bodyHit(config_, c, test)) return FastVerdict::kCollision;
       if (config_.has_table && test(signedDistance(config_.table, c))) return FastVerdict::kCollision;
       for (const Box& b : config_.static_boxes)
         if (test(distancePointBox(c, b))) return FastVerdict::kCollision;

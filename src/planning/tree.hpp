@@ -171,22 +171,22 @@ class Context {
     return chk.isValid(qa);
   }
   bool motion(const double* a, const double* b) {
-    ++motion_checks;
-    for (int i = 0; i < dim; ++i) {
-      qa[i] = a[i];
-      qb[i] = b[i];
-    }
+    loadEnds(a, b);
     return chk.isMotionValid(qa, qb);
   }
   /// motion() for two states already known valid (tree nodes, checked samples): the checker may skip
   /// re-checking the ends (StateChecker::isMotionValidBetweenValid); every interior state is still checked.
   bool motionBetweenValid(const double* a, const double* b) {
+    loadEnds(a, b);
+    return chk.isMotionValidBetweenValid(qa, qb);
+  }
+  /// Counts a motion check and copies its ends into qa, qb.
+  void loadEnds(const double* a, const double* b) {
     ++motion_checks;
     for (int i = 0; i < dim; ++i) {
       qa[i] = a[i];
       qb[i] = b[i];
     }
-    return chk.isMotionValidBetweenValid(qa, qb);
   }
   /// True when the budget is spent; sets `cancelled` if the cancel flag stopped it.
   bool done(std::uint64_t it) {
