@@ -199,19 +199,15 @@ void requireDistinctPaths(const std::vector<std::pair<std::string, std::string>>
   }
 }
 
-void writePng(const std::string& path, const cv::Mat& img) {
-  std::string png;
-  try {
-    png = pngBytes(img);
-  } catch (const std::exception& e) {
-    throw IoError(path + ": cannot encode the PNG image (" + printableLine(e.what(), 200) + ")");
-  }
-  writeFileAtomic(path, png);
-}
+void writePng(const std::string& path, const cv::Mat& img) { writeFileAtomic(path, pngBytes(path, img)); }
 
-std::string pngBytes(const cv::Mat& img) {
-  if (img.depth() != CV_8U) throw std::invalid_argument("encodePng: not an 8-bit image");
-  return perception::encodePng(img.cols, img.rows, img.channels(), img.ptr<std::uint8_t>(0), img.step[0]);
+std::string pngBytes(const std::string& name, const cv::Mat& img) {
+  try {
+    if (img.depth() != CV_8U) throw std::invalid_argument("not an 8-bit image");
+    return perception::encodePng(img.cols, img.rows, img.channels(), img.ptr<std::uint8_t>(0), img.step[0]);
+  } catch (const std::exception& e) {
+    throw IoError(name + ": cannot encode the PNG image (" + printableLine(e.what(), 200) + ")");
+  }
 }
 
 std::string jsonText(const nlohmann::json& j) { return utf8Json(j).dump(2) + "\n"; }

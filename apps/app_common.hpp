@@ -103,9 +103,9 @@ void printJson(const nlohmann::json& j);
 /// Encodes `img` as PNG in memory and writes it with writeFileAtomic: every byte's write is checked (a full
 /// disk is an error, not a truncated PNG that cv::imwrite reports as written).
 void writePng(const std::string& path, const cv::Mat& img);
-/// The PNG file of an 8-bit image of 1, 3 (BGR) or 4 (BGRA) channels (perception::encodePng; throws
-/// std::invalid_argument for other images).
-std::string pngBytes(const cv::Mat& img);
+/// The PNG file of an 8-bit image of 1, 3 (BGR) or 4 (BGRA) channels (perception::encodePng); IoError
+/// naming `name` for other images.
+std::string pngBytes(const std::string& name, const cv::Mat& img);
 /// Throws CommandError (exit 2) when two of the named paths (option or argument name, path; empty paths
 /// are skipped) are the same file, e.g. `simulate --out X --truth X` (the second write would replace the
 /// first) or an output onto an input.

@@ -90,15 +90,6 @@ void addTorsoFrame(nlohmann::json& j, const PerceptionResult& r, const calibrati
   j["plane"]["normal_torso"] = toJson(Vec3(T_torso_camera.applyDirection(r.plane.normal)));
 }
 
-/// The PNG bytes of a picture (perception::encodePng).
-std::string encodePng(const std::string& name, const cv::Mat& img) {
-  try {
-    return pngBytes(img);
-  } catch (const std::exception& e) {
-    throw IoError(name + ": cannot encode PNG (" + std::string(e.what()) + ")");
-  }
-}
-
 /// The picture of a capture: the camera image for organized clouds; for unorganized ones a projection
 /// (perspective from the sensor origin when the points lie in front of it, else a view from above),
 /// nearest point per pixel. `index` receives the point shown at each pixel (-1: none).
@@ -252,9 +243,9 @@ std::vector<NamedFile> encodeOutputs(const std::string& dir, const Cloud& cloud,
     if (r.mask.size() == cloud.size()) std::copy(r.mask.begin(), r.mask.end(), mask.data);
     else
       for (int i : r.target.indices) mask.data[i] = 255;
-    files.push_back({"mask.png", encodePng(dir + "/mask.png", mask)});
+    files.push_back({"mask.png", pngBytes(dir + "/mask.png", mask)});
   }
-  if (!cloud.empty()) files.push_back({"annotated.png", encodePng(dir + "/annotated.png", annotate(cloud, r))});
+  if (!cloud.empty()) files.push_back({"annotated.png", pngBytes(dir + "/annotated.png", annotate(cloud, r))});
   files.push_back({"report.json", jsonText(report)});
   return files;
 }

@@ -235,7 +235,7 @@ void dashed(cv::Mat& img, const View& v, const Vec3& a, const Vec3& b, const cv:
     cv::line(img, v.px(a + (b - a) * (k / 20.0)), v.px(a + (b - a) * ((k + 1) / 20.0)), colour, 2, cv::LINE_AA);
 }
 
-std::vector<unsigned char> drawScene(const grasp::GraspConfig& c, const workflow::GraspRun& r) {
+std::string drawScene(const grasp::GraspConfig& c, const workflow::GraspRun& r) {
   const int W = 540, H = 540, left = 60, gap = 80, top = 34, below = 44, legend_h = 64;
   cv::Mat img(top + H + below + legend_h, left + 2 * W + gap + 20, CV_8UC3, cv::Scalar(255, 255, 255));
   // Top view: x up the page, y to the left (as seen from above, robot facing up). Side view: x right, z up.
@@ -337,8 +337,7 @@ std::vector<unsigned char> drawScene(const grasp::GraspConfig& c, const workflow
   for (std::size_t s = 0; s < r.segments.size(); ++s)
     item("hand " + r.segments[s].from + "-" + r.segments[s].to + (r.segments[s].planned ? " (planned)" : ""),
          stroke(kSegColour[s % 4], false));
-  const std::string png = pngBytes(img);
-  return std::vector<unsigned char>(png.begin(), png.end());
+  return pngBytes("scene.png", img);
 }
 
 /// The run as a trajectory_msgs/JointTrajectory YAML document (joint_trajectory.yaml), with how to use it.
@@ -443,7 +442,7 @@ json writeOutputs(OutputFolder& folder, const GraspOptions& o, const grasp::Gras
   writeFileAtomic(path("trajectory.json"), traj_json);
   writeFileAtomic(path("trajectory.csv"), traj_csv);
   writeFileAtomic(path("joint_trajectory.yaml"), traj_ros);
-  writeFileAtomic(path("scene.png"), std::string(png.begin(), png.end()));
+  writeFileAtomic(path("scene.png"), png);
   writeFileAtomic(path("scene.ply"), ply);
   // The effective configuration: `naograsp grasp CAPTURE --calib ... --config OUT/config.yaml` repeats the run.
   writeFileAtomic(path("config_perception.yaml"), cfg.perception);

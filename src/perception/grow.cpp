@@ -461,12 +461,9 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
   // specks on a face). A 4-connected region of the target's rectangle that does not reach the rectangle's
   // edge joins, as far as its pixels are in the domain and at the range of the target around them (a hole
   // through which the background shows stays out). A neighbouring object is never enclosed.
-  // The target's rectangle (the holes joined below lie inside it, so it also bounds the output scan).
-  int x0 = W, y0 = H, x1 = -1, y1 = -1;
-  for (int i : grown) {
-    const int y = i / W, x = i - y * W;
-    x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-  }
+  // The target's rectangle, inclusive (the holes joined below lie inside it, so it also bounds the output scan).
+  const Rect rect = boundingRect(cloud, grown, 0);
+  const int x0 = rect.x0, y0 = rect.y0, x1 = rect.x1 - 1, y1 = rect.y1 - 1;
   if (!grown.empty()) {
     const int rw = x1 - x0 + 1, rh = y1 - y0 + 1;
     std::vector<int> comp(std::size_t(rw) * std::size_t(rh), -1);  // -1 unvisited, -2 target

@@ -39,23 +39,21 @@ std::string encodePng(int width, int height, int channels, const std::uint8_t* p
   // Filtered rows: a filter byte, then each byte minus the same channel of the pixel to its left ("Sub"),
   // after reordering BGR(A) to RGB(A).
   std::vector<std::uint8_t> raw((row + 1) * std::size_t(height));
-  std::vector<std::uint8_t> line(row);
+  std::vector<std::uint8_t> line(channels == 1 ? 0 : row);
   for (int y = 0; y < height; ++y) {
     const std::uint8_t* src = pixels + std::size_t(y) * stride;
-    if (channels == 1) {
-      line.assign(src, src + row);
-    } else {
+    if (channels != 1)
       for (int x = 0; x < width; ++x) {
         const std::uint8_t* p = src + std::size_t(x) * std::size_t(channels);
         std::uint8_t* q = &line[std::size_t(x) * std::size_t(channels)];
         q[0] = p[2], q[1] = p[1], q[2] = p[0];
         if (channels == 4) q[3] = p[3];
       }
-    }
+    const std::uint8_t* rgb = channels == 1 ? src : line.data();  // grey rows need no reordering
     std::uint8_t* dst = &raw[std::size_t(y) * (row + 1)];
     dst[0] = 1;  // Sub
     for (std::size_t k = 0; k < row; ++k)
-      dst[1 + k] = std::uint8_t(line[k] - (k >= std::size_t(channels) ? line[k - std::size_t(channels)] : 0));
+      dst[1 + k] = std::uint8_t(rgb[k] - (k >= std::size_t(channels) ? rgb[k - std::size_t(channels)] : 0));
   }
   uLongf packed_n = compressBound(uLong(raw.size()));
   std::vector<std::uint8_t> packed(packed_n);
