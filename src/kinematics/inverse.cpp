@@ -5,6 +5,10 @@
 #include <cstdio>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "naograsp/kinematics/forward.hpp"
 
 namespace naograsp::kinematics {
@@ -362,6 +366,8 @@ struct SwivelProblem {
   Vec3 P;               // target - shoulder
   Vec3 c, u, v;         // elbow circle (relative to the shoulder): c + r (cos phi u + sin phi v)
   double r = 0.0;
+  Vec3 ru, rv;          // r u, r v
+  Vec3 J1;              // shoulder pitch column of the position Jacobian, y x P (the same at every swivel angle)
   Vec3 h;               // hand point in the elbow link frame before elbow roll (wrist yaw applied)
   double a = 0.0, inv_a = 0.0;  // |e|, 1 / |e|
   double psi = 0.0, cos_psi = 1.0, sin_psi = 0.0;  // e = a (cos psi, sin psi, 0)
@@ -395,8 +401,6 @@ struct SwivelPoint {
   bool feasible() const { return exists && g >= -kLimitSlack; }
 };
 
-inline double det3(const Vec3& a, const Vec3& b, const Vec3& c) { return a.dot(b.cross(c)); }
-
 // The branch's constants for one query.
 struct SwivelBranch {
   const SwivelProblem* pb;
@@ -405,79 +409,174 @@ struct SwivelBranch {
   Wedge yaw, roll;
 };
 
-// Joints, cost, margin and their derivatives of one branch at the swivel angle phi (cos, sin given).
-void swivelEval(const SwivelBranch& br, double phi, double cphi, double sphi, SwivelPoint& o) {
+// The swivel evaluation is written once for "lanes": one swivel angle (double) or two at a time (two doubles in
+// an SSE2 register, GCC/Clang vector extensions), so that the uniform samples of an arc are evaluated in pairs.
+// The evaluation is a long dependent chain (square roots, divisions, the atan2s), so two independent chains in
+// one instruction stream cost little more than one. Both use the same operations in the same order: a swivel
+// angle gives bit-identical results in either.
+struct OneLane {
+  using D = double;
+  using M = bool;
+  static constexpr int kLanes = 1;
+  static D sel(M m, D a, D b) { return m ? a : b; }
+  static D sqrt(D x) { return std::sqrt(x); }
+  static D max(D a, D b) { return std::max(a, b); }  // (a < b) ? b : a
+  static D min(D a, D b) { return std::min(a, b); }  // (b < a) ? b : a
+  static D lane(D x, int) { return x; }
+  static bool lane(M m, int) { return m; }
+};
+
+#if defined(__GNUC__) && defined(__SSE2__)  // GCC and Clang
+#define NAOGRASP_SWIVEL_PAIRS 1
+struct TwoLanes {
+  typedef double D __attribute__((vector_size(16)));
+  using M = decltype(D{} < D{});  // the comparison result: 64-bit lanes, -1 or 0
+  static constexpr int kLanes = 2;
+  static D sel(M m, D a, D b) { return m ? a : b; }
+  static D sqrt(D x) { return _mm_sqrt_pd(x); }
+  static D max(D a, D b) { return a < b ? b : a; }
+  static D min(D a, D b) { return b < a ? b : a; }
+  static double lane(D x, int i) { return x[i]; }
+  static bool lane(M m, int i) { return m[i] != 0; }
+};
+#else
+#define NAOGRASP_SWIVEL_PAIRS 0
+#endif
+
+template <class D>
+struct V3 {
+  D x, y, z;
+};
+template <class D>
+inline V3<D> cross(const V3<D>& a, const V3<D>& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+template <class D>
+inline D dot(const V3<D>& a, const V3<D>& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+
+template <class O>
+inline typename O::D absT(typename O::D x) {
+  return O::sel(x < 0.0, -x, x);
+}
+
+// fastAtan2 for lanes, by selects; the same operations as fastAtan2.
+template <class O>
+inline typename O::D atan2T(typename O::D y, typename O::D x) {
+  using D = typename O::D;
+  const D ax = absT<O>(x), ay = absT<O>(y);
+  const D hi = O::max(ax, ay), lo = O::min(ax, ay);
+  const auto big = lo > 0.66 * hi;
+  const D num = O::sel(big, lo - hi, lo);
+  const D den = O::sel(big, lo + hi, hi);
+  const D t = num / O::sel(den > 0.0, den, D{} + 1.0);  // atan2(0, 0) = 0
+  const D z = t * t;
+  const D p = (((-8.750608600031904122785e-1 * z - 1.615753718733365076637e1) * z - 7.500855792314704667340e1) * z -
+               1.228866684490136173410e2) * z - 6.485021904942025371773e1;
+  const D q = ((((z + 2.485846490142306297962e1) * z + 1.650270098316988542046e2) * z +
+                4.328810604912902668951e2) * z + 4.853903996359136964868e2) * z + 1.945506571482613964425e2;
+  const D base = O::sel(big, D{} + kPi / 4, D{});
+  const D more = O::sel(big, D{} + 0.5 * 6.123233995736765886130e-17, D{});
+  D a = base + (t * (z * p / q) + t + more);
+  a = O::sel(ay > ax, kPi / 2 - a, a);
+  a = O::sel(x < 0.0, kPi - a, a);
+  return O::sel(y < 0.0, -a, a);
+}
+
+// Joints, cost, margin and their derivatives of one branch at the swivel angles phi (cos, sin given), one per
+// lane, written to o[0 .. kLanes).
+template <class O>
+void swivelEvalT(const SwivelBranch& br, typename O::D phi, typename O::D cphi, typename O::D sphi, SwivelPoint* o) {
+  using D = typename O::D;
   const SwivelProblem& pb = *br.pb;
-  o.phi = phi;
-  o.exists = false;
-  o.cost = std::numeric_limits<double>::infinity();
-  o.dcost = 0.0;
-  o.g = -1.0;
-  o.dg = 0.0;
-  o.q[0] = o.q[1] = o.q[2] = o.q[3] = 0.0;
-  const Vec3 D = pb.c + pb.r * (cphi * pb.u + sphi * pb.v);  // E - S
-  const Vec3 G = pb.P - D;                                   // H - E
-  const Vec3 T = pb.r * (cphi * pb.v - sphi * pb.u);         // dE / dphi
-  const double sb = std::clamp(D.y() * pb.inv_a, -1.0, 1.0);  // D_y = a sin(q2 + psi)
-  const double cb0 = std::sqrt(std::max(0.0, (1.0 - sb) * (1.0 + sb)));
-  const double cb = br.shoulder ? -cb0 : cb0;
-  const double m = pb.a * cb;  // (Rz(q2) e)_x
-  if (std::abs(m) < 1e-12) return;  // elbow on the pitch axis: pitch undefined
-  const double c2 = cb * pb.cos_psi + sb * pb.sin_psi, s2 = sb * pb.cos_psi - cb * pb.sin_psi;
-  const double inv_m = 1.0 / m;
-  const double c1 = D.x() * inv_m, s1 = -D.z() * inv_m;  // Ry(q1)^T D = (m, D_y, 0)
+  const V3<D> D_{pb.c.x() + cphi * pb.ru.x() + sphi * pb.rv.x(), pb.c.y() + cphi * pb.ru.y() + sphi * pb.rv.y(),
+                 pb.c.z() + cphi * pb.ru.z() + sphi * pb.rv.z()};  // E - S
+  const V3<D> G{pb.P.x() - D_.x, pb.P.y() - D_.y, pb.P.z() - D_.z};   // H - E
+  const V3<D> T{cphi * pb.rv.x() - sphi * pb.ru.x(), cphi * pb.rv.y() - sphi * pb.ru.y(),
+                cphi * pb.rv.z() - sphi * pb.ru.z()};  // dE / dphi
+  const D sb = O::min(O::max(D_.y * pb.inv_a, D{} - 1.0), D{} + 1.0);  // D_y = a sin(q2 + psi)
+  const D cb0 = O::sqrt(O::max(D{}, (1.0 - sb) * (1.0 + sb)));
+  const D cb = br.shoulder ? -cb0 : cb0;
+  const D m = pb.a * cb;  // (Rz(q2) e)_x
+  auto exists = !(absT<O>(m) < 1e-12);  // else the elbow is on the pitch axis: pitch undefined
+  const D c2 = cb * pb.cos_psi + sb * pb.sin_psi, s2 = sb * pb.cos_psi - cb * pb.sin_psi;
+  const D inv_m = 1.0 / O::sel(exists, m, D{} + 1.0);
+  const D c1 = D_.x * inv_m, s1 = -D_.z * inv_m;  // Ry(q1)^T D = (m, D_y, 0)
   // Forearm in the shoulder link frame: w = Rz(q2)^T Ry(q1)^T G = Rx(q3) Rz(q4) h.
-  const double gx = c1 * G.x() - s1 * G.z(), gy = G.y(), gz = s1 * G.x() + c1 * G.z();
-  const double wx = c2 * gx + s2 * gy, wy = -s2 * gx + c2 * gy, wz = gz;
-  const double ca = wx * pb.inv_rho_h;
-  if (ca > 1.0 + 1e-12 || ca < -1.0 - 1e-12) return;
-  const double cac = std::clamp(ca, -1.0, 1.0);
-  const double sa = std::sqrt(std::max(0.0, (1.0 - cac) * (1.0 + cac)));
+  const D gx = c1 * G.x - s1 * G.z, gy = G.y, gz = s1 * G.x + c1 * G.z;
+  const D wx = c2 * gx + s2 * gy, wy = -s2 * gx + c2 * gy, wz = gz;
+  const D ca = wx * pb.inv_rho_h;
+  exists = exists && !(ca > 1.0 + 1e-12 || ca < -1.0 - 1e-12);  // past the stretched or folded elbow
+  const D cac = O::min(O::max(ca, D{} - 1.0), D{} + 1.0);
+  const D sa = O::sqrt(O::max(D{}, (1.0 - cac) * (1.0 + cac)));
   const double sgn = br.elbow ? -1.0 : 1.0;
   // cos/sin(q4) for q4 = +-alpha - gamma.
-  const double c4 = cac * pb.cos_gamma + sgn * sa * pb.sin_gamma;
-  const double s4 = sgn * sa * pb.cos_gamma - cac * pb.sin_gamma;
-  const double ty = s4 * pb.h.x() + c4 * pb.h.y(), tz = pb.h.z();
-  const double t2 = ty * ty + tz * tz;
-  if (t2 < 1e-24) return;
+  const D c4 = cac * pb.cos_gamma + sgn * sa * pb.sin_gamma;
+  const D s4 = sgn * sa * pb.cos_gamma - cac * pb.sin_gamma;
+  const D ty = s4 * pb.h.x() + c4 * pb.h.y(), tz = D{} + pb.h.z();
+  const D t2 = ty * ty + tz * tz;
+  exists = exists && !(t2 < 1e-24);
   // Rx(q3) (ty, tz) = (wy, wz).
-  const double cr = ty * wz - tz * wy, dt = ty * wy + tz * wz;
-  const double inv_t2 = 1.0 / t2;
-  const double c3 = dt * inv_t2, s3 = cr * inv_t2;
-  o.exists = true;
-  o.q[0] = fastAtan2(s1, c1);
-  o.q[1] = fastAtan2(s2, c2);
-  o.q[2] = fastAtan2(cr, dt);
-  o.q[3] = fastAtan2(s4, c4);
-  o.cost = 0.0;
+  const D cr = ty * wz - tz * wy, dt = ty * wy + tz * wz;
+  const D inv_t2 = 1.0 / O::sel(exists, t2, D{} + 1.0);
+  const D c3 = dt * inv_t2, s3 = cr * inv_t2;
+  const D q[4] = {atan2T<O>(s1, c1), atan2T<O>(s2, c2), atan2T<O>(cr, dt), atan2T<O>(s4, c4)};
+  D cost = D{};
   for (int i = 0; i < 4; ++i) {
-    const double d = o.q[i] - pb.s[i];
-    o.cost += pb.w[i] * d * d;
+    const D d = q[i] - pb.s[i];
+    cost += pb.w[i] * d * d;
   }
   // Joint velocity along the family: the null vector of the 3x4 position Jacobian (generalised cross
-  // product), scaled so that the elbow moves along the circle at dE/dphi.
-  const Vec3 z1(0.0, 1.0, 0.0), z2(s1, 0.0, c1);
-  const Vec3 z3(c1 * c2, s2, -s1 * c2);
+  // product), scaled so that the elbow moves along the circle at dE/dphi. Joint axes z1 = y, z2 = (s1, 0, c1),
+  // z3, z4, with their zero components written out.
+  const V3<D> z3{c1 * c2, s2, -s1 * c2};
   // z4 = Ry(q1) Rz(q2) (0, -s3, c3).
-  const double ax = s2 * s3, ay = -c2 * s3, az = c3;
-  const Vec3 z4(c1 * ax + s1 * az, ay, -s1 * ax + c1 * az);
-  const Vec3& P = pb.P;
-  const Vec3 J1 = z1.cross(P), J2 = z2.cross(P), J3 = z3.cross(G), J4 = z4.cross(G);
-  const double n1 = det3(J2, J3, J4), n2 = -det3(J1, J3, J4), n3 = det3(J1, J2, J4), n4 = -det3(J1, J2, J3);
-  const Vec3 Ed = n1 * z1.cross(D) + n2 * z2.cross(D);
-  const double e2 = Ed.squaredNorm();
-  const double lambda = e2 > 1e-30 ? T.dot(Ed) / e2 : 0.0;
-  const double dq[4] = {lambda * n1, lambda * n2, lambda * n3, lambda * n4};
-  for (int i = 0; i < 4; ++i) o.dcost += 2.0 * pb.w[i] * (o.q[i] - pb.s[i]) * dq[i];
-  o.g = br.yaw.margin(c3, s3);
-  o.dg = br.yaw.slope(c3, s3) * dq[2];
+  const D ax = s2 * s3, ay = -c2 * s3, az = c3;
+  const V3<D> z4{c1 * ax + s1 * az, ay, -s1 * ax + c1 * az};
+  const V3<D> P{D{} + pb.P.x(), D{} + pb.P.y(), D{} + pb.P.z()};
+  const V3<D> J1{D{} + pb.J1.x(), D{}, D{} + pb.J1.z()};
+  const V3<D> J2{-c1 * P.y, c1 * P.x - s1 * P.z, s1 * P.y};
+  const V3<D> J3 = cross(z3, G), J4 = cross(z4, G);
+  // The four 3x3 minors from two cross products: det(a, b, c) = a . (b x c) = (a x b) . c.
+  const V3<D> X34 = cross(J3, J4), X12 = cross(J1, J2);
+  const D n1 = dot(J2, X34), n2 = -dot(J1, X34), n3 = dot(X12, J4), n4 = -dot(X12, J3);
+  const V3<D> Ed{n1 * D_.z - n2 * c1 * D_.y, n2 * (c1 * D_.x - s1 * D_.z), n2 * s1 * D_.y - n1 * D_.x};
+  const D e2 = dot(Ed, Ed);
+  const auto moves = e2 > 1e-30;
+  const D lambda = O::sel(moves, dot(T, Ed) / O::sel(moves, e2, D{} + 1.0), D{});
+  const D dq[4] = {lambda * n1, lambda * n2, lambda * n3, lambda * n4};
+  D dcost = D{};
+  for (int i = 0; i < 4; ++i) dcost += 2.0 * pb.w[i] * (q[i] - pb.s[i]) * dq[i];
+  D g = c3 * br.yaw.cc + s3 * br.yaw.sc - br.yaw.cos_half;  // the Wedge margin and slope of the elbow yaw
+  D dg = (c3 * br.yaw.sc - s3 * br.yaw.cc) * dq[2];
   if (br.check_roll) {
-    const double g4 = br.roll.margin(c4, s4);
-    if (g4 < o.g) {
-      o.g = g4;
-      o.dg = br.roll.slope(c4, s4) * dq[3];
-    }
+    const D g4 = c4 * br.roll.cc + s4 * br.roll.sc - br.roll.cos_half;
+    const auto lower = g4 < g;
+    g = O::sel(lower, g4, g);
+    dg = O::sel(lower, (c4 * br.roll.sc - s4 * br.roll.cc) * dq[3], dg);
   }
+  for (int l = 0; l < O::kLanes; ++l) {
+    SwivelPoint& p = o[l];
+    p.phi = O::lane(phi, l);
+    p.exists = O::lane(exists, l);
+    if (!p.exists) {
+      p.q[0] = p.q[1] = p.q[2] = p.q[3] = 0.0;
+      p.cost = std::numeric_limits<double>::infinity();
+      p.dcost = p.dg = 0.0;
+      p.g = -1.0;
+      continue;
+    }
+    for (int i = 0; i < 4; ++i) p.q[i] = O::lane(q[i], l);
+    p.cost = O::lane(cost, l);
+    p.dcost = O::lane(dcost, l);
+    p.g = O::lane(g, l);
+    p.dg = O::lane(dg, l);
+  }
+}
+
+inline void swivelEval(const SwivelBranch& br, double phi, double cphi, double sphi, SwivelPoint& o) {
+  swivelEvalT<OneLane>(br, phi, cphi, sphi, &o);
 }
 
 inline void swivelAt(const SwivelBranch& br, double phi, SwivelPoint& out) {
@@ -581,6 +680,7 @@ ArcSet shoulderArcs(const SwivelProblem& pb, int shoulder) {
     alongElbow(pb, -Vec3::UnitY(), pb.a * s_hi, C, A, B);
     roll = unite(roll, intersect(above, sinusoidArc(C, A, B)));
   }
+  if (roll.n == 0) return roll;  // e.g. the NAO's second shoulder branch: its roll range is outside the limits
   // Pitch: theta = atan2(-D_z, D_x) = q1 - shoulder pi in [lo - shoulder pi, hi - shoulder pi]. The half-plane
   // cross(dir(l), (D_x, -D_z)) >= 0 is theta in [l, l + pi].
   const double width = pb.hi[0] - pb.lo[0];
@@ -847,14 +947,17 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
   const double max_joint_step = near_stretched ? kMaxJointStepNearStretched : kMaxJointStep;
   const double refine_floor = near_stretched ? -1e9 : -0.25;
   struct Segment {
-    SwivelPoint A, B;
+    int a;  // pool[a], pool[a + 1]
     const SwivelBranch* br;
     double estimate;  // minimum of the cost's Hermite model over the segment (limits not considered)
   };
   constexpr int kMaxSegments = 96;
   Segment segments[kMaxSegments];
   int nseg = 0;
-  SwivelPoint pts[kMaxPoints];
+  // Every arc's samples, in order, one arc after the other (segments refer to them, no copies).
+  constexpr int kPool = kMaxSegments + kMaxPoints;
+  SwivelPoint pool[kPool];
+  int used = 0;
   SwivelBranch branches[kBranches];
   const Wedge yaw(pb.lo[2], pb.hi[2]), roll(pb.lo[3], pb.hi[3]);
   for (int b = 0; b < kBranches; ++b) {
@@ -875,39 +978,84 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
       for (int i = 1; i < arcs.n; ++i) arcs.a[i - 1] = arcs.a[i], arcs.b[i - 1] = arcs.b[i];
       --arcs.n;
     }
-    for (int k = 0; k < arcs.n; ++k) {
+    for (int k = 0; k < arcs.n && used + kMaxPoints <= kPool; ++k) {
+      SwivelPoint* pts = pool + used;
       const double a = arcs.a[k], len_arc = arcs.b[k] - arcs.a[k];
       const int segs = std::clamp(static_cast<int>(std::ceil(len_arc / swivel_step)), 1, kMaxPoints / 2);
       int np = 0;
       const bool whole = len_arc >= 2.0 * kPi;  // the last sample is the first one again
-      for (int j = 0; j <= segs - (whole ? 1 : 0); ++j) swivelAt(br, a + len_arc * j / segs, pts[np++]);
+      const int count = segs + (whole ? 0 : 1);
+      int j = 0;
+#if NAOGRASP_SWIVEL_PAIRS
+      for (; j + 1 < count; j += 2) {
+        const double p0 = a + len_arc * j / segs, p1 = a + len_arc * (j + 1) / segs;
+        double s0, c0, s1, c1;
+        fastSinCos(p0, s0, c0);
+        fastSinCos(p1, s1, c1);
+        swivelEvalT<TwoLanes>(br, TwoLanes::D{p0, p1}, TwoLanes::D{c0, c1}, TwoLanes::D{s0, s1}, pts + np);
+        np += 2;
+      }
+#endif
+      for (; j < count; ++j) swivelAt(br, a + len_arc * j / segs, pts[np++]);
       best.evals += np;
       if (whole) {
         pts[np] = pts[0];
         pts[np++].phi += 2.0 * kPi;
       }
       // Refine where some joint moves by more than kMaxJointStep between samples (the shoulder swings fast
-      // near its singularity, and features narrower than the sampling hide there).
-      for (int j = 0; j + 1 < np && np < kMaxPoints;) {
-        const SwivelPoint &A = pts[j], &B = pts[j + 1];
+      // near its singularity, and features narrower than the sampling hide there): every such neighbour pair
+      // gets its midpoint, round after round (the midpoints of a round evaluated in pairs).
+      auto needsMidpoint = [&](const SwivelPoint& A, const SwivelPoint& B) {
         double jump = 0.0;
         // Not deep outside the limits (there the margin's tangents still reveal an island).
         if (A.exists && B.exists && std::max(A.g, B.g) > refine_floor)
           for (int i = 0; i < 4; ++i) jump = std::max(jump, std::abs(A.q[i] - B.q[i]));
-        if (jump > max_joint_step && B.phi - A.phi > 1e-3) {
-          for (int i = np; i > j + 1; --i) pts[i] = pts[i - 1];
-          swivelAt(br, 0.5 * (A.phi + pts[j + 2].phi), pts[j + 1]);
-          ++np;
-          ++best.evals;
-        } else {
-          ++j;
+        return jump > max_joint_step && B.phi - A.phi > 1e-3;
+      };
+      // Pairs to look at: all at first, then those next to the latest midpoints (ascending).
+      int cand[2 * kMaxPoints];
+      int nc = 0;
+      for (int i = 0; i + 1 < np; ++i) cand[nc++] = i;
+      while (np < kMaxPoints) {
+        int need[kMaxPoints];
+        int nn = 0;
+        for (int c = 0; c < nc && np + nn < kMaxPoints; ++c) {
+          const int i = cand[c];
+          if ((nn == 0 || need[nn - 1] != i) && needsMidpoint(pts[i], pts[i + 1])) need[nn++] = i;
+        }
+        if (nn == 0) break;
+        SwivelPoint mids[kMaxPoints];
+        int i = 0;
+#if NAOGRASP_SWIVEL_PAIRS
+        for (; i + 1 < nn; i += 2) {
+          const double p0 = 0.5 * (pts[need[i]].phi + pts[need[i] + 1].phi);
+          const double p1 = 0.5 * (pts[need[i + 1]].phi + pts[need[i + 1] + 1].phi);
+          double s0, c0, s1, c1;
+          fastSinCos(p0, s0, c0);
+          fastSinCos(p1, s1, c1);
+          swivelEvalT<TwoLanes>(br, TwoLanes::D{p0, p1}, TwoLanes::D{c0, c1}, TwoLanes::D{s0, s1}, mids + i);
+        }
+#endif
+        for (; i < nn; ++i) swivelAt(br, 0.5 * (pts[need[i]].phi + pts[need[i] + 1].phi), mids[i]);
+        best.evals += nn;
+        // Merge from the back: mids[i] goes after pts[need[i]], and lands at need[i] + i + 1.
+        int w = np + nn - 1, r = np - 1;
+        for (i = nn - 1; i >= 0; --i) {
+          while (r > need[i]) pts[w--] = pts[r--];
+          pts[w--] = mids[i];
+        }
+        np += nn;
+        nc = 0;
+        for (i = 0; i < nn; ++i) {
+          cand[nc++] = need[i] + i;
+          cand[nc++] = need[i] + i + 1;
         }
       }
       for (int j = 0; j < np; ++j) best.offer(pts[j]);
       for (int j = 0; j + 1 < np && nseg < kMaxSegments; ++j) {
         Segment& sg = segments[nseg++];
-        sg = {pts[j], pts[j + 1], &br, -std::numeric_limits<double>::infinity()};
-        const SwivelPoint &A = sg.A, &B = sg.B;
+        sg = {used + j, &br, -std::numeric_limits<double>::infinity()};
+        const SwivelPoint &A = pts[j], &B = pts[j + 1];
         if (A.exists != B.exists) {
           // No model past the end of the branch: the existing end's tangent over the segment.
           const SwivelPoint& X = A.exists ? A : B;
@@ -918,6 +1066,7 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
           if (hermiteMinimum(A, B, t, fm)) sg.estimate = std::min(sg.estimate, fm);
         }
       }
+      used += np;
     }
   }
   // Segments in the order of their model's minimum, each split into its feasible pieces and minimised only while
@@ -930,7 +1079,7 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
     if (sg.estimate >= best.cost) break;
     Interval pieces[2];
     int np = 0;
-    feasiblePieces(*sg.br, sg.A, sg.B, pieces, np, best.evals);
+    feasiblePieces(*sg.br, pool[sg.a], pool[sg.a + 1], pieces, np, best.evals);
     for (int k = 0; k < np; ++k) minimiseInterval(*sg.br, pieces[k].L, pieces[k].R, best);
   }
   return std::isfinite(best.cost);
@@ -1019,6 +1168,9 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
     if (ref.norm() < 1e-6) ref = Vec3(-1.0, 0.0, 0.0) + nrm.x() * nrm;
     pb.u = ref.normalized();
     pb.v = nrm.cross(pb.u);
+    pb.ru = pb.r * pb.u;
+    pb.rv = pb.r * pb.v;
+    pb.J1 = Vec3(P.z(), 0.0, -P.x());
     SwivelBest sb;
     const bool swivel_ok = solveSwivel(pb, sb);
     if (swivel_ok) {
