@@ -80,6 +80,31 @@ TEST(Lzf, RoundTripsRandomAndRepetitiveBuffers) {
   }
 }
 
+// Runs of short patterns (periods 1 to 40, as NaN coordinates make in a capture's field blocks) between random
+// bytes: the compressor emits back references that overlap their own output, which the decoder copies in
+// doubling chunks; every period and run length must come back exactly.
+TEST(Lzf, RoundTripsOverlappingPatternRuns) {
+  Rng rng(12);
+  for (int period = 1; period <= 40; ++period) {
+    std::string buf;
+    for (int run = 0; run < 12; ++run) {
+      for (int k = int(rng.uniformInt(0, 40)); k > 0; --k) buf.push_back(static_cast<char>(rng.uniformInt(0, 255)));
+      std::string pattern(std::size_t(period), '\0');
+      for (auto& ch : pattern) ch = static_cast<char>(rng.uniformInt(0, 255));
+      const std::size_t len = std::size_t(rng.uniformInt(1, 700));
+      for (std::size_t k = 0; k < len; ++k) buf.push_back(pattern[k % std::size_t(period)]);
+    }
+    const std::string comp =
+        detail::lzfCompress(reinterpret_cast<const unsigned char*>(buf.data()), buf.size());
+    EXPECT_LT(comp.size(), buf.size()) << "period " << period;  // the runs were found
+    std::string back(buf.size(), '\0');
+    ASSERT_TRUE(detail::lzfDecompress(reinterpret_cast<const unsigned char*>(comp.data()), comp.size(),
+                                      reinterpret_cast<unsigned char*>(back.data()), back.size()))
+        << "period " << period;
+    ASSERT_EQ(back, buf) << "period " << period;
+  }
+}
+
 // Our encoder's files decode, with OpenCV's (libpng's) decoder, to exactly the pixels given: grey, BGR and
 // BGRA, odd sizes, random and flat content, and rows of a sub-image (a stride longer than the row).
 TEST(Png, RandomImagesDecodeToTheSamePixels) {

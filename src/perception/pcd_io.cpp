@@ -15,6 +15,7 @@
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/budget.hpp"
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/memory.hpp"
 
 namespace naograsp::perception {
 namespace detail {
@@ -54,7 +55,14 @@ bool lzfDecompress(const unsigned char* in, std::size_t in_size, unsigned char* 
         std::memcpy(op, ref, len);
         op += len;
       } else {
-        for (std::size_t k = 0; k < len; ++k) *op++ = *ref++;  // overlapping: byte by byte
+        // Overlapping (a run of a short pattern, e.g. the NaN coordinates of invalid pixels): copies of the
+        // bytes from ref, each as long as the distance so far, which doubles every time.
+        unsigned char* const end = op + len;
+        while (op < end) {
+          const std::size_t chunk = std::min<std::size_t>(std::size_t(end - op), std::size_t(op - ref));
+          std::memcpy(op, ref, chunk);
+          op += chunk;
+        }
       }
     }
   }
@@ -376,6 +384,7 @@ Cloud parsePcd(const std::string& bytes, const std::string& src) {
       fail(src, "binary_compressed sizes are inconsistent (" + std::to_string(csize) + " -> " +
                     std::to_string(usize) + " bytes)");
     decompressed.reset(new unsigned char[std::max<std::size_t>(need, 1)]);
+    prepareForFirstWrite(decompressed.get(), need);
     if (need > 0 && !detail::lzfDecompress(data + 8, csize, decompressed.get(), need))
       fail(src, "binary_compressed data is corrupt (LZF decompression failed)");
     block = decompressed.get();
@@ -389,8 +398,15 @@ Cloud parsePcd(const std::string& bytes, const std::string& src) {
   cloud.width = static_cast<std::uint32_t>(width);
   cloud.height = static_cast<std::uint32_t>(height);
   for (int k = 0; k < 7; ++k) cloud.viewpoint[k] = viewpoint[k];
+  // The arrays' pages prepared before their first write (huge pages, mapped in one call).
+  cloud.xyz.reserve(n);
+  prepareForFirstWrite(cloud.xyz.data(), n * sizeof(Xyz));
   cloud.xyz.resize(n);
-  if (fc) cloud.rgba.resize(n);
+  if (fc) {
+    cloud.rgba.reserve(n);
+    prepareForFirstWrite(cloud.rgba.data(), n * 4);
+    cloud.rgba.resize(n);
+  }
   if (fl) cloud.label.resize(n);
 
   if (block) {

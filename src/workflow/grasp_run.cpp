@@ -490,20 +490,10 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   const std::string reach_note = " (grasp point p2 " + fmt(p2) + " m is within reach: " +
                                  fmtNumber(run.reach_distance_m) + " m from the arm's reachable set)";
 
-  // 3. Occupancy map from the same capture, without the target and without the arm at its capture state.
-  auto obstacles = buildObstacleMap(capture, T_torso_camera, run.target_box_torso, config, cancel);
-  if (!obstacles) return R::failure(obstacles.status(), obstacles.message());
-  run.map = obstacles->map;
-  run.map_points = obstacles->points;
-  run.excluded_points = obstacles->excluded;
-  const auto& map = run.map;
-  stages.mark("map");
-  if (cancel && cancel()) return R::failure(Status::kCancelled, "cancelled after mapping");
-
-  // 4. The capture-time and the current state must be free (decided by FCL, as ArmStateChecker::explain
-  // does, before the distance field is built), then the arm checker over the map; the waypoints must be free.
-  {
-    const mapping::FclArmChecker exact(arm, config.collision, map.get());
+  // The start states against everything but the map (self, table, boxes: FCL checks those before the map,
+  // so a collision found here is the one the full check reports), before the map is built: a folded arm is
+  // refused without mapping the scene.
+  auto refuseStart = [&](const mapping::FclArmChecker& exact) -> std::optional<R> {
     auto explain = [&](const JointVector& q) {
       if (q.size() != arm.dof() || !arm.withinLimits(q)) return mapping::CollisionKind::kJointLimits;
       return exact.check(q);
@@ -516,7 +506,23 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
     if (now_kind != mapping::CollisionKind::kNone)
       return R::failure(Status::kInvalidInput, std::string("current configuration is in collision (--joints-deg: ") +
                                                    mapping::toString(now_kind) + ")" + reach_note);
-  }
+    return std::nullopt;
+  };
+  if (auto refused = refuseStart(mapping::FclArmChecker(arm, config.collision, nullptr))) return std::move(*refused);
+
+  // 3. Occupancy map from the same capture, without the target and without the arm at its capture state.
+  auto obstacles = buildObstacleMap(capture, T_torso_camera, run.target_box_torso, config, cancel);
+  if (!obstacles) return R::failure(obstacles.status(), obstacles.message());
+  run.map = obstacles->map;
+  run.map_points = obstacles->points;
+  run.excluded_points = obstacles->excluded;
+  const auto& map = run.map;
+  stages.mark("map");
+  if (cancel && cancel()) return R::failure(Status::kCancelled, "cancelled after mapping");
+
+  // 4. The capture-time and the current state must be free (decided by FCL, as ArmStateChecker::explain
+  // does, before the distance field is built), then the arm checker over the map; the waypoints must be free.
+  if (auto refused = refuseStart(mapping::FclArmChecker(arm, config.collision, map.get()))) return std::move(*refused);
   Phase free_phase(arm, config, map, cancel);
   for (std::size_t i = 1; i <= 2; ++i) {
     const auto q = waypointJoints(run.waypoints[i], free_phase, reach_ik, "");

@@ -1,5 +1,7 @@
 #pragma once
-/// \file Heap behaviour for programs that time contenders one after another.
+/// \file Heap behaviour: for programs that time contenders one after another, and for big buffers filled once.
+
+#include <cstddef>
 
 namespace naograsp {
 
@@ -7,5 +9,12 @@ namespace naograsp {
 /// contender runs after a big run does not pay page faults for fresh pages (it moved a 3-D first path from
 /// 0.04 to 0.14 ms). A no-op elsewhere.
 void keepFreedMemory();
+
+/// Prepares a big buffer before its first write (Linux): the kernel is advised to back its 2 MiB-aligned part
+/// with huge pages (transparent huge pages in "madvise" mode), and its pages are mapped in one call
+/// (MADV_POPULATE_WRITE, Linux 5.14+) instead of one fault per 4 KiB page. On this project's VM a fault costs
+/// about 6 us, which made the first touch of a 4.9 MB capture's buffers 15 ms. Advice only: the memory and
+/// its contents are the same either way, and kernels without the advice fault the pages in as before.
+void prepareForFirstWrite(void* p, std::size_t bytes) noexcept;
 
 }  // namespace naograsp
