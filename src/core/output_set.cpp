@@ -120,7 +120,8 @@ OutputFolder::OutputFolder(std::string dir, const std::string& command) : dir_(s
     lock_fd_ = -1;
     throw IoError(dir_ + ": cannot create the staging folder " + staging_ + " (" + w + ")");
   }
-  writeFileAtomic(staging_ + "/" + kMarker, "written by naograsp " + command + "\n");
+  // Flushed by commit() with the rest of the set (a run that fails never pays for it).
+  writeFileSetAtomic(staging_, {{kMarker, "written by naograsp " + command + "\n"}}, FlushToDisk::kLater);
 }
 
 OutputFolder::~OutputFolder() {
