@@ -295,6 +295,8 @@ namespace {
 //   width), sampled on the in-limit arcs; boundaries by safeguarded Newton steps on their analytic derivatives.
 // - The cost (weighted squared distance to the seed) with its analytic derivative (null space of the position
 //   Jacobian): Illinois root solves of the derivative where it changes sign, cubic Hermite models elsewhere.
+// - The uniform samples and the refinement midpoints are evaluated two at a time (SSE2 lanes; the same operations
+//   as one at a time, so the results are bit-identical).
 
 constexpr double kSwivelStep = 2.0 * kPi / 8.0;  // rad of swivel between uniform samples of an arc
 constexpr int kMaxPoints = 40;                    // samples per arc, with refinement where joints move fast
