@@ -104,6 +104,54 @@ TEST(DistanceTransform, OneDimensionalMatchesBruteForce) {
   }
 }
 
+TEST(DistanceTransform, SitesOnlyLinesMatchBruteForceAndTheEnvelope) {
+  Rng rng(6);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = static_cast<int>(rng.uniformInt(1, 300));
+    const double density = trial % 3 == 0 ? 0.01 : 0.2;  // some lines with no site at all
+    std::vector<float> f(n), g(n), ref(n), d(n), z(n + 1);
+    std::vector<std::int64_t> v(n);
+    for (int i = 0; i < n; ++i) f[i] = g[i] = rng.uniform01() < density ? 0.0f : kInf;
+    for (int q = 0; q < n; ++q) {
+      ref[q] = kInf;
+      for (int p = 0; p < n; ++p)
+        if (f[p] == 0.0f) ref[q] = std::min(ref[q], float((q - p) * (q - p)));
+    }
+    detail::squaredDistanceToSites1d(f.data(), n);
+    detail::squaredDistance1d(g.data(), n, 1, d.data(), v.data(), z.data());
+    for (int q = 0; q < n; ++q) {
+      ASSERT_EQ(f[q], ref[q]) << "trial " << trial << " q " << q;
+      ASSERT_EQ(f[q], g[q]) << "trial " << trial << " q " << q;
+    }
+  }
+}
+
+TEST(DistanceTransform, SparseLinesGiveWhatTheWholeLineGives) {
+  Rng rng(7);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = static_cast<int>(rng.uniformInt(1, 200));
+    std::vector<float> f(n, kInf), d(n), z(n + 1), out(2 * n, -1.0f), val;
+    std::vector<std::int64_t> v(n), pos;
+    // Positions with a value, a few of them infinite (a "site plane" without a value on this line).
+    for (int i = 0; i < n; ++i) {
+      if (rng.uniform01() >= 0.2) continue;
+      const float x = rng.uniform01() < 0.1 ? kInf : static_cast<float>(rng.uniformInt(0, 400));
+      pos.push_back(i);
+      val.push_back(x);
+      f[i] = x;
+    }
+    detail::squaredDistanceSparse1d(pos.data(), val.data(), static_cast<std::int64_t>(pos.size()), n, out.data(), 2,
+                                    v.data(), z.data());
+    detail::squaredDistance1d(f.data(), n, 1, d.data(), v.data(), z.data());
+    for (int q = 0; q < n; ++q) {
+      ASSERT_EQ(out[2 * q], f[q]) << "trial " << trial << " q " << q;
+      ASSERT_EQ(out[2 * q + 1], -1.0f) << "wrote outside its stride";
+    }
+  }
+}
+
 TEST(DistanceField, IsALowerBoundAndTightWithinOneCellDiagonal) {
   MapConfig cfg;
   cfg.resolution_m = 0.02;

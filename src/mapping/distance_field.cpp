@@ -74,6 +74,68 @@ void squaredDistance1d(float* f, std::int64_t n, std::int64_t stride, float* d, 
   for (std::int64_t q = 0; q < n; ++q) f[q * stride] = d[q];
 }
 
+void squaredDistanceSparse1d(const std::int64_t* pos, const float* val, std::int64_t count, std::int64_t n, float* out,
+                             std::int64_t out_stride, std::int64_t* v, float* z) {
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  // squaredDistance1d's lower envelope over the given sites only (v holds indices into pos and val).
+  std::int64_t k = -1;
+  for (std::int64_t t = 0; t < count; ++t) {
+    const float fq = val[t];
+    if (!(fq < kInf)) continue;
+    const std::int64_t q = pos[t];
+    if (k < 0) {
+      k = 0;
+      v[0] = t;
+      z[0] = -kInf;
+      z[1] = kInf;
+      continue;
+    }
+    float s;
+    for (;;) {
+      const std::int64_t p = pos[v[k]];
+      s = ((fq + float(q) * float(q)) - (val[v[k]] + float(p) * float(p))) / (2.0f * float(q - p));
+      if (s > z[k]) break;
+      --k;
+    }
+    ++k;
+    v[k] = t;
+    z[k] = s;
+    z[k + 1] = kInf;
+  }
+  if (k < 0) {
+    for (std::int64_t q = 0; q < n; ++q) out[q * out_stride] = kInf;
+    return;
+  }
+  std::int64_t j = 0;
+  for (std::int64_t q = 0; q < n; ++q) {
+    while (z[j + 1] < float(q)) ++j;
+    const float dq = float(q - pos[v[j]]);
+    out[q * out_stride] = dq * dq + val[v[j]];
+  }
+}
+
+void squaredDistanceToSites1d(float* f, std::int64_t n) {
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  // Forward: distance to the nearest site at or before q; backward: the nearest at or after. Integers below
+  // 2^24, so their squares as floats are what the lower envelope gives on a 0 / infinity line.
+  std::int64_t last = -1;
+  for (std::int64_t q = 0; q < n; ++q) {
+    if (f[q] == 0.0f) last = q;
+    else f[q] = last < 0 ? kInf : float((q - last) * (q - last));
+  }
+  if (last < 0) return;  // no site: all infinite
+  last = -1;
+  for (std::int64_t q = n - 1; q >= 0; --q) {
+    if (f[q] == 0.0f) {
+      last = q;
+      continue;
+    }
+    if (last < 0) continue;
+    const float b = float((last - q) * (last - q));
+    if (b < f[q]) f[q] = b;
+  }
+}
+
 }  // namespace detail
 
 namespace {
@@ -200,26 +262,15 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
   float* f = dist_.data();
   for (std::int64_t z = 0; z < nz_; ++z) {
     if (!plane_has_site[static_cast<std::size_t>(z)]) continue;
-    for (std::int64_t y = 0; y < ny_; ++y) detail::squaredDistance1d(f + idx(0, y, z), nx_, 1, d.data(), v.data(), zz.data());
+    for (std::int64_t y = 0; y < ny_; ++y) detail::squaredDistanceToSites1d(f + idx(0, y, z), nx_);
     for (std::int64_t x = 0; x < nx_; ++x) detail::squaredDistance1d(f + idx(x, 0, z), ny_, nx_, d.data(), v.data(), zz.data());
   }
-  // The z pass reads lines with a stride of a whole xy plane: each element would be a cache miss. One xz
-  // slice at a time is copied into a buffer where every z line is contiguous, transformed there and copied
-  // back (the same arithmetic on the same values: the same result).
-  std::vector<float> slice(static_cast<std::size_t>(nx_ * nz_));
-  for (std::int64_t y = 0; y < ny_; ++y) {
-    for (std::int64_t z = 0; z < nz_; ++z) {
-      const float* row = f + idx(0, y, z);
-      for (std::int64_t x = 0; x < nx_; ++x) slice[static_cast<std::size_t>(x * nz_ + z)] = row[x];
-    }
-    for (std::int64_t x = 0; x < nx_; ++x)
-      detail::squaredDistance1d(slice.data() + x * nz_, nz_, 1, d.data(), v.data(), zz.data());
-    for (std::int64_t z = 0; z < nz_; ++z) {
-      float* row = f + idx(0, y, z);
-      for (std::int64_t x = 0; x < nx_; ++x) row[x] = slice[static_cast<std::size_t>(x * nz_ + z)];
-    }
-  }
-
+  // The z pass. Planes without sites are still infinite after the x and y passes, so every z line has its
+  // finite values (its sites for this pass) only in the planes with sites: the lower envelope is built from
+  // those values alone, in z order (the same sites, in the same order, with the same arithmetic as a scan
+  // of the whole line: the same result), and evaluated along the whole line. One xz slice at a time: the
+  // site planes' rows are read contiguously, and the results, converted to metres, are written to a
+  // buffer whose rows are copied back.
   // Squared cell units to metres. With no occupied cell at all the field stays infinite (free everywhere).
   // The squared distances are sums of squared integers (exact in float up to 2^24), so a table of their
   // square roots gives the same values as computing each one.
@@ -230,11 +281,31 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
     for (std::int64_t k = 0; k <= max_sq; ++k)
       root_of[static_cast<std::size_t>(k)] = static_cast<float>(std::sqrt(double(k)) * cell_);
   }
-  for (float& x : dist_) {
-    if (!std::isfinite(x)) continue;
+  const auto roots = static_cast<std::int64_t>(root_of.size());
+  auto toMetres = [&](float x) {
+    if (!std::isfinite(x)) return x;
     const auto k = static_cast<std::int64_t>(x);
-    x = k >= 0 && k < static_cast<std::int64_t>(root_of.size()) && float(k) == x ? root_of[static_cast<std::size_t>(k)]
-                                                                                 : static_cast<float>(std::sqrt(double(x)) * cell_);
+    return k >= 0 && k < roots && float(k) == x ? root_of[static_cast<std::size_t>(k)]
+                                                : static_cast<float>(std::sqrt(double(x)) * cell_);
+  };
+  std::vector<std::int64_t> site_planes;
+  for (std::int64_t z = 0; z < nz_; ++z)
+    if (plane_has_site[static_cast<std::size_t>(z)]) site_planes.push_back(z);
+  const auto ns = static_cast<std::int64_t>(site_planes.size());
+  std::vector<float> rows(static_cast<std::size_t>(ns * nx_)), line(static_cast<std::size_t>(ns)),
+      out(static_cast<std::size_t>(nx_ * nz_));
+  for (std::int64_t y = 0; ns > 0 && y < ny_; ++y) {
+    for (std::int64_t k = 0; k < ns; ++k)
+      std::copy_n(f + idx(0, y, site_planes[static_cast<std::size_t>(k)]), nx_, rows.data() + k * nx_);
+    for (std::int64_t x = 0; x < nx_; ++x) {
+      for (std::int64_t k = 0; k < ns; ++k) line[static_cast<std::size_t>(k)] = rows[static_cast<std::size_t>(k * nx_ + x)];
+      detail::squaredDistanceSparse1d(site_planes.data(), line.data(), ns, nz_, out.data() + x, nx_, v.data(), zz.data());
+    }
+    for (std::int64_t z = 0; z < nz_; ++z) {
+      float* row = f + idx(0, y, z);
+      const float* o = out.data() + z * nx_;
+      for (std::int64_t x = 0; x < nx_; ++x) row[x] = toMetres(o[x]);
+    }
   }
 }
 
