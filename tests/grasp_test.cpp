@@ -309,6 +309,36 @@ TEST_F(GraspRunTest, HandSpaceEdgesAndIkEqualTheirDefinitionsOnTheObstacleMap) {
   EXPECT_GT(blocked, 5) << "the pre-test must be exercised";
 }
 
+// The planned (shortcut) hand paths of the obstacle run: every edge, as it stands, passes the hand-space
+// edge test by its definition over an FCL-only joint checker (the arm alone up to p2, with the held
+// object after), and the planner's post-processing made each path no longer than its first path.
+TEST_F(GraspRunTest, EveryEdgeOfThePlannedHandPathsPassesTheEdgeDefinitionWithFcl) {
+  const auto c = config();
+  const auto r = run("grasp_obstacle", c);
+  ASSERT_TRUE(r.ok()) << r.message();
+  const auto arm = kinematics::ArmModel::nao(c.side, 4);
+  const mapping::ArmStateChecker free_joints(arm, c.collision, r->map, mapping::CheckMode::kExact);
+  const mapping::ArmStateChecker carry_joints(free_joints, r->held);
+  int planned = 0, edges = 0;
+  bool carrying = false;
+  for (const auto& seg : r->segments) {
+    if (seg.from == "p2") carrying = true;
+    if (!seg.planned) continue;
+    ++planned;
+    const mapping::ArmStateChecker& joints = carrying ? carry_joints : free_joints;
+    const Opaque opaque(joints);
+    const grasp::HandIkMap ref_ik(arm, c.start_joints, &opaque);
+    ASSERT_GE(seg.hand_path.size(), 2u);
+    for (std::size_t i = 1; i < seg.hand_path.size(); ++i, ++edges)
+      ASSERT_TRUE(edgeByDefinition(ref_ik, opaque, seg.hand_path[i - 1], seg.hand_path[i], c.planner.resolution_m,
+                                   c.planner.max_joint_jump_rad))
+          << seg.from << " -> " << seg.to << " edge " << i;
+    EXPECT_LE(seg.plan.cost, seg.plan.first_solution_cost + 1e-12) << seg.from << " -> " << seg.to;
+  }
+  EXPECT_GE(planned, 1) << "the obstacle scene must need a planned segment";
+  EXPECT_GE(edges, 2);
+}
+
 TEST_F(GraspRunTest, TinyBudgetGivesNoPathStatus) {
   auto c = config();
   c.planner.iterations = 1;

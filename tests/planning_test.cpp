@@ -318,6 +318,75 @@ TEST(Path, TruncateEndsOnTheGoalSphereAndShortcutNeverLengthens) {
   }
 }
 
+// A checker that counts its motion checks and records the edges it passed, to see that every edge of a
+// greedy shortcut was checked as it stands.
+class Recording final : public StateChecker {
+ public:
+  explicit Recording(const StateChecker& c) : c_(c) {}
+  bool isValid(const JointVector& q) const override { return c_.isValid(q); }
+  bool isMotionValid(const JointVector& a, const JointVector& b) const override {
+    const bool ok = c_.isMotionValid(a, b);
+    if (ok) passed_.emplace_back(a, b);
+    return ok;
+  }
+  bool passed(const JointVector& a, const JointVector& b) const {
+    for (const auto& [x, y] : passed_)
+      if (x == a && y == b) return true;
+    return false;
+  }
+
+ private:
+  const StateChecker& c_;
+  mutable std::vector<std::pair<JointVector, JointVector>> passed_;
+};
+
+TEST(Path, GreedyShortcutKeepsTheEndsNeverLengthensChecksEveryEdgeAndIsDeterministic) {
+  const Scenario s = loadScenario(scenarioPath("plane2d_two_quads.yaml"));
+  ScenarioChecker chk(s);
+  RrtSettings rs;
+  rs.step = s.step;
+  int shortened = 0;
+  for (int seed = 0; seed < 8; ++seed) {
+    Rng r2(seed);
+    const PlanResult r = planRrt(s.problem, chk, rs, r2, StopCondition::iterations(20000));
+    ASSERT_TRUE(r.solved());
+    const Recording rec(chk);
+    std::uint64_t checks = 0;
+    const auto g = shortcutPathGreedy(r.path, rec, &checks);
+    ASSERT_GE(g.size(), 2u);
+    EXPECT_EQ(g.front(), r.path.front());
+    EXPECT_EQ(g.back(), r.path.back());
+    EXPECT_LE(pathLength(g), pathLength(r.path) + 1e-12);
+    EXPECT_GE(pathLength(g), s.optimum_cost - 1e-6);
+    shortened += pathLength(g) < 0.9 * pathLength(r.path);
+    // Every edge passed a check exactly as it stands, and passes an independent exact test.
+    for (std::size_t i = 0; i + 1 < g.size(); ++i) {
+      ASSERT_TRUE(rec.passed(g[i], g[i + 1])) << "seed " << seed << " edge " << i;
+      ASSERT_TRUE(independentValid(s, g[i], g[i + 1])) << "seed " << seed << " edge " << i;
+    }
+    // Far fewer checks than vertices squared: logarithmic search per kept vertex.
+    EXPECT_LT(checks, 4 * r.path.size() + 40);
+    // The same input gives the same path (no randomness).
+    const auto again = shortcutPathGreedy(r.path, chk);
+    ASSERT_EQ(again.size(), g.size());
+    for (std::size_t i = 0; i < g.size(); ++i) ASSERT_EQ(again[i], g[i]);
+  }
+  EXPECT_GE(shortened, 6) << "RRT paths should mostly lose more than a tenth of their length";
+  // A straight free corridor collapses to one edge.
+  std::vector<JointVector> line;
+  for (int i = 0; i <= 10; ++i) {
+    JointVector x(2);
+    x << 0.5 + 0.02 * i, 0.5 + 0.001 * (i % 2);
+    line.push_back(x);
+  }
+  const Scenario empty = parseScenario(std::string(kBase2d), "empty.yaml");
+  ScenarioChecker free_chk(empty);
+  const auto g = shortcutPathGreedy(line, free_chk);
+  ASSERT_EQ(g.size(), 2u);
+  EXPECT_EQ(g.front(), line.front());
+  EXPECT_EQ(g.back(), line.back());
+}
+
 TEST(Path, TightenNeverLengthensKeepsEndsAndReachesTheTautPathAroundABox) {
   // Box [4,6]x[3,7] between (1,5) and (9,5): the shortest path runs over the corners (4,7) and (6,7),
   // 2 sqrt(13) + 2 long (computed here by hand, not by the planner).

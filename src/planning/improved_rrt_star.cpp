@@ -6,7 +6,8 @@
 // before the first path (the straight start-goal edge, then informed states tried cheapest first, as BIT*
 // orders its edges: Gammell et al., IJRR 2020), informed sampling (Gammell et al. 2014), pruning of states
 // that cannot beat the best cost, lazy parent checks, random shortcutting of each improved path (offered
-// chunk by chunk), and feeding each improved path back into the start tree.
+// chunk by chunk) or the deterministic greedy one (shortcutPathGreedy), and feeding each improved path
+// back into the start tree.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -228,7 +229,11 @@ PlanResult planImprovedRrtStar(const PlanProblem& problem, const StateChecker& c
     // The trees' path counts from the moment it exists; the post-processed one is offered after it.
     const double before = r.cost;
     offerPath(ctx, r, p, it);
-    if (settings.shortcut) {
+    if (settings.shortcut && settings.shortcut_greedy) {
+      std::uint64_t mc = 0;
+      p = shortcutPathGreedy(p, checker, &mc);
+      r.motion_checks += mc;
+    } else if (settings.shortcut) {
       // In chunks, each result offered at once: the cost falls while shortcutting goes on (the chunks
       // draw the same random numbers as one call with all the attempts).
       constexpr int kChunk = 10;

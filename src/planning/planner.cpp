@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
 #include "planning/insert.hpp"
@@ -150,6 +153,80 @@ std::vector<JointVector> shortcutPath(const std::vector<JointVector>& path, cons
     arc();
   }
   return p;
+}
+
+namespace {
+
+using MotionCheck = std::function<bool(const JointVector&, const JointVector&)>;
+
+/// shortcutPathGreedy's vertex pruning.
+std::vector<JointVector> pruneVertices(const std::vector<JointVector>& path, const MotionCheck& valid) {
+  // From each kept vertex the farthest later one joined by a valid edge, the last tried first, then by
+  // bisection (lo reachable, hi not). With none, the path's own edge, checked too, so that a sampling
+  // checker (whose samples of a reversed or cut edge differ) has passed every edge it can.
+  const std::size_t last = path.size() - 1;
+  std::vector<JointVector> p{path[0]};
+  for (std::size_t i = 0; i < last;) {
+    std::size_t j = i + 1;
+    if (j < last && valid(path[i], path[last])) {
+      j = last;
+    } else if (j < last) {
+      std::size_t hi = last;
+      while (hi - j > 1) {
+        const std::size_t mid = j + (hi - j) / 2;
+        if (valid(path[i], path[mid])) j = mid;
+        else hi = mid;
+      }
+    }
+    if (j == i + 1) valid(path[i], path[j]);  // counted; kept whatever it says (the planner's own edge)
+    p.push_back(path[j]);
+    i = j;
+  }
+  return p;
+}
+
+/// One sweep of shortcutPathGreedy's corner cutting.
+std::vector<JointVector> cutCorners(const std::vector<JointVector>& p, const MotionCheck& valid) {
+  // Corner v between a (the last point kept) and b is replaced by va, vb on its two edges when the three
+  // edges a-va, va-vb and vb-b are valid (each checked as it will stand in the path: the next corner
+  // starts from vb).
+  std::vector<JointVector> q{p[0]};
+  for (std::size_t k = 1; k + 1 < p.size(); ++k) {
+    const JointVector& a = q.back();
+    const JointVector& v = p[k];
+    const JointVector& b = p[k + 1];
+    bool cut = false;
+    for (const double t : {0.5, 0.25, 0.125}) {
+      const JointVector va = v + t * (a - v), vb = v + t * (b - v);
+      if (!valid(va, vb) || !valid(a, va) || !valid(vb, b)) continue;
+      q.push_back(va);
+      q.push_back(vb);
+      cut = true;
+      break;
+    }
+    if (!cut) q.push_back(v);
+  }
+  q.push_back(p.back());
+  return q;
+}
+
+}  // namespace
+
+std::vector<JointVector> shortcutPathGreedy(const std::vector<JointVector>& path, const StateChecker& checker,
+                                            std::uint64_t* motion_checks) {
+  if (path.size() < 3) return path;
+  const MotionCheck valid = [&](const JointVector& a, const JointVector& b) {
+    if (motion_checks) ++*motion_checks;
+    return checker.isMotionValid(a, b);
+  };
+  std::vector<JointVector> p = pruneVertices(path, valid);
+  // One sweep: more sweeps shorten the obstacle scene's paths by a few per cent more but cost more
+  // checks than the shorter path saves later (grasp_bench: 57.5-58.5 ms with one, 59.7-60.7 with two).
+  if (p.size() >= 3) {
+    auto q = cutCorners(p, valid);
+    if (pathLength(q) < pathLength(p)) p.swap(q);
+  }
+  return pathLength(p) < pathLength(path) ? p : path;
 }
 
 std::vector<JointVector> tightenPath(const std::vector<JointVector>& path, const StateChecker& checker, int max_sweeps,

@@ -65,7 +65,7 @@ std::optional<std::vector<Vec3>> resample(const std::vector<Vec3>& path, double 
 /// Runs the configured planner in the space given by `checker`.
 planning::PlanResult runPlanner(const GraspPlannerConfig& pc, const planning::PlanProblem& problem,
                                 const planning::StateChecker& checker, double step, Rng& rng,
-                                const std::function<bool()>& cancel) {
+                                const std::function<bool()>& cancel, bool greedy_shortcut) {
   planning::StopCondition stop;
   stop.max_iterations = pc.iterations;
   stop.max_time_s = pc.time_s;
@@ -77,6 +77,10 @@ planning::PlanResult runPlanner(const GraspPlannerConfig& pc, const planning::Pl
   // grasp run keeps its first hand-space path and shortcuts it, and the bridged first paths cost it more
   // shortcutting (grasp_bench, obstacle scene, same session: 137-143 ms with bridges, 119-123 ms without).
   s.bridge = false;
+  // In hand space every edge check solves IK at each 4 mm sample: the greedy shortcut's few checks instead
+  // of 100 random ones (grasp_bench, obstacle scene, alternated runs: planning 58-62 -> 33-36 ms; its
+  // paths about 10 % longer than the random shortcut's, 0.248 and 0.146 m against 0.227 and 0.133 m).
+  s.shortcut_greedy = greedy_shortcut;
   return planning::plan(pc.kind, problem, checker, s, rng, stop);
 }
 
@@ -193,7 +197,7 @@ SegR jointSegment(const std::string& from, const std::string& to, const JointVec
     seg.planned = true;
     seg.planner = planning::toString(config.planner.kind);
     const mapping::ArmStateChecker& joints = *ph.planning().joints;
-    seg.plan = runPlanner(config.planner, problem, joints, config.planner.step_rad, rng, cancel);
+    seg.plan = runPlanner(config.planner, problem, joints, config.planner.step_rad, rng, cancel, false);
     if (!seg.plan.solved()) return plannerFailure(seg, "joint");
     jpath = seg.plan.path;
     if ((jpath.back() - qb).norm() > 1e-12) {
@@ -238,7 +242,7 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
     seg.planned = true;
     seg.planner = planning::toString(config.planner.kind);
     const HandSpaceChecker& hand = *phase.planning().hand;
-    seg.plan = runPlanner(config.planner, problem, hand, config.planner.step_m, rng, cancel);
+    seg.plan = runPlanner(config.planner, problem, hand, config.planner.step_m, rng, cancel, true);
     if (!seg.plan.solved()) return plannerFailure(seg, "hand");
     for (const auto& st : seg.plan.path) seg.hand_path.push_back(asPoint(st));
     if ((seg.hand_path.back() - b).norm() > 1e-12) {

@@ -91,6 +91,9 @@ struct ImprovedRrtStarSettings : RrtStarSettings {
   bool informed = true;                ///< After the first path, sample only inside its informed ellipse.
   bool shortcut = true;                ///< Shortcut each improved path (random shortcuts, exact checks).
   int shortcut_attempts = 100;         ///< Shortcut attempts per improved path (>= 0).
+  /// Shortcut with shortcutPathGreedy (deterministic, no random draws) instead of `shortcut_attempts`
+  /// random shortcuts: far fewer motion checks on paths whose edges are costly to check.
+  bool shortcut_greedy = false;
   /// Until the first path, grow the trees as plain RRT-Connect (nearest parent, greedy connect, no
   /// ChooseParent/Rewire); at the first path both trees are rewired once and RRT* insertion takes over.
   bool connect_first = true;
@@ -179,6 +182,19 @@ std::vector<JointVector> truncateAtGoal(const std::vector<JointVector>& path, co
 /// the path; counts motion checks in `motion_checks`.
 std::vector<JointVector> shortcutPath(const std::vector<JointVector>& path, const StateChecker& checker, int attempts,
                                       Rng& rng, std::uint64_t* motion_checks = nullptr);
+
+/// Deterministic shortcutting (no random draws: the same path always gives the same result). Vertex
+/// pruning first: from the start, the farthest later vertex joined to the current one by a valid straight
+/// edge is the next vertex (the last vertex tried first, then the ones between by bisection: a heuristic,
+/// validity along a path is not monotone; with none, the path's own edge). Then one sweep of corner
+/// cutting: each corner v between a (the last point kept) and b is replaced by the points v + t (a - v) and
+/// v + t (b - v), for the largest t of 1/2, 1/4, 1/8 whose three new edges are valid. Every edge of the
+/// result passed `checker` as it stands, endpoints and direction, which matters for sampling checkers (the
+/// one exception: where no farther vertex is reachable, the path's own edge is kept even if its check
+/// fails, as the planner's). Never lengthens the path; counts motion checks in `motion_checks`: about
+/// log2(vertices) + 1 per vertex kept plus at most 9 per corner, instead of one per random attempt.
+std::vector<JointVector> shortcutPathGreedy(const std::vector<JointVector>& path, const StateChecker& checker,
+                                            std::uint64_t* motion_checks = nullptr);
 
 /// Local path optimisation by corner cutting (after Chaikin's scheme, with validity): sweeps over the
 /// interior vertices; a vertex is dropped when the straight edge between its neighbours is valid, else it
