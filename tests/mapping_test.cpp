@@ -2,6 +2,8 @@
 // target and own-arm points, the distance field's bound, and the arm checkers on known geometry.
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -179,6 +181,64 @@ TEST(DistanceField, IsALowerBoundAndTightWithinOneCellDiagonal) {
     }
     EXPECT_EQ(field.lowerBound(Vec3(5, 5, 5)), 0.0) << "outside the grid must be conservative";
   }
+}
+
+// Every cell of the field is exactly its definition: the distance from the cell to the nearest cell of the
+// occupied voxels dilated by one cell (a 3x3x3 cube), as float(sqrt(squared cell distance) * cell size),
+// computed here by brute force over the field's own voxel grid (boxes spread over few z planes, as a
+// table is, and a field without any site).
+TEST(DistanceField, EveryCellIsTheExactDistanceToTheDilatedSites) {
+  MapConfig cfg;
+  cfg.resolution_m = 0.02;
+  OccupancyMap map(cfg);
+  Rng rng(22);
+  for (int i = 0; i < 6; ++i) {
+    const Vec3 lo(rng.uniform(-0.2, 0.15), rng.uniform(-0.2, 0.15), i < 3 ? -0.1 : rng.uniform(-0.2, 0.15));
+    map.addOccupiedBox(lo, lo + Vec3(rng.uniform(0.01, 0.08), rng.uniform(0.01, 0.08), rng.uniform(0.01, 0.05)));
+  }
+  for (int sub : {1, 2}) {
+    DistanceFieldParams p;
+    p.min_m = Vec3(-0.24, -0.22, -0.2);
+    p.max_m = Vec3(0.22, 0.24, 0.2);
+    p.subdivision = sub;
+    const DistanceField field(map, p);
+    const std::int64_t nx = field.nx(), ny = field.ny(), nz = field.nz();
+    std::vector<std::array<std::int64_t, 3>> sites;
+    for (std::int64_t z = 0; z < nz; ++z)
+      for (std::int64_t y = 0; y < ny; ++y)
+        for (std::int64_t x = 0; x < nx; ++x) {
+          bool site = false;
+          for (std::int64_t dz = -1; dz <= 1 && !site; ++dz)
+            for (std::int64_t dy = -1; dy <= 1 && !site; ++dy)
+              for (std::int64_t dx = -1; dx <= 1 && !site; ++dx) {
+                const std::int64_t cx = x + dx, cy = y + dy, cz = z + dz;
+                if (cx < 0 || cy < 0 || cz < 0 || cx >= nx || cy >= ny || cz >= nz) continue;
+                site = field.voxelOccupied(cx / sub, cy / sub, cz / sub);
+              }
+          if (site) sites.push_back({x, y, z});
+        }
+    ASSERT_FALSE(sites.empty());
+    ASSERT_LT(sites.size(), static_cast<std::size_t>(nx * ny * nz / 4)) << "the test wants free space too";
+    int far = 0;
+    for (std::int64_t z = 0; z < nz; ++z)
+      for (std::int64_t y = 0; y < ny; ++y)
+        for (std::int64_t x = 0; x < nx; ++x) {
+          std::int64_t best = std::numeric_limits<std::int64_t>::max();
+          for (const auto& s : sites)
+            best = std::min(best, (s[0] - x) * (s[0] - x) + (s[1] - y) * (s[1] - y) + (s[2] - z) * (s[2] - z));
+          const float expect = static_cast<float>(std::sqrt(double(best)) * field.cellSize());
+          const Vec3 c = field.origin() + field.cellSize() * Vec3(x + 0.5, y + 0.5, z + 0.5);
+          ASSERT_EQ(static_cast<float>(field.lowerBound(c)), expect) << "sub " << sub << " cell " << x << " " << y << " " << z;
+          far += best > 25;
+        }
+    EXPECT_GT(far, 1000);
+  }
+  // No occupied voxel in the region: infinite everywhere inside the grid.
+  DistanceFieldParams p;
+  p.min_m = Vec3::Constant(2.0);
+  p.max_m = Vec3::Constant(2.1);
+  const DistanceField empty(map, p);
+  EXPECT_EQ(empty.lowerBound(Vec3::Constant(2.05)), std::numeric_limits<double>::infinity());
 }
 
 // Over a ray-cast map (free space everywhere, pruned leaves) the field sees every occupied leaf and only
