@@ -399,14 +399,17 @@ InsertStats OccupancyMap::insertScan(const std::vector<Vec3>& points_torso, cons
       }
     }
     std::int64_t budget = std::abs(c1[0] - c[0]) + std::abs(c1[1] - c[1]) + std::abs(c1[2] - c[2]);
+    // The cell's index follows the cell (one add per step instead of recomputing it from c).
+    const std::int64_t index_step[3] = {step[0], step[1] * nx, step[2] * nx * ny};
+    std::int64_t i = index(c[0], c[1], c[2]);
     while (budget-- > 0 && (c[0] != c1[0] || c[1] != c1[1] || c[2] != c1[2])) {
-      const std::uint32_t i = index(c[0], c[1], c[2]);
-      if (!(flags[i] & kFree)) {
-        flags[i] |= kFree;
-        free_cells.push_back(i);
+      if (!(flags[static_cast<std::size_t>(i)] & kFree)) {
+        flags[static_cast<std::size_t>(i)] |= kFree;
+        free_cells.push_back(static_cast<std::uint32_t>(i));
       }
       const int a = (t_max[0] < t_max[1]) ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
       c[a] += step[a];
+      i += index_step[a];
       t_max[a] += t_delta[a];
     }
   }
