@@ -309,6 +309,47 @@ TEST_F(GraspRunTest, HandSpaceEdgesAndIkEqualTheirDefinitionsOnTheObstacleMap) {
   EXPECT_GT(blocked, 5) << "the pre-test must be exercised";
 }
 
+// The hand checker's memory of valid joint motions: after an edge check says valid, every joint motion
+// between the reference solutions of consecutive samples is known, and each known motion is valid for a
+// fresh FCL-only checker; motions never checked (reversed ones included) are not known.
+TEST_F(GraspRunTest, KnownValidJointMotionsAreTheCheckedEdgesOwnAndValid) {
+  const auto c = config();
+  const auto r = run("grasp_obstacle", c);
+  ASSERT_TRUE(r.ok()) << r.message();
+  const auto arm = kinematics::ArmModel::nao(c.side, 4);
+  const mapping::ArmStateChecker joints(arm, c.collision, r->map, mapping::CheckMode::kFastThenExact);
+  const mapping::ArmStateChecker exact(arm, c.collision, r->map, mapping::CheckMode::kExact);
+  const grasp::HandIkMap ik(arm, c.start_joints, &joints);
+  const grasp::HandSpaceChecker hand(ik, joints, c.planner.resolution_m, c.planner.max_joint_jump_rad);
+  Rng rng(9);
+  int edges = 0, known = 0;
+  for (int k = 0; k < 80; ++k) {
+    const Vec3 p = r->waypoints[1].position, q = r->waypoints[2].position;
+    const Vec3 a = p + (q - p) * rng.uniform01() + Vec3(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), 0.0);
+    const Vec3 b = a + Vec3(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03));
+    JointVector sa(3), sb(3);
+    sa << a.x(), a.y(), a.z();
+    sb << b.x(), b.y(), b.z();
+    const auto n = edgePieces((b - a).norm(), c.planner.resolution_m);
+    ASSERT_TRUE(n.has_value());
+    const auto q0 = ik.solve(a), q1 = ik.solve(a + (b - a) * (1.0 / *n));
+    if (q0 && q1) EXPECT_FALSE(hand.knownValidMotion(*q0, *q1)) << "not checked yet";
+    if (!hand.isMotionValid(sa, sb)) continue;
+    ++edges;
+    for (std::int64_t i = 1; i <= *n; ++i) {
+      const auto x = ik.solve(a + (b - a) * (static_cast<double>(i - 1) / *n));
+      const auto y = ik.solve(a + (b - a) * (static_cast<double>(i) / *n));
+      ASSERT_TRUE(x && y);
+      ASSERT_TRUE(hand.knownValidMotion(*x, *y)) << "edge " << k << " step " << i;
+      ASSERT_TRUE(exact.isMotionValid(*x, *y)) << "edge " << k << " step " << i;
+      if ((*x - *y).norm() > 0) EXPECT_FALSE(hand.knownValidMotion(*y, *x)) << "reversed motions are not known";
+      ++known;
+    }
+  }
+  EXPECT_GT(edges, 10);
+  EXPECT_GT(known, 50);
+}
+
 // The planned (shortcut) hand paths of the obstacle run: every edge, as it stands, passes the hand-space
 // edge test by its definition over an FCL-only joint checker (the arm alone up to p2, with the held
 // object after), and the planner's post-processing made each path no longer than its first path.

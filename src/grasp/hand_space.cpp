@@ -137,10 +137,47 @@ bool HandSpaceChecker::isMotionValid(const JointVector& a, const JointVector& b)
   const bool ends_valid = ik_.checker() == &joints_;
   for (std::int64_t i = 1; i <= n; ++i) {
     if (cancelRequested()) return false;
+    if (knownValidMotion(q[i - 1], q[i])) continue;
     const bool ok = ends_valid ? joints_.isMotionValidBetweenValid(q[i - 1], q[i]) : joints_.isMotionValid(q[i - 1], q[i]);
     if (!ok) return false;
+    rememberValidMotion(q[i - 1], q[i]);
   }
   return true;
+}
+
+namespace {
+std::vector<double> motionKey(const JointVector& qa, const JointVector& qb) {
+  std::vector<double> k(static_cast<std::size_t>(qa.size() + qb.size()));
+  std::copy(qa.data(), qa.data() + qa.size(), k.begin());
+  std::copy(qb.data(), qb.data() + qb.size(), k.begin() + qa.size());
+  return k;
+}
+}  // namespace
+
+std::size_t HandSpaceChecker::KeyHash::operator()(const std::vector<double>& k) const noexcept {
+  std::size_t h = k.size();
+  for (const double x : k) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &x, sizeof bits);
+    h ^= std::hash<std::uint64_t>()(bits) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+  }
+  return h;
+}
+
+bool HandSpaceChecker::knownValidMotion(const JointVector& qa, const JointVector& qb) const {
+  // Bit-for-bit keys: -0.0 and 0.0 differ, NaN never matches (never valid anyway), as with the IK map.
+  const auto key = motionKey(qa, qb);
+  const std::lock_guard<std::mutex> lock(motions_->mutex);
+  const auto it = motions_->valid.find(key);
+  return it != motions_->valid.end() && std::memcmp(it->data(), key.data(), key.size() * sizeof(double)) == 0;
+}
+
+void HandSpaceChecker::rememberValidMotion(const JointVector& qa, const JointVector& qb) const {
+  constexpr std::size_t kMaxEntries = 1 << 16;
+  auto key = motionKey(qa, qb);
+  const std::lock_guard<std::mutex> lock(motions_->mutex);
+  if (motions_->valid.size() >= kMaxEntries) motions_->valid.clear();
+  motions_->valid.insert(std::move(key));
 }
 
 }  // namespace naograsp::grasp

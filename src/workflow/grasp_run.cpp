@@ -255,12 +255,16 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
     seg.plan.path.clear();
     seg.plan.trees.clear();
   }
-  // IK conversion with continuity: nearest to the previous sample; where that branch is blocked or
-  // jumps, the reference map the planner validated.
+  // IK conversion with continuity: the reference map's solution where the hand checker has already found
+  // the joint motion to it valid (the straight or planned edge's own samples, so nothing is checked twice;
+  // on the first step, where the arm's current joints are not the map's, it is checked); else the solution
+  // nearest to the previous sample, and where that branch is blocked or jumps, the reference map again.
+  // Every step within the jump limit and with a valid joint motion, whichever is taken.
   struct {
     const mapping::ArmStateChecker& joints;
     const HandIkMap& ik;
-  } ph{*phase.current().joints, *phase.current().ik};
+    const HandSpaceChecker& hand;  // over `joints`: its edge checks' valid joint motions are remembered
+  } ph{*phase.current().joints, *phase.current().ik, *phase.current().hand};
   const auto dense = resample(seg.hand_path, config.planner.resolution_m);
   if (!dense) return SegR::failure(Status::kFailed, "hand path " + from + " -> " + to + " cannot be resampled");
   // After the first step both ends of every joint motion come from the IK map, which returns only states
@@ -269,10 +273,17 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
   const bool ik_checked = ph.ik.checker() == &ph.joints;
   for (std::size_t i = 1; i < dense->size(); ++i) {
     const Vec3& p = (*dense)[i];
+    // A motion the hand checker already found valid (the straight or planned edge's own samples, when the
+    // conversion picks the same solutions) is not checked again: the same checker, the same verdict.
     auto motion = [&](const JointVector& x) {
+      if (ph.hand.knownValidMotion(q, x)) return true;
       return ik_checked && i > 1 ? ph.joints.isMotionValidBetweenValid(q, x) : ph.joints.isMotionValid(q, x);
     };
-    auto next = ph.ik.solveNear(p, q);
+    auto next = ph.ik.solve(p);
+    if (next && ((*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad ||
+                 !(ph.hand.knownValidMotion(q, *next) || (i == 1 && motion(*next)))))
+      next.reset();
+    if (!next) next = ph.ik.solveNear(p, q);
     if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad || !motion(*next))
       next = ph.ik.solve(p);
     if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad || !motion(*next))

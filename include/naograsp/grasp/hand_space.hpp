@@ -11,6 +11,7 @@
 #include <mutex>
 #include <optional>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "naograsp/kinematics/arm_model.hpp"
@@ -71,12 +72,27 @@ class HandSpaceChecker final : public planning::StateChecker {
                    double max_joint_jump_rad);
   bool isValid(const JointVector& p) const override;
   bool isMotionValid(const JointVector& a, const JointVector& b) const override;
+  /// True if an edge check of this object has already found the joint motion from qa to qb (these exact
+  /// values, this direction) valid with `joint_checker`: joint_checker.isMotionValid(qa, qb) would say true
+  /// (a deterministic verdict, remembered), so a path's conversion to joints need not check it again.
+  /// Bounded memory (forgotten past a limit); thread-safe.
+  bool knownValidMotion(const JointVector& qa, const JointVector& qb) const;
 
  private:
+  void rememberValidMotion(const JointVector& qa, const JointVector& qb) const;
   const HandIkMap& ik_;
   const planning::StateChecker& joints_;
   double resolution_m_;
   double max_jump_rad_;
+  struct KeyHash {
+    std::size_t operator()(const std::vector<double>& k) const noexcept;
+  };
+  /// The joint motions found valid so far, as (qa, qb) concatenated.
+  struct Motions {
+    std::mutex mutex;
+    std::unordered_set<std::vector<double>, KeyHash> valid;
+  };
+  std::unique_ptr<Motions> motions_ = std::make_unique<Motions>();
 };
 
 }  // namespace naograsp::grasp
