@@ -255,11 +255,11 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
     seg.plan.path.clear();
     seg.plan.trees.clear();
   }
-  // IK conversion with continuity: the reference map's solution where the hand checker has already found
-  // the joint motion to it valid (the straight or planned edge's own samples, so nothing is checked twice;
-  // on the first step, where the arm's current joints are not the map's, it is checked); else the solution
-  // nearest to the previous sample, and where that branch is blocked or jumps, the reference map again.
-  // Every step within the jump limit and with a valid joint motion, whichever is taken.
+  // IK conversion with continuity. On a straight segment first the reference map's solution where the hand
+  // checker has already found the joint motion to it valid (the edge's own samples, so nothing is checked
+  // twice; on the first step, where the arm's joints are not the map's, it is checked). Else the solution
+  // nearest to the previous sample, and where that branch is blocked or jumps, the reference map the
+  // planner validated. Every step within the jump limit and with a valid joint motion, whichever is taken.
   struct {
     const mapping::ArmStateChecker& joints;
     const HandIkMap& ik;
@@ -271,6 +271,10 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
   // its checker (the phase's joint checker) passed: those ends are not checked again.
   JointVector q = qa;
   const bool ik_checked = ph.ik.checker() == &ph.joints;
+  // On planned paths the reference map's solutions move the joints more than the nearest ones (obstacle
+  // scene: 1385 instead of 1108 states for the independent check), on straight segments about as much (1148;
+  // clear scene 461 instead of 460) while the conversion's FCL states fall (clear scene 773 -> 436).
+  const bool prefer_reference = !seg.planned;
   for (std::size_t i = 1; i < dense->size(); ++i) {
     const Vec3& p = (*dense)[i];
     // A motion the hand checker already found valid (the straight or planned edge's own samples, when the
@@ -279,10 +283,13 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
       if (ph.hand.knownValidMotion(q, x)) return true;
       return ik_checked && i > 1 ? ph.joints.isMotionValidBetweenValid(q, x) : ph.joints.isMotionValid(q, x);
     };
-    auto next = ph.ik.solve(p);
-    if (next && ((*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad ||
-                 !(ph.hand.knownValidMotion(q, *next) || (i == 1 && motion(*next)))))
-      next.reset();
+    std::optional<JointVector> next;
+    if (prefer_reference) {
+      next = ph.ik.solve(p);
+      if (next && ((*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad ||
+                   !(ph.hand.knownValidMotion(q, *next) || (i == 1 && motion(*next)))))
+        next.reset();
+    }
     if (!next) next = ph.ik.solveNear(p, q);
     if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad || !motion(*next))
       next = ph.ik.solve(p);
