@@ -65,7 +65,7 @@ std::optional<std::vector<Vec3>> resample(const std::vector<Vec3>& path, double 
 /// Runs the configured planner in the space given by `checker`.
 planning::PlanResult runPlanner(const GraspPlannerConfig& pc, const planning::PlanProblem& problem,
                                 const planning::StateChecker& checker, double step, Rng& rng,
-                                const std::function<bool()>& cancel) {
+                                const std::function<bool()>& cancel, bool greedy_shortcut) {
   planning::StopCondition stop;
   stop.max_iterations = pc.iterations;
   stop.max_time_s = pc.time_s;
@@ -77,6 +77,10 @@ planning::PlanResult runPlanner(const GraspPlannerConfig& pc, const planning::Pl
   // grasp run keeps its first hand-space path and shortcuts it, and the bridged first paths cost it more
   // shortcutting (grasp_bench, obstacle scene, same session: 137-143 ms with bridges, 119-123 ms without).
   s.bridge = false;
+  // In hand space every edge check solves IK at each 4 mm sample: the greedy shortcut's few checks instead
+  // of 100 random ones (grasp_bench, obstacle scene, alternated runs: planning 58-62 -> 33-36 ms; its
+  // paths about 10 % longer than the random shortcut's, 0.248 and 0.146 m against 0.227 and 0.133 m).
+  s.shortcut_greedy = greedy_shortcut;
   return planning::plan(pc.kind, problem, checker, s, rng, stop);
 }
 
@@ -193,7 +197,7 @@ SegR jointSegment(const std::string& from, const std::string& to, const JointVec
     seg.planned = true;
     seg.planner = planning::toString(config.planner.kind);
     const mapping::ArmStateChecker& joints = *ph.planning().joints;
-    seg.plan = runPlanner(config.planner, problem, joints, config.planner.step_rad, rng, cancel);
+    seg.plan = runPlanner(config.planner, problem, joints, config.planner.step_rad, rng, cancel, false);
     if (!seg.plan.solved()) return plannerFailure(seg, "joint");
     jpath = seg.plan.path;
     if ((jpath.back() - qb).norm() > 1e-12) {
@@ -238,7 +242,7 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
     seg.planned = true;
     seg.planner = planning::toString(config.planner.kind);
     const HandSpaceChecker& hand = *phase.planning().hand;
-    seg.plan = runPlanner(config.planner, problem, hand, config.planner.step_m, rng, cancel);
+    seg.plan = runPlanner(config.planner, problem, hand, config.planner.step_m, rng, cancel, true);
     if (!seg.plan.solved()) return plannerFailure(seg, "hand");
     for (const auto& st : seg.plan.path) seg.hand_path.push_back(asPoint(st));
     if ((seg.hand_path.back() - b).norm() > 1e-12) {
@@ -251,24 +255,42 @@ SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, 
     seg.plan.path.clear();
     seg.plan.trees.clear();
   }
-  // IK conversion with continuity: nearest to the previous sample; where that branch is blocked or
-  // jumps, the reference map the planner validated.
+  // IK conversion with continuity. On a straight segment first the reference map's solution where the hand
+  // checker has already found the joint motion to it valid (the edge's own samples, so nothing is checked
+  // twice; on the first step, where the arm's joints are not the map's, it is checked). Else the solution
+  // nearest to the previous sample, and where that branch is blocked or jumps, the reference map the
+  // planner validated. Every step within the jump limit and with a valid joint motion, whichever is taken.
   struct {
     const mapping::ArmStateChecker& joints;
     const HandIkMap& ik;
-  } ph{*phase.current().joints, *phase.current().ik};
+    const HandSpaceChecker& hand;  // over `joints`: its edge checks' valid joint motions are remembered
+  } ph{*phase.current().joints, *phase.current().ik, *phase.current().hand};
   const auto dense = resample(seg.hand_path, config.planner.resolution_m);
   if (!dense) return SegR::failure(Status::kFailed, "hand path " + from + " -> " + to + " cannot be resampled");
   // After the first step both ends of every joint motion come from the IK map, which returns only states
   // its checker (the phase's joint checker) passed: those ends are not checked again.
   JointVector q = qa;
   const bool ik_checked = ph.ik.checker() == &ph.joints;
+  // On planned paths the reference map's solutions move the joints more than the nearest ones (obstacle
+  // scene: 1385 instead of 1108 states for the independent check), on straight segments about as much (1148;
+  // clear scene 461 instead of 460) while the conversion's FCL states fall (clear scene 773 -> 436).
+  const bool prefer_reference = !seg.planned;
   for (std::size_t i = 1; i < dense->size(); ++i) {
     const Vec3& p = (*dense)[i];
+    // A motion the hand checker already found valid (the straight or planned edge's own samples, when the
+    // conversion picks the same solutions) is not checked again: the same checker, the same verdict.
     auto motion = [&](const JointVector& x) {
+      if (ph.hand.knownValidMotion(q, x)) return true;
       return ik_checked && i > 1 ? ph.joints.isMotionValidBetweenValid(q, x) : ph.joints.isMotionValid(q, x);
     };
-    auto next = ph.ik.solveNear(p, q);
+    std::optional<JointVector> next;
+    if (prefer_reference) {
+      next = ph.ik.solve(p);
+      if (next && ((*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad ||
+                   !(ph.hand.knownValidMotion(q, *next) || (i == 1 && motion(*next)))))
+        next.reset();
+    }
+    if (!next) next = ph.ik.solveNear(p, q);
     if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad || !motion(*next))
       next = ph.ik.solve(p);
     if (!next || (*next - q).cwiseAbs().maxCoeff() > config.planner.max_joint_jump_rad || !motion(*next))
