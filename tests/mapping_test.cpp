@@ -724,7 +724,6 @@ TEST(ArmChecker, RefinedUnsurePartsAgreeWithFclAndMostAreDecided) {
   const ArmModel arm = ArmModel::nao(Side::kRight, 4);
   Rng rng(43);
   const CarryCheckers cc(arm, rng);
-  const Checkers& c = cc.c;
   int unsure_parts = 0, decided_parts = 0, collisions = 0;
   for (int k = 0; k < 20000; ++k) {
     const JointVector q = randomState(arm, rng);

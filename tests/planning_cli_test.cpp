@@ -66,7 +66,7 @@ TEST(PlanCli, BadScenariosExitTwoNamingFileKeyAndReason) {
   int k = 0;
   for (const auto& c : cases) {
     const std::string p = writeTemp(dir, "bad" + std::to_string(k++) + ".yaml", c.text);
-    for (const std::string cmd : {"plan --out '" + dir + "/o'", std::string("bench planners --runs 1 --no-ompl")}) {
+    for (const std::string& cmd : {"plan --out '" + dir + "/o'", std::string("bench planners --runs 1 --no-ompl")}) {
       const auto r = test::runApp(cmd + " --scenario '" + p + "'");
       EXPECT_EQ(r.exit_code, 2) << cmd << ": " << r.err;
       EXPECT_NE(r.err.find(p + ": "), std::string::npos) << r.err;
