@@ -37,16 +37,22 @@ void* allocateLarge(std::size_t bytes) {
 
 void freeLarge(void* p) noexcept { std::free(p); }
 
-void squaredDistance1d(float* f, std::int64_t n, std::int64_t stride, float* d, std::int64_t* v, float* z) {
+namespace {
+
+// Lower envelope of the parabolas (pos(t) - x)^2 + val(t) over the sites t < count with finite val (Felzenszwalb
+// and Huttenlocher): v[0..k] the sites of its pieces (as t), z[0..k+1] their boundaries. Returns k (-1: no
+// site).
+template <class Pos, class Val>
+std::int64_t lowerEnvelope(std::int64_t count, const Pos& pos, const Val& val, std::int64_t* v, float* z) {
   constexpr float kInf = std::numeric_limits<float>::infinity();
-  // Lower envelope of the parabolas (q - v)^2 + f(v) over the sites with finite f.
   std::int64_t k = -1;
-  for (std::int64_t q = 0; q < n; ++q) {
-    const float fq = f[q * stride];
+  for (std::int64_t t = 0; t < count; ++t) {
+    const float fq = val(t);
     if (!(fq < kInf)) continue;
+    const std::int64_t q = pos(t);
     if (k < 0) {
       k = 0;
-      v[0] = q;
+      v[0] = t;
       z[0] = -kInf;
       z[1] = kInf;
       continue;
@@ -54,17 +60,25 @@ void squaredDistance1d(float* f, std::int64_t n, std::int64_t stride, float* d, 
     // z[0] = -inf, so the envelope never empties.
     float s;
     for (;;) {
-      const std::int64_t p = v[k];
-      s = ((fq + float(q) * float(q)) - (f[p * stride] + float(p) * float(p))) / (2.0f * float(q - p));
+      const std::int64_t p = pos(v[k]);
+      s = ((fq + float(q) * float(q)) - (val(v[k]) + float(p) * float(p))) / (2.0f * float(q - p));
       if (s > z[k]) break;
       --k;
     }
     ++k;
-    v[k] = q;
+    v[k] = t;
     z[k] = s;
     z[k + 1] = kInf;
   }
-  if (k < 0) return;  // no site on this line: all stay infinite
+  return k;
+}
+
+}  // namespace
+
+void squaredDistance1d(float* f, std::int64_t n, std::int64_t stride, float* d, std::int64_t* v, float* z) {
+  const auto pos = [](std::int64_t t) { return t; };
+  const auto val = [&](std::int64_t t) { return f[t * stride]; };
+  if (lowerEnvelope(n, pos, val, v, z) < 0) return;  // no site on this line: all stay infinite
   std::int64_t j = 0;
   for (std::int64_t q = 0; q < n; ++q) {
     while (z[j + 1] < float(q)) ++j;
@@ -76,34 +90,11 @@ void squaredDistance1d(float* f, std::int64_t n, std::int64_t stride, float* d, 
 
 void squaredDistanceSparse1d(const std::int64_t* pos, const float* val, std::int64_t count, std::int64_t n, float* out,
                              std::int64_t out_stride, std::int64_t* v, float* z) {
-  constexpr float kInf = std::numeric_limits<float>::infinity();
   // squaredDistance1d's lower envelope over the given sites only (v holds indices into pos and val).
-  std::int64_t k = -1;
-  for (std::int64_t t = 0; t < count; ++t) {
-    const float fq = val[t];
-    if (!(fq < kInf)) continue;
-    const std::int64_t q = pos[t];
-    if (k < 0) {
-      k = 0;
-      v[0] = t;
-      z[0] = -kInf;
-      z[1] = kInf;
-      continue;
-    }
-    float s;
-    for (;;) {
-      const std::int64_t p = pos[v[k]];
-      s = ((fq + float(q) * float(q)) - (val[v[k]] + float(p) * float(p))) / (2.0f * float(q - p));
-      if (s > z[k]) break;
-      --k;
-    }
-    ++k;
-    v[k] = t;
-    z[k] = s;
-    z[k + 1] = kInf;
-  }
-  if (k < 0) {
-    for (std::int64_t q = 0; q < n; ++q) out[q * out_stride] = kInf;
+  const auto at = [&](std::int64_t t) { return pos[t]; };
+  const auto value = [&](std::int64_t t) { return val[t]; };
+  if (lowerEnvelope(count, at, value, v, z) < 0) {
+    for (std::int64_t q = 0; q < n; ++q) out[q * out_stride] = std::numeric_limits<float>::infinity();
     return;
   }
   std::int64_t j = 0;
