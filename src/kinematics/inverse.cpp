@@ -308,29 +308,84 @@ constexpr int kBranches = 4;
 constexpr double kLimitSlack = 1e-10;  // margin (about rad) accepted as within the limits; clamped afterwards
 constexpr double kPhiTol = 1e-10;
 
+// The swivel evaluation is written once for "lanes": one swivel angle (double) or two at a time (two doubles in
+// an SSE2 register, GCC/Clang vector extensions), so that the uniform samples of an arc are evaluated in pairs.
+// The evaluation is a long dependent chain (square roots, divisions, the atan2s), so two independent chains in
+// one instruction stream cost little more than one. Both use the same operations in the same order: a swivel
+// angle gives bit-identical results in either.
+struct OneLane {
+  using D = double;
+  using M = bool;
+  static constexpr int kLanes = 1;
+  static D sel(M m, D a, D b) { return m ? a : b; }
+  static D sqrt(D x) { return std::sqrt(x); }
+  static D max(D a, D b) { return std::max(a, b); }  // (a < b) ? b : a
+  static D min(D a, D b) { return std::min(a, b); }  // (b < a) ? b : a
+  static D lane(D x, int) { return x; }
+  static bool lane(M m, int) { return m; }
+};
+
+#if defined(__GNUC__) && defined(__SSE2__)  // GCC and Clang
+#define NAOGRASP_SWIVEL_PAIRS 1
+struct TwoLanes {
+  typedef double D __attribute__((vector_size(16)));
+  using M = decltype(D{} < D{});  // the comparison result: 64-bit lanes, -1 or 0
+  static constexpr int kLanes = 2;
+  static D sel(M m, D a, D b) { return m ? a : b; }
+  static D sqrt(D x) { return _mm_sqrt_pd(x); }
+  static D max(D a, D b) { return a < b ? b : a; }
+  static D min(D a, D b) { return b < a ? b : a; }
+  static double lane(D x, int i) { return x[i]; }
+  static bool lane(M m, int i) { return m[i] != 0; }
+};
+#else
+#define NAOGRASP_SWIVEL_PAIRS 0
+#endif
+
+template <class O>
+inline typename O::D absT(typename O::D x) {
+  return O::sel(x < 0.0, -x, x);
+}
+
 // Elementary functions after Cephes (S. L. Moshier), full double precision in the ranges used here and several
 // times cheaper than glibc's correctly rounded ones, which dominated the profile.
 // atan(x) + base for the reduced argument |x| <= tan(pi/8) + a little (Cephes atan's rational approximation).
-inline double atanReduced(double x, double base, double more) {
-  const double z = x * x;
-  const double p =
-      (((-8.750608600031904122785e-1 * z - 1.615753718733365076637e1) * z - 7.500855792314704667340e1) * z -
-       1.228866684490136173410e2) * z - 6.485021904942025371773e1;
-  const double q = ((((z + 2.485846490142306297962e1) * z + 1.650270098316988542046e2) * z +
-                     4.328810604912902668951e2) * z + 4.853903996359136964868e2) * z + 1.945506571482613964425e2;
+template <class D>
+inline D atanReduced(D x, D base, D more) {
+  const D z = x * x;
+  const D p = (((-8.750608600031904122785e-1 * z - 1.615753718733365076637e1) * z - 7.500855792314704667340e1) * z -
+               1.228866684490136173410e2) * z - 6.485021904942025371773e1;
+  const D q = ((((z + 2.485846490142306297962e1) * z + 1.650270098316988542046e2) * z +
+                4.328810604912902668951e2) * z + 4.853903996359136964868e2) * z + 1.945506571482613964425e2;
   return base + (x * (z * p / q) + x + more);
 }
+constexpr double kPiOver4Low = 0.5 * 6.123233995736765886130e-17;  // pi/4 - double(pi/4)
 
+// atan2: atan(lo / hi) in [0, pi/4]; above 0.66 as pi/4 + atan((lo - hi) / (lo + hi)), one division either way.
 inline double fastAtan2(double y, double x) {
   const double ax = std::abs(x), ay = std::abs(y);
   const double hi = std::max(ax, ay), lo = std::min(ax, ay);
   if (!(hi > 0.0)) return 0.0;
-  // atan(lo / hi) in [0, pi/4]; above 0.66 as pi/4 + atan((lo - hi) / (lo + hi)), one division either way.
-  double a = lo > 0.66 * hi ? atanReduced((lo - hi) / (lo + hi), kPi / 4, 0.5 * 6.123233995736765886130e-17)
-                            : atanReduced(lo / hi, 0.0, 0.0);
+  double a = lo > 0.66 * hi ? atanReduced((lo - hi) / (lo + hi), kPi / 4, kPiOver4Low) : atanReduced(lo / hi, 0.0, 0.0);
   if (ay > ax) a = kPi / 2 - a;
   if (x < 0.0) a = kPi - a;
   return y < 0.0 ? -a : a;
+}
+
+// fastAtan2 for lanes, by selects instead of jumps (the same operations, so the same results for finite input).
+template <class O>
+inline typename O::D atan2T(typename O::D y, typename O::D x) {
+  using D = typename O::D;
+  const D ax = absT<O>(x), ay = absT<O>(y);
+  const D hi = O::max(ax, ay), lo = O::min(ax, ay);
+  const auto big = lo > 0.66 * hi;
+  const D num = O::sel(big, lo - hi, lo);
+  const D den = O::sel(big, lo + hi, hi);
+  const D t = num / O::sel(den > 0.0, den, D{} + 1.0);  // atan2(0, 0) = 0
+  D a = atanReduced<D>(t, O::sel(big, D{} + kPi / 4, D{}), O::sel(big, D{} + kPiOver4Low, D{}));
+  a = O::sel(ay > ax, kPi / 2 - a, a);
+  a = O::sel(x < 0.0, kPi - a, a);
+  return O::sel(y < 0.0, -a, a);
 }
 
 // sin and cos of |x| <= a few turns.
@@ -387,8 +442,14 @@ struct Wedge {
     double s_half;
     fastSinCos(half, s_half, cos_half);
   }
-  double margin(double cq, double sq) const { return cq * cc + sq * sc - cos_half; }
-  double slope(double cq, double sq) const { return cq * sc - sq * cc; }  // d margin / dq = -sin(q - centre)
+  template <class D>
+  D margin(D cq, D sq) const {
+    return cq * cc + sq * sc - cos_half;
+  }
+  template <class D>
+  D slope(D cq, D sq) const {  // d margin / dq = -sin(q - centre)
+    return cq * sc - sq * cc;
+  }
 };
 
 // One branch at one swivel angle. Trivially constructible (arrays of them live on the stack per query).
@@ -411,40 +472,6 @@ struct SwivelBranch {
   Wedge yaw, roll;
 };
 
-// The swivel evaluation is written once for "lanes": one swivel angle (double) or two at a time (two doubles in
-// an SSE2 register, GCC/Clang vector extensions), so that the uniform samples of an arc are evaluated in pairs.
-// The evaluation is a long dependent chain (square roots, divisions, the atan2s), so two independent chains in
-// one instruction stream cost little more than one. Both use the same operations in the same order: a swivel
-// angle gives bit-identical results in either.
-struct OneLane {
-  using D = double;
-  using M = bool;
-  static constexpr int kLanes = 1;
-  static D sel(M m, D a, D b) { return m ? a : b; }
-  static D sqrt(D x) { return std::sqrt(x); }
-  static D max(D a, D b) { return std::max(a, b); }  // (a < b) ? b : a
-  static D min(D a, D b) { return std::min(a, b); }  // (b < a) ? b : a
-  static D lane(D x, int) { return x; }
-  static bool lane(M m, int) { return m; }
-};
-
-#if defined(__GNUC__) && defined(__SSE2__)  // GCC and Clang
-#define NAOGRASP_SWIVEL_PAIRS 1
-struct TwoLanes {
-  typedef double D __attribute__((vector_size(16)));
-  using M = decltype(D{} < D{});  // the comparison result: 64-bit lanes, -1 or 0
-  static constexpr int kLanes = 2;
-  static D sel(M m, D a, D b) { return m ? a : b; }
-  static D sqrt(D x) { return _mm_sqrt_pd(x); }
-  static D max(D a, D b) { return a < b ? b : a; }
-  static D min(D a, D b) { return b < a ? b : a; }
-  static double lane(D x, int i) { return x[i]; }
-  static bool lane(M m, int i) { return m[i] != 0; }
-};
-#else
-#define NAOGRASP_SWIVEL_PAIRS 0
-#endif
-
 template <class D>
 struct V3 {
   D x, y, z;
@@ -456,34 +483,6 @@ inline V3<D> cross(const V3<D>& a, const V3<D>& b) {
 template <class D>
 inline D dot(const V3<D>& a, const V3<D>& b) {
   return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-
-template <class O>
-inline typename O::D absT(typename O::D x) {
-  return O::sel(x < 0.0, -x, x);
-}
-
-// fastAtan2 for lanes, by selects; the same operations as fastAtan2.
-template <class O>
-inline typename O::D atan2T(typename O::D y, typename O::D x) {
-  using D = typename O::D;
-  const D ax = absT<O>(x), ay = absT<O>(y);
-  const D hi = O::max(ax, ay), lo = O::min(ax, ay);
-  const auto big = lo > 0.66 * hi;
-  const D num = O::sel(big, lo - hi, lo);
-  const D den = O::sel(big, lo + hi, hi);
-  const D t = num / O::sel(den > 0.0, den, D{} + 1.0);  // atan2(0, 0) = 0
-  const D z = t * t;
-  const D p = (((-8.750608600031904122785e-1 * z - 1.615753718733365076637e1) * z - 7.500855792314704667340e1) * z -
-               1.228866684490136173410e2) * z - 6.485021904942025371773e1;
-  const D q = ((((z + 2.485846490142306297962e1) * z + 1.650270098316988542046e2) * z +
-                4.328810604912902668951e2) * z + 4.853903996359136964868e2) * z + 1.945506571482613964425e2;
-  const D base = O::sel(big, D{} + kPi / 4, D{});
-  const D more = O::sel(big, D{} + 0.5 * 6.123233995736765886130e-17, D{});
-  D a = base + (t * (z * p / q) + t + more);
-  a = O::sel(ay > ax, kPi / 2 - a, a);
-  a = O::sel(x < 0.0, kPi - a, a);
-  return O::sel(y < 0.0, -a, a);
 }
 
 // Joints, cost, margin and their derivatives of one branch at the swivel angles phi (cos, sin given), one per
@@ -550,13 +549,13 @@ void swivelEvalT(const SwivelBranch& br, typename O::D phi, typename O::D cphi, 
   const D dq[4] = {lambda * n1, lambda * n2, lambda * n3, lambda * n4};
   D dcost = D{};
   for (int i = 0; i < 4; ++i) dcost += 2.0 * pb.w[i] * (q[i] - pb.s[i]) * dq[i];
-  D g = c3 * br.yaw.cc + s3 * br.yaw.sc - br.yaw.cos_half;  // the Wedge margin and slope of the elbow yaw
-  D dg = (c3 * br.yaw.sc - s3 * br.yaw.cc) * dq[2];
+  D g = br.yaw.margin(c3, s3);
+  D dg = br.yaw.slope(c3, s3) * dq[2];
   if (br.check_roll) {
-    const D g4 = c4 * br.roll.cc + s4 * br.roll.sc - br.roll.cos_half;
+    const D g4 = br.roll.margin(c4, s4);
     const auto lower = g4 < g;
     g = O::sel(lower, g4, g);
-    dg = O::sel(lower, (c4 * br.roll.sc - s4 * br.roll.cc) * dq[3], dg);
+    dg = O::sel(lower, br.roll.slope(c4, s4) * dq[3], dg);
   }
   for (int l = 0; l < O::kLanes; ++l) {
     SwivelPoint& p = o[l];
@@ -585,6 +584,19 @@ inline void swivelAt(const SwivelBranch& br, double phi, SwivelPoint& out) {
   double s, c;
   fastSinCos(phi, s, c);
   swivelEval(br, phi, c, s, out);
+}
+
+// Two swivel angles of one branch evaluated together (in two lanes where available), written to out[0], out[1].
+inline void swivelPair(const SwivelBranch& br, double p0, double p1, SwivelPoint* out) {
+#if NAOGRASP_SWIVEL_PAIRS
+  double s0, c0, s1, c1;
+  fastSinCos(p0, s0, c0);
+  fastSinCos(p1, s1, c1);
+  swivelEvalT<TwoLanes>(br, TwoLanes::D{p0, p1}, TwoLanes::D{c0, c1}, TwoLanes::D{s0, s1}, out);
+#else
+  swivelAt(br, p0, out[0]);
+  swivelAt(br, p1, out[1]);
+#endif
 }
 
 // Sets of swivel angles: sorted disjoint intervals within [-pi, pi].
@@ -987,18 +999,12 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
       int np = 0;
       const bool whole = len_arc >= 2.0 * kPi;  // the last sample is the first one again
       const int count = segs + (whole ? 0 : 1);
-      int j = 0;
-#if NAOGRASP_SWIVEL_PAIRS
-      for (; j + 1 < count; j += 2) {
-        const double p0 = a + len_arc * j / segs, p1 = a + len_arc * (j + 1) / segs;
-        double s0, c0, s1, c1;
-        fastSinCos(p0, s0, c0);
-        fastSinCos(p1, s1, c1);
-        swivelEvalT<TwoLanes>(br, TwoLanes::D{p0, p1}, TwoLanes::D{c0, c1}, TwoLanes::D{s0, s1}, pts + np);
-        np += 2;
+      auto sample = [&](int j) { return a + len_arc * j / segs; };
+      for (; np + 1 < count; np += 2) swivelPair(br, sample(np), sample(np + 1), pts + np);
+      if (np < count) {
+        swivelAt(br, sample(np), pts[np]);
+        ++np;
       }
-#endif
-      for (; j < count; ++j) swivelAt(br, a + len_arc * j / segs, pts[np++]);
       best.evals += np;
       if (whole) {
         pts[np] = pts[0];
@@ -1027,18 +1033,10 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
         }
         if (nn == 0) break;
         SwivelPoint mids[kMaxPoints];
+        auto midpoint = [&](int k) { return 0.5 * (pts[need[k]].phi + pts[need[k] + 1].phi); };
         int i = 0;
-#if NAOGRASP_SWIVEL_PAIRS
-        for (; i + 1 < nn; i += 2) {
-          const double p0 = 0.5 * (pts[need[i]].phi + pts[need[i] + 1].phi);
-          const double p1 = 0.5 * (pts[need[i + 1]].phi + pts[need[i + 1] + 1].phi);
-          double s0, c0, s1, c1;
-          fastSinCos(p0, s0, c0);
-          fastSinCos(p1, s1, c1);
-          swivelEvalT<TwoLanes>(br, TwoLanes::D{p0, p1}, TwoLanes::D{c0, c1}, TwoLanes::D{s0, s1}, mids + i);
-        }
-#endif
-        for (; i < nn; ++i) swivelAt(br, 0.5 * (pts[need[i]].phi + pts[need[i] + 1].phi), mids[i]);
+        for (; i + 1 < nn; i += 2) swivelPair(br, midpoint(i), midpoint(i + 1), mids + i);
+        if (i < nn) swivelAt(br, midpoint(i), mids[i]);
         best.evals += nn;
         // Merge from the back: mids[i] goes after pts[need[i]], and lands at need[i] + i + 1.
         int w = np + nn - 1, r = np - 1;
