@@ -22,25 +22,28 @@ void keepFreedMemory() {
 #endif
 }
 
+#if defined(__linux__)
+namespace {
+// madvise on the part of [p, p + bytes) that lies on whole `align`-sized blocks (nothing if there is none).
+void adviseInside(void* p, std::size_t bytes, std::uintptr_t align, int advice) noexcept {
+  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(p) + align - 1) & ~(align - 1);
+  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(align - 1);
+  if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, advice);
+}
+}  // namespace
+#endif
+
 void prepareForFirstWrite(void* p, std::size_t bytes) noexcept {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
-  constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
-  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
-  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(kHuge - 1);
-  if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  adviseInside(p, bytes, std::uintptr_t(2) << 20, MADV_HUGEPAGE);
 #endif
 #if defined(__linux__) && defined(MADV_POPULATE_WRITE)
   // And every page of it mapped in one call rather than one fault per page (Linux 5.14+; older kernels
   // refuse the advice, and the pages fault in as before).
-  const std::uintptr_t page = 4096;
-  const std::uintptr_t b = (reinterpret_cast<std::uintptr_t>(p) + page - 1) & ~(page - 1);
-  const std::uintptr_t e = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(page - 1);
-  if (e > b) (void)madvise(reinterpret_cast<void*>(b), e - b, MADV_POPULATE_WRITE);
+  adviseInside(p, bytes, 4096, MADV_POPULATE_WRITE);
 #endif
-#if !defined(__linux__)
   (void)p;
   (void)bytes;
-#endif
 }
 
 }  // namespace naograsp

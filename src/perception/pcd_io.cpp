@@ -399,15 +399,14 @@ Cloud parsePcd(const std::string& bytes, const std::string& src) {
   cloud.height = static_cast<std::uint32_t>(height);
   for (int k = 0; k < 7; ++k) cloud.viewpoint[k] = viewpoint[k];
   // The arrays' pages prepared before their first write (huge pages, mapped in one call).
-  cloud.xyz.reserve(n);
-  prepareForFirstWrite(cloud.xyz.data(), n * sizeof(Xyz));
-  cloud.xyz.resize(n);
-  if (fc) {
-    cloud.rgba.reserve(n);
-    prepareForFirstWrite(cloud.rgba.data(), n * 4);
-    cloud.rgba.resize(n);
-  }
-  if (fl) cloud.label.resize(n);
+  auto allocate = [n](auto& v) {
+    v.reserve(n);
+    prepareForFirstWrite(v.data(), n * sizeof(v[0]));
+    v.resize(n);
+  };
+  allocate(cloud.xyz);
+  if (fc) allocate(cloud.rgba);
+  if (fl) allocate(cloud.label);
 
   if (block) {
     auto at = [&](const Field* f, std::size_t i) -> const unsigned char* {
