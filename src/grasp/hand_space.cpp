@@ -18,15 +18,19 @@ HandIkMap::HandIkMap(const kinematics::ArmModel& arm, JointVector reference, con
       arm_checker_(dynamic_cast<const mapping::ArmStateChecker*>(checker)),
       samples_(std::max(1, redundancy_samples)) {}
 
-std::size_t HandIkMap::PointHash::operator()(const Vec3& p) const noexcept {
-  std::size_t h = 0;
-  for (int i = 0; i < 3; ++i) {
+namespace {
+// Hash of n doubles' bit patterns (the keys are compared bit for bit: -0.0 and 0.0 differ, NaN never matches).
+std::size_t hashBits(const double* x, int n, std::size_t h) noexcept {
+  for (int i = 0; i < n; ++i) {
     std::uint64_t bits;
-    std::memcpy(&bits, &p[i], sizeof bits);
+    std::memcpy(&bits, &x[i], sizeof bits);
     h ^= std::hash<std::uint64_t>()(bits) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
   }
   return h;
 }
+}  // namespace
+
+std::size_t HandIkMap::PointHash::operator()(const Vec3& p) const noexcept { return hashBits(p.data(), 3, 0); }
 
 bool HandIkMap::PointEq::operator()(const Vec3& a, const Vec3& b) const noexcept {
   return std::memcmp(a.data(), b.data(), 3 * sizeof(double)) == 0;
@@ -145,39 +149,35 @@ bool HandSpaceChecker::isMotionValid(const JointVector& a, const JointVector& b)
   return true;
 }
 
-namespace {
-std::vector<double> motionKey(const JointVector& qa, const JointVector& qb) {
-  std::vector<double> k(static_cast<std::size_t>(qa.size() + qb.size()));
-  std::copy(qa.data(), qa.data() + qa.size(), k.begin());
-  std::copy(qb.data(), qb.data() + qb.size(), k.begin() + qa.size());
+HandSpaceChecker::MotionKey HandSpaceChecker::keyOf(const JointVector& qa, const JointVector& qb) noexcept {
+  MotionKey k;
+  k.n = static_cast<int>(qa.size() + qb.size());
+  std::copy(qa.data(), qa.data() + qa.size(), k.v.begin());
+  std::copy(qb.data(), qb.data() + qb.size(), k.v.begin() + qa.size());
   return k;
 }
-}  // namespace
 
-std::size_t HandSpaceChecker::KeyHash::operator()(const std::vector<double>& k) const noexcept {
-  std::size_t h = k.size();
-  for (const double x : k) {
-    std::uint64_t bits;
-    std::memcpy(&bits, &x, sizeof bits);
-    h ^= std::hash<std::uint64_t>()(bits) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
-  }
-  return h;
+bool HandSpaceChecker::MotionKey::operator==(const MotionKey& o) const noexcept {
+  return n == o.n && std::memcmp(v.data(), o.v.data(), std::size_t(n) * sizeof(double)) == 0;
+}
+
+std::size_t HandSpaceChecker::MotionHash::operator()(const MotionKey& k) const noexcept {
+  return hashBits(k.v.data(), k.n, std::size_t(k.n));
 }
 
 bool HandSpaceChecker::knownValidMotion(const JointVector& qa, const JointVector& qb) const {
-  // Bit-for-bit keys: -0.0 and 0.0 differ, NaN never matches (never valid anyway), as with the IK map.
-  const auto key = motionKey(qa, qb);
+  // Bit-for-bit keys, as with the IK map's cache.
+  const MotionKey key = keyOf(qa, qb);
   const std::lock_guard<std::mutex> lock(motions_->mutex);
-  const auto it = motions_->valid.find(key);
-  return it != motions_->valid.end() && std::memcmp(it->data(), key.data(), key.size() * sizeof(double)) == 0;
+  return motions_->valid.count(key) != 0;
 }
 
 void HandSpaceChecker::rememberValidMotion(const JointVector& qa, const JointVector& qb) const {
   constexpr std::size_t kMaxEntries = 1 << 16;
-  auto key = motionKey(qa, qb);
+  const MotionKey key = keyOf(qa, qb);
   const std::lock_guard<std::mutex> lock(motions_->mutex);
   if (motions_->valid.size() >= kMaxEntries) motions_->valid.clear();
-  motions_->valid.insert(std::move(key));
+  motions_->valid.insert(key);
 }
 
 }  // namespace naograsp::grasp

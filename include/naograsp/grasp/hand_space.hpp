@@ -8,6 +8,7 @@
 /// (so an edge never hides a branch switch of the IK) and the joint motion between them is free.
 
 #include <memory>
+#include <array>
 #include <mutex>
 #include <optional>
 #include <unordered_map>
@@ -84,13 +85,20 @@ class HandSpaceChecker final : public planning::StateChecker {
   const planning::StateChecker& joints_;
   double resolution_m_;
   double max_jump_rad_;
-  struct KeyHash {
-    std::size_t operator()(const std::vector<double>& k) const noexcept;
+  /// A joint motion as (qa, qb) concatenated, compared bit for bit (no allocation per lookup).
+  struct MotionKey {
+    std::array<double, 2 * JointVector::MaxRowsAtCompileTime> v{};
+    int n = 0;
+    bool operator==(const MotionKey& o) const noexcept;
   };
-  /// The joint motions found valid so far, as (qa, qb) concatenated.
+  struct MotionHash {
+    std::size_t operator()(const MotionKey& k) const noexcept;
+  };
+  static MotionKey keyOf(const JointVector& qa, const JointVector& qb) noexcept;
+  /// The joint motions found valid so far.
   struct Motions {
     std::mutex mutex;
-    std::unordered_set<std::vector<double>, KeyHash> valid;
+    std::unordered_set<MotionKey, MotionHash> valid;
   };
   std::unique_ptr<Motions> motions_ = std::make_unique<Motions>();
 };
