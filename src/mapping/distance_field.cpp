@@ -8,11 +8,9 @@
 #include <cstdlib>
 #include <limits>
 #include <new>
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/memory.hpp"
 #include "naograsp/mapping/occupancy_map.hpp"
 
 namespace naograsp::mapping {
@@ -29,9 +27,7 @@ void* allocateLarge(std::size_t bytes) {
   const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
   void* p = nullptr;
   if (posix_memalign(&p, kHuge, rounded) != 0 || !p) throw std::bad_alloc();
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  (void)madvise(p, rounded, MADV_HUGEPAGE);  // advice only: without huge pages the memory is the same
-#endif
+  prepareForFirstWrite(p, rounded);  // advice only (huge pages, mapped in one call): the memory is the same
   return p;
 }
 
