@@ -218,11 +218,14 @@ std::vector<JointVector> shortcutPathGreedy(const std::vector<JointVector>& path
     return checker.isMotionValid(a, b);
   };
   std::vector<JointVector> p = pruneVertices(path, valid);
-  // One sweep: more sweeps shorten the obstacle scene's paths by a few per cent more but cost more
-  // checks than the shorter path saves later (grasp_bench: 57.5-58.5 ms with one, 59.7-60.7 with two).
-  if (p.size() >= 3) {
+  // Three sweeps at most, fewer when one gains nothing. On the obstacle scene (grasp_bench, one machine)
+  // 1 / 2 / 3 / 5 sweeps gave a 5.42 / 5.33 / 5.17 / 5.05 s trajectory for 42.0 / 43.6 / 46 / 51 ms of
+  // run: past three, a sweep costs more planning time than it saves the robot per millisecond spent.
+  constexpr int kCornerSweeps = 3;
+  for (int sweep = 0; sweep < kCornerSweeps && p.size() >= 3; ++sweep) {
     auto q = cutCorners(p, valid);
-    if (pathLength(q) < pathLength(p)) p.swap(q);
+    if (!(pathLength(q) < pathLength(p))) break;
+    p.swap(q);
   }
   return pathLength(p) < pathLength(path) ? p : path;
 }

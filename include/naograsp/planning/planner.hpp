@@ -186,13 +186,13 @@ std::vector<JointVector> shortcutPath(const std::vector<JointVector>& path, cons
 /// Deterministic shortcutting (no random draws: the same path always gives the same result). Vertex
 /// pruning first: from the start, the farthest later vertex joined to the current one by a valid straight
 /// edge is the next vertex (the last vertex tried first, then the ones between by bisection: a heuristic,
-/// validity along a path is not monotone; with none, the path's own edge). Then one sweep of corner
-/// cutting: each corner v between a (the last point kept) and b is replaced by the points v + t (a - v) and
+/// validity along a path is not monotone; with none, the path's own edge). Then up to three sweeps of
+/// corner cutting (fewer when a sweep does not shorten the path): each corner v between a (the last point kept) and b is replaced by the points v + t (a - v) and
 /// v + t (b - v), for the largest t of 1/2, 1/4, 1/8 whose three new edges are valid. Every edge of the
 /// result passed `checker` as it stands, endpoints and direction, which matters for sampling checkers (the
 /// one exception: where no farther vertex is reachable, the path's own edge is kept even if its check
 /// fails, as the planner's). Never lengthens the path; counts motion checks in `motion_checks`: about
-/// log2(vertices) + 1 per vertex kept plus at most 9 per corner, instead of one per random attempt.
+/// log2(vertices) + 1 per vertex kept plus at most 9 per corner and sweep, instead of one per random attempt.
 std::vector<JointVector> shortcutPathGreedy(const std::vector<JointVector>& path, const StateChecker& checker,
                                             std::uint64_t* motion_checks = nullptr);
 
