@@ -88,8 +88,7 @@ TEST_F(Round2, LongOddAndNonUtf8NamesWork) {
   const test::RunResult c = test::runApp("cloud " + q(in) + " --out " + q(tmp_ + "/out"));
   EXPECT_EQ(c.exit_code, 0) << c.err;
   for (const auto& e : fs::directory_iterator(tmp_))
-    EXPECT_TRUE(e.path().filename() == "in" || e.path().filename() == "out" || e.path() == long_name ||
-                e.path().filename() == ".out.naograsp-lock")
+    EXPECT_TRUE(e.path().filename() == "in" || e.path().filename() == "out" || e.path() == long_name)
         << e.path() << " was written outside the output folder";
   bool escaped = false;
   for (const auto& e : fs::recursive_directory_iterator(tmp_ + "/out"))

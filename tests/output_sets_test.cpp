@@ -11,9 +11,13 @@
 #include <map>
 #include <optional>
 #include <regex>
+#include <atomic>
+#include <thread>
+#include <vector>
 #include <string>
 
 #include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/error.hpp"
 #include "naograsp/core/output_set.hpp"
 #include "test_support.hpp"
 
@@ -31,12 +35,11 @@ std::map<std::string, std::string> snapshot(const std::string& dir) {
   return m;
 }
 
-// Nothing but `keep` (names) in `dir`: no staging folder, no temporary file left beside the outputs.
+// Nothing but `keep` (names) in `dir`: no staging folder, lock file or temporary file left beside the outputs.
 void expectOnly(const std::string& dir, const std::vector<std::string>& keep) {
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string n = e.path().filename().string();
-    const bool lock = n.size() > 14 && n.compare(n.size() - 14, 14, ".naograsp-lock") == 0;
-    EXPECT_TRUE(lock || std::find(keep.begin(), keep.end(), n) != keep.end()) << e.path() << " left behind";
+    EXPECT_TRUE(std::find(keep.begin(), keep.end(), n) != keep.end()) << e.path() << " left behind";
   }
 }
 
@@ -111,9 +114,42 @@ TEST_F(OutputSets, ASecondWriterIsRefusedWhileOneHoldsTheFolder) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_TRUE(std::regex_search(r.err, std::regex(R"(/p: another naograsp run is writing this folder)"))) << r.err;
   EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(fs::exists(tmp_ + "/.p.naograsp-lock"));  // the refused run left the holder's lock in place
   holder.reset();  // released (not committed): the next run goes ahead
+  EXPECT_FALSE(fs::exists(tmp_ + "/.p.naograsp-lock"));
   EXPECT_EQ(test::runApp(plan(out, "--iterations 7000")).exit_code, 0);
   EXPECT_TRUE(fs::exists(out + "/path.csv"));
+  expectOnly(tmp_, {"p"});
+}
+
+// The lock file is removed when the lock is released; writers racing for the same folder still never
+// hold it at the same time (one that locked a file unlinked meanwhile takes the lock again).
+TEST_F(OutputSets, RacingWritersNeverHoldTheFolderTogether) {
+  const std::string out = tmp_ + "/race";
+  std::atomic<int> inside{0}, most{0}, held{0}, refused{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&] {
+      for (int k = 0; k < 300; ++k) {
+        try {
+          OutputFolder f(out, "test");
+          const int n = ++inside;
+          int m = most.load();
+          while (n > m && !most.compare_exchange_weak(m, n)) {
+          }
+          ++held;
+          std::this_thread::yield();
+          --inside;
+        } catch (const IoError&) {
+          ++refused;
+        }
+      }
+    });
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(most.load(), 1) << "two writers held the folder at once";
+  EXPECT_GT(held.load(), 0);
+  EXPECT_EQ(held.load() + refused.load(), 1200);
+  expectOnly(tmp_, {});
 }
 
 TEST_F(OutputSets, AFolderNaograspDidNotWriteIsNeverReplaced) {

@@ -88,46 +88,68 @@ OutputFolder::OutputFolder(std::string dir, const std::string& command) : dir_(s
   }
   old_ = sibling(dir_, ".naograsp-old");
   lock_path_ = sibling(dir_, ".naograsp-lock");
-  lock_fd_ = ::open(lock_path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0) throw IoError(dir_ + ": cannot create the lock file " + lock_path_ + " (" + why() + ")");
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    ::close(lock_fd_);
-    lock_fd_ = -1;
-    throw IoError(dir_ + ": another naograsp run is writing this folder (lock " + lock_path_ + " is held)");
-  }
-  // The target: absent, or a folder an earlier run published, or empty. Never a link, file or device.
-  struct stat st {};
-  if (::lstat(dir_.c_str(), &st) == 0) {
-    std::string problem;
-    if (S_ISLNK(st.st_mode)) problem = "exists and is a symbolic link; refusing to replace it with the output folder";
-    else if (!S_ISDIR(st.st_mode)) problem = "exists and is not a folder";
-    else if (!fs::exists(fs::path(dir_) / kMarker) && !fs::is_empty(dir_))
-      problem = std::string("exists and holds files not written by naograsp (no ") + kMarker +
-                "); refusing to replace them: choose a new output folder or empty this one";
-    if (!problem.empty()) {
+  // The lock file is removed when the lock is released (releaseLock), so a lock taken on a file that was
+  // unlinked meanwhile is no lock: it is taken again until the file locked is the one at the path.
+  for (int attempt = 0;; ++attempt) {
+    lock_fd_ = ::open(lock_path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (lock_fd_ < 0) throw IoError(dir_ + ": cannot create the lock file " + lock_path_ + " (" + why() + ")");
+    if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
       ::close(lock_fd_);
       lock_fd_ = -1;
-      throw IoError(dir_ + ": " + problem);
+      throw IoError(dir_ + ": another naograsp run is writing this folder (lock " + lock_path_ + " is held)");
     }
-  }
-  // Leftovers of a run that was killed (we hold the lock, so they are nobody's).
-  std::error_code ec;
-  fs::remove_all(staging_, ec);
-  fs::remove_all(old_, ec);
-  if (::mkdir(staging_.c_str(), 0755) != 0) {
-    const std::string w = why();
+    struct stat held {}, named {};
+    if (::fstat(lock_fd_, &held) == 0 && ::stat(lock_path_.c_str(), &named) == 0 && held.st_dev == named.st_dev &&
+        held.st_ino == named.st_ino)
+      break;
     ::close(lock_fd_);
     lock_fd_ = -1;
-    throw IoError(dir_ + ": cannot create the staging folder " + staging_ + " (" + w + ")");
+    if (attempt == 100) throw IoError(dir_ + ": cannot take the lock " + lock_path_ + " (it keeps being replaced)");
   }
-  // Flushed by commit() with the rest of the set (a run that fails never pays for it).
-  writeFileSetAtomic(staging_, {{kMarker, "written by naograsp " + command + "\n"}}, FlushToDisk::kLater);
+  // From here on a failure releases the lock (and removes its file) before it is reported.
+  try {
+    // The target: absent, or a folder an earlier run published, or empty. Never a link, file or device.
+    struct stat st {};
+    if (::lstat(dir_.c_str(), &st) == 0) {
+      std::string problem;
+      if (S_ISLNK(st.st_mode)) problem = "exists and is a symbolic link; refusing to replace it with the output folder";
+      else if (!S_ISDIR(st.st_mode)) problem = "exists and is not a folder";
+      else if (!fs::exists(fs::path(dir_) / kMarker) && !fs::is_empty(dir_))
+        problem = std::string("exists and holds files not written by naograsp (no ") + kMarker +
+                  "); refusing to replace them: choose a new output folder or empty this one";
+      if (!problem.empty()) throw IoError(dir_ + ": " + problem);
+    }
+    // Leftovers of a run that was killed (we hold the lock, so they are nobody's).
+    std::error_code ec;
+    fs::remove_all(staging_, ec);
+    fs::remove_all(old_, ec);
+    if (::mkdir(staging_.c_str(), 0755) != 0)
+      throw IoError(dir_ + ": cannot create the staging folder " + staging_ + " (" + why() + ")");
+    try {
+      // Flushed by commit() with the rest of the set (a run that fails never pays for it).
+      writeFileSetAtomic(staging_, {{kMarker, "written by naograsp " + command + "\n"}}, FlushToDisk::kLater);
+    } catch (...) {
+      fs::remove_all(staging_, ec);
+      throw;
+    }
+  } catch (...) {
+    releaseLock();
+    throw;
+  }
 }
 
 OutputFolder::~OutputFolder() {
   std::error_code ec;
   if (!committed_) fs::remove_all(staging_, ec);
-  if (lock_fd_ >= 0) ::close(lock_fd_);
+  releaseLock();
+}
+
+void OutputFolder::releaseLock() noexcept {
+  if (lock_fd_ < 0) return;
+  // Unlinked while still held: a run waiting on this file finds it is no longer the one at the path.
+  ::unlink(lock_path_.c_str());
+  ::close(lock_fd_);
+  lock_fd_ = -1;
 }
 
 std::string OutputFolder::path(const std::string& name) const { return staging_ + "/" + name; }

@@ -27,7 +27,8 @@ class OutputFolder {
   /// IoError naming `dir` if it is not a folder, holds files not written by naograsp, or another run is
   /// writing it (or the parent folder is not writable).
   OutputFolder(std::string dir, const std::string& command);
-  ~OutputFolder();  ///< Not committed: the staging folder is removed, the target untouched. Releases the lock.
+  ~OutputFolder();  ///< Not committed: the staging folder is removed, the target untouched. Releases the lock
+                   ///< and removes its file (.NAME.naograsp-lock beside the folder).
   OutputFolder(const OutputFolder&) = delete;
   OutputFolder& operator=(const OutputFolder&) = delete;
 
@@ -45,6 +46,7 @@ class OutputFolder {
   void commit();
 
  private:
+  void releaseLock() noexcept;  ///< Removes the lock file and releases the lock (no-op when not held).
   std::string dir_, staging_, old_, lock_path_;
   int lock_fd_ = -1;
   bool committed_ = false;
