@@ -101,10 +101,7 @@ int runMap(const MapArgs& a) {
   if (!a.out.empty()) {
     // The .bt and its .json as one set: both written in full before either is renamed into place.
     PendingFiles files;
-    files.writeVia(a.out, [&](const std::string& tmp) {
-      built->map->writeBinary(tmp);
-      return true;
-    });
+    files.writeVia(a.out, [&](const std::string& tmp) { return built->map->writeBinaryTo(tmp); });
     files.write(std::filesystem::path(a.out).replace_extension(".json").string(), jsonText(j));
     files.commit();
   }

@@ -37,11 +37,8 @@ void register_simulate(CLI::App& root) {
     const perception::Capture cap = perception::renderScene(scene, rng);
     installStopHandlers();
     PendingFiles files;  // the capture and its truth as one set
-    files.writeVia(o->out, [&](const std::string& tmp) {
-      perception::savePcd(tmp, cap.cloud,
-                          o->compressed ? perception::PcdEncoding::kBinaryCompressed : perception::PcdEncoding::kBinary);
-      return true;
-    });
+    files.write(o->out, perception::encodePcd(cap.cloud, o->compressed ? perception::PcdEncoding::kBinaryCompressed
+                                                                         : perception::PcdEncoding::kBinary));
     if (!o->truth.empty()) files.write(o->truth, perception::truthToJson(cap.truth));
     files.commit();
     std::cout << o->out << ": scene " << scene.name << ", seed " << o->seed << ", " << cap.cloud.countFinite()

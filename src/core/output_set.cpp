@@ -250,7 +250,12 @@ void PendingFiles::commit() {
     if (std::rename(f.second.c_str(), f.first.c_str()) != 0)
       throw IoError(f.first + ": cannot rename the temporary file into place (" + why() + ")");
   committed_ = true;
-  for (const auto& f : files_) syncPath(parentOf(f.first), true);
+  std::vector<std::string> parents;  // each folder's entries flushed once
+  for (const auto& f : files_) {
+    std::string d = parentOf(f.first);
+    if (std::find(parents.begin(), parents.end(), d) == parents.end()) parents.push_back(std::move(d));
+  }
+  for (const auto& d : parents) syncPath(d, true);
 }
 
 }  // namespace naograsp

@@ -550,16 +550,18 @@ class QuietStderr {
 };
 }  // namespace
 
+bool OccupancyMap::writeBinaryTo(const std::string& tmp) const {
+  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+  if (!out) return false;
+  const QuietStderr quiet;
+  // writeBinaryConst: the tree is converted to maximum-likelihood on the fly, without pruning our copy.
+  if (!impl_->tree->writeBinaryConst(out)) return false;
+  out.flush();
+  return static_cast<bool>(out);
+}
+
 void OccupancyMap::writeBinary(const std::string& path) const {
-  writeAtomicVia(path, [&](const std::string& tmp) {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return false;
-    const QuietStderr quiet;
-    // writeBinaryConst: the tree is converted to maximum-likelihood on the fly, without pruning our copy.
-    if (!impl_->tree->writeBinaryConst(out)) return false;
-    out.flush();
-    return static_cast<bool>(out);
-  });
+  writeAtomicVia(path, [&](const std::string& tmp) { return writeBinaryTo(tmp); });
 }
 
 OccupancyMap OccupancyMap::readBinary(const std::string& path, const MapConfig& config) {

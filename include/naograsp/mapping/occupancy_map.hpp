@@ -131,6 +131,9 @@ class OccupancyMap {
   /// Writes OctoMap's binary `.bt` format (what octovis and `binvox2bt` users open), atomically.
   /// Throws IoError naming the path.
   void writeBinary(const std::string& path) const;
+  /// The same bytes written to `tmp` as they are, for a caller that flushes and renames it itself (one
+  /// file of a PendingFiles set). False if the file cannot be written.
+  bool writeBinaryTo(const std::string& tmp) const;
   /// Reads a `.bt` file. Throws IoError "<path>: ..." if missing or not a binary octree.
   static OccupancyMap readBinary(const std::string& path, const MapConfig& config = MapConfig());
 
