@@ -536,6 +536,38 @@ TEST(PositionIk, RoundTripsWithJointsAtTheirLimits) {
   }
 }
 
+// The closed form is exact up to rounding, which near singular arms reaches about 2e-11 m: a tolerance
+// below that (down to 1e-13 m) is met by the polish, not refused as a miss, and the polished answer is the
+// default tolerance's answer moved by at most 1e-7 rad (near singular arms a 1e-11 m miss is 1e-8 rad of joints),
+// so still the nearest solution.
+TEST(PositionIk, MeetsTolerancesBelowTheClosedFormsRounding) {
+  Rng rng(1213);
+  for (int dof : {4, 5}) {
+    for (Side side : {Side::kRight, Side::kLeft}) {
+      const ArmModel m = ArmModel::nao(side, dof);
+      PositionIkOptions tight;
+      tight.tolerance_m = 1e-13;
+      int polished = 0;
+      for (int k = 0; k < 5000; ++k) {
+        const JointVector q = randomInLimits(m, rng);
+        const Vec3 p = handPosition(m, q);
+        JointVector seed = k % 2 == 0 ? JointVector((m.lowerLimits() + m.upperLimits()) / 2) : randomInLimits(m, rng);
+        if (dof == 5) seed[4] = q[4];
+        const auto loose = solvePositionIk(m, p, seed);
+        ASSERT_TRUE(loose.ok()) << loose.message();
+        const auto r = solvePositionIk(m, p, seed, tight);
+        ASSERT_TRUE(r.ok()) << "dof " << dof << " q " << q.transpose() << ": " << r.message();
+        ASSERT_TRUE(m.withinLimits(*r)) << r->transpose();
+        EXPECT_LT((handPosition(m, *r) - p).norm(), 1.01e-13) << "q " << q.transpose();
+        EXPECT_LT((*r - *loose).norm(), 1e-7) << "q " << q.transpose();  // well inside the 1e-6 rad of "nearest"
+        if ((handPosition(m, *loose) - p).norm() > 1e-13) ++polished;
+      }
+      std::printf("dof %d %s: %d of 5000 answers needed the polish\n", dof, toString(side), polished);
+      EXPECT_GT(polished, 0);  // the case is exercised
+    }
+  }
+}
+
 TEST(NumericalIk, PositionSuccessFromRandomSeeds) {
   Rng rng(44), restarts(45);
   const ArmModel m = ArmModel::nao(Side::kRight, 4);

@@ -1087,6 +1087,47 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
 
 }  // namespace
 
+namespace {
+
+// The closed form per swivel angle is exact up to rounding, which near a singular arm (nearly stretched
+// elbow, shoulder near its pitch axis) grows to about 2e-11 m. An answer that misses by more than the
+// tolerance but less than kPolishBelowM is polished by minimum-norm Gauss-Newton steps on the four arm
+// joints (the wrist yaw kept), which move the joints least. The nearest answer often has a joint at a
+// limit: a joint the step would push out is held where it is and the step re-solved with the other three
+// (a second such joint ends the polish: two joints cannot meet three equations). A step that does not
+// reduce the miss ends it too.
+constexpr double kPolishBelowM = 1e-6;
+void polishPosition(const ArmModel& model, const Vec3& target, double tolerance_m, JointVector& q, double& err) {
+  ArmData data(model);
+  for (int it = 0; it < 4 && err > tolerance_m; ++it) {
+    computeJacobian(model, q, data);
+    Eigen::Matrix<double, 3, 4> J = data.jacobian.topLeftCorner<3, 4>();
+    const Vec3 e = target - handPointUrdf(model, q);
+    JointVector next = q;
+    int held = 0;
+    for (;;) {
+      const Eigen::LDLT<Eigen::Matrix3d> ldlt(J * J.transpose());
+      if (ldlt.info() != Eigen::Success) return;
+      const Eigen::Vector4d dq = J.transpose() * ldlt.solve(e);
+      if (!dq.allFinite()) return;
+      int out = -1;
+      for (int i = 0; i < 4; ++i) {
+        next[i] = q[i] + dq[i];
+        if (out < 0 && (next[i] < model.lowerLimits()[i] || next[i] > model.upperLimits()[i])) out = i;
+      }
+      if (out < 0) break;
+      if (++held == 2) return;
+      J.col(out).setZero();
+    }
+    const double next_err = (handPointUrdf(model, next) - target).norm();
+    if (!(next_err < err)) return;
+    q = next;
+    err = next_err;
+  }
+}
+
+}  // namespace
+
 Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_torso_m, const JointVector& seed,
                                     const PositionIkOptions& options) {
   const int n = model.dof();
@@ -1215,7 +1256,8 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
                                             "no solution within the joint limits reaches the target");
     }
   }
-  const double err = (handPointUrdf(model, best) - target_torso_m).norm();
+  double err = (handPointUrdf(model, best) - target_torso_m).norm();
+  if (err > options.tolerance_m && err < kPolishBelowM) polishPosition(model, target_torso_m, options.tolerance_m, best, err);
   if (err > options.tolerance_m) {
     char buf[120];
     std::snprintf(buf, sizeof buf, "best solution misses the target by %.3g m", err);

@@ -53,7 +53,7 @@ struct PositionIkOptions {
   /// Not used by solvePositionIk any more (it searches the swivel circle itself); kept for callers that
   /// size their own sampling of the redundancy from it (grasp::HandIkMap).
   int redundancy_samples = 24;
-  double tolerance_m = 1e-9;              ///< Required FK residual.
+  double tolerance_m = 1e-9;              ///< Required FK residual (met down to about 1e-14 m).
   std::optional<double> elbow_yaw_rad;    ///< Fix the redundancy (elbow yaw) instead of searching it.
   JointVector weights;                    ///< Per-joint weights of the distance to the seed (empty: all 1).
 };
@@ -67,6 +67,9 @@ struct PositionIkOptions {
 /// the elbow-yaw (and, where it can bind, elbow-roll) limits and the cost sampled with analytic derivatives,
 /// Newton steps for the limit boundaries and secant steps for the cost's stationary points, taken only on the
 /// segments whose cubic model can beat the best so far. With options.elbow_yaw_rad the elbow yaw is fixed.
+/// The closed form is exact up to rounding (about 2e-11 m near singular arms): an answer missing by more
+/// than options.tolerance_m but less than 1e-6 m is polished by minimum-norm Gauss-Newton steps on the arm
+/// joints within the limits (it moves by rounding only), so tolerances down to about 1e-14 m are met.
 /// Fails with kUnreachable (out of reach or no in-limits solution), kInvalidInput (bad seed/target).
 Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_torso_m, const JointVector& seed,
                                     const PositionIkOptions& options = {});
