@@ -518,8 +518,10 @@ TEST(PositionIk, RoundTripsWithJointsAtTheirLimits) {
         ASSERT_TRUE(m.withinLimits(*r)) << r->transpose();
         ASSERT_LT((handPosition(m, *r) - p).norm(), 1e-9) << "q " << q.transpose();
         // Seeded with the generating configuration, the answer is that configuration (the nearest possible).
-        // Known weakness: a seed exactly at a limit of a nearly stretched arm, where the in-limit piece of the
-        // family is a narrow sliver, is sometimes not found (about 1 % measured): counted, at most 2 % allowed.
+        // Known weakness: a seed exactly at a limit, where the in-limit piece of the family is a narrow sliver
+        // or a single point, is sometimes not found: counted, at most 1 % allowed. Measured 0.3 % (15 of
+        // 5336; 1.1 % before the elbow-yaw-limit candidates near the stretched elbow), mostly the folded
+        // elbow-roll limit with the elbow yaw at its limit.
         if (k % 3 == 0) {
           ++corner_seeded;
           if ((*r - seed).squaredNorm() > 1e-12) {
@@ -531,7 +533,7 @@ TEST(PositionIk, RoundTripsWithJointsAtTheirLimits) {
       }
       std::printf("dof %d %s: %d of %d configurations with joints at limits not recovered from themselves\n", dof,
                   toString(side), corner_not_recovered, corner_seeded);
-      EXPECT_LE(corner_not_recovered, corner_seeded / 50);
+      EXPECT_LE(corner_not_recovered, corner_seeded / 100);
     }
   }
 }

@@ -757,6 +757,8 @@ SwivelPoint illinois(const SwivelBranch& br, const SwivelPoint& A, const SwivelP
 }
 
 struct SwivelBest {
+  bool near_stretched = false;  // the family comes near the stretched elbow (denser sampling)
+  bool roll_binds = false;      // the elbow-roll limits cut some branch's range
   double cost = std::numeric_limits<double>::infinity();
   double q[4] = {0, 0, 0, 0};
   int evals = 0;
@@ -957,6 +959,7 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
   // Near the stretched elbow the elbow yaw swings fast along the circle and the in-limit pieces are narrow:
   // denser samples and refinement everywhere there.
   const bool near_stretched = alpha_lo < kNearStretchedRad;
+  best.near_stretched = near_stretched;
   const double swivel_step = near_stretched ? kSwivelStepNearStretched : kSwivelStep;
   const double max_joint_step = near_stretched ? kMaxJointStepNearStretched : kMaxJointStep;
   const double refine_floor = near_stretched ? -1e9 : -0.25;
@@ -985,6 +988,7 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
       overlaps = overlaps || (q4_start + k <= pb.hi[3] + kLimitSlack && q4_start + k + len >= pb.lo[3] - kLimitSlack);
     if (!overlaps) continue;
     br.check_roll = !(q4_start >= pb.lo[3] && q4_start + len <= pb.hi[3]);
+    best.roll_binds = best.roll_binds || br.check_roll;
     ArcSet arcs = shoulderArcs(pb, br.shoulder);
     // Join the pieces cut at +-pi.
     if (arcs.n >= 2 && arcs.a[0] == -kPi && arcs.b[arcs.n - 1] == kPi) {
@@ -1214,16 +1218,12 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
     pb.J1 = Vec3(P.z(), 0.0, -P.x());
     SwivelBest sb;
     const bool swivel_ok = solveSwivel(pb, sb);
-    if (swivel_ok) {
-      for (int i = 0; i < 4; ++i) best[i] = std::clamp(sb.q[i], pb.lo[i], pb.hi[i]);
-      if (n == 5) best[4] = q5;
-    } else {
-      // Last resort for targets whose in-limits family degenerates to a corner of the limits (hand points of
-      // configurations with several joints exactly at a limit): the elbow-yaw limits in closed form, then the
-      // numerical IK with its active set from the least infeasible swivel sample and from the seed.
+    // The in-limit members at the two elbow-yaw limits, in closed form, where they beat `best_cost`. A family
+    // can touch the limits at isolated points (the elbow-yaw and elbow-roll limits at once, near the
+    // stretched elbow) that the sampled swivel search does not see.
+    double best_cost = std::numeric_limits<double>::infinity();
+    auto atYawLimits = [&] {
       bool found = false;
-      // A family touching the elbow-yaw limits: the closed form at those two elbow yaws.
-      double best_cost = std::numeric_limits<double>::infinity();
       for (double q3 : {pb.lo[2], pb.hi[2]}) {
         std::array<JointVector, 4> sols;
         const int ns = positionIkAtElbowYaw(model, target_torso_m, q3, q5, sols);
@@ -1238,6 +1238,20 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
           }
         }
       }
+      return found;
+    };
+    if (swivel_ok) {
+      for (int i = 0; i < 4; ++i) best[i] = std::clamp(sb.q[i], pb.lo[i], pb.hi[i]);
+      if (n == 5) best[4] = q5;
+      if (sb.near_stretched && sb.roll_binds) {
+        best_cost = jointDistance2(best, seed, w);
+        atYawLimits();
+      }
+    } else {
+      // Last resort for targets whose in-limits family degenerates to a corner of the limits (hand points of
+      // configurations with several joints exactly at a limit): the elbow-yaw limits in closed form, then the
+      // numerical IK with its active set from the least infeasible swivel sample and from the seed.
+      bool found = atYawLimits();
       NumericalIkOptions no;
       no.tolerance_m = std::min(options.tolerance_m, 1e-10);
       for (int attempt = 0; attempt < 2 && !found; ++attempt) {
