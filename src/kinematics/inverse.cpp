@@ -1089,10 +1089,6 @@ bool solveSwivel(const SwivelProblem& pb, SwivelBest& best) {
   return std::isfinite(best.cost);
 }
 
-}  // namespace
-
-namespace {
-
 // The closed form per swivel angle is exact up to rounding, which near a singular arm (nearly stretched
 // elbow, shoulder near its pitch axis) grows to about 2e-11 m. An answer that misses by more than the
 // tolerance but less than kPolishBelowM is polished by minimum-norm Gauss-Newton steps on the four arm
