@@ -26,6 +26,20 @@ option(NAOGRASP_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz (needs cla
 # when our objects are compiled with a different alignment.
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# Position-independent code, so that the module libraries link into shared libraries and plugins (a Python
+# module, a ROS or MoveIt plugin) as well as into programs; a project that includes us may decide otherwise.
+# -fno-semantic-interposition keeps GCC's inlining and direct calls inside a library as without -fPIC.
+if(NOT DEFINED CMAKE_POSITION_INDEPENDENT_CODE)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+if(CMAKE_POSITION_INDEPENDENT_CODE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-fno-semantic-interposition NAOGRASP_HAS_NO_SEMANTIC_INTERPOSITION)
+  if(NAOGRASP_HAS_NO_SEMANTIC_INTERPOSITION)
+    add_compile_options(-fno-semantic-interposition)
+  endif()
+endif()
+
 find_program(NAOGRASP_LLD ld.lld)
 if(NAOGRASP_LLD)
   add_link_options(-fuse-ld=lld)

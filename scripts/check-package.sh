@@ -4,7 +4,8 @@
 # tests/package/consumer.cpp (FK, and the perception pipeline on clouds/clear.pcd after a trip through a PCL
 # cloud) three ways:
 #   1. find_package(naograsp CONFIG COMPONENTS kinematics perception) against the installed prefix, and
-#      without components for tests/package/consumer_all.cpp (every module: a calibration, a grasp run);
+#      without components for tests/package/consumer_all.cpp (every module: a calibration, a grasp run),
+#      and a shared library linking the kinematics module (tests/package/plugin.cpp: position-independent code);
 #   2. pkg-config (naograsp-kinematics, naograsp-perception) against the installed prefix;
 #   3. add_subdirectory() of this source tree (builds only the modules the program links).
 # Usage: scripts/check-package.sh BUILD_DIR [CXX_COMPILER]. Prints one line per step; exits 1 on the first
@@ -63,6 +64,8 @@ run_consumer "$work/find_package/naograsp_consumer" "find_package"
 out=$("$work/find_package/naograsp_consumer_all" "$here/calib/pairs_canonical.csv" "$here/clouds/grasp_clear.pcd" \
       "$here/calib/calib.yaml" "$here/grasp/grasp.yaml" 2>&1) || { echo "$out" >&2; fail "find_package: every module: the program failed"; }
 log "find_package, every module: $(tr '\n' ';' <<<"$out")"
+out=$("$work/find_package/naograsp_plugin_host" 2>&1) || { echo "$out" >&2; fail "find_package: the shared-library program failed"; }
+log "find_package, $out"
 
 # 2. pkg-config against the installed prefix.
 pc_flags=$(PKG_CONFIG_PATH="$prefix/$libdir/pkgconfig" pkg-config --cflags --libs naograsp-kinematics naograsp-perception) ||
