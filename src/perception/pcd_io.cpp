@@ -90,18 +90,25 @@ std::string lzfCompressWith(const unsigned char* in, std::size_t n, std::vector<
       lit_start += len;
     }
   };
+  // The three bytes at k as one little-endian word (a 4-byte load, so k + 3 < n); matches are searched
+  // while a fourth byte exists, the last three bytes are literals.
+  auto tri = [in](std::size_t k) {
+    std::uint32_t x;
+    std::memcpy(&x, in + k, 4);
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+    return x >> 8;
+#else
+    return x & 0xffffffu;
+#endif
+  };
   std::size_t i = 0;
-  while (i + 2 < n) {
-    const std::uint32_t v = (std::uint32_t(in[i]) << 16) | (std::uint32_t(in[i + 1]) << 8) | in[i + 2];
-    const std::uint32_t h = ((v * 2654435761u) >> (32 - kHashBits)) & ((1u << kHashBits) - 1);
+  while (i + 3 < n) {
+    const std::uint32_t v = tri(i);
+    const std::uint32_t h = (v * 2654435761u) >> (32 - kHashBits);
     const Pos cand_pos = table[h];
     table[h] = static_cast<Pos>(i);
-    if (cand_pos == kNone) {
-      ++i;
-      continue;
-    }
     const std::size_t cand = std::size_t(cand_pos);
-    if (i - cand <= kMaxOff && in[cand] == in[i] && in[cand + 1] == in[i + 1] && in[cand + 2] == in[i + 2]) {
+    if (cand_pos != kNone && i - cand <= kMaxOff && tri(cand) == v) {
       std::size_t len = 3;
       const std::size_t max_len = std::min(kMaxRef, n - i);
 #if defined(__GNUC__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
