@@ -80,6 +80,23 @@ TEST(Lzf, RoundTripsRandomAndRepetitiveBuffers) {
   }
 }
 
+// Every buffer of up to 16 bytes, flat and random: the end of the input (where the encoder stops searching
+// for matches) comes back exactly.
+TEST(Lzf, RoundTripsTinyBuffers) {
+  Rng rng(13);
+  for (std::size_t n = 0; n <= 16; ++n)
+    for (int alphabet : {1, 2, 256}) {
+      std::string buf(n, '\0');
+      for (auto& ch : buf) ch = static_cast<char>(rng.uniformInt(0, alphabet - 1));
+      const std::string comp = detail::lzfCompress(reinterpret_cast<const unsigned char*>(buf.data()), n);
+      std::string back(n, '\0');
+      ASSERT_TRUE(detail::lzfDecompress(reinterpret_cast<const unsigned char*>(comp.data()), comp.size(),
+                                        reinterpret_cast<unsigned char*>(back.data()), n))
+          << "n " << n << " alphabet " << alphabet;
+      ASSERT_EQ(back, buf) << "n " << n << " alphabet " << alphabet;
+    }
+}
+
 // Runs of short patterns (periods 1 to 40, as NaN coordinates make in a capture's field blocks) between random
 // bytes: the compressor emits back references that overlap their own output, which the decoder copies in
 // doubling chunks; every period and run length must come back exactly.
