@@ -106,7 +106,9 @@ OutputFolder::OutputFolder(std::string dir, const std::string& command) : dir_(s
     lock_fd_ = -1;
     if (attempt == 100) throw IoError(dir_ + ": cannot take the lock " + lock_path_ + " (it keeps being replaced)");
   }
-  // From here on a failure releases the lock (and removes its file) before it is reported.
+  // From here on a failure removes the staging folder if this run made it and releases the lock (and removes
+  // its file) before it is reported.
+  bool staged = false;
   try {
     // The target: absent, or a folder an earlier run published, or empty. Never a link, file or device.
     struct stat st {};
@@ -125,14 +127,12 @@ OutputFolder::OutputFolder(std::string dir, const std::string& command) : dir_(s
     fs::remove_all(old_, ec);
     if (::mkdir(staging_.c_str(), 0755) != 0)
       throw IoError(dir_ + ": cannot create the staging folder " + staging_ + " (" + why() + ")");
-    try {
-      // Flushed by commit() with the rest of the set (a run that fails never pays for it).
-      writeFileSetAtomic(staging_, {{kMarker, "written by naograsp " + command + "\n"}}, FlushToDisk::kLater);
-    } catch (...) {
-      fs::remove_all(staging_, ec);
-      throw;
-    }
+    staged = true;
+    // Flushed by commit() with the rest of the set (a run that fails never pays for it).
+    writeFileSetAtomic(staging_, {{kMarker, "written by naograsp " + command + "\n"}}, FlushToDisk::kLater);
   } catch (...) {
+    std::error_code ec;
+    if (staged) fs::remove_all(staging_, ec);
     releaseLock();
     throw;
   }
