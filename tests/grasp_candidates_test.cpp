@@ -8,6 +8,8 @@
 #include <random>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/rng.hpp"
@@ -184,7 +186,7 @@ namespace fs = std::filesystem;
 /// The bundled clear scene with the can moved to `center` (torso frame), rendered with seed 11.
 perception::Cloud canScene(const Vec3& center, const std::string& dir) {
   std::string text = readFile(repo("clouds/grasp_clear.yaml"));
-  const std::string from = "center_m: [0.17, -0.10, 0.025]";
+  const std::string from = "center_m: [0.22, -0.08, 0.025]";
   const auto at = text.find(from);
   EXPECT_NE(at, std::string::npos);
   std::ostringstream to;
@@ -267,8 +269,11 @@ TEST(GraspCandidatesRun, TheChosenGraspFitsTheHandAndTheArmStaysOutOfTheTrueCan)
 TEST(GraspCandidatesRun, RefusalsSayWhatWouldMakeAGraspExist) {
   const auto T = calibration::loadCalibration(repo("calib/calib.yaml"));
   auto c = candidateConfig();
-  // The bundled can is too near the body for the 4-DOF arm's approaches: the run says where to stand.
-  const auto near = workflow::runGrasp(perception::loadPcd(repo("clouds/grasp_clear.pcd")), T, c);
+  // The can 5 cm nearer the body (where the bundled scenes had it) is too near for the 4-DOF arm's
+  // approaches: the run says where to stand.
+  const std::string near_dir = test::makeTempDir("near");
+  const auto near = workflow::runGrasp(canScene(Vec3(0.17, -0.10, 0.025), near_dir), T, c);
+  fs::remove_all(near_dir);
   ASSERT_FALSE(near.ok());
   EXPECT_EQ(near.status(), Status::kUnreachable);
   EXPECT_NE(near.message().find("ALMotion.moveTo("), std::string::npos) << near.message();
@@ -283,6 +288,74 @@ TEST(GraspCandidatesRun, RefusalsSayWhatWouldMakeAGraspExist) {
   EXPECT_NE(heavy.message().find("payload 0.6 kg needs"), std::string::npos) << heavy.message();
   EXPECT_NE(heavy.message().find("RShoulderPitch, limit 1.329 N m"), std::string::npos) << heavy.message();
   fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace naograsp
+
+
+namespace naograsp {
+namespace {
+
+// The shipped default (grasp/grasp.yaml: candidates, the object put down on the table) on both bundled
+// scenes, measured against the simulator's truth files: the true can's and block's boxes (axis-aligned in
+// the torso frame, as the scenes place them), not the solids the planner used.
+TEST(GraspCandidatesRun, TheShippedDefaultGraspsTheBundledCanAndKeepsClearOfTheTrueSolids) {
+  const auto T = calibration::loadCalibration(repo("calib/calib.yaml"));
+  for (const std::string scene : {"grasp_clear", "grasp_obstacle"}) {
+    SCOPED_TRACE(scene);
+    auto c = grasp::loadGraspConfig(repo("grasp/grasp.yaml"));
+    EXPECT_EQ(c.grasp.mode, grasp::GraspMode::kCandidates);
+    EXPECT_TRUE(c.place_on_table);
+    c.planner.time_s = 600.0;
+    const auto r = workflow::runGrasp(perception::loadPcd(repo("clouds/" + scene + ".pcd")), T, c);
+    ASSERT_TRUE(r.ok()) << r.message();
+    ASSERT_TRUE(r->check.ok()) << r->check.first_problem;
+    ASSERT_GE(r->chosen, 0);
+    const auto truth = nlohmann::json::parse(readFile(repo("clouds/" + scene + ".truth.json")));
+    mapping::Box can;
+    std::vector<mapping::Box> obstacles;
+    bool found = false;
+    for (const auto& o : truth["objects"]) {
+      mapping::Box b;
+      const auto& bt = o["box_torso"];
+      b.T_torso_box.translation() = Vec3(bt["center_m"][0], bt["center_m"][1], bt["center_m"][2]);
+      b.half_extents = 0.5 * Vec3(bt["size_m"][0], bt["size_m"][1], bt["size_m"][2]);
+      if (o["target"].get<bool>()) {
+        can = b;
+        found = true;
+      } else if (o["role"] == "obstacle") {
+        obstacles.push_back(b);
+      }
+    }
+    ASSERT_TRUE(found);
+    EXPECT_EQ(obstacles.size(), scene == "grasp_obstacle" ? 1u : 0u);
+    const auto& k = r->candidates[std::size_t(r->chosen)];
+    // The fingers close on the true can: across its diameter, at its axis, between its bottom and top.
+    EXPECT_NEAR(k.width_m, 2 * can.half_extents.x(), 0.003);
+    const Vec3 axis = can.T_torso_box.translation();
+    EXPECT_LT(std::hypot(k.contact_point.x() - axis.x(), k.contact_point.y() - axis.y()), 0.005);
+    EXPECT_GT(k.contact_point.z(), axis.z() - can.half_extents.z());
+    EXPECT_LT(k.contact_point.z(), axis.z() + can.half_extents.z());
+    const auto arm = kinematics::ArmModel::nao(c.side, 4);
+    const double t1 = labelTime(*r, "p1"), t2 = labelTime(*r, "p2"), end = r->trajectory.duration();
+    ASSERT_GT(t2, t1);
+    ASSERT_GT(t1, 0.0);
+    // Until the pre-grasp the whole arm and the open fingers keep 5 mm from the true can; until the fingers
+    // close, the upper arm and forearm do.
+    EXPECT_GT(axisClearance(*r, arm, can, 0.0, t1, 0, 3), 0.005);
+    EXPECT_GT(axisClearance(*r, arm, can, 0.0, t2, 0, 1), 0.005);
+    // The arm's axis (to the open fingertips before the grasp, to the hand point after) never enters the
+    // true block, and keeps more than the forearm's radius from it.
+    for (const auto& b : obstacles) {
+      EXPECT_GT(axisClearance(*r, arm, b, 0.0, t2, 0, 3), c.collision.forearm_radius_m);
+      EXPECT_GT(axisClearance(*r, arm, b, t2, end, 0, 2), c.collision.forearm_radius_m);
+    }
+    // The hand at p2 is at the chosen grasp point (FK of the sent joints).
+    for (std::size_t i = 0; i < r->trajectory.size(); ++i)
+      if (r->trajectory.labels[i] == "p2")
+        EXPECT_LT((kinematics::handPosition(arm, r->trajectory.joints[i]) - k.grasp_point).norm(), 0.002);
+  }
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// End-to-end tests of the grasp run on the shipped simulated scenes (clouds/grasp_*.pcd, with known truth)
+// End-to-end tests of the grasp run on the simulated scenes (the paper's centre grasp on paper_scenes.hpp's, the CLI on clouds/grasp_*.pcd, with known truth)
 // and the shipped calibration (calib/calib.yaml, produced by our own calibration tool), plus the command's
 // bad-input handling. Truth comes from the simulator's JSON, never from the code under test.
 #include <gtest/gtest.h>
@@ -21,6 +21,7 @@
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/mapping/geometry.hpp"
 #include "naograsp/perception/pcd_io.hpp"
+#include "paper_scenes.hpp"
 #include "test_support.hpp"
 
 namespace naograsp {
@@ -54,6 +55,19 @@ Truth loadTruth(const std::string& path) {
   return t;
 }
 
+/// The truth of test::paperGraspScene (the can and the block as placed there).
+Truth paperTruth(const std::string& scene) {
+  Truth t;
+  t.target_center = test::paperCanCenter();
+  if (scene == "grasp_obstacle") {
+    mapping::Box b;
+    b.T_torso_box.translation() = Vec3(0.155, -0.16, 0.03);
+    b.half_extents = Vec3(0.02, 0.015, 0.05);
+    t.obstacles.push_back(b);
+  }
+  return t;
+}
+
 double segmentBoxDistance(const Vec3& a, const Vec3& b, const mapping::Box& box, int samples = 400) {
   double d = 1e9;
   for (int i = 0; i <= samples; ++i) d = std::min(d, mapping::distancePointBox(a + (b - a) * (double(i) / samples), box));
@@ -62,15 +76,20 @@ double segmentBoxDistance(const Vec3& a, const Vec3& b, const mapping::Box& box,
 
 class GraspRunTest : public ::testing::Test {
  protected:
-  // The shipped config, with the time cap lifted so that only the iteration budget ends a search: results
-  // then do not depend on the machine's speed (sanitizer builds are several times slower).
+  // The shipped config with the paper's centre grasp (`--grasp centre`, kept for the comparison: the hand
+  // point at the object's centre, approach from above, released at place_m): these tests pin that mode's
+  // guarantees. The shipped default (candidates) is tested in grasp_candidates_test.cpp and below. The time
+  // cap is lifted so that only the iteration budget ends a search: results then do not depend on the
+  // machine's speed (sanitizer builds are several times slower).
   static grasp::GraspConfig config() {
     auto c = grasp::loadGraspConfig(repo("grasp/grasp.yaml"));
+    c.grasp.mode = grasp::GraspMode::kCentre;
+    c.place_on_table = false;
     c.planner.time_s = 600.0;
     return c;
   }
   static Result<workflow::GraspRun> run(const std::string& scene, const grasp::GraspConfig& c) {
-    return workflow::runGrasp(perception::loadPcd(repo("clouds/" + scene + ".pcd")),
+    return workflow::runGrasp(test::paperGraspScene(scene),
                            calibration::loadCalibration(repo("calib/calib.yaml")), c);
   }
 };
@@ -79,7 +98,7 @@ TEST_F(GraspRunTest, ClearSceneIsStraightAndReachesTheTrueCentre) {
   const auto c = config();
   const auto r = run("grasp_clear", c);
   ASSERT_TRUE(r.ok()) << r.message();
-  const Truth truth = loadTruth(repo("clouds/grasp_clear.truth.json"));
+  const Truth truth = paperTruth("grasp_clear");
   for (const auto& s : r->segments) EXPECT_TRUE(s.straight_free) << s.from << " -> " << s.to;
   // The hand at p2, by FK of the trajectory's joints, within 5 mm of the true object centre.
   const auto arm = kinematics::ArmModel::nao(c.side, 4);
@@ -144,7 +163,7 @@ TEST_F(GraspRunTest, ObstacleSceneDetoursAndEverySamplePassesAnIndependentCheck)
   const auto c = config();
   const auto r = run("grasp_obstacle", c);
   ASSERT_TRUE(r.ok()) << r.message();
-  const Truth truth = loadTruth(repo("clouds/grasp_obstacle.truth.json"));
+  const Truth truth = paperTruth("grasp_obstacle");
   ASSERT_EQ(truth.obstacles.size(), 1u);
   const auto& first = r->segments.at(0);
   const Vec3 p0 = r->waypoints[0].position, p1 = r->waypoints[1].position;

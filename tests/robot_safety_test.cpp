@@ -23,6 +23,7 @@
 #include "naograsp/mapping/arm_collision.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/planning/scenario.hpp"
+#include "paper_scenes.hpp"
 #include "test_support.hpp"
 
 namespace naograsp {
@@ -293,8 +294,10 @@ TEST(HeldObject, TheObjectCollidesWhereTheArmAloneDoesNotAndFastNeverSaysFreeWhe
 
 TEST(HeldObject, TheGraspRunCarriesTheObjectFromGraspToRelease) {
   auto c = grasp::loadGraspConfig(repo("grasp/grasp.yaml"));
+  c.grasp.mode = grasp::GraspMode::kCentre;  // the paper's grasp: the perceived box is what is held
+  c.place_on_table = false;
   c.planner.time_s = 600;
-  const auto r = workflow::runGrasp(perception::loadPcd(repo("clouds/grasp_obstacle.pcd")),
+  const auto r = workflow::runGrasp(test::paperGraspScene("grasp_obstacle"),
                                  calibration::loadCalibration(repo("calib/calib.yaml")), c);
   ASSERT_TRUE(r.ok()) << r.message();
   ASSERT_TRUE(r->held.attached);

@@ -15,6 +15,7 @@
 #include "naograsp/workflow/grasp_run.hpp"
 #include "naograsp/workflow/map_from_captures.hpp"
 #include "naograsp/workflow/scenario_checker.hpp"
+#include "paper_scenes.hpp"
 #include "test_support.hpp"
 
 namespace naograsp {
@@ -156,8 +157,10 @@ TEST(Workflows, MapFromCapturesHonoursCancelAndReportsProgress) {
 
 TEST(Workflows, TheGraspRunsStagesGiveWhatTheWholeRunReports) {
   auto c = grasp::loadGraspConfig(repo("grasp/grasp.yaml"));
+  c.grasp.mode = grasp::GraspMode::kCentre;  // checkWaypoints is the centre grasp's stage
+  c.place_on_table = false;
   c.planner.time_s = 600;
-  const auto cloud = perception::loadPcd(repo("clouds/grasp_obstacle.pcd"));
+  const auto& cloud = test::paperGraspScene("grasp_obstacle");
   const auto T = calibration::loadCalibration(repo("calib/calib.yaml"));
   const auto run = workflow::runGrasp(cloud, T, c);
   ASSERT_TRUE(run.ok()) << run.message();

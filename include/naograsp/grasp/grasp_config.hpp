@@ -66,7 +66,7 @@ const char* toString(GraspMode m);
 
 /// The grasp candidates' settings (GraspMode::kCandidates).
 struct GraspChoiceConfig {
-  GraspMode mode = GraspMode::kCentre;
+  GraspMode mode = GraspMode::kCandidates;
   double payload_kg = 0.05;         ///< The object's mass for the torque check (a small can or box).
   double approach_cone_rad = 0.3490658503988659;  ///< Largest angle between the forearm and a candidate's approach (20 deg).
   int azimuths = 8;                 ///< Candidate directions round the object.
@@ -91,7 +91,7 @@ struct GraspConfig {
   double lift_height_m = 0.04;             ///< p3 = p2 + (0, 0, lift).
   Vec3 place_m = Vec3(0.18, -0.04, 0.05);  ///< p4, torso frame (with place_on_table: x and y; z follows).
   /// p4's height puts the held object's bottom place_clearance_m above the table (as it stood at p2).
-  bool place_on_table = false;
+  bool place_on_table = true;
   double place_clearance_m = 0.005;
   GraspChoiceConfig grasp;
   double reach_voxel_m = 0.01;             ///< Reachability map voxel (used to report unreachable targets).
