@@ -14,3 +14,9 @@ endforeach()
 add_executable(pcl_tutorial_standalone pcl_tutorial_standalone.cpp)
 target_link_libraries(pcl_tutorial_standalone PRIVATE pcl_common pcl_io pcl_filters pcl_segmentation pcl_search
                                                       pcl_kdtree pcl_sample_consensus)
+
+# grasp_scenes_bench's oracle (its own FCL use against the true solids, OMPL through the peers runner).
+if(TARGET grasp_scenes_bench)
+  target_sources(grasp_scenes_bench PRIVATE grasp_oracle.cpp)
+  target_link_libraries(grasp_scenes_bench PRIVATE fcl)
+endif()

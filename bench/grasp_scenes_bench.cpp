@@ -1,0 +1,415 @@
+// Benchmark, not examples (issue #25 item 7): the candidates-mode grasp run over randomized simulated
+// scenes, judged by an independent brute-force oracle on the TRUE solids (bench/grasp_oracle.*).
+//
+// For each seed: a scene (box or cylinder 2-12 cm wide, 3-15 cm tall, any yaw, over and around the right
+// arm's reachable region, half of them with an obstacle box near the target, a payload of 0.02-0.6 kg) is
+// rendered by the simulator (renderScene: perception is part of the loop) and the run is given the scene's
+// true camera pose as the calibration. The oracle decides from the true solids whether a grasp exists (a
+// dense grid of top, side and 45-degree grasps; the position IK swept over the elbow yaw with the forearm and
+// the closing axis within the same 20-degree cone; FCL of the arm capsules and the hand model's palm and
+// digit solids against the true table, obstacle, target and body; OMPL RRTConnect in joint space from the
+// start pose to the pre-grasp and from the lift to the place; payload torque against the URDF effort).
+// Refusals are classified by their text; an out-of-reach refusal's ALMotion.moveTo is applied (the scene and
+// camera moved into the new torso frame, rendered again) and the run repeated. Every trajectory is measured
+// against the true solids (the arm's axis, FK of the sent motion every 2 ms): one through a solid fails.
+//
+//   build/bench/grasp_scenes_bench                       # 80 scenes from seed 1 (a few minutes on 2 cores)
+//   build/bench/grasp_scenes_bench --scenes 200 --seed 1 --json /tmp/grasp_scenes.json --list
+// Flags: --scenes N, --seed S (first seed), --json FILE, --list (one line per scene), --rrt-time S (the
+// oracle's RRTConnect budget per query, default 1.5), --no-moves (skip the re-run after the moves),
+// --reach-map (only the oracle's map of where a 40 x 80 mm can is feasible: F feasible, . out of reach,
+// x no free approach; rows x 0.10-0.40 m, columns y -0.40-0.10 m, 2 cm steps).
+// The oracle's hand rule (grasp_oracle.cpp): the object's centre between thumb and fingers at the hand
+// model's graspCenter(closingFor(width)), or deeper (up to 5 mm short of the open fingertips) for side and
+// 45-degree grasps; on the final approach and at the grasp the open digits straddle the target (only the
+// palm, which may press 3 mm into it, and the arm meet it); before that everything keeps 3 mm from every
+// solid (1 mm hand-target); the held object (1 mm smaller) is checked from the grasp to the place.
+// Goals (issue #25): >= 95 % of oracle-feasible scenes get a checked trajectory, none for an infeasible one,
+// every refusal names its cause, >= 90 % of out-of-reach refusals plan after the suggested move.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "grasp_oracle.hpp"
+#include "naograsp/calibration/similarity.hpp"
+#include "naograsp/core/atomic_file.hpp"
+#include "naograsp/core/rng.hpp"
+#include "naograsp/core/timer.hpp"
+#include "naograsp/grasp/grasp_config.hpp"
+#include "naograsp/perception/simulate.hpp"
+#include "naograsp/workflow/grasp_run.hpp"
+
+namespace {
+
+using namespace naograsp;
+namespace bg = naograsp::benchgrasp;
+
+std::string repo(const std::string& rel) { return std::string(NAOGRASP_SOURCE_DIR) + "/" + rel; }
+
+/// What a run's refusal says it is, from its text.
+std::string classify(const std::string& msg) {
+  auto has = [&](const char* s) { return msg.find(s) != std::string::npos; };
+  if (has("perception:")) return "perception";
+  if (has("ALMotion.moveTo(")) return "out_of_reach_move";
+  if (has("payload") && has("kg needs")) return "torque";
+  if (has("narrowest graspable extent") || has("the fingers hold")) return "width";
+  if (has("out of reach")) return "out_of_reach_no_move";
+  if (has("no grasp the arm can make here")) return "approach_cone";
+  if (has("IK conversion")) return "ik_conversion";
+  if (has("independent trajectory check failed") || has("hand ends")) return "final_check";
+  if (has("collision")) return "collision";
+  if (has("unreachable") || has("out of the arm's reach")) return "waypoint_unreachable";
+  if (has("implausible")) return "implausible_scene";
+  return "other";
+}
+
+struct RunOutcome {
+  bool ran = false;
+  bool ok = false;
+  std::string status;
+  std::string reason;  ///< The one-line refusal ("" when ok).
+  std::string cls;     ///< classify(reason), "trajectory" when ok.
+  double ms = 0;
+  bool through_truth = false;  ///< The sent motion passes through a true solid.
+  bg::MotionTruth truth;
+  std::string chosen;  ///< The chosen candidate ("top"/"side" and its width).
+};
+
+RunOutcome runOne(const perception::Scene& scene, std::uint64_t seed, const grasp::GraspConfig& config) {
+  RunOutcome o;
+  Rng rng(seed);
+  const auto cap = perception::renderScene(scene, rng);
+  const auto T = calibration::Similarity::fromParts(1.0, Mat3(scene.T_torso_camera.linear()),
+                                                    Vec3(scene.T_torso_camera.translation()));
+  Stopwatch sw;
+  auto r = workflow::runGrasp(cap.cloud, T, config);
+  o.ms = sw.elapsedMs();
+  o.ran = true;
+  o.ok = r.ok();
+  o.status = toString(r.status());
+  if (!r.ok()) {
+    o.reason = r.message();
+    o.cls = classify(o.reason);
+    return o;
+  }
+  o.cls = "trajectory";
+  o.truth = bg::measureSentMotion(*r, scene);
+  o.through_truth = o.truth.passesThrough();
+  if (r->chosen >= 0) {
+    const auto& c = r->candidates[std::size_t(r->chosen)];
+    o.chosen = std::string(grasp::toString(c.kind)) + " " + std::to_string(std::lround(c.width_m * 1000)) + " mm";
+  }
+  return o;
+}
+
+bool parseMove(const std::string& msg, double& dx, double& dy, double& dth) {
+  const auto at = msg.find("ALMotion.moveTo(");
+  if (at == std::string::npos) return false;
+  return std::sscanf(msg.c_str() + at, "ALMotion.moveTo(%lf, %lf, %lf)", &dx, &dy, &dth) == 3;
+}
+
+struct Record {
+  bg::BenchScene scene;
+  bg::OracleResult oracle;
+  RunOutcome run;
+  bool moved = false;
+  double dx = 0, dy = 0, dth = 0;
+  bg::OracleResult oracle_after;
+  RunOutcome after;
+};
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * double(v.size() - 1);
+  const std::size_t i = std::size_t(pos);
+  const double f = pos - double(i);
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+std::string jsonEscape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\', o += c;
+    else if (c == '\n') o += "\\n";
+    else if (static_cast<unsigned char>(c) < 0x20) o += ' ';
+    else o += c;
+  }
+  return o;
+}
+
+std::string pct(int a, int b) {
+  if (b == 0) return "n/a";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f %%", 100.0 * a / b);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int n_scenes = 80;
+  std::uint64_t seed0 = 1;
+  std::string json_path;
+  bool list = false, moves = true, reach_map = false;
+  bg::OracleParams op;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "grasp_scenes_bench: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--scenes") n_scenes = std::atoi(next().c_str());
+    else if (a == "--seed") seed0 = std::strtoull(next().c_str(), nullptr, 10);
+    else if (a == "--json") json_path = next();
+    else if (a == "--list") list = true;
+    else if (a == "--no-moves") moves = false;
+    else if (a == "--reach-map") reach_map = true;
+    else if (a == "--rrt-time") op.rrt_time_s = std::atof(next().c_str());
+    else {
+      std::fprintf(stderr,
+                   "grasp_scenes_bench: unknown option %s (--scenes N, --seed S, --json FILE, --list, --no-moves, "
+                   "--rrt-time S)\n",
+                   a.c_str());
+      return 2;
+    }
+  }
+  if (n_scenes <= 0) {
+    std::fprintf(stderr, "grasp_scenes_bench: --scenes must be positive\n");
+    return 2;
+  }
+  auto config = grasp::loadGraspConfig(repo("grasp/grasp.yaml"));
+  if (reach_map) {
+    // Where a 40 x 80 mm can is feasible for the oracle (F), out of reach (.), blocked (x): x rows, y columns.
+    for (double x = 0.10; x <= 0.40 + 1e-9; x += 0.02) {
+      std::printf("x %.2f  ", x);
+      for (double y = -0.40; y <= 0.10 + 1e-9; y += 0.02) {
+        auto b = bg::makeScene(1, config.start_joints);
+        auto& t = b.scene.objects[1];
+        b.scene.objects.resize(2);
+        t.shape = perception::Shape::kCylinder;
+        t.size_m = Vec3(0.04, 0.04, 0.08);
+        t.T_torso_object = Pose::Identity();
+        t.T_torso_object.translation() = Vec3(x, y, -0.02 + 0.04);
+        const auto o = bg::runOracle(b.scene, 0.05, config.start_joints, op);
+        std::putchar(o.verdict == bg::Verdict::kFeasible ? 'F' : o.verdict == bg::Verdict::kOutOfReach ? '.' : 'x');
+      }
+      std::putchar('\n');
+    }
+    return 0;
+  }
+  config.grasp.mode = grasp::GraspMode::kCandidates;
+  config.place_on_table = true;
+  config.planner.time_s = 30.0;  // the iteration budget decides (a safety cap only, as the tests set it)
+  op.place_m = Vec3(config.place_m.x(), config.place_m.y(), 0);
+  op.place_clearance_m = config.place_clearance_m;
+  op.approach_distance_m = config.approach_distance_m;
+  op.lift_height_m = config.lift_height_m;
+  op.cone_rad = config.grasp.approach_cone_rad;
+
+  std::vector<Record> recs;
+  Stopwatch total;
+  for (int k = 0; k < n_scenes; ++k) {
+    Record rec;
+    const std::uint64_t seed = seed0 + std::uint64_t(k);
+    rec.scene = bg::makeScene(seed, config.start_joints);
+    rec.oracle = bg::runOracle(rec.scene.scene, rec.scene.payload_kg, config.start_joints, op);
+    auto cfg = config;
+    cfg.grasp.payload_kg = rec.scene.payload_kg;
+    rec.run = runOne(rec.scene.scene, seed, cfg);
+    if (moves && !rec.run.ok && parseMove(rec.run.reason, rec.dx, rec.dy, rec.dth)) {
+      rec.moved = true;
+      const auto moved = bg::moveScene(rec.scene.scene, rec.dx, rec.dy, rec.dth);
+      rec.oracle_after = bg::runOracle(moved, rec.scene.payload_kg, config.start_joints, op);
+      rec.after = runOne(moved, seed, cfg);
+    }
+    std::fprintf(stderr, "[%d/%d] seed %llu: oracle %s (%.0f ms), run %s (%.0f ms)%s\n", k + 1, n_scenes,
+                 static_cast<unsigned long long>(seed), bg::toString(rec.oracle.verdict), rec.oracle.ms,
+                 rec.run.cls.c_str(), rec.run.ms,
+                 rec.moved ? (std::string(", after the move ") + rec.after.cls).c_str() : "");
+    recs.push_back(std::move(rec));
+  }
+  const double total_s = total.elapsedS();
+
+  // ---- Summary.
+  std::map<std::string, int> verdicts, refusals;
+  std::map<std::string, std::map<std::string, int>> cross;
+  int feasible = 0, feasible_traj = 0, infeasible_traj = 0, infeasible_wide_heavy_traj = 0, unnamed = 0,
+      refused = 0, through = 0, traj = 0, moves_n = 0, moves_plan = 0, moves_oracle_ok = 0, moves_plan_of_ok = 0,
+      oracle_oor = 0, oor_with_move = 0, feasible_ts = 0, feasible_ts_traj = 0;
+  std::vector<double> run_ms, oracle_ms, after_ms;
+  for (const auto& r : recs) {
+    const std::string v = bg::toString(r.oracle.verdict);
+    ++verdicts[v];
+    const bool good = r.run.ok && !r.run.through_truth;
+    ++cross[v][r.run.ok ? (r.run.through_truth ? "trajectory_through_truth" : "trajectory") : r.run.cls];
+    run_ms.push_back(r.run.ms);
+    oracle_ms.push_back(r.oracle.ms);
+    if (r.run.ok) {
+      ++traj;
+      if (r.run.through_truth) ++through;
+    } else {
+      ++refused;
+      ++refusals[r.run.cls];
+      if (r.run.cls == "other") ++unnamed;
+    }
+    if (r.oracle.verdict == bg::Verdict::kFeasible) {
+      ++feasible;
+      if (good) ++feasible_traj;
+      if (r.oracle.grasp_kind != "oblique") {
+        ++feasible_ts;
+        if (good) ++feasible_ts_traj;
+      }
+    } else if (r.run.ok) {
+      ++infeasible_traj;
+      if (r.oracle.verdict == bg::Verdict::kTooWide || r.oracle.verdict == bg::Verdict::kTooHeavy ||
+          r.oracle.verdict == bg::Verdict::kTooNarrow)
+        ++infeasible_wide_heavy_traj;
+    }
+    if (r.oracle.verdict == bg::Verdict::kOutOfReach) {
+      ++oracle_oor;
+      if (r.moved) ++oor_with_move;
+    }
+    if (r.moved) {
+      ++moves_n;
+      after_ms.push_back(r.after.ms);
+      const bool ok_after = r.after.ok && !r.after.through_truth;
+      if (ok_after) ++moves_plan;
+      if (r.oracle_after.verdict == bg::Verdict::kFeasible) {
+        ++moves_oracle_ok;
+        if (ok_after) ++moves_plan_of_ok;
+      }
+    }
+  }
+  std::ostringstream out;
+  char line[512];
+  out << "grasp_scenes_bench: " << recs.size() << " scenes from seed " << seed0 << " (" << std::lround(total_s)
+      << " s in all)\n";
+  out << "oracle verdicts:";
+  for (const auto& [k, n] : verdicts) out << " " << k << " " << n << ";";
+  out << "\n";
+  std::snprintf(line, sizeof line, "  %-62s %d / %d  (%s; goal >= 95 %%)\n",
+                "oracle-feasible scenes with a checked trajectory clear of the truth", feasible_traj, feasible,
+                pct(feasible_traj, feasible).c_str());
+  out << line;
+  std::snprintf(line, sizeof line, "  %-62s %d / %d  (%s)\n", "  ... of those feasible by a top or side grasp (the run's kinds)",
+                feasible_ts_traj, feasible_ts, pct(feasible_ts_traj, feasible_ts).c_str());
+  out << line;
+  std::snprintf(line, sizeof line, "  %-62s %d  (of them too wide/narrow/heavy: %d; goal 0)\n",
+                "oracle-infeasible scenes that got a trajectory", infeasible_traj, infeasible_wide_heavy_traj);
+  out << line;
+  std::snprintf(line, sizeof line, "  %-62s %d / %d\n", "trajectories through a true solid (axis inside)", through, traj);
+  out << line;
+  std::snprintf(line, sizeof line, "  %-62s %d  (goal 0)\n", "refusals with no named cause", unnamed);
+  out << line;
+  out << "  refusals by cause (" << refused << "):";
+  for (const auto& [k, n] : refusals) out << " " << k << " " << n << ";";
+  out << "\n";
+  std::snprintf(line, sizeof line, "  %-62s %d / %d  (%s; goal >= 90 %%)\n",
+                "out-of-reach refusals with a move that plan after the move", moves_plan, moves_n,
+                pct(moves_plan, moves_n).c_str());
+  out << line;
+  std::snprintf(line, sizeof line, "  %-62s %d / %d  (%s)\n", "  ... of those the oracle finds feasible after the move",
+                moves_plan_of_ok, moves_oracle_ok, pct(moves_plan_of_ok, moves_oracle_ok).c_str());
+  out << line;
+  std::snprintf(line, sizeof line, "  %-62s %d / %d\n", "oracle out-of-reach scenes whose refusal suggests a move",
+                oor_with_move, oracle_oor);
+  out << line;
+  std::snprintf(line, sizeof line, "  %-62s median %.1f ms, p95 %.1f ms, max %.1f ms\n", "runGrasp per scene (wall)",
+                quantile(run_ms, 0.5), quantile(run_ms, 0.95), quantile(run_ms, 1.0));
+  out << line;
+  if (!after_ms.empty()) {
+    std::snprintf(line, sizeof line, "  %-62s median %.1f ms, p95 %.1f ms\n", "runGrasp after the move",
+                  quantile(after_ms, 0.5), quantile(after_ms, 0.95));
+    out << line;
+  }
+  std::snprintf(line, sizeof line, "  %-62s median %.0f ms, p95 %.0f ms, max %.0f ms\n", "oracle per scene",
+                quantile(oracle_ms, 0.5), quantile(oracle_ms, 0.95), quantile(oracle_ms, 1.0));
+  out << line;
+  out << "oracle verdict x run outcome:\n";
+  for (const auto& [v, m] : cross) {
+    out << "  " << v << ":";
+    for (const auto& [k, n] : m) out << " " << k << " " << n << ";";
+    out << "\n";
+  }
+  // Findings: what missed a goal, scene by scene.
+  out << "findings:\n";
+  for (const auto& r : recs) {
+    const bool feas = r.oracle.verdict == bg::Verdict::kFeasible;
+    const bool good = r.run.ok && !r.run.through_truth;
+    std::string what;
+    if (feas && !good) what = "FEASIBLE-NOT-PLANNED";
+    else if (!feas && r.run.ok) what = "INFEASIBLE-PLANNED";
+    else if (r.run.ok && r.run.through_truth) what = "THROUGH-TRUTH";
+    else if (!r.run.ok && r.run.cls == "other") what = "UNNAMED";
+    else if (r.moved && !(r.after.ok && !r.after.through_truth)) what = "MOVE-DID-NOT-PLAN";
+    if (what.empty() && !list) continue;
+    out << "  seed " << r.scene.seed << " " << (what.empty() ? "ok" : what) << ": " << r.scene.description << "\n";
+    out << "      oracle " << bg::toString(r.oracle.verdict) << ": " << r.oracle.detail << "\n";
+    if (r.run.ok) {
+      std::snprintf(line, sizeof line,
+                    "      run: trajectory (%s), %.0f ms; truth: target %.1f mm, fingers %.1f mm, obstacles %.1f mm, "
+                    "table %.1f mm\n",
+                    r.run.chosen.c_str(), r.run.ms, 1000 * r.run.truth.target_before_grasp_m,
+                    1000 * r.run.truth.fingers_before_pregrasp_m,
+                    r.run.truth.obstacles_m > 1e8 ? -0.0 : 1000 * r.run.truth.obstacles_m, 1000 * r.run.truth.table_m);
+      out << line;
+    } else {
+      out << "      run " << r.run.status << " [" << r.run.cls << "] " << std::lround(r.run.ms) << " ms: " << r.run.reason
+          << "\n";
+    }
+    if (r.moved) {
+      out << "      after moveTo(" << r.dx << ", " << r.dy << ", " << r.dth << "): oracle "
+          << bg::toString(r.oracle_after.verdict) << "; run "
+          << (r.after.ok ? "trajectory" + std::string(r.after.through_truth ? " THROUGH TRUTH" : "")
+                         : r.after.status + " [" + r.after.cls + "]: " + r.after.reason)
+          << "\n";
+    }
+  }
+  std::fputs(out.str().c_str(), stdout);
+
+  if (!json_path.empty()) {
+    std::ostringstream j;
+    j << "{\n  \"scenes\": " << recs.size() << ", \"first_seed\": " << seed0 << ", \"oracle_feasible\": " << feasible
+      << ", \"feasible_with_trajectory\": " << feasible_traj << ", \"feasible_top_side\": " << feasible_ts
+      << ", \"feasible_top_side_with_trajectory\": " << feasible_ts_traj << ", \"infeasible_with_trajectory\": " << infeasible_traj
+      << ", \"infeasible_wide_heavy_with_trajectory\": " << infeasible_wide_heavy_traj
+      << ", \"trajectories\": " << traj << ", \"through_truth\": " << through << ", \"refusals\": " << refused
+      << ", \"unnamed_refusals\": " << unnamed << ", \"moves\": " << moves_n << ", \"moves_planned\": " << moves_plan
+      << ", \"moves_oracle_feasible\": " << moves_oracle_ok << ", \"run_ms_median\": " << quantile(run_ms, 0.5)
+      << ", \"run_ms_p95\": " << quantile(run_ms, 0.95) << ", \"oracle_ms_median\": " << quantile(oracle_ms, 0.5)
+      << ", \"oracle_ms_p95\": " << quantile(oracle_ms, 0.95) << ",\n  \"refusals_by_cause\": {";
+    bool first = true;
+    for (const auto& [k, n] : refusals) {
+      j << (first ? "" : ", ") << "\"" << k << "\": " << n;
+      first = false;
+    }
+    j << "},\n  \"records\": [\n";
+    for (std::size_t i = 0; i < recs.size(); ++i) {
+      const auto& r = recs[i];
+      j << "    {\"seed\": " << r.scene.seed << ", \"scene\": \"" << jsonEscape(r.scene.description)
+        << "\", \"payload_kg\": " << r.scene.payload_kg << ", \"obstacle\": " << (r.scene.has_obstacle ? "true" : "false")
+        << ", \"oracle\": \"" << bg::toString(r.oracle.verdict) << "\", \"oracle_detail\": \""
+        << jsonEscape(r.oracle.detail) << "\", \"oracle_ms\": " << r.oracle.ms << ", \"run_ok\": "
+        << (r.run.ok ? "true" : "false") << ", \"run_status\": \"" << r.run.status << "\", \"run_class\": \""
+        << r.run.cls << "\", \"run_reason\": \"" << jsonEscape(r.run.reason) << "\", \"run_ms\": " << r.run.ms
+        << ", \"through_truth\": " << (r.run.through_truth ? "true" : "false");
+      if (r.moved)
+        j << ", \"move\": [" << r.dx << ", " << r.dy << ", " << r.dth << "], \"oracle_after\": \""
+          << bg::toString(r.oracle_after.verdict) << "\", \"after_ok\": " << (r.after.ok ? "true" : "false")
+          << ", \"after_class\": \"" << r.after.cls << "\", \"after_reason\": \"" << jsonEscape(r.after.reason) << "\"";
+      j << "}" << (i + 1 < recs.size() ? "," : "") << "\n";
+    }
+    j << "  ]\n}\n";
+    writeFileAtomic(json_path, j.str());
+  }
+  return 0;
+}
