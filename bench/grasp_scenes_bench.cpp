@@ -18,7 +18,8 @@
 // Flags: --scenes N, --seed S (first seed), --json FILE, --list (one line per scene), --rrt-time S (the
 // oracle's RRTConnect budget per query, default 1.5), --no-moves (skip the re-run after the moves),
 // --reach-map (only the oracle's map of where a 40 x 80 mm can is feasible: F feasible, . out of reach,
-// x no free approach; rows x 0.10-0.40 m, columns y -0.40-0.10 m, 2 cm steps).
+// x no free approach; rows x 0.10-0.40 m, columns y -0.40-0.10 m, 2 cm steps), --approach-distance M (the
+// run's and the oracle's approach_distance_m, for diagnosis).
 // The oracle's hand rule (grasp_oracle.cpp): the object's centre between thumb and fingers at the hand
 // model's graspCenter(closingFor(width)), or deeper (up to 5 mm short of the open fingertips) for side and
 // 45-degree grasps; on the final approach and at the grasp the open digits straddle the target (only the
@@ -157,6 +158,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed0 = 1;
   std::string json_path;
   bool list = false, moves = true, reach_map = false;
+  double approach_override = 0;
   bg::OracleParams op;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -173,6 +175,7 @@ int main(int argc, char** argv) {
     else if (a == "--list") list = true;
     else if (a == "--no-moves") moves = false;
     else if (a == "--reach-map") reach_map = true;
+    else if (a == "--approach-distance") approach_override = std::atof(next().c_str());
     else if (a == "--rrt-time") op.rrt_time_s = std::atof(next().c_str());
     else {
       std::fprintf(stderr,
@@ -209,6 +212,7 @@ int main(int argc, char** argv) {
   config.grasp.mode = grasp::GraspMode::kCandidates;
   config.place_on_table = true;
   config.planner.time_s = 30.0;  // the iteration budget decides (a safety cap only, as the tests set it)
+  if (approach_override > 0) config.approach_distance_m = approach_override;  // for diagnosis (--approach-distance)
   op.place_m = Vec3(config.place_m.x(), config.place_m.y(), 0);
   op.place_clearance_m = config.place_clearance_m;
   op.approach_distance_m = config.approach_distance_m;
