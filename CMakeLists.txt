@@ -120,6 +120,28 @@ foreach(_p OMPL URDF KDL)
   endif()
 endforeach()
 
+# MuJoCo (Debian's libmujoco-dev, C API; no CMake package in 2.2.2) for the physics rehearsal (src/physics,
+# `naograsp rehearse`). Optional: without it the physics module builds and says it is not built. The library's
+# installed modules never depend on it. Defines NAOGRASP_HAVE_MUJOCO (0 or 1) through naograsp_mujoco_deps.
+option(NAOGRASP_WITH_MUJOCO "Use MuJoCo where installed (physics rehearsal of a grasp run)" ON)
+set(NAOGRASP_HAVE_MUJOCO OFF)
+if(NAOGRASP_WITH_MUJOCO)
+  find_path(NAOGRASP_MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+  find_library(NAOGRASP_MUJOCO_LIBRARY mujoco)
+  if(NAOGRASP_MUJOCO_INCLUDE_DIR AND NAOGRASP_MUJOCO_LIBRARY)
+    set(NAOGRASP_HAVE_MUJOCO ON)
+  endif()
+endif()
+message(STATUS "naograsp physics: MuJoCo=${NAOGRASP_HAVE_MUJOCO}")
+add_library(naograsp_mujoco_deps INTERFACE)
+if(NAOGRASP_HAVE_MUJOCO)
+  target_include_directories(naograsp_mujoco_deps SYSTEM INTERFACE "${NAOGRASP_MUJOCO_INCLUDE_DIR}")
+  target_link_libraries(naograsp_mujoco_deps INTERFACE "${NAOGRASP_MUJOCO_LIBRARY}")
+  target_compile_definitions(naograsp_mujoco_deps INTERFACE NAOGRASP_HAVE_MUJOCO=1)
+else()
+  target_compile_definitions(naograsp_mujoco_deps INTERFACE NAOGRASP_HAVE_MUJOCO=0)
+endif()
+
 # Where the shared reference material (../shared next to the checkout) and our own fixtures live.
 # PROJECT_SOURCE_DIR, never CMAKE_SOURCE_DIR: under add_subdirectory() the latter is the including project's.
 get_filename_component(NAOGRASP_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
@@ -140,6 +162,9 @@ endforeach()
 # never installed.
 if(NAOGRASP_BUILD_APPS OR NAOGRASP_BUILD_TESTS OR NAOGRASP_BUILD_BENCH)
   add_subdirectory(src/peers)
+  # physics: the MuJoCo rehearsal of a grasp run (optional MuJoCo); like peers, not part of the installed
+  # library (its dependency may be absent), linked by the command, tests and benchmarks.
+  add_subdirectory(src/physics)
 endif()
 if(NAOGRASP_INSTALL)
   include("${PROJECT_SOURCE_DIR}/cmake/naograsp_package.cmake")

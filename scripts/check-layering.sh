@@ -18,6 +18,7 @@ declare -A allowed=(
   [grasp]="core kinematics calibration perception planning mapping"
   [workflow]="core kinematics calibration perception planning mapping grasp"
   [peers]="core kinematics perception planning"
+  [physics]="core kinematics perception mapping grasp"
 )
 bad=0
 report() { echo "$1"; bad=1; }
@@ -41,7 +42,7 @@ while IFS= read -r hit; do
   file=${hit%%:*}
   [[ $file == include/naograsp/perception/pcl_convert.hpp ]] && continue
   report "$file:$(cut -d: -f2 <<<"$hit"): public header includes a third-party implementation header (keep it in a .cpp)"
-done < <(cd "$root" && grep -rnE '^[[:space:]]*#include[[:space:]]*<(pcl|opencv2|octomap|fcl|ceres|ompl|kdl)/' include || true)
+done < <(cd "$root" && grep -rnE '^[[:space:]]*#include[[:space:]]*<(pcl|opencv2|octomap|fcl|ceres|ompl|kdl|mujoco)/' include || true)
 if ((bad)); then
   echo "check-layering: violations found (rules in DEVELOPERS.md, 'Layering')"
   exit 1
