@@ -16,6 +16,7 @@
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/sampling.hpp"
 #include "naograsp/grasp/grasp_config.hpp"
+#include "naograsp/grasp/hand_model.hpp"
 #include "naograsp/workflow/grasp_run.hpp"
 #include "naograsp/grasp/hand_space.hpp"
 #include "naograsp/grasp/trajectory.hpp"
@@ -537,6 +538,72 @@ TEST(EffectiveConfig, TheExclusionMarginIsOneSetting) {
   EXPECT_DOUBLE_EQ(grasp::loadGraspConfig(dir + "/a.yaml").map.exclude_margin_m, 0.03);
   writeFileAtomic(dir + "/b.yaml", "map_config: map.yaml\nexclude_margin_m: 0.01\n");
   EXPECT_DOUBLE_EQ(grasp::loadGraspConfig(dir + "/b.yaml").map.exclude_margin_m, 0.01);
+}
+
+}  // namespace
+}  // namespace naograsp
+
+namespace naograsp {
+namespace {
+
+// The hand's own solids (ArmCollisionConfig::hand_solids, issue #25): NAO's open thumb reaches about 50 mm from
+// the wrist-hand axis, outside the 28 mm hand capsule. A small static box beside the open thumb tip at the start pose
+// is missed by the capsules and found with the hand model's solids; the fast checker stays conservative; and
+// every state the exact checker calls free has the thumb's capsule (sampled every mm, an independent measure)
+// outside the box grown by nothing less than zero.
+TEST(HandSolids, TheOpenThumbOutsideTheCapsuleIsSeenAndTheFastCoverStaysConservative) {
+  const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
+  auto cfg = mapping::defaultArmCollisionConfig(kinematics::Side::kRight);
+  const JointVector q = grasp::defaultStartJoints(kinematics::Side::kRight);
+  kinematics::ArmData data(arm);
+  kinematics::forwardKinematics(arm, q, data);
+  const Pose T_hand = data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)];
+  const auto open = grasp::HandModel::nao(kinematics::Side::kRight).approachSolids();
+  const mapping::Capsule thumb_tip = grasp::placed(open, T_hand).phalanges[std::size_t(grasp::phalanxIndex(grasp::Digit::kThumb, 1))];
+  // A 4 mm cube 5 mm beyond the thumb tip, away from the hand capsule's axis.
+  const auto caps = mapping::armCapsules(arm, cfg, q);
+  const Vec3 foot = caps[2].a + (caps[2].b - caps[2].a) * std::clamp((thumb_tip.b - caps[2].a).dot(caps[2].b - caps[2].a) /
+                                                                        (caps[2].b - caps[2].a).squaredNorm(), 0.0, 1.0);
+  mapping::Box plate;
+  plate.T_torso_box.translation() = thumb_tip.b + (thumb_tip.b - foot).normalized() * 0.005;
+  plate.half_extents = Vec3(0.002, 0.002, 0.002);
+  cfg.static_boxes.push_back(plate);
+  ASSERT_GT(mapping::distancePointSegment(thumb_tip.b, caps[2].a, caps[2].b), caps[2].radius)
+      << "the thumb tip is inside the hand capsule: the test would not show anything";
+  const mapping::FclArmChecker alone(arm, cfg, nullptr);
+  EXPECT_TRUE(alone.isFree(q)) << mapping::toString(alone.check(q));
+  auto with = cfg;
+  for (const auto& b : grasp::boundingBoxes(open)) with.hand_solids.push_back({true, b.T_torso_box, b.half_extents});
+  const mapping::FclArmChecker exact(arm, with, nullptr);
+  EXPECT_EQ(exact.check(q), mapping::CollisionKind::kStaticBox);
+  // Random states: the fast cover never says free where FCL finds a hand solid's contact, and where FCL says
+  // free the thumb's and fingers' capsules are clear of the plate (their boxes hold them, grown by the margin).
+  with.static_boxes.back().half_extents = Vec3(0.04, 0.04, 0.01);
+  with.static_boxes.back().T_torso_box.translation() = T_hand.translation() - Vec3(0, 0, 0.05);
+  const mapping::FastArmChecker fast(arm, with, nullptr);
+  const mapping::FclArmChecker exact2(arm, with, nullptr);
+  const mapping::Box& box = with.static_boxes.back();
+  std::mt19937_64 rng(7);
+  int hits = 0, free_checked = 0;
+  for (int i = 0; i < 3000; ++i) {
+    JointVector s(4);
+    for (int j = 0; j < 4; ++j)
+      s[j] = std::uniform_real_distribution<double>(arm.lowerLimits()[j], arm.upperLimits()[j])(rng);
+    const bool free = exact2.isFree(s);
+    hits += !free;
+    if (!free) {
+      ASSERT_NE(fast.classify(s), mapping::FastVerdict::kFree) << s.transpose();
+      continue;
+    }
+    ++free_checked;
+    kinematics::forwardKinematics(arm, s, data);
+    const auto solids = grasp::placed(open, data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]);
+    for (const auto& c : solids.phalanges)
+      for (int k = 0; k <= 20; ++k)
+        ASSERT_GT(mapping::distancePointBox(c.a + (c.b - c.a) * (k / 20.0), box), c.radius - 1e-9) << s.transpose();
+  }
+  EXPECT_GT(hits, 100);
+  EXPECT_GT(free_checked, 100);
 }
 
 }  // namespace

@@ -121,6 +121,11 @@ void ArmCollisionConfig::validate(const std::string& source) const {
     rule(source, "held object half_extents", held.half_extents.minCoeff(),
          held.half_extents.minCoeff() > 0 && held.half_extents.maxCoeff() <= 0.3 && held.half_extents.allFinite(),
          "must be in (0, 0.3] m");
+  for (std::size_t i = 0; i < hand_solids.size(); ++i)
+    rule(source, "hand_solids[" + std::to_string(i) + "].half_extents", hand_solids[i].half_extents.minCoeff(),
+         hand_solids[i].half_extents.minCoeff() > 0 && hand_solids[i].half_extents.maxCoeff() <= 0.3 &&
+             hand_solids[i].half_extents.allFinite(),
+         "must be in (0, 0.3] m");
 }
 
 std::string toYaml(const ArmCollisionConfig& c) {
@@ -270,37 +275,43 @@ FastArmChecker::FastArmChecker(const kinematics::ArmModel& arm, const ArmCollisi
   // a few millimetres off the wrist-to-fingertip axis); the capsule holds the ball of radius
   // radius - this distance about the hand point.
   hand_axis_offset_m_ = distancePointSegment(kinematics::handPosition(arm_, q0), caps[2].a, caps[2].b);
-  if (config_.held.attached) {
-    // A grid of cells of edge <= sphere_spacing_m over the box; each cell inside its circumscribed sphere.
-    const HeldObject& h = config_.held;
+  // A grid of cells of edge <= sphere_spacing_m over each box (a hand solid's box grown by the margin on every
+  // side, as the exact checker takes it); each cell inside its circumscribed sphere.
+  auto cover = [&](const HeldObject& h, double grow) {
+    HandBoxCover c;
+    const Vec3 he = h.half_extents + Vec3::Constant(grow);
     int n[3];
     Vec3 cell;
     for (int a = 0; a < 3; ++a) {
-      n[a] = std::max(1, static_cast<int>(std::ceil(2 * h.half_extents[a] / config_.sphere_spacing_m)));
-      cell[a] = 2 * h.half_extents[a] / n[a];
+      n[a] = std::max(1, static_cast<int>(std::ceil(2 * he[a] / config_.sphere_spacing_m)));
+      cell[a] = 2 * he[a] / n[a];
     }
-    held_radius_ = 0.5 * cell.norm();
+    c.radius = 0.5 * cell.norm();
     for (int i = 0; i < n[0]; ++i)
       for (int j = 0; j < n[1]; ++j)
         for (int k = 0; k < n[2]; ++k) {
-          const Vec3 local = -h.half_extents + Vec3((i + 0.5) * cell.x(), (j + 0.5) * cell.y(), (k + 0.5) * cell.z());
-          held_centers_.push_back(h.T_hand_object * local);
+          const Vec3 local = -he + Vec3((i + 0.5) * cell.x(), (j + 0.5) * cell.y(), (k + 0.5) * cell.z());
+          c.centers.push_back(h.T_hand_object * local);
         }
-    held_center_ = h.T_hand_object.translation();
-    held_bound_ = h.half_extents.norm();
-  }
+    c.center = h.T_hand_object.translation();
+    c.bound = he.norm();
+    hand_covers_.push_back(std::move(c));
+  };
+  if (config_.held.attached) cover(config_.held, 0.0);
+  for (const HeldObject& h : config_.hand_solids) cover(h, config_.safety_margin_m);
 }
 
 CollisionKind FastArmChecker::heldHit(const Pose& T) const {
-  if (held_centers_.empty()) return CollisionKind::kNone;
-  const Vec3 mid = T * held_center_;
-  CollisionKind kind = CollisionKind::kNone;
-  const bool near_body = config_.self_collision && sphereHitsBody(mid, held_bound_);
-  if (!near_body && !sphereHitsScene(mid, held_bound_, kind)) return CollisionKind::kNone;
-  for (const Vec3& local : held_centers_) {
-    const Vec3 c = T * local;
-    if (near_body && sphereHitsBody(c, held_radius_)) return CollisionKind::kSelf;
-    if (sphereHitsScene(c, held_radius_, kind)) return kind;
+  for (const HandBoxCover& cover : hand_covers_) {
+    const Vec3 mid = T * cover.center;
+    CollisionKind kind = CollisionKind::kNone;
+    const bool near_body = config_.self_collision && sphereHitsBody(mid, cover.bound);
+    if (!near_body && !sphereHitsScene(mid, cover.bound, kind)) continue;
+    for (const Vec3& local : cover.centers) {
+      const Vec3 c = T * local;
+      if (near_body && sphereHitsBody(c, cover.radius)) return CollisionKind::kSelf;
+      if (sphereHitsScene(c, cover.radius, kind)) return kind;
+    }
   }
   return CollisionKind::kNone;
 }
@@ -599,6 +610,16 @@ ArmStateChecker::ArmStateChecker(const kinematics::ArmModel& arm, const ArmColli
     if (map_) field = std::make_shared<DistanceField>(*map_, armFieldRegion(arm_, config_, map_->config().resolution_m));
     fast_ = std::make_unique<FastArmChecker>(arm_, config_, std::move(field));
   }
+  if (mode_ != CheckMode::kFast) exact_ = std::make_unique<FclArmChecker>(arm_, config_, map_.get());
+}
+
+ArmStateChecker::ArmStateChecker(const ArmStateChecker& base, const HeldObject& held,
+                                 const std::vector<HeldObject>& hand_solids)
+    : ArmStateChecker(base, held) {
+  config_.hand_solids = hand_solids;
+  config_.validate("hand solids");
+  if (mode_ != CheckMode::kExact)
+    fast_ = std::make_unique<FastArmChecker>(arm_, config_, base.fast_ ? base.fast_->sharedField() : nullptr);
   if (mode_ != CheckMode::kFast) exact_ = std::make_unique<FclArmChecker>(arm_, config_, map_.get());
 }
 

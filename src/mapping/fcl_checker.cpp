@@ -78,6 +78,7 @@ struct FclArmChecker::Impl {
   std::vector<Placed> arm_only;  // arm-only boxes: for the upper arm and the forearm alone
   std::shared_ptr<fcl::Halfspaced> table;
   std::shared_ptr<fcl::Boxd> held;  // the held object, when attached
+  std::vector<std::shared_ptr<fcl::Boxd>> hand_solids;  // config.hand_solids, grown by the margin
   mutable std::atomic<std::uint64_t> checks{0};  // statistics only
   explicit Impl(const kinematics::ArmModel& a) : arm(a) {}
 
@@ -122,6 +123,10 @@ FclArmChecker::FclArmChecker(const kinematics::ArmModel& arm, const ArmCollision
     impl_->held = std::make_shared<fcl::Boxd>(2 * config.held.half_extents);
     impl_->held->computeLocalAABB();
   }
+  for (const HeldObject& h : config.hand_solids) {
+    impl_->hand_solids.push_back(std::make_shared<fcl::Boxd>(2 * (h.half_extents + Vec3::Constant(config.safety_margin_m))));
+    impl_->hand_solids.back()->computeLocalAABB();
+  }
   if (config.has_table) {
     impl_->table = std::make_shared<fcl::Halfspaced>(config.table.normal, config.table.offset);
     impl_->table->computeLocalAABB();
@@ -152,13 +157,22 @@ CollisionKind FclArmChecker::check(const JointVector& q, unsigned parts) const {
     const CollisionKind k = m.sceneHit(m.capsules[p].get(), tf[p], p != static_cast<int>(ArmPart::kHand));
     if (k != CollisionKind::kNone) return k;
   }
-  if (m.held && tested(kNumArmParts)) {
-    const Box b = heldBox(m.config.held, data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]);
-    const fcl::Transform3d t = toFcl(b.T_torso_box);
+  if (!tested(kNumArmParts)) return CollisionKind::kNone;
+  const Pose& T_hand = data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)];
+  auto boxHit = [&](const fcl::Boxd* g, const HeldObject& h) {
+    const fcl::Transform3d t = toFcl(heldBox(h, T_hand).T_torso_box);
     if (m.config.self_collision)
       for (const Placed& body : m.body)
-        if (collide(m.held.get(), t, body.geom.get(), body.tf)) return CollisionKind::kSelf;
-    return m.sceneHit(m.held.get(), t);
+        if (collide(g, t, body.geom.get(), body.tf)) return CollisionKind::kSelf;
+    return m.sceneHit(g, t);
+  };
+  if (m.held) {
+    const CollisionKind k = boxHit(m.held.get(), m.config.held);
+    if (k != CollisionKind::kNone) return k;
+  }
+  for (std::size_t i = 0; i < m.hand_solids.size(); ++i) {
+    const CollisionKind k = boxHit(m.hand_solids[i].get(), m.config.hand_solids[i]);
+    if (k != CollisionKind::kNone) return k;
   }
   return CollisionKind::kNone;
 }

@@ -78,6 +78,12 @@ struct ArmCollisionConfig {
   std::vector<Box> arm_only_boxes;
   int field_subdivision = 2;           ///< Distance-field cells per map voxel edge (1..4).
   HeldObject held;                     ///< The object carried by the hand (set by the grasp run, not in YAML).
+  /// Further solids fixed in the hand link frame (set by the grasp run, not in YAML): the hand's digits and
+  /// palm where they leave the hand capsule (NAO's open thumb reaches about 50 mm from its axis). Each is
+  /// grown by safety_margin_m and checked like the held object: against the body, the table, the static
+  /// solids and the map, never against the arm-only boxes; a collision is tested with the held object's
+  /// part bit.
+  std::vector<HeldObject> hand_solids;
 
   /// Throws ConfigError "<source>: <field> = <value> (<rule>)" for the first bad field.
   void validate(const std::string& source = "arm collision config") const;
@@ -195,10 +201,14 @@ class FastArmChecker {
   std::shared_ptr<const DistanceField> field_;
   std::array<int, kNumArmParts> n_spheres_{};
   std::array<double, kNumArmParts> sphere_radius_{};
-  std::vector<Vec3> held_centers_;  ///< Sphere cover of the held box, hand frame (empty when not held).
-  double held_radius_ = 0.0;        ///< Their radius.
-  Vec3 held_center_ = Vec3::Zero();  ///< Bounding sphere of the held box, hand frame.
-  double held_bound_ = 0.0;
+  /// A sphere cover of one box fixed in the hand frame (the held object, a hand solid).
+  struct HandBoxCover {
+    std::vector<Vec3> centers;     ///< Hand frame.
+    double radius = 0.0;           ///< Their radius.
+    Vec3 center = Vec3::Zero();    ///< Bounding sphere of the box, hand frame.
+    double bound = 0.0;
+  };
+  std::vector<HandBoxCover> hand_covers_;  ///< The held object's (when held), then the hand solids'.
   double hand_axis_offset_m_ = 0.0;  ///< Distance of the hand point from the hand capsule's axis.
 };
 
@@ -254,6 +264,9 @@ class ArmStateChecker final : public StateChecker {
   /// The same checker (map, distance field, mode) for the arm holding `held` (MoveIt's attached object).
   /// The rest of base's config (arm_only_boxes too) is kept.
   ArmStateChecker(const ArmStateChecker& base, const HeldObject& held);
+  /// As above, with the hand's own solids `hand_solids` (ArmCollisionConfig::hand_solids) replaced too: the
+  /// hand closed on the held object.
+  ArmStateChecker(const ArmStateChecker& base, const HeldObject& held, const std::vector<HeldObject>& hand_solids);
   /// A checker over base's map and distance field (not rebuilt) and mode, with another collision config:
   /// e.g. with and without the grasp target's solid in arm_only_boxes. Only the solids may differ from
   /// base's config (body, table, static boxes and spheres, arm-only boxes, held object, self_collision)
