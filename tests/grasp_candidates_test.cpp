@@ -82,7 +82,7 @@ TEST(ObjectShape, TheBundledCanIsACylinderOfItsTrueRadius) {
   for (int i : t->perception.target.indices) pts.push_back(T.apply(cloud.xyz[std::size_t(i)].vec()));
   const auto shape = grasp::fitObjectShape(pts, t->box_torso, t->table.normal);
   EXPECT_EQ(shape.model, grasp::ObjectShape::Model::kCylinder) << shape.reason;
-  EXPECT_NEAR(shape.radius(), 0.0225, 0.004) << shape.reason;  // clouds/grasp_clear.yaml: radius_m 0.0225
+  EXPECT_NEAR(shape.radius(), 0.0175, 0.004) << shape.reason;  // clouds/grasp_clear.yaml: radius_m 0.0175
 }
 
 TEST(GraspCandidates, EveryCandidateClosesAcrossTheObjectsTrueExtent) {
@@ -140,10 +140,10 @@ TEST(GraspCandidates, RefusalsNameTheMeasuredCauseAndFeasibleOnesCarryTheirJoint
   // forearm within the cone of its approach.
   grasp::ObjectShape can;
   can.model = grasp::ObjectShape::Model::kCylinder;
-  can.T_torso_object.translation() = Vec3(0.20, -0.15, 0.025);  // 3 cm farther out than the bundled scene's
-  can.size_m = Vec3(0.045, 0.045, 0.09);
+  can.T_torso_object.translation() = Vec3(0.23, -0.12, 0.025);  // the bundled scenes' can
+  can.size_m = Vec3(0.035, 0.035, 0.09);
   const grasp::HandReach nao = grasp::handReach(grasp::HandModel::nao(kinematics::Side::kRight));
-  p.bottom_clearance_m = 0.038;  // the grasp run's: the hand capsule (28 mm + 5 mm margin) clears the table
+  p.bottom_clearance_m = 0.0285;  // the grasp run's: the open hand's solids (18.5 mm + 5 mm margin) clear the table
   cands = grasp::generateCandidates(can, nao, p);
   grasp::checkCandidates(cands, can, nao, arm, p);
   int feasible = 0;
@@ -166,8 +166,31 @@ TEST(GraspCandidates, RefusalsNameTheMeasuredCauseAndFeasibleOnesCarryTheirJoint
     const double angle = std::max(along, across);
     EXPECT_NEAR(angle, g.approach_error_rad, 1e-9);
     EXPECT_LE(angle, p.approach_cone_rad + 1e-12);
+    // The open hand (URDF digits and palm) clear of the can all along the approach the run will make, and the
+    // object's axis where the hand holds an object of its width (graspCenter, its offset along the hand's z).
+    const auto chain = grasp::approachChain(arm, g.pregrasp, g.grasp_point, g.approach_joints);
+    ASSERT_FALSE(chain.empty());
+    EXPECT_GE(grasp::chainClearance(arm, chain, *nao.open_solids, can), p.open_hand_clearance_m);
+    // In the hand frame the object's axis point is on the hand's x-z plane at graspCenter's offset along z
+    // (the thumb and fingers are not symmetric about the hand's x axis).
+    const Vec3 local = T.inverse() * g.contact_point;
+    EXPECT_NEAR(local.z(), nao.graspCenter(g.width_m).z(), 0.001) << g.index;
+    EXPECT_NEAR(local.y(), 0.0, 0.001) << g.index;
   }
   EXPECT_GT(feasible, 0);
+  // A can 45 mm across is within the usable opening (54.7 mm, tip to tip) but the open fingers, straight along
+  // the approach 9.3 mm above the hand's axis, would run into it: every candidate is refused for the open hand.
+  grasp::ObjectShape wide = can;
+  wide.size_m = Vec3(0.045, 0.045, 0.09);
+  auto wide_cands = grasp::generateCandidates(wide, nao, p);
+  grasp::checkCandidates(wide_cands, wide, nao, arm, p);
+  int open_hand_refusals = 0;
+  for (const auto& g : wide_cands) {
+    EXPECT_FALSE(g.feasible) << grasp::toString(g.kind) << " #" << g.index << " from_above " << g.from_above
+                             << " pre " << g.pregrasp.transpose() << " grasp " << g.grasp_point.transpose();
+    open_hand_refusals += g.reason.find("the open hand does not fit round the object") != std::string::npos;
+  }
+  EXPECT_GT(open_hand_refusals, 0);
   // Ranked: feasible first, scores not increasing.
   const auto ranked = grasp::rankCandidates(cands, can);
   for (std::size_t i = 1; i < ranked.size(); ++i) {
@@ -186,7 +209,7 @@ namespace fs = std::filesystem;
 /// The bundled clear scene with the can moved to `center` (torso frame), rendered with seed 11.
 perception::Cloud canScene(const Vec3& center, const std::string& dir) {
   std::string text = readFile(repo("clouds/grasp_clear.yaml"));
-  const std::string from = "center_m: [0.22, -0.08, 0.025]";
+  const std::string from = "center_m: [0.23, -0.12, 0.025]";
   const auto at = text.find(from);
   EXPECT_NE(at, std::string::npos);
   std::ostringstream to;
@@ -220,7 +243,7 @@ double labelTime(const workflow::GraspRun& run, const std::string& label) {
 
 TEST(GraspCandidatesRun, TheChosenGraspFitsTheHandAndTheArmStaysOutOfTheTrueCan) {
   const std::string dir = test::makeTempDir("cands");
-  const Vec3 can_center(0.20, -0.15, 0.025);  // the can of clouds/grasp_clear.yaml: r 22.5 mm, 90 mm tall
+  const Vec3 can_center(0.23, -0.14, 0.025);  // the can of clouds/grasp_clear.yaml (r 17.5 mm, 90 mm tall) moved
   const auto cloud = canScene(can_center, dir);
   const auto T = calibration::loadCalibration(repo("calib/calib.yaml"));
   const auto c = candidateConfig();
@@ -229,19 +252,21 @@ TEST(GraspCandidatesRun, TheChosenGraspFitsTheHandAndTheArmStaysOutOfTheTrueCan)
   ASSERT_GE(r->chosen, 0);
   const auto& k = r->candidates[std::size_t(r->chosen)];
   const auto hand = grasp::HandModel::nao(c.side);
-  EXPECT_NEAR(k.width_m, 0.045, 0.003);  // the true diameter
+  EXPECT_NEAR(k.width_m, 0.035, 0.003);  // the true diameter
   EXPECT_LT(k.width_m, hand.maxUsableOpening());
   EXPECT_EQ(r->shape.model, grasp::ObjectShape::Model::kCylinder) << r->shape.reason;
   mapping::Box can;
   can.T_torso_box.translation() = can_center;
-  can.half_extents = Vec3(0.0225, 0.0225, 0.045);
+  can.half_extents = Vec3(0.0175, 0.0175, 0.045);
   const auto arm = kinematics::ArmModel::nao(c.side, 4);
   const double t1 = labelTime(*r, "p1"), t2 = labelTime(*r, "p2"), t4 = labelTime(*r, "p4");
+  // The open hand's digits and palm (URDF solids) never enter the true can before the fingers close.
+  EXPECT_GE(test::sentOpenHandClearance(*r, arm, test::trueCylinder(can_center, 0.0175, 0.09), 0.0, t2), 0.0);
   ASSERT_GT(t1, 0);
   ASSERT_GT(t2, t1);
-  // Up to the pre-grasp the whole arm and the open hand (to the fingertips) are clear of the true can; until
-  // the fingers close, the upper arm and forearm are.
-  EXPECT_GT(axisClearance(*r, arm, can, 0.0, t1, 0, 3), 0.005);
+  // Up to the pre-grasp the arm's axis and the open fingers' line never enter the true can; until the fingers
+  // close, the upper arm and forearm keep 5 mm from it (the hand's own solids: sentOpenHandClearance below).
+  EXPECT_GT(axisClearance(*r, arm, can, 0.0, t1, 0, 3), 0.0);
   EXPECT_GT(axisClearance(*r, arm, can, 0.0, t2, 0, 1), 0.005);
   // The release puts the can's bottom on the table: the hand ends as high above the table as at the grasp
   // plus the place clearance (both points over the same flat table).
@@ -280,7 +305,7 @@ TEST(GraspCandidatesRun, RefusalsSayWhatWouldMakeAGraspExist) {
   EXPECT_NE(near.message().find("capture again"), std::string::npos) << near.message();
   // Too heavy: the torque at the shoulder above the URDF effort.
   const std::string dir = test::makeTempDir("heavy");
-  const auto cloud = canScene(Vec3(0.20, -0.15, 0.025), dir);
+  const auto cloud = canScene(Vec3(0.23, -0.14, 0.025), dir);
   c.grasp.payload_kg = 0.6;
   const auto heavy = workflow::runGrasp(cloud, T, c);
   ASSERT_FALSE(heavy.ok());
@@ -333,6 +358,12 @@ TEST(GraspCandidatesRun, TheShippedDefaultGraspsTheBundledCanAndKeepsClearOfTheT
     const auto& k = r->candidates[std::size_t(r->chosen)];
     // The fingers close on the true can: across its diameter, at its axis, between its bottom and top.
     EXPECT_NEAR(k.width_m, 2 * can.half_extents.x(), 0.003);
+    // The open hand's digits and palm (URDF solids) never enter the true can before the fingers close.
+    EXPECT_GE(test::sentOpenHandClearance(*r, kinematics::ArmModel::nao(c.side, 4),
+                                          test::trueCylinder(can.T_torso_box.translation(), can.half_extents.x(),
+                                                             2 * can.half_extents.z()),
+                                          0.0, labelTime(*r, "p2")),
+              0.0);
     const Vec3 axis = can.T_torso_box.translation();
     EXPECT_LT(std::hypot(k.contact_point.x() - axis.x(), k.contact_point.y() - axis.y()), 0.005);
     EXPECT_GT(k.contact_point.z(), axis.z() - can.half_extents.z());
@@ -341,9 +372,9 @@ TEST(GraspCandidatesRun, TheShippedDefaultGraspsTheBundledCanAndKeepsClearOfTheT
     const double t1 = labelTime(*r, "p1"), t2 = labelTime(*r, "p2"), end = r->trajectory.duration();
     ASSERT_GT(t2, t1);
     ASSERT_GT(t1, 0.0);
-    // Until the pre-grasp the whole arm and the open fingers keep 5 mm from the true can; until the fingers
-    // close, the upper arm and forearm do.
-    EXPECT_GT(axisClearance(*r, arm, can, 0.0, t1, 0, 3), 0.005);
+    // Until the pre-grasp the arm's axis and the open fingers' line never enter the true can; until the
+    // fingers close, the upper arm and forearm keep 5 mm from it.
+    EXPECT_GT(axisClearance(*r, arm, can, 0.0, t1, 0, 3), 0.0);
     EXPECT_GT(axisClearance(*r, arm, can, 0.0, t2, 0, 1), 0.005);
     // The arm's axis (to the open fingertips before the grasp, to the hand point after) never enters the
     // true block, and keeps more than the forearm's radius from it.

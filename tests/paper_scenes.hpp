@@ -1,10 +1,10 @@
 #pragma once
 // The bundled grasp scenes as they were before the default became the candidates grasp (issue #25): the can
-// 5 cm nearer the body, at (0.17, -0.10), where the paper's centre grasp (approach from above, the hand
-// point at the object's centre) reaches it and no grasp the hand can make does, and the obstacle block
-// 10 cm tall across the straight hand path. The tests that pin the centre mode's guarantees (kept as
-// `--grasp centre` for the paper's comparison) render them from the shipped scene files with those two
-// lines put back, with the shipped scenes' seeds (11, 12).
+// 4.5 cm across (wider than NAO's open hand fits round), nearer the body at (0.17, -0.10), where the paper's
+// centre grasp (approach from above, the hand point at the object's centre) reaches it, and the obstacle
+// block 10 cm tall across the straight hand path from the start to above the can. The tests that pin the
+// centre mode's guarantees (kept as `--grasp centre` for the paper's comparison) render them from the shipped
+// scene files with those two lines put back, with the shipped scenes' seeds (11, 12).
 
 #include <map>
 #include <string>
@@ -30,9 +30,9 @@ inline const perception::Cloud& paperGraspScene(const std::string& scene) {
   auto it = cache.find(scene);
   if (it != cache.end()) return it->second;
   std::string text = readFile(sourceDir() + "/clouds/" + scene + ".yaml");
-  replaceOnce(text, "center_m: [0.22, -0.08, 0.025]", "center_m: [0.17, -0.10, 0.025]");
+  replaceOnce(text, "center_m: [0.23, -0.12, 0.025], radius_m: 0.0175", "center_m: [0.17, -0.10, 0.025], radius_m: 0.0225");
   if (scene == "grasp_obstacle")
-    replaceOnce(text, "center_m: [0.155, -0.16, 0.0125], size_m: [0.04, 0.03, 0.065]",
+    replaceOnce(text, "center_m: [0.19, -0.08, -0.0075], size_m: [0.04, 0.03, 0.025]",
                 "center_m: [0.155, -0.16, 0.03], size_m: [0.04, 0.03, 0.10]");
   const std::string dir = makeTempDir("paper_scene");
   writeFileAtomic(dir + "/scene.yaml", text);

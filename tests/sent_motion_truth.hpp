@@ -5,6 +5,8 @@
 
 #include <algorithm>
 
+#include "naograsp/grasp/grasp_candidates.hpp"
+#include "naograsp/grasp/hand_model.hpp"
 #include "naograsp/grasp/trajectory.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/mapping/geometry.hpp"
@@ -38,6 +40,34 @@ inline double sentAxisClearance(const workflow::GraspRun& run, const kinematics:
       for (int i = 0; i <= 20; ++i) d = std::min(d, signedBoxDistance(pts[k] + (pts[k + 1] - pts[k]) * (i / 20.0), box));
   }
   return d;
+}
+
+/// Smallest signed distance from the OPEN hand's solids (grasp::HandModel's digits and palm, from the URDF)
+/// to the true object `truth` along the sent motion in [t0, t1], sampled every 2 ms (negative: inside). The
+/// truth is the simulator's solid, not the perceived one the run used.
+inline double sentOpenHandClearance(const workflow::GraspRun& run, const kinematics::ArmModel& arm,
+                                    const grasp::ObjectShape& truth, double t0, double t1) {
+  const auto tangents = grasp::sentTangents(run.trajectory, run.start_joints);
+  const auto open = grasp::HandModel::nao(arm.side()).approachSolids();
+  kinematics::ArmData data(arm);
+  double d = 1e9;
+  JointVector q, dq;
+  for (double t = std::max(0.0, t0); t <= std::min(t1, run.trajectory.duration()); t += 0.002) {
+    grasp::interpolate(run.trajectory, run.start_joints, tangents, t, q, dq);
+    kinematics::forwardKinematics(arm, q, data);
+    d = std::min(d, grasp::handClearance(grasp::placed(open, data.T_torso_link[3]), truth));
+  }
+  return d;
+}
+
+/// The true upright cylinder of radius `r`, height `h`, centred at `c` (torso frame).
+inline grasp::ObjectShape trueCylinder(const Vec3& c, double r, double h) {
+  grasp::ObjectShape s;
+  s.model = grasp::ObjectShape::Model::kCylinder;
+  s.T_torso_object = Pose::Identity();
+  s.T_torso_object.translation() = c;
+  s.size_m = Vec3(2 * r, 2 * r, h);
+  return s;
 }
 
 }  // namespace naograsp::test

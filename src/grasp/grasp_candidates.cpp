@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <Eigen/Dense>
@@ -39,7 +40,44 @@ HandReach handReach(const HandModel& hand) {
     const auto h = hand.closingFor(std::clamp(w, hand.minWidth(), hand.maxUsableOpening()));
     return hand.graspCenter(h ? *h : 1.0).x();
   };
+  r.grasp_center = [hand](double w) {
+    const auto h = hand.closingFor(std::clamp(w, hand.minWidth(), hand.maxUsableOpening()));
+    return hand.graspCenter(h ? *h : 1.0);
+  };
+  r.open_solids = hand.approachSolids();
   return r;
+}
+
+double ObjectShape::signedDistance(const Vec3& p) const {
+  const Vec3 l = T_torso_object.inverse() * p;
+  const double hz = 0.5 * size_m.z();
+  if (model == Model::kCylinder) {
+    const double dr = std::hypot(l.x(), l.y()) - radius(), dz = std::abs(l.z()) - hz;
+    return std::hypot(std::max(dr, 0.0), std::max(dz, 0.0)) + std::min(std::max(dr, dz), 0.0);
+  }
+  const Vec3 q = l.cwiseAbs() - 0.5 * size_m;
+  return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+}
+
+double handClearance(const HandSolids& solids, const ObjectShape& shape) {
+  double d = std::numeric_limits<double>::infinity();
+  for (const auto& c : solids.phalanges) {
+    const int n = std::max(1, int(std::ceil((c.b - c.a).norm() / 0.001)));
+    for (int i = 0; i <= n; ++i) d = std::min(d, shape.signedDistance(c.a + (c.b - c.a) * (double(i) / n)) - c.radius);
+  }
+  const auto& palm = solids.palm;
+  constexpr int kGrid = 6;
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side : {-1, 1})
+      for (int i = 0; i < kGrid; ++i)
+        for (int j = 0; j < kGrid; ++j) {
+          Vec3 l;
+          l[axis] = side * palm.half_extents[axis];
+          l[(axis + 1) % 3] = palm.half_extents[(axis + 1) % 3] * (2.0 * i / (kGrid - 1) - 1.0);
+          l[(axis + 2) % 3] = palm.half_extents[(axis + 2) % 3] * (2.0 * j / (kGrid - 1) - 1.0);
+          d = std::min(d, shape.signedDistance(palm.T_torso_box * l));
+        }
+  return d;
 }
 
 const char* toString(GraspCandidate::Kind k) { return k == GraspCandidate::Kind::kTop ? "top" : "side"; }
@@ -242,36 +280,91 @@ void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape&
                  " mm from the palm to beyond its axis";
       continue;
     }
-    // The forearm (hand x axis) over the position-IK family at the grasp point, elbow yaw swept.
+    // The forearm (hand x axis) over the position-IK family at the grasp point, elbow yaw swept. `sign`
+    // 0: the closing axis either way round; +-1: the hand's z along sign * closing_axis (the thumb's side
+    // kept once the hand point was placed for it).
     double best = M_PI;
     bool any = false;
-    // Every solution at an elbow yaw: the best alignment so far and its joints.
-    double best_yaw = lo;
-    auto at = [&](double yaw) {
-      const int n = kinematics::positionIkAtElbowYaw(arm, g.grasp_point, yaw, wrist, sols);
-      for (int s = 0; s < n; ++s) {
-        if (!arm.withinLimits(sols[std::size_t(s)], 1e-9)) continue;
-        kinematics::forwardKinematics(arm, sols[std::size_t(s)], data);
-        const Pose& H = data.T_torso_link[int(kinematics::ArmLink::kHand)];
-        if ((H.translation() - g.grasp_point).norm() > 1e-6) continue;
-        any = true;
-        const double err = std::max(std::acos(std::clamp(H.linear().col(0).dot(g.approach), -1.0, 1.0)),
-                                    std::acos(std::clamp(std::abs(H.linear().col(2).dot(g.closing_axis)), 0.0, 1.0)));
-        if (err < best) {
-          best = err;
-          best_yaw = yaw;
-          g.approach_joints = sols[std::size_t(s)];
+    Pose best_hand = Pose::Identity();
+    auto sweep = [&](const Vec3& point, int sign) {
+      best = M_PI;
+      any = false;
+      double best_yaw = lo;
+      auto at = [&](double yaw) {
+        const int n = kinematics::positionIkAtElbowYaw(arm, point, yaw, wrist, sols);
+        for (int s = 0; s < n; ++s) {
+          if (!arm.withinLimits(sols[std::size_t(s)], 1e-9)) continue;
+          kinematics::forwardKinematics(arm, sols[std::size_t(s)], data);
+          const Pose& H = data.T_torso_link[int(kinematics::ArmLink::kHand)];
+          if ((H.translation() - point).norm() > 1e-6) continue;
+          any = true;
+          const double zc = H.linear().col(2).dot(g.closing_axis);
+          const double err = std::max(std::acos(std::clamp(H.linear().col(0).dot(g.approach), -1.0, 1.0)),
+                                      std::acos(std::clamp(sign == 0 ? std::abs(zc) : sign * zc, -1.0, 1.0)));
+          if (err < best) {
+            best = err;
+            best_yaw = yaw;
+            best_hand = H;
+            g.approach_joints = sols[std::size_t(s)];
+          }
         }
+      };
+      // A coarse sweep of the elbow yaw (about 4 deg steps), then a fine one (0.27 deg) round the best sample:
+      // the alignment varies smoothly along each branch.
+      constexpr int kCoarse = 60, kFine = 30;
+      const double step = (hi - lo) / kCoarse;
+      for (int k = 0; k <= kCoarse; ++k) at(lo + step * k);
+      if (any) {
+        const double c = best_yaw;
+        for (int k = -kFine / 2; k <= kFine / 2; ++k) at(std::clamp(c + step * k / (kFine / 2.0), lo, hi));
       }
     };
-    // A coarse sweep of the elbow yaw (about 4 deg steps), then a fine one (0.27 deg) round the best sample:
-    // the alignment varies smoothly along each branch.
-    constexpr int kCoarse = 60, kFine = 30;
-    const double step = (hi - lo) / kCoarse;
-    for (int k = 0; k <= kCoarse; ++k) at(lo + step * k);
-    if (any) {
-      const double c = best_yaw;
-      for (int k = -kFine / 2; k <= kFine / 2; ++k) at(std::clamp(c + step * k / (kFine / 2.0), lo, hi));
+    sweep(g.grasp_point, 0);
+    // The object's axis goes where the hand holds an object of this width: graspCenter's offset along the
+    // hand's z (the closing axis; the fingers sit above the hand point, the thumb below), which turns with
+    // the arm's solution: the hand point moves and the sweep is repeated, the thumb's side kept.
+    const Vec3 gc = hand.graspCenter(g.width_m);
+    if (any && best <= params.approach_cone_rad && std::abs(gc.z()) > 1e-9) {
+      // Fixed-point steps at the chosen solution's elbow yaw (the nearest branch each time), so the hand turns
+      // only as much as the small move of its point makes it: the offset converges to well under a millimetre.
+      // The object's axis point (contact_point) goes to (depth, 0, graspCenter's z) in the hand frame, the depth
+      // the generator chose along the approach: so it sits between the digits however the forearm deviates
+      // from the nominal approach within the cone.
+      const double depth = (g.contact_point - g.grasp_point).dot(g.approach);
+      const int sign = best_hand.linear().col(2).dot(g.closing_axis) >= 0 ? 1 : -1;
+      const double yaw = g.approach_joints[2];
+      bool ok = true;
+      for (int it = 0; it < 6 && ok; ++it) {
+        const Vec3 point = g.contact_point - best_hand.linear() * Vec3(depth, 0.0, gc.z());
+        const int n = kinematics::positionIkAtElbowYaw(arm, point, yaw, wrist, sols);
+        double nearest = std::numeric_limits<double>::infinity();
+        JointVector q_best;
+        for (int k = 0; k < n; ++k) {
+          const JointVector& q = sols[std::size_t(k)];
+          if (!arm.withinLimits(q, 1e-9)) continue;
+          const double dq = (q - g.approach_joints).cwiseAbs().maxCoeff();
+          if (dq < nearest) {
+            nearest = dq;
+            q_best = q;
+          }
+        }
+        if (!std::isfinite(nearest)) {
+          ok = false;
+          break;
+        }
+        kinematics::forwardKinematics(arm, q_best, data);
+        best_hand = data.T_torso_link[int(kinematics::ArmLink::kHand)];
+        g.approach_joints = arm.clampToLimits(q_best);
+        g.lift += point - g.grasp_point;
+        g.grasp_point = point;
+      }
+      if (ok) {
+        const double zc = sign * best_hand.linear().col(2).dot(g.closing_axis);
+        best = std::max(std::acos(std::clamp(best_hand.linear().col(0).dot(g.approach), -1.0, 1.0)),
+                        std::acos(std::clamp(zc, -1.0, 1.0)));
+      } else {
+        any = false;  // the point that puts the object between the digits is out of reach at that swivel
+      }
     }
     g.approach_error_rad = best;
     if (!any) {
@@ -286,39 +379,100 @@ void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape&
       // The pre-grasp and the lift must be reachable near that pose (the run plans to them from it). Near
       // the shoulder the arm cannot fold back far enough for the full approach distance: it is shortened to
       // 3/4 and 1/2 (never below 2 cm) before the candidate is dropped.
-      bool pre_ok = false;
+      bool pre_ok = false, reachable = false;
+      double fit = -std::numeric_limits<double>::infinity();
+      // A pre-grasp is taken when the arm reaches it and follows the straight approach from it to the grasp
+      // as the run does (approachChain) with the open hand clear of the object all the way.
+      auto tryPre = [&](const Vec3& pre) {
+        if (!kinematics::solvePositionIk(arm, pre, g.approach_joints)) return false;
+        const auto chain = approachChain(arm, pre, g.grasp_point, g.approach_joints);
+        if (chain.empty()) return false;
+        reachable = true;
+        const double f = hand.open_solids ? chainClearance(arm, chain, *hand.open_solids, shape)
+                                          : std::numeric_limits<double>::infinity();
+        fit = std::max(fit, f);
+        if (f < params.open_hand_clearance_m) return false;
+        g.pregrasp = pre;
+        return true;
+      };
       // The open fingers reach finger_length_m ahead of the hand point: at the pre-grasp their tips must be
       // tip_clearance_m short of the object's near surface.
       const double d_min = hand.finger_length_m - g.surface_distance_m + params.tip_clearance_m;
       for (double f : {1.0, 0.75, 0.5}) {
         const double d = std::max(f * params.approach_distance_m, d_min);
         if (f < 1.0 && d < 0.02) break;
-        const Vec3 pre = g.grasp_point - d * g.approach;
-        if (!kinematics::solvePositionIk(arm, pre, g.approach_joints)) continue;
-        g.pregrasp = pre;
-        pre_ok = true;
-        break;
+        // Backing off along the hand's own x (the open fingers slide along themselves, not across).
+        if ((pre_ok = tryPre(g.grasp_point - d * best_hand.linear().col(0)))) break;
       }
       // A side grasp may also come down from above the object's top (the open fingers straddle it, the
       // closing axis horizontal): where backing off along the approach would fold the arm too far.
       if (!pre_ok && g.kind == GraspCandidate::Kind::kSide) {
         const Vec3 up = shape.up();
-        const Vec3 pre = g.grasp_point + up * (shape.height() - g.height_m + 0.03);
-        if (kinematics::solvePositionIk(arm, pre, g.approach_joints)) {
-          g.pregrasp = pre;
-          g.from_above = true;
-          pre_ok = true;
-        }
+        if ((pre_ok = tryPre(g.grasp_point + up * (shape.height() - g.height_m + 0.03)))) g.from_above = true;
       }
-      if (!pre_ok) {
+      if (!pre_ok && !reachable) {
         g.feasible = false;
         g.reason = "pre-grasp point out of the arm's reach (also at half the approach distance)";
+      } else if (!pre_ok) {
+        g.feasible = false;
+        g.reason = "the open hand does not fit round the object " + mm(g.width_m) + " mm across: its digits or palm come " +
+                   (fit < 0 ? mm(-fit) + " mm inside it" : "within " + mm(fit) + " mm of it") + " (clearance " +
+                   mm(params.open_hand_clearance_m) + " mm)";
       } else if (!kinematics::solvePositionIk(arm, g.lift, g.approach_joints)) {
         g.feasible = false;
         g.reason = "lift point out of the arm's reach";
       }
     }
   }
+}
+
+std::vector<JointVector> approachChain(const kinematics::ArmModel& arm, const Vec3& pre, const Vec3& grasp,
+                                       const JointVector& q_grasp, double step_m, double max_jump_rad) {
+  // Each point's arm: of the position-IK family (the elbow yaw swept near the next point's), the one whose
+  // hand turns least from the grasp's orientation (a 4-joint arm cannot keep it exactly), within the limits
+  // and the largest joint step.
+  const int n = std::max(1, int(std::ceil((grasp - pre).norm() / step_m)));
+  std::vector<JointVector> chain(std::size_t(n) + 1);
+  chain[std::size_t(n)] = q_grasp;
+  kinematics::ArmData data(arm);
+  kinematics::forwardKinematics(arm, q_grasp, data);
+  const Mat3 R_grasp = data.T_torso_link[int(kinematics::ArmLink::kHand)].linear();
+  std::array<JointVector, 4> sols;
+  constexpr int kYaws = 24;
+  const double yaw_window = std::min(max_jump_rad, 0.15);
+  for (int k = n - 1; k >= 0; --k) {
+    const Vec3 p = pre + (grasp - pre) * (double(k) / n);
+    const JointVector& next = chain[std::size_t(k) + 1];
+    double best = std::numeric_limits<double>::infinity();
+    for (int y = 0; y <= kYaws; ++y) {
+      const double yaw = next[2] + yaw_window * (2.0 * y / kYaws - 1.0);
+      const int m = kinematics::positionIkAtElbowYaw(arm, p, yaw, 0.0, sols);
+      for (int i = 0; i < m; ++i) {
+        const JointVector& q = sols[std::size_t(i)];
+        if (!arm.withinLimits(q, 1e-9) || (q - next).cwiseAbs().maxCoeff() > max_jump_rad) continue;
+        kinematics::forwardKinematics(arm, q, data);
+        const Mat3 dR = R_grasp.transpose() * data.T_torso_link[int(kinematics::ArmLink::kHand)].linear();
+        const double turn = std::acos(std::clamp(0.5 * (dR.trace() - 1.0), -1.0, 1.0));
+        if (turn < best) {
+          best = turn;
+          chain[std::size_t(k)] = arm.clampToLimits(q);
+        }
+      }
+    }
+    if (!std::isfinite(best)) return {};
+  }
+  return chain;
+}
+
+double chainClearance(const kinematics::ArmModel& arm, const std::vector<JointVector>& chain, const HandSolids& open,
+                      const ObjectShape& shape) {
+  kinematics::ArmData data(arm);
+  double d = std::numeric_limits<double>::infinity();
+  for (const auto& q : chain) {
+    kinematics::forwardKinematics(arm, q, data);
+    d = std::min(d, handClearance(placed(open, data.T_torso_link[int(kinematics::ArmLink::kHand)]), shape));
+  }
+  return d;
 }
 
 std::vector<GraspCandidate> rankCandidates(std::vector<GraspCandidate> c, const ObjectShape& shape) {

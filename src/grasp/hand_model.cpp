@@ -83,6 +83,31 @@ int phalanxIndex(Digit d, int i) {
   return static_cast<int>(d) * 3 + i;
 }
 
+std::vector<mapping::Box> boundingBoxes(const HandSolids& solids) {
+  std::vector<mapping::Box> out;
+  for (const auto& c : solids.phalanges) {
+    const Vec3 axis = c.b - c.a;
+    const double len = axis.norm();
+    mapping::Box b;
+    Mat3 R = Mat3::Identity();
+    if (len > 1e-12) {
+      const Vec3 x = axis / len;
+      const Vec3 helper = std::abs(x.z()) < 0.9 ? Vec3::UnitZ() : Vec3::UnitY();
+      const Vec3 y = helper.cross(x).normalized();
+      R.col(0) = x;
+      R.col(1) = y;
+      R.col(2) = x.cross(y);
+    }
+    b.T_torso_box = Pose::Identity();
+    b.T_torso_box.linear() = R;
+    b.T_torso_box.translation() = 0.5 * (c.a + c.b);
+    b.half_extents = Vec3(0.5 * len + c.radius, c.radius, c.radius);
+    out.push_back(b);
+  }
+  out.push_back(solids.palm);
+  return out;
+}
+
 HandSolids placed(const HandSolids& solids, const Pose& T_torso_hand) {
   HandSolids out = solids;
   for (auto& c : out.phalanges) {

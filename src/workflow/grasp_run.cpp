@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -42,6 +43,33 @@ std::string fmt(const Vec3& p) {
 std::string collisionName(mapping::CollisionKind kind) {
   if (kind == mapping::CollisionKind::kStaticBox) return "static_box: the table top or a configured box";
   return mapping::toString(kind);
+}
+
+/// Which solid and which part of the arm a state `q` hits under `collision` (for messages): the parts in
+/// order (upper arm, forearm, hand capsule, the hand's own solids or the held object), and for a static box
+/// whether it is the table's solid (`table`), the target's (`target`) or another configured box.
+std::string collisionDetail(const kinematics::ArmModel& arm, const mapping::ArmCollisionConfig& collision,
+                            const mapping::OccupancyMap* map, const mapping::Box* table, const mapping::Box* target,
+                            const JointVector& q) {
+  static const char* const kParts[] = {"upper arm", "forearm", "hand capsule", "hand's digits, palm or held object"};
+  const mapping::FclArmChecker all(arm, collision, map);
+  for (int p = 0; p <= mapping::kNumArmParts; ++p) {
+    const auto kind = all.check(q, 1u << p);
+    if (kind == mapping::CollisionKind::kNone) continue;
+    std::string what = mapping::toString(kind);
+    if (kind == mapping::CollisionKind::kStaticBox) {
+      auto hits = [&](const mapping::Box* b) {
+        if (!b) return false;
+        mapping::ArmCollisionConfig one = collision;
+        one.static_boxes = {*b};
+        one.static_spheres.clear();
+        return mapping::FclArmChecker(arm, one, nullptr).check(q, 1u << p) == mapping::CollisionKind::kStaticBox;
+      };
+      what = hits(table) ? "the table" : hits(target) ? "the target's solid" : "a configured box";
+    }
+    return what + ", " + kParts[p];
+  }
+  return "none";
 }
 
 JointVector asState(const Vec3& p) {
@@ -129,12 +157,13 @@ class Phase {
   /// The same arm and map as `base` against other solids (`collision`: the same arm geometry).
   Phase(const Phase& base, const mapping::ArmCollisionConfig& collision)
       : Phase(base.arm_, base.config_, collision, base.map_, base.cancel_) {}
-  /// The carrying phase over `base` (which must outlive it).
-  Phase(Phase& base, const mapping::HeldObject& held)
+  /// The carrying phase over `base` (which must outlive it), the hand's own solids `hand_solids`.
+  Phase(Phase& base, const mapping::HeldObject& held, std::vector<mapping::HeldObject> hand_solids = {})
       : arm_(base.arm_), config_(base.config_), collision_(base.collision_), map_(base.map_), cancel_(base.cancel_),
-        base_(&base), held_(held) {
-    exact_ = make(std::make_unique<mapping::ArmStateChecker>(*base.exact_.joints, held_));
-    if (base.fast_.joints) fast_ = make(std::make_unique<mapping::ArmStateChecker>(*base.fast_.joints, held_));
+        base_(&base), held_(held), hand_solids_(std::move(hand_solids)) {
+    exact_ = make(std::make_unique<mapping::ArmStateChecker>(*base.exact_.joints, held_, hand_solids_));
+    if (base.fast_.joints)
+      fast_ = make(std::make_unique<mapping::ArmStateChecker>(*base.fast_.joints, held_, hand_solids_));
   }
   /// FCL state checks made by this phase's checkers so far.
   std::uint64_t exactChecks() const {
@@ -149,7 +178,7 @@ class Phase {
   const Set& planning() {
     if (!fast_.joints) {
       if (base_)
-        fast_ = make(std::make_unique<mapping::ArmStateChecker>(*base_->planning().joints, held_));
+        fast_ = make(std::make_unique<mapping::ArmStateChecker>(*base_->planning().joints, held_, hand_solids_));
       else
         fast_ = make(std::make_unique<mapping::ArmStateChecker>(arm_, collision_, map_,
                                                                 mapping::CheckMode::kFastThenExact));
@@ -175,6 +204,7 @@ class Phase {
   CancelFn cancel_;
   Phase* base_ = nullptr;
   mapping::HeldObject held_;
+  std::vector<mapping::HeldObject> hand_solids_;
   Set exact_, fast_;
 };
 
@@ -232,6 +262,31 @@ SegR jointSegment(const std::string& from, const std::string& to, const JointVec
   }
   seg.hand_path.push_back(kinematics::handPosition(arm, qa));
   for (const auto& qq : seg.joints) seg.hand_path.push_back(kinematics::handPosition(arm, qq));
+  return seg;
+}
+
+/// The final approach of a candidate: the hand point on the straight line from `pre` to `grasp`, the arm from
+/// `q_grasp` (the candidate's pose) backwards by position IK each nearest to the next (2 mm apart), so the
+/// hand keeps nearly the grasp's orientation on the way in (a straight joint motion from the pre-grasp pose
+/// would swing the open fingers round the object). Every piece is checked with `ph`'s checker.
+SegR approachSegment(const std::string& from, const std::string& to, const Vec3& pre, const Vec3& grasp,
+                     const JointVector& q_grasp, const kinematics::ArmModel& arm, Phase& ph, const GraspConfig& config,
+                     const std::function<std::string(const JointVector&)>& detail) {
+  SegmentResult seg;
+  seg.from = from;
+  seg.to = to;
+  const auto chain = grasp::approachChain(arm, pre, grasp, q_grasp, 0.002, config.planner.max_joint_jump_rad);
+  if (chain.empty())
+    return SegR::failure(Status::kFailed, "the straight approach " + from + " -> " + to + " cannot be followed by the arm");
+  const int n = int(chain.size()) - 1;
+  const auto& joints = *ph.current().joints;
+  for (int k = 1; k <= n; ++k)
+    if (!joints.isMotionValid(chain[std::size_t(k) - 1], chain[std::size_t(k)]))
+      return SegR::failure(Status::kInvalidInput, "the straight approach " + from + " -> " + to + " is in collision (" + detail(chain[std::size_t(k)]) + ")");
+  seg.straight_free = true;
+  seg.joints.assign(chain.begin() + 1, chain.end());
+  seg.hand_path.push_back(pre);
+  for (const auto& q : seg.joints) seg.hand_path.push_back(kinematics::handPosition(arm, q));
   return seg;
 }
 
@@ -327,16 +382,36 @@ Result<JointVector> waypointJoints(const Waypoint& w, const Phase& phase, const 
                                                                  "is in collision (nearest to the start: " + why + ")");
 }
 
-grasp::CandidateParams candidateParams(const GraspConfig& config) {
+/// With candidates the hand capsule shrinks to this radius round the wrist-hand axis (m): the hand's own
+/// solids from the URDF (the palm box and a box per phalanx, ArmCollisionConfig::hand_solids) stand for the
+/// hand instead of a 28 mm capsule that is fatter than NAO's palm (37 x 37 mm) and misses the open thumb.
+constexpr double kWristCapsuleM = 0.015;
+
+/// Half the open hand's height across its closing plane (the largest |y| of its solids' boxes, hand frame):
+/// what a side grasp keeps above the table below the hand point.
+double openHandHalfHeight(const grasp::HandSolids& open) {
+  double y = 0.0;
+  for (const mapping::Box& b : grasp::boundingBoxes(open))
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 corner(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1);
+      y = std::max(y, std::abs((b.T_torso_box * corner.cwiseProduct(b.half_extents)).y()));
+    }
+  return y;
+}
+
+grasp::CandidateParams candidateParams(const GraspConfig& config, const grasp::HandSolids& open) {
   grasp::CandidateParams p;
   p.azimuths = config.grasp.azimuths;
   p.heights = config.grasp.heights;
   p.approach_distance_m = config.approach_distance_m;
   p.lift_height_m = config.lift_height_m;
   p.approach_cone_rad = config.grasp.approach_cone_rad;
-  // The hand's collision solid (a capsule round the wrist-hand axis) must clear the table by 5 mm.
-  p.bottom_clearance_m = config.collision.hand_radius_m + config.collision.safety_margin_m + 0.005;
-  p.tip_clearance_m = p.bottom_clearance_m;  // the capsule's round end beyond the fingertips, likewise
+  // The hand's solids (the wrist capsule, the palm and the digits, grown by the margin) must clear the table
+  // by 5 mm.
+  p.bottom_clearance_m = std::max(kWristCapsuleM, openHandHalfHeight(open)) + config.collision.safety_margin_m + 0.005;
+  // At the pre-grasp the open fingertips' boxes (half a digit beyond the tips, grown by the margin) stop 2 mm
+  // short of the object.
+  p.tip_clearance_m = open.phalanges[0].radius + config.collision.safety_margin_m + 0.002;
   return p;
 }
 
@@ -525,6 +600,53 @@ JointTrajectory convertAndTime(const GraspRun& run, const GraspConfig& config, c
   return traj;
 }
 
+/// The boxes of the hand's `solids` (hand frame) that leave the hand capsule of `collision` (the configured
+/// hand radius round the capsule's axis, placed in the hand frame): as ArmCollisionConfig::hand_solids.
+std::vector<mapping::HeldObject> handSolidsOutsideCapsule(const grasp::HandSolids& solids,
+                                                         const kinematics::ArmModel& arm,
+                                                         const mapping::ArmCollisionConfig& collision) {
+  const JointVector q0 = JointVector::Zero(arm.dof());
+  kinematics::ArmData data(arm);
+  kinematics::forwardKinematics(arm, q0, data);
+  const Pose T_hand_torso = data.T_torso_link[int(kinematics::ArmLink::kHand)].inverse();
+  const auto caps = mapping::armCapsules(arm, collision, q0);
+  const auto& cap = caps[std::size_t(mapping::ArmPart::kHand)];
+  const Vec3 a = T_hand_torso * cap.a, b = T_hand_torso * cap.b;
+  std::vector<mapping::HeldObject> out;
+  for (const mapping::Box& box : grasp::boundingBoxes(solids)) {
+    bool inside = true;
+    for (int c = 0; c < 8 && inside; ++c) {
+      const Vec3 corner(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1);
+      inside = mapping::distancePointSegment(box.T_torso_box * corner.cwiseProduct(box.half_extents), a, b) <=
+               collision.hand_radius_m;
+    }
+    if (!inside) out.push_back({true, box.T_torso_box, box.half_extents});
+  }
+  return out;
+}
+
+/// The smallest clearance of the open hand's solids from the target's shape along the sent motion on the
+/// final approach (the keyframe intervals marked near_target), sampled every 2 ms (m; +inf when none).
+double finalApproachClearance(const GraspRun& run, const kinematics::ArmModel& arm, const grasp::HandSolids& open) {
+  const auto& traj = run.trajectory;
+  const auto tangents = grasp::sentTangents(traj, run.start_joints);
+  kinematics::ArmData data(arm);
+  double d = std::numeric_limits<double>::infinity();
+  JointVector q, dq;
+  for (std::size_t k = 0; k < traj.size(); ++k) {
+    if (!traj.near_target[k]) continue;
+    const double t0 = k ? traj.times_s[k - 1] : 0.0, t1 = traj.times_s[k];
+    const int n = std::max(1, int(std::ceil((t1 - t0) / 0.002)));
+    for (int i = 0; i <= n; ++i) {
+      grasp::interpolate(traj, run.start_joints, tangents, t0 + (t1 - t0) * i / n, q, dq);
+      kinematics::forwardKinematics(arm, q, data);
+      d = std::min(d, grasp::handClearance(grasp::placed(open, data.T_torso_link[int(kinematics::ArmLink::kHand)]),
+                                           run.shape));
+    }
+  }
+  return d;
+}
+
 /// Stage 6, verify: limits, velocities, exact FCL collision along every keyframe interval (straight and as
 /// sent), the held object with the arm while carried. It uses half the planning margin: planning validated
 /// states at discrete steps with the full margin, so the robot's continuous motion between them stays clear
@@ -532,7 +654,7 @@ JointTrajectory convertAndTime(const GraspRun& run, const GraspConfig& config, c
 /// With candidates the target's solid is in `far` (the whole arm) and in `near` (the upper arm and forearm:
 /// the final approach; null: the same as far), and the object is carried without it.
 TrajectoryCheck verify(const GraspRun& run, const GraspConfig& config, const mapping::ArmCollisionConfig& far,
-                       const mapping::ArmCollisionConfig* near) {
+                       const mapping::ArmCollisionConfig* near, const mapping::ArmCollisionConfig& carry) {
   const auto arm = kinematics::ArmModel::nao(config.side, 4);
   auto halved = [](mapping::ArmCollisionConfig c) {
     c.safety_margin_m *= 0.5;
@@ -541,8 +663,9 @@ TrajectoryCheck verify(const GraspRun& run, const GraspConfig& config, const map
   const mapping::FclArmChecker exact(arm, halved(far), run.map.get());
   std::optional<mapping::FclArmChecker> near_exact;
   if (near) near_exact.emplace(arm, halved(*near), run.map.get());
-  mapping::ArmCollisionConfig carry_collision = halved(config.collision);
+  mapping::ArmCollisionConfig carry_collision = halved(carry);
   carry_collision.held = run.held;
+  carry_collision.hand_solids = run.carry_hand_solids;
   const mapping::FclArmChecker carry_exact(arm, carry_collision, run.map.get());
   return grasp::checkTrajectory(run.trajectory, run.start_joints, arm, exact, config.check.resolution_rad, &carry_exact,
                                 near_exact ? &*near_exact : nullptr);
@@ -766,14 +889,15 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   // the target, so an unreachable or ungraspable one is reported before any map is built.
   const bool use_candidates = config.grasp.mode == grasp::GraspMode::kCandidates;
   const HandIkMap reach_ik(arm, config.start_joints);
-  const grasp::HandReach hand = grasp::handReach(grasp::HandModel::nao(config.side));
+  const grasp::HandModel hand_model = grasp::HandModel::nao(config.side);
+  const grasp::HandReach hand = grasp::handReach(hand_model);
   std::vector<std::size_t> order;  // candidates to plan, in rank order
   if (use_candidates) {
     std::vector<Vec3> pts;
     pts.reserve(run.perception.target.indices.size());
     for (int i : run.perception.target.indices) pts.push_back(T_torso_camera.apply(capture.xyz[std::size_t(i)].vec()));
     run.shape = grasp::fitObjectShape(pts, run.target_box_torso, run.table.normal);
-    const grasp::CandidateParams cp = candidateParams(config);
+    const grasp::CandidateParams cp = candidateParams(config, *hand.open_solids);
     auto cands = grasp::generateCandidates(run.shape, hand, cp);
     grasp::checkCandidates(cands, run.shape, hand, arm, cp);
     run.candidates = grasp::rankCandidates(std::move(cands), run.shape);
@@ -826,14 +950,22 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   // With candidates the target is an obstacle until the fingers close on it: a solid for the whole arm and
   // the open hand up to the pre-grasp, for the upper arm and forearm on the final approach (the open
   // fingers straddle it there, the hand's own solids are the candidate's).
-  mapping::ArmCollisionConfig far_collision = config.collision, near_collision = config.collision;
+  mapping::ArmCollisionConfig far_collision = config.collision, near_collision = config.collision,
+                              plain_collision = config.collision;
   if (use_candidates) {
     run.target_solid = shapeBox(run.shape);
     far_collision.static_boxes.push_back(run.target_solid);
     near_collision.arm_only_boxes.push_back(run.target_solid);
-    // Until the final approach the hand's solid reaches to the open fingertips (the capsule's radius, 28 mm
-    // plus the margin, covers the open digits' spread of +-34 mm within about a millimetre).
-    far_collision.hand_extension_m = std::max(far_collision.hand_extension_m, hand.finger_length_m);
+    // The open hand's digits and palm where they leave the hand capsule (the open thumb reaches about 50 mm
+    // from its axis, the fingertips 61 mm ahead of the hand point), fixed in the hand frame, until the fingers
+    // close: against the map, the table and the body everywhere, against the target until the final approach
+    // (there, held-like, they skip the arm-only target; the open hand's fit round the target is checked on
+    // its exact shape instead).
+    for (auto* c : {&far_collision, &near_collision, &plain_collision})
+      c->hand_radius_m = std::min(c->hand_radius_m, kWristCapsuleM);
+    run.open_hand_solids = handSolidsOutsideCapsule(*hand.open_solids, arm, far_collision);
+    far_collision.hand_solids = run.open_hand_solids;
+    near_collision.hand_solids = run.open_hand_solids;
   }
   if (auto refused = refuseStart(mapping::FclArmChecker(arm, far_collision, nullptr))) return std::move(*refused);
 
@@ -861,7 +993,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   std::optional<Phase> near_storage, plain_storage;
   if (use_candidates) {
     near_storage.emplace(free_phase, near_collision);
-    plain_storage.emplace(free_phase, config.collision);  // carrying: the target moves with the hand
+    plain_storage.emplace(free_phase, plain_collision);  // carrying: the target moves with the hand
   }
   Phase& near_phase = use_candidates ? *near_storage : free_phase;
   Phase& plain_phase = use_candidates ? *plain_storage : free_phase;
@@ -891,6 +1023,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
     auto tryGrasp = [&]() -> std::optional<R> {
       Rng rng(config.planner.seed);
       JointVector q_pre, q_grasp, q_lift;
+      SegR approach = SegR::failure(Status::kFailed, "no approach");
       if (cand) {
         auto w = candidateWaypoints(*cand, run, config, arm, reach_ik);
         if (!w) return R::failure(w.status(), w.message());
@@ -903,16 +1036,24 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
                                                                                  " m is out of reach near the grasp pose");
           return q;
         };
-        auto qp = near_pose(cand->pregrasp, "pre-grasp");
-        if (!qp) return R::failure(qp.status(), qp.message());
+        approach = approachSegment(label(WaypointId::kPreGrasp), label(WaypointId::kGrasp), cand->pregrasp,
+                                   cand->grasp_point, q_grasp, arm, near_phase, config, [&](const JointVector& q) {
+                                     return collisionDetail(arm, near_collision, map.get(), &run.table.box,
+                                                            &run.target_solid, q);
+                                   });
+        if (!approach) return R::failure(approach.status(), approach.message());
         auto ql = near_pose(cand->lift, "lift");
         if (!ql) return R::failure(ql.status(), ql.message());
-        q_pre = *qp;
+        q_pre = approach->joints.empty() ? q_grasp : JointVector(kinematics::solvePositionIk(arm, cand->pregrasp, approach->joints.front()).value());
         q_lift = *ql;
         if (const auto k = free_phase.current().joints->explain(q_pre); k != mapping::CollisionKind::kNone)
-          return R::failure(Status::kInvalidInput, "the pre-grasp pose is in collision (" + collisionName(k) + ")");
+          return R::failure(Status::kInvalidInput, "the pre-grasp pose is in collision (" +
+                                                       collisionDetail(arm, far_collision, map.get(), &run.table.box,
+                                                                       &run.target_solid, q_pre) + ")");
         if (const auto k = near_phase.current().joints->explain(q_grasp); k != mapping::CollisionKind::kNone)
-          return R::failure(Status::kInvalidInput, "the grasp pose is in collision (" + collisionName(k) + ")");
+          return R::failure(Status::kInvalidInput, "the grasp pose is in collision (" +
+                                                       collisionDetail(arm, near_collision, map.get(), &run.table.box,
+                                                                       &run.target_solid, q_grasp) + ")");
       }
       JointVector q_prev = run.start_joints;
       auto add = [&](SegR seg, Stopwatch& sw) -> std::optional<R> {
@@ -949,14 +1090,37 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
         // To the candidate's pre-grasp pose in joint space (a hand-space path would end in whichever arm pose
         // its IK continuity gives at p1, not the one whose forearm meets the approach), then the approach.
         if (auto fail = joint(label(WaypointId::kStart), label(WaypointId::kPreGrasp), q_pre, free_phase)) return fail;
-        if (auto fail = joint(label(WaypointId::kPreGrasp), label(WaypointId::kGrasp), q_grasp, near_phase)) return fail;
+        {
+          Stopwatch sw;
+          if (auto fail = add(std::move(approach), sw)) return fail;
+        }
+        // The open hand round the target along the planned approach (in joint space: the hand's path bends),
+        // on the target's shape, 0.005 rad steps.
+        const auto& js = run.segments.back().joints;
+        kinematics::ArmData fk(arm);
+        double fit = std::numeric_limits<double>::infinity();
+        for (std::size_t i = 1; i < js.size(); ++i) {
+          const int n = std::max(1, int(std::ceil((js[i] - js[i - 1]).cwiseAbs().maxCoeff() / 0.005)));
+          for (int k = 0; k <= n; ++k) {
+            kinematics::forwardKinematics(arm, js[i - 1] + (js[i] - js[i - 1]) * (double(k) / n), fk);
+            fit = std::min(fit, grasp::handClearance(grasp::placed(*hand.open_solids, fk.T_torso_link[int(kinematics::ArmLink::kHand)]),
+                                                     run.shape));
+          }
+        }
+        if (fit < 0.0)
+          return R::failure(Status::kInvalidInput, "the open hand meets the object on the final approach (" +
+                                                       fmtNumber(std::round(-fit * 1e4) / 10) + " mm inside it)");
       } else {
         if (auto fail = leg(WaypointId::kStart, WaypointId::kPreGrasp, free_phase)) return fail;
         if (auto fail = leg(WaypointId::kPreGrasp, WaypointId::kGrasp, free_phase)) return fail;
       }
       // The object is held from p2 on: its solid, fixed in the hand frame at p2, moves with the hand.
       run.held = heldObject(run, arm, q_prev, cand ? run.target_solid : run.target_box_torso);
-      carry_storage.emplace(plain_phase, run.held);
+      run.carry_hand_solids.clear();
+      if (cand)
+        if (const auto closed = hand_model.carrySolids(cand->width_m))
+          run.carry_hand_solids = handSolidsOutsideCapsule(*closed, arm, plain_collision);
+      carry_storage.emplace(plain_phase, run.held, run.carry_hand_solids);
       Phase& carry_phase = *carry_storage;
       const auto grasp_kind = carry_phase.current().joints->explain(q_prev);
       if (grasp_kind != mapping::CollisionKind::kNone)
@@ -991,10 +1155,16 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
     }
   }
   if (use_candidates && run.chosen < 0) {
-    // Every candidate tried failed: exit 3 when each ran out of budget, else 2 with the first one's cause.
-    bool all_timeout = true;
-    for (std::size_t i : order) all_timeout = all_timeout && run.candidates[i].reason.find("no collision-free path") != std::string::npos;
-    return R::failure(all_timeout ? Status::kTimeout : (first_status == Status::kFailed ? Status::kInvalidInput : first_status),
+    // Every candidate tried failed: exit 3 when one of them ran out of the planner's budget (a larger budget
+    // may find its path; the message names that one), else 2 with the best-ranked one's cause.
+    for (std::size_t a = 0; a < std::size_t(planned_attempts) && a < order.size(); ++a) {
+      const auto& g = run.candidates[order[a]];
+      if (g.reason.find("no collision-free path") != std::string::npos)
+        return R::failure(Status::kTimeout, "none of the " + std::to_string(planned_attempts) +
+                                                " grasp candidates tried gave a checked motion; " + candidateName(g) +
+                                                ": " + g.reason.substr(std::string("planning: ").size()));
+    }
+    return R::failure(first_status == Status::kFailed ? Status::kInvalidInput : first_status,
                       "none of the " + std::to_string(planned_attempts) +
                           " grasp candidates tried gave a checked motion; the best-ranked (" +
                           candidateName(run.candidates[order[0]]) + "): " + first_failure);
@@ -1012,7 +1182,18 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   stages.mark("trajectory");
 
   // 7. The independent check, and the hand at the grasp point.
-  run.check = verify(run, config, far_collision, use_candidates ? &near_collision : nullptr);
+  run.check = verify(run, config, far_collision, use_candidates ? &near_collision : nullptr, plain_collision);
+  // The open hand round the target on the final approach, as sent, on the target's own shape (the one
+  // contact the solids above leave to the grasp): it may not enter it.
+  if (use_candidates) {
+    run.final_approach_clearance_m = finalApproachClearance(run, arm, *hand.open_solids);
+    if (run.check.ok() && run.final_approach_clearance_m < 0.0) {
+      run.check.collision_free = false;
+      run.check.first_problem = "the open hand enters the target on the final approach (" +
+                                fmtNumber(std::round(-run.final_approach_clearance_m * 1e4) / 10) + " mm inside its " +
+                                std::string(run.shape.model == grasp::ObjectShape::Model::kCylinder ? "cylinder" : "box") + ")";
+    }
+  }
   const Vec3 p2 = waypoint(run.waypoints, WaypointId::kGrasp).position;
   const JointTrajectory& traj = run.trajectory;
   for (std::size_t k = 0; k < traj.size(); ++k)

@@ -26,7 +26,8 @@
 /// redone and the candidates checked again from there.
 /// The object is in front: its centre ahead (x > 0) and at most `max_bearing_rad` (60 deg) off the x axis.
 ///
-/// Search: a coarse grid (5 cm, 15 deg) over dx, dy in [-0.3, 0.3] m and dtheta in [-45, 45] deg, every point
+/// Search: a coarse grid (3 cm, 15 deg; at 5 cm the thin feasible band of a 35 mm can's grasps, with the open
+/// hand's fit checked along the approach, is missed) over dx, dy in [-0.3, 0.3] m and dtheta in [-45, 45] deg, every point
 /// in cost order so the first feasible one is the cheapest of that grid; then the fine grid (1 cm, 3 deg, the
 /// coarse grid's points among its own) over every point cheaper than that, again in cost order, so the move
 /// returned is the cheapest feasible point of the fine grid. When the coarse grid has no feasible point the
@@ -47,7 +48,7 @@ namespace naograsp::grasp {
 struct BaseMoveParams {
   double max_shift_m = 0.3;                  ///< |dx|, |dy| at most this.
   double max_turn_rad = degToRad(45.0);      ///< |dtheta| at most this.
-  double coarse_step_m = 0.05;               ///< Coarse grid spacing of dx, dy.
+  double coarse_step_m = 0.03;               ///< Coarse grid spacing of dx, dy.
   double coarse_turn_rad = degToRad(15.0);   ///< Coarse grid spacing of dtheta.
   double fine_step_m = 0.01;                 ///< Fine grid spacing of dx, dy (the coarse step a multiple of it).
   double fine_turn_rad = degToRad(3.0);      ///< Fine grid spacing of dtheta.

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "naograsp/core/types.hpp"
+#include "naograsp/grasp/hand_model.hpp"
 #include "naograsp/kinematics/arm_model.hpp"
 #include "naograsp/mapping/geometry.hpp"
 
@@ -33,6 +34,8 @@ struct ObjectShape {
   double height() const { return size_m.z(); }
   Vec3 center() const { return T_torso_object.translation(); }
   Vec3 up() const { return T_torso_object.linear().col(2); }
+  /// Signed distance from `p_torso` to the solid (m; negative inside: minus the depth to the surface).
+  double signedDistance(const Vec3& p_torso) const;
 };
 /// A cylinder is chosen over the box when its circle fits the visible points clearly better (rms at most
 /// this share of the box's) and the circle is inside the box's footprint.
@@ -56,8 +59,22 @@ struct HandReach {
   double squeezeDepth(double width_m) const {
     return squeeze_depth ? squeeze_depth(width_m) : finger_length_m - tip_margin_m;
   }
+  /// Hand frame: where the centre of an object of a given width lies when the pads touch it (graspCenter at
+  /// closingFor(width)): its x is squeezeDepth, its z the offset along the closing axis (the thumb and the
+  /// fingers are not symmetric about the hand's x axis). Empty: (squeezeDepth(width), 0, 0).
+  std::function<Vec3(double)> grasp_center;
+  Vec3 graspCenter(double width_m) const {
+    return grasp_center ? grasp_center(width_m) : Vec3(squeezeDepth(width_m), 0.0, 0.0);
+  }
+  /// The open hand's solids (hand frame): checked against the object on the final approach and at the grasp
+  /// (checkCandidates). Empty: not checked.
+  std::optional<HandSolids> open_solids;
 };
-class HandModel;
+
+/// Smallest signed distance (m; negative: how deep inside) from the hand's solids `solids_torso` (placed in
+/// the torso frame) to the object's solid: each phalanx capsule's axis sampled every millimetre (minus its
+/// radius), the palm box's faces on a 6 x 6 grid each.
+double handClearance(const HandSolids& solids_torso, const ObjectShape& shape);
 /// The figures of NAO's hand model: usable opening, smallest width, fingertip reach, palm front, and the
 /// squeeze depth from graspCenter(closingFor(width)).
 HandReach handReach(const HandModel& hand);
@@ -99,6 +116,9 @@ struct CandidateParams {
   /// At the pre-grasp the open fingertips stay this far short of the object (the hand solid's radius and
   /// margin beyond the tips, plus a clearance).
   double tip_clearance_m = 0.005;
+  /// The open hand's solids keep at least this from the object on the final approach and at the grasp, before
+  /// the fingers close (the object's width is perceived to a few millimetres).
+  double open_hand_clearance_m = 0.001;
 };
 
 /// Top grasps (approach straight down, closing across the object at `azimuths` axes: a box's two axes, a
@@ -115,6 +135,18 @@ std::vector<GraspCandidate> generateCandidates(const ObjectShape& shape, const H
 /// solution at the grasp point, elbow yaw swept).
 void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape& shape, const HandReach& hand,
                      const kinematics::ArmModel& arm, const CandidateParams& params);
+
+/// The final approach as the run makes it: the hand point on the straight line from `pre` to `grasp`, the arm
+/// from `q_grasp` backwards by position IK each nearest to the next, `step_m` apart, so the hand keeps nearly
+/// the grasp's orientation. Returns the joints from `pre` (front) to `q_grasp` (back), or empty when a point is
+/// out of reach or a step moves a joint more than `max_jump_rad`.
+std::vector<JointVector> approachChain(const kinematics::ArmModel& arm, const Vec3& pre, const Vec3& grasp,
+                                       const JointVector& q_grasp, double step_m = 0.002, double max_jump_rad = 0.2);
+
+/// The smallest clearance of the open hand's solids (hand frame) from the object along `chain` (FK of each
+/// state; m, negative inside).
+double chainClearance(const kinematics::ArmModel& arm, const std::vector<JointVector>& chain, const HandSolids& open,
+                      const ObjectShape& shape);
 
 /// Scores the feasible candidates (higher first): approach alignment, then a preference for grasps near
 /// the object's middle height and for top grasps of short objects; returns the feasible ones in rank order

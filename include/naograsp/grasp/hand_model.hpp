@@ -27,6 +27,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "naograsp/core/types.hpp"
 #include "naograsp/kinematics/arm_model.hpp"
@@ -75,6 +76,11 @@ int phalanxIndex(Digit d, int i);
 
 /// `solids` (hand frame) moved to the torso frame with the hand link's pose T_torso_hand.
 HandSolids placed(const HandSolids& solids, const Pose& T_torso_hand);
+
+/// Boxes that hold `solids` (in the solids' frame): one per phalanx (its capsule's axis as the box's x axis,
+/// half extents (half length + radius, radius, radius)) and then the palm. For collision models that take
+/// boxes (mapping::ArmCollisionConfig::hand_solids).
+std::vector<mapping::Box> boundingBoxes(const HandSolids& solids);
 
 /// Immutable model of one NAO hand. Cheap to copy; every query is a few 4x4 products (no allocation).
 class HandModel {

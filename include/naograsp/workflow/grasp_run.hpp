@@ -113,6 +113,12 @@ struct GraspRun {
   std::vector<grasp::GraspCandidate> candidates;  ///< Every candidate in rank order, with its verdict.
   int chosen = -1;                           ///< Index into candidates of the grasp planned (-1: centre mode).
   mapping::Box target_solid;                 ///< The target's solid the arm is kept clear of (candidates mode).
+  /// Candidates mode: the hand's digits and palm outside the hand capsule, hand frame, grown by the margin in
+  /// the checkers: the open hand's until the grasp, the hand's closed on the object while it is carried.
+  std::vector<mapping::HeldObject> open_hand_solids, carry_hand_solids;
+  /// Candidates mode: the smallest clearance of the open hand's solids from the target's shape on the final
+  /// approach (p1 -> p2 as sent, sampled every 2 ms; m, negative inside).
+  double final_approach_clearance_m = 0.0;
   kinematics::PayloadTorqueReport torque;    ///< Static torques while the object is carried (grasp.payload_kg).
   bool torque_checked = false;
   JointTrajectory trajectory;
