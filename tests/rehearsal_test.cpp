@@ -124,7 +124,7 @@ class RehearsalControls : public ::testing::Test {
       return;
     }
     std::string why;
-    run_ = new std::string(writtenRun("rehearsal", "0.20, -0.12", why));
+    run_ = new std::string(writtenRun("rehearsal", "0.23, -0.12", why));
   }
   static void TearDownTestSuite() {
     delete run_;
@@ -199,9 +199,8 @@ TEST_F(RehearsalControls, APayloadBeyondTheEffortSaturatesTheShoulder) {
   EXPECT_LT(below.servo_error_rad.cwiseAbs().maxCoeff(), physics::RehearsalLimits{}.max_tracking_error_rad);
   std::printf("saturating payload there %.3f kg: x1.2 sags %.1f deg (saturated), x0.8 %.2f deg\n", m_sat,
               above.servo_error_rad[0] * 180.0 / kPi, below.servo_error_rad.cwiseAbs().maxCoeff() * 180.0 / kPi);
-  // In the rehearsal (the object as the hand's load): the dynamics tier fails when the hand lifts it. The
-  // written runs' grasps do not lift their object yet (see DISABLED_TheBundledScenesPass), so this is reported,
-  // not asserted.
+  // In the rehearsal (the object as the hand's load): 0.4 kg stays below the saturating payload at the carry's
+  // most loaded pose, so the issue's expected failure does not happen; reported, not asserted.
   physics::RehearsalOptions o;
   o.payload_kg = 0.4;
   const auto r = physics::rehearseRun(*run_, o);
@@ -273,7 +272,7 @@ TEST_F(RehearsalControls, TheObject3cmOffTheGraspPointIsNotLifted) {
 TEST(Rehearsal, BadInputsNameTheFileAndField) {
   SKIP_WITHOUT_MUJOCO();
   std::string why;
-  const std::string run = writtenRun("rehearsal_bad", "0.20, -0.12", why);
+  const std::string run = writtenRun("rehearsal_bad", "0.23, -0.12", why);
   ASSERT_FALSE(run.empty()) << why;
   namespace fs = std::filesystem;
   auto edited = [&](const std::string& file, const std::string& from, const std::string& to) {
@@ -305,11 +304,11 @@ TEST(Rehearsal, BadInputsNameTheFileAndField) {
   EXPECT_NE(cli.err.find("nowhere/report.json"), std::string::npos) << cli.err;
 }
 
-// The bundled scenes must pass. They do not yet: the chosen side grasp's open fingers run through the
-// perceived can on the final approach (fingertips 16-17 mm from the axis of a 22.3 mm can at p2; the run's
-// final-approach check leaves the hand out of the target), so the palm presses on it and the shoulder pitch
-// saturates. Enable when the candidates' approach keeps the open hand out of the object (issue #26 report).
-TEST(Rehearsal, DISABLED_TheBundledScenesPass) {
+// The bundled scenes pass both tiers: the servos follow, nothing but the target is touched, and the can comes
+// up with the hand and is set down near p4. (They failed while the candidates put the object's axis on the
+// hand's x axis, so that the open fingers ran through it, and while the rehearsal's table was an infinite
+// plane that stopped the arm beside the table.)
+TEST(Rehearsal, TheBundledScenesPass) {
   SKIP_WITHOUT_MUJOCO();
   for (const std::string scene : {"grasp_clear", "grasp_obstacle"}) {
     const std::string dir = test::makeTempDir("rehearsal_bundled");

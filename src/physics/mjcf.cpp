@@ -76,10 +76,15 @@ void inertial(std::ostringstream& s, const kinematics::LinkInertia& l, const std
     << fullInertia(l.inertia_kgm2) << "\"/>\n";
 }
 
-// Robot geoms collide with the world and the object, never with each other (contype 2, conaffinity 1);
-// world geoms (contype 1, conaffinity 2) with the robot and the object; the object (3, 3) with both.
-constexpr const char* kRobotBits = "contype=\"2\" conaffinity=\"1\"";
+// Robot geoms collide with the world and the object, never with each other (contype 2, conaffinity 9);
+// world geoms (contype 1, conaffinity 2) with the robot and the object; the object (7, 7) with both. The
+// table is two geoms: a plane under the object only (bit 4: several contact points for a standing object)
+// and its finite solid, a box, for the robot only (bit 8): an infinite plane would stop an arm that passes
+// beside the table below its top.
+constexpr const char* kRobotBits = "contype=\"2\" conaffinity=\"9\"";
 constexpr const char* kWorldBits = "contype=\"1\" conaffinity=\"2\"";
+constexpr const char* kTablePlaneBits = "contype=\"4\" conaffinity=\"4\"";
+constexpr const char* kTableBoxBits = "contype=\"8\" conaffinity=\"0\"";
 
 void boxGeom(std::ostringstream& s, const std::string& name, const mapping::Box& b, const std::string& indent) {
   s << indent << "<geom name=\"" << name << "\" type=\"box\" pos=\"" << vec(b.T_torso_box.translation())
@@ -114,9 +119,10 @@ std::vector<std::string> modelNotes() {
           "1e-4; object contacts condim 4",
           "solver: timestep 1 ms, implicit integrator, elliptic friction cones, impratio 10, noslip_iterations 10 "
           "(against a grasped object creeping out of the grip); primitives only (no convex-hull meshes)",
-          "the table top as a plane at the run's table plane (MuJoCo's plane contacts give the object several "
-          "points; a box-on-box table would too, a cylinder on a box one point); obstacles as boxes of the map's "
-          "occupied voxels above the table (scene.ply)"};
+          "the table top as a plane under the object at the run's table plane (MuJoCo's plane contacts give the object several "
+          "points; a box-on-box table would too, a cylinder on a box one point), and the run's finite table solid as "
+          "a box for the robot (an infinite plane would stop an arm passing beside the table below its top); "
+          "obstacles as boxes of the map's occupied voxels above the table (scene.ply)"};
 }
 
 std::string makeMjcf(const SceneSpec& sc, const std::vector<ServoGains>& gains) {
@@ -137,7 +143,11 @@ std::string makeMjcf(const SceneSpec& sc, const std::vector<ServoGains>& gains) 
   if (sc.has_table) {
     s << "    <geom name=\"table\" type=\"plane\" pos=\"" << vec(sc.T_torso_tabletop.translation()) << "\" quat=\""
       << quat(sc.T_torso_tabletop.linear()) << "\" size=\"" << num(sc.table_half_m.x()) << " "
-      << num(sc.table_half_m.y()) << " 0.01\" " << kWorldBits << " friction=\"" << kWorldFriction << "\"/>\n";
+      << num(sc.table_half_m.y()) << " 0.01\" " << kTablePlaneBits << " friction=\"" << kWorldFriction << "\"/>\n";
+    const Vec3 box_centre = sc.T_torso_tabletop * Vec3(0.0, 0.0, -sc.table_half_m.z());
+    s << "    <geom name=\"table_solid\" type=\"box\" pos=\"" << vec(box_centre) << "\" quat=\""
+      << quat(sc.T_torso_tabletop.linear()) << "\" size=\"" << vec(sc.table_half_m) << "\" " << kTableBoxBits
+      << " friction=\"" << kWorldFriction << "\"/>\n";
   }
   if (sc.has_body) {
     boxGeom(s, "torso", sc.torso, "    ");
@@ -167,7 +177,7 @@ std::string makeMjcf(const SceneSpec& sc, const std::vector<ServoGains>& gains) 
         << num(0.5 * o.size_m.z()) << "\"";
     else
       s << "      <geom name=\"" << kObjectGeom << "\" type=\"box\" size=\"" << vec(0.5 * o.size_m) << "\"";
-    s << " contype=\"3\" conaffinity=\"3\" condim=\"4\" friction=\""
+    s << " contype=\"7\" conaffinity=\"7\" condim=\"4\" friction=\""
       << kWorldFriction << "\"/>\n"
       << "    </body>\n";
   }

@@ -25,7 +25,7 @@ struct SceneSpec {
   kinematics::Side side = kinematics::Side::kRight;
   bool has_table = false;
   Pose T_torso_tabletop = Pose::Identity();  ///< On the table's top face, z = its normal (up).
-  Vec3 table_half_m = Vec3::Zero();          ///< The table solid's half sizes (for the picture only: a plane).
+  Vec3 table_half_m = Vec3::Zero();          ///< The table solid's half sizes (the robot's table box; the object stands on a plane).
   std::vector<mapping::Box> obstacles;       ///< Static boxes (map voxels, extra boxes).
   bool has_body = true;                      ///< Torso box, head and other shoulder spheres.
   mapping::Box torso;

@@ -66,6 +66,7 @@ std::string kindOf(const mjModel* m, int g) {
   if (name.rfind("hand_", 0) == 0) return "hand";
   if (name == "arm_upper") return "upper arm";
   if (name == "arm_forearm") return "forearm";
+  if (name == "table_solid") return "table";
   while (!name.empty() && std::isdigit(static_cast<unsigned char>(name.back()))) name.pop_back();
   return name;
 }
