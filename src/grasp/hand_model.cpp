@@ -84,11 +84,12 @@ int phalanxIndex(Digit d, int i) {
 }
 
 std::vector<mapping::Box> boundingBoxes(const HandSolids& solids) {
-  std::vector<mapping::Box> out;
-  for (const auto& c : solids.phalanges) {
-    const Vec3 axis = c.b - c.a;
+  // One box per digit when its phalanges lie on one line (the open hand's straight digits), else one per
+  // phalanx; the box's x along the line, its half extents (half length + radius, radius, radius).
+  auto boxAlong = [](const Vec3& a, const Vec3& b, double r) {
+    const Vec3 axis = b - a;
     const double len = axis.norm();
-    mapping::Box b;
+    mapping::Box box;
     Mat3 R = Mat3::Identity();
     if (len > 1e-12) {
       const Vec3 x = axis / len;
@@ -98,11 +99,31 @@ std::vector<mapping::Box> boundingBoxes(const HandSolids& solids) {
       R.col(1) = y;
       R.col(2) = x.cross(y);
     }
-    b.T_torso_box = Pose::Identity();
-    b.T_torso_box.linear() = R;
-    b.T_torso_box.translation() = 0.5 * (c.a + c.b);
-    b.half_extents = Vec3(0.5 * len + c.radius, c.radius, c.radius);
-    out.push_back(b);
+    box.T_torso_box = Pose::Identity();
+    box.T_torso_box.linear() = R;
+    box.T_torso_box.translation() = 0.5 * (a + b);
+    box.half_extents = Vec3(0.5 * len + r, r, r);
+    return box;
+  };
+  std::vector<mapping::Box> out;
+  for (Digit d : {Digit::kFinger1, Digit::kFinger2, Digit::kThumb}) {
+    const int n = jointCount(d);
+    const auto& first = solids.phalanges[std::size_t(phalanxIndex(d, 0))];
+    const auto& last = solids.phalanges[std::size_t(phalanxIndex(d, n - 1))];
+    const Vec3 line = (last.b - first.a).normalized();
+    bool straight = true;
+    for (int i = 0; i < n; ++i) {
+      const auto& c = solids.phalanges[std::size_t(phalanxIndex(d, i))];
+      straight = straight && (c.b - c.a).normalized().dot(line) > std::cos(degToRad(1.0));
+    }
+    if (straight) {
+      out.push_back(boxAlong(first.a, last.b, first.radius));
+    } else {
+      for (int i = 0; i < n; ++i) {
+        const auto& c = solids.phalanges[std::size_t(phalanxIndex(d, i))];
+        out.push_back(boxAlong(c.a, c.b, c.radius));
+      }
+    }
   }
   out.push_back(solids.palm);
   return out;

@@ -905,7 +905,12 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
       if (run.candidates[i].feasible) order.push_back(i);
     if (order.empty()) {
       // Out of reach from here: where to stand (NAO walks; the Kinect does not move with it).
-      const auto move = grasp::suggestBaseMove(run.shape, hand, arm, cp);
+      // The search checks the candidates at many grid points: at most 8 azimuths and 3 heights there (the run
+      // after the walk checks the configured set again).
+      grasp::CandidateParams search = cp;
+      search.azimuths = std::min(search.azimuths, 8);
+      search.heights = std::min(search.heights, 3);
+      const auto move = grasp::suggestBaseMove(run.shape, hand, arm, search);
       if (move.found && move.needed)
         return R::failure(Status::kUnreachable,
                           "out of reach from here: " + move.naoqi() +

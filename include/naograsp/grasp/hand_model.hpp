@@ -77,8 +77,9 @@ int phalanxIndex(Digit d, int i);
 /// `solids` (hand frame) moved to the torso frame with the hand link's pose T_torso_hand.
 HandSolids placed(const HandSolids& solids, const Pose& T_torso_hand);
 
-/// Boxes that hold `solids` (in the solids' frame): one per phalanx (its capsule's axis as the box's x axis,
-/// half extents (half length + radius, radius, radius)) and then the palm. For collision models that take
+/// Boxes that hold `solids` (in the solids' frame): one per digit whose phalanges lie on a line (the open
+/// hand's), else one per phalanx (the axis as the box's x axis, half extents (half length + radius, radius,
+/// radius)); then the palm. For collision models that take
 /// boxes (mapping::ArmCollisionConfig::hand_solids).
 std::vector<mapping::Box> boundingBoxes(const HandSolids& solids);
 
