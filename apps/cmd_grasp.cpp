@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "app_common.hpp"
+#include "naograsp/physics/rehearsal.hpp"
 #include "naograsp/core/output_set.hpp"
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
@@ -30,6 +31,7 @@ struct GraspOptions {
   std::string capture, calib, config, out;
   std::vector<double> joints_deg, capture_joints_deg;
   bool json = false, allow_rejected_calib = false;
+  bool rehearse = false;   ///< --rehearse: the physics rehearsal of the written run (naograsp rehearse OUT)
   int seed = -1;
   std::string grasp_mode;  ///< --grasp: overrides the config's grasp.mode
 };
@@ -596,6 +598,9 @@ workflow::RobotState currentState(const GraspOptions& o, const kinematics::ArmMo
 }
 
 int runGraspCommand(const GraspOptions& o) {
+  if (o.rehearse && !physics::available())
+    throw CommandError(kExitBadInput, "--rehearse: not built with MuJoCo (install libmujoco-dev, e.g. "
+                                      "scripts/install-deps.sh --optional, and rebuild); nothing done");
   grasp::GraspConfig config = o.config.empty() ? grasp::defaultGraspConfig() : grasp::loadGraspConfig(o.config);
   {
     // --out is replaced as a whole: it may hold none of the files read (checked before the capture is loaded).
@@ -683,6 +688,20 @@ int runGraspCommand(const GraspOptions& o) {
   // Published only after stdout took the results: if it cannot, nothing is written.
   requireStdoutWritten();
   folder.commit();
+  if (o.rehearse) {
+    // The written run replayed in physics, as `naograsp rehearse OUT` does (its verdicts never change the exit
+    // status of a run whose checks passed; a rehearsal that cannot run is exit 2, the run stays written).
+    installAbortOnStop("grasp --rehearse: stopped during the simulation; the run is written, the rehearsal is not");
+    auto rehearsal = physics::rehearseRun(o.out);
+    if (!rehearsal.ok())
+      throw CommandError(kExitBadInput, "--rehearse: " + o.out + ": " + rehearsal.message() +
+                                            " (the run is written, the rehearsal is not)");
+    if (!o.json) std::cout << physics::rehearsalLine(*rehearsal) << "\n";
+    installStopHandlers();
+    requireStdoutWritten();
+    physics::writeRehearsal(o.out, *rehearsal);
+    if (!o.json) note("wrote " + o.out + "/rehearsal.png and the \"rehearsal\" entry of " + o.out + "/report.json");
+  }
   return kExitOk;
 }
 
@@ -709,6 +728,9 @@ void register_grasp(CLI::App& root) {
                   "hand point at the object's centre)");
   sub->add_option("--out", opts->out, "Output folder")->required();
   sub->add_flag("--json", opts->json, "Print the report as JSON on stdout");
+  sub->add_flag("--rehearse", opts->rehearse,
+                "Then rehearse the written run in physics (MuJoCo), as naograsp rehearse OUT: its verdicts on stdout, "
+                "OUT/rehearsal.png and report.json's \"rehearsal\" entry");
   describeCommand(sub,
                   {{"naograsp grasp clouds/grasp_obstacle.pcd --calib calib/calib.yaml --config grasp/grasp.yaml "
                     "--out grasp_out",

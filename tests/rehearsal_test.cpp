@@ -320,3 +320,34 @@ TEST(Rehearsal, TheBundledScenesPass) {
     EXPECT_TRUE(r->dynamics_pass && r->grasp_pass) << scene << ": " << physics::rehearsalLine(*r);
   }
 }
+
+namespace naograsp {
+namespace {
+
+namespace fs = std::filesystem;
+
+// `grasp --rehearse` writes the run, then rehearses it as `rehearse OUT` does: the verdict line on stdout, the
+// "rehearsal" entry beside the run's own keys, rehearsal.png. Without MuJoCo it refuses before doing anything.
+TEST(Rehearsal, GraspRehearseWritesTheRunThenItsRehearsal) {
+  const std::string dir = test::makeTempDir("grasp_rehearse");
+  const auto r = test::runApp("grasp " + repo("clouds/grasp_clear.pcd") + " --calib " + repo("calib/calib.yaml") +
+                              " --out " + dir + "/run --rehearse");
+  if (!physics::available()) {
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("--rehearse: not built with MuJoCo"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir + "/run"));
+    fs::remove_all(dir);
+    return;
+  }
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("rehearsal (MuJoCo"), std::string::npos) << r.out;
+  const auto report = nlohmann::json::parse(readFile(dir + "/run/report.json"));
+  EXPECT_TRUE(report.contains("trajectory"));
+  ASSERT_TRUE(report.contains("rehearsal"));
+  EXPECT_EQ(report["rehearsal"]["dynamics"]["verdict"], "pass");
+  EXPECT_EQ(readFile(dir + "/run/rehearsal.png").substr(1, 3), "PNG");
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace naograsp
