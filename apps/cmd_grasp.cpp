@@ -680,7 +680,7 @@ int runGraspCommand(const GraspOptions& o) {
                 << s.length_m << " m, " << s.time_ms << " ms\n";
     std::cout << "trajectory: " << run.trajectory.size() << " keyframes, " << run.trajectory.duration()
               << " s; checks passed (held object carried p2 -> p4); hand at p2 within "
-              << run.final_hand_error_m * 1000.0 << " mm\n"
+              << fmtNumber(std::round(run.final_hand_error_m * 1e6) / 1e3) << " mm\n"
               << "total " << run.total_ms << " ms; outputs in " << o.out << "/ (trajectory.json, trajectory.csv, "
               << "joint_trajectory.yaml (ROS), "
               << "report.json, config.yaml, scene.png, scene.ply)\n";
