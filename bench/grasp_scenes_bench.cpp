@@ -19,7 +19,8 @@
 // oracle's RRTConnect budget per query, default 1.5), --no-moves (skip the re-run after the moves),
 // --reach-map (only the oracle's map of where a 40 x 80 mm can is feasible: F feasible, . out of reach,
 // x no free approach; rows x 0.10-0.40 m, columns y -0.40-0.10 m, 2 cm steps), --approach-distance M (the
-// run's and the oracle's approach_distance_m, for diagnosis).
+// run's and the oracle's approach_distance_m, for diagnosis), --rehearse APP (each trajectory's scene run again
+// as a user would, `APP grasp`, and rehearsed in MuJoCo with the scene's payload: the grasp-tier pass rate).
 // The oracle's hand rule (grasp_oracle.cpp): the object's centre between thumb and fingers at the hand
 // model's graspCenter(closingFor(width)), or deeper (up to 5 mm short of the open fingertips) for side and
 // 45-degree grasps; on the final approach and at the grasp the open digits straddle the target (only the
@@ -31,6 +32,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <unistd.h>
 #include <map>
 #include <sstream>
 #include <string>
@@ -42,7 +45,9 @@
 #include "naograsp/core/rng.hpp"
 #include "naograsp/core/timer.hpp"
 #include "naograsp/grasp/grasp_config.hpp"
+#include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/perception/simulate.hpp"
+#include "naograsp/physics/rehearsal.hpp"
 #include "naograsp/workflow/grasp_run.hpp"
 
 namespace {
@@ -69,6 +74,11 @@ std::string classify(const std::string& msg) {
   return "other";
 }
 
+struct RehearsalOutcome {
+  bool ran = false, dynamics_pass = false, grasp_pass = false;
+  std::string line;
+};
+
 struct RunOutcome {
   bool ran = false;
   bool ok = false;
@@ -79,7 +89,50 @@ struct RunOutcome {
   bool through_truth = false;  ///< The sent motion passes through a true solid.
   bg::MotionTruth truth;
   std::string chosen;  ///< The chosen candidate ("top"/"side" and its width).
+  RehearsalOutcome rehearsal;  ///< --rehearse: the physics rehearsal of the same run from the command line.
 };
+
+/// --rehearse APP: the scenes that get a trajectory are written (capture PCD, the true pose as a calibration
+/// file), run again as a user would (APP grasp ... --out) and rehearsed in physics with the scene's payload.
+std::string g_rehearse_app;
+
+RehearsalOutcome rehearseScene(const perception::Cloud& cloud, const calibration::Similarity& T, double payload_kg,
+                               std::uint64_t seed) {
+  RehearsalOutcome out;
+  if (g_rehearse_app.empty() || !physics::available()) return out;
+  char tmpl[] = "/tmp/grasp_scenes_rehearse_XXXXXX";
+  const char* dir = mkdtemp(tmpl);
+  if (!dir) return out;
+  const std::string d = dir;
+  perception::savePcd(d + "/scene.pcd", cloud);
+  const Eigen::Quaterniond q(T.rotationMatrix());
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "format: naograsp-calibration/1\nT_torso_camera:\n  scale: %.17g\n  translation_m: [%.17g, %.17g, %.17g]\n"
+                "  rotation_quaternion_xyzw: [%.17g, %.17g, %.17g, %.17g]\n",
+                T.scale, T.translation.x(), T.translation.y(), T.translation.z(), q.x(), q.y(), q.z(), q.w());
+  writeFileAtomic(d + "/calib.yaml", buf);
+  const std::string cmd = g_rehearse_app + " -q grasp " + d + "/scene.pcd --calib " + d + "/calib.yaml --config " +
+                          repo("grasp/grasp.yaml") + " --out " + d + "/run > /dev/null 2>&1";
+  if (std::system(cmd.c_str()) == 0) {
+    physics::RehearsalOptions ro;
+    ro.payload_kg = payload_kg;
+    const auto r = physics::rehearseRun(d + "/run", ro);
+    if (r.ok()) {
+      out.ran = true;
+      out.dynamics_pass = r->dynamics_pass;
+      out.grasp_pass = r->grasp_pass;
+      out.line = physics::rehearsalLine(*r);
+    } else {
+      out.line = "rehearsal error: " + r.message();
+    }
+  } else {
+    out.line = "the command-line run did not give a trajectory (seed " + std::to_string(seed) + ")";
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(d, ec);
+  return out;
+}
 
 RunOutcome runOne(const perception::Scene& scene, std::uint64_t seed, const grasp::GraspConfig& config) {
   RunOutcome o;
@@ -99,6 +152,7 @@ RunOutcome runOne(const perception::Scene& scene, std::uint64_t seed, const gras
     return o;
   }
   o.cls = "trajectory";
+  o.rehearsal = rehearseScene(cap.cloud, T, config.grasp.payload_kg, seed);
   o.truth = bg::measureSentMotion(*r, scene);
   o.through_truth = o.truth.passesThrough();
   if (r->chosen >= 0) {
@@ -177,10 +231,11 @@ int main(int argc, char** argv) {
     else if (a == "--reach-map") reach_map = true;
     else if (a == "--approach-distance") approach_override = std::atof(next().c_str());
     else if (a == "--rrt-time") op.rrt_time_s = std::atof(next().c_str());
+    else if (a == "--rehearse") g_rehearse_app = next();
     else {
       std::fprintf(stderr,
                    "grasp_scenes_bench: unknown option %s (--scenes N, --seed S, --json FILE, --list, --no-moves, "
-                   "--rrt-time S)\n",
+                   "--rrt-time S, --rehearse APP)\n",
                    a.c_str());
       return 2;
     }
@@ -314,6 +369,24 @@ int main(int argc, char** argv) {
   out << line;
   std::snprintf(line, sizeof line, "  %-62s %d  (goal 0)\n", "refusals with no named cause", unnamed);
   out << line;
+  if (!g_rehearse_app.empty()) {
+    int rh = 0, rh_dyn = 0, rh_grasp = 0;
+    for (const auto& r : recs)
+      for (const RunOutcome* o : {&r.run, &r.after})
+        if (o->ok && o->rehearsal.ran) {
+          ++rh;
+          rh_dyn += o->rehearsal.dynamics_pass;
+          rh_grasp += o->rehearsal.grasp_pass;
+        }
+    std::snprintf(line, sizeof line, "  %-62s %d; dynamics pass %d, grasp (indicative) pass %d\n",
+                  "trajectories rehearsed in physics (MuJoCo, the scene's payload)", rh, rh_dyn, rh_grasp);
+    out << line;
+    for (const auto& r : recs)
+      for (const RunOutcome* o : {&r.run, &r.after})
+        if (o->ok && !o->rehearsal.line.empty())
+          out << "    seed " << r.scene.seed << (o == &r.after ? " (after the move)" : "") << ": " << o->rehearsal.line
+              << "\n";
+  }
   out << "  refusals by cause (" << refused << "):";
   for (const auto& [k, n] : refusals) out << " " << k << " " << n << ";";
   out << "\n";
