@@ -383,9 +383,11 @@ TEST(GraspCandidatesRun, TheShippedDefaultGraspsTheBundledCanAndKeepsClearOfTheT
       EXPECT_GT(axisClearance(*r, arm, b, t2, end, 0, 2), c.collision.forearm_radius_m);
     }
     // The hand at p2 is at the chosen grasp point (FK of the sent joints).
-    for (std::size_t i = 0; i < r->trajectory.size(); ++i)
-      if (r->trajectory.labels[i] == "p2")
+    for (std::size_t i = 0; i < r->trajectory.size(); ++i) {
+      if (r->trajectory.labels[i] == "p2") {
         EXPECT_LT((kinematics::handPosition(arm, r->trajectory.joints[i]) - k.grasp_point).norm(), 0.002);
+      }
+    }
   }
 }
 
