@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "app_common.hpp"
-#include "naograsp/physics/rehearsal.hpp"
+#include "app_rehearse.hpp"
 #include "naograsp/core/output_set.hpp"
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
@@ -598,9 +598,7 @@ workflow::RobotState currentState(const GraspOptions& o, const kinematics::ArmMo
 }
 
 int runGraspCommand(const GraspOptions& o) {
-  if (o.rehearse && !physics::available())
-    throw CommandError(kExitBadInput, "--rehearse: not built with MuJoCo (install libmujoco-dev, e.g. "
-                                      "scripts/install-deps.sh --optional, and rebuild); nothing done");
+  if (o.rehearse) requireMujoco("--rehearse: ", "; nothing done");
   grasp::GraspConfig config = o.config.empty() ? grasp::defaultGraspConfig() : grasp::loadGraspConfig(o.config);
   {
     // --out is replaced as a whole: it may hold none of the files read (checked before the capture is loaded).
@@ -691,16 +689,9 @@ int runGraspCommand(const GraspOptions& o) {
   if (o.rehearse) {
     // The written run replayed in physics, as `naograsp rehearse OUT` does (its verdicts never change the exit
     // status of a run whose checks passed; a rehearsal that cannot run is exit 2, the run stays written).
-    installAbortOnStop("grasp --rehearse: stopped during the simulation; the run is written, the rehearsal is not");
-    auto rehearsal = physics::rehearseRun(o.out);
-    if (!rehearsal.ok())
-      throw CommandError(kExitBadInput, "--rehearse: " + o.out + ": " + rehearsal.message() +
-                                            " (the run is written, the rehearsal is not)");
-    if (!o.json) std::cout << physics::rehearsalLine(*rehearsal) << "\n";
-    installStopHandlers();
-    requireStdoutWritten();
-    physics::writeRehearsal(o.out, *rehearsal);
-    if (!o.json) note("wrote " + o.out + "/rehearsal.png and the \"rehearsal\" entry of " + o.out + "/report.json");
+    rehearseAndWrite(o.out, {}, o.json ? RehearsalPrint::kNothing : RehearsalPrint::kLine, "--rehearse: ",
+                     " (the run is written, the rehearsal is not)",
+                     "grasp --rehearse: stopped during the simulation; the run is written, the rehearsal is not");
   }
   return kExitOk;
 }

@@ -1,10 +1,8 @@
 // naograsp rehearse RUN_DIR: the physics rehearsal (MuJoCo) of a written grasp run: replays trajectory.json's
 // sent motion on the project's own model of the arm, hand, table, target and obstacles and reports the two
 // tiers (dynamics; grasp, indicative) on one line and in RUN_DIR/report.json, with RUN_DIR/rehearsal.png.
-#include <iostream>
-
 #include "app_common.hpp"
-#include "naograsp/physics/rehearsal.hpp"
+#include "app_rehearse.hpp"
 
 namespace naograsp::app {
 namespace {
@@ -16,27 +14,17 @@ struct RehearseOptions {
 };
 
 int runRehearse(const RehearseOptions& o) {
-  if (!physics::available())
-    throw CommandError(kExitBadInput, "not built with MuJoCo (install libmujoco-dev, e.g. scripts/install-deps.sh "
-                                      "--optional, and rebuild)");
+  requireMujoco("", "");
   const std::string& d = o.run_dir;
   // report.json is read and updated in place (its "rehearsal" key; written to a temporary name and renamed);
   // rehearsal.png is new. Every other file of the run is only read.
   requireOutputsSafe({{"RUN_DIR (trajectory.json)", d + "/trajectory.json"}, {"RUN_DIR (config.yaml)", d + "/config.yaml"},
                       {"RUN_DIR (scene.ply)", d + "/scene.ply"}},
                      {{"RUN_DIR (rehearsal.png)", d + "/rehearsal.png"}});
-  installAbortOnStop("rehearse: stopped during the simulation, nothing written");
   physics::RehearsalOptions ro;
   ro.ideal_tracking = o.ideal_tracking;
-  auto result = physics::rehearseRun(d, ro);
-  if (!result.ok()) throw CommandError(kExitBadInput, d + ": " + result.message() + " (nothing written)");
-  const auto& r = result.value();
-  if (o.json) std::cout << physics::rehearsalJson(r) << "\n";
-  else std::cout << physics::rehearsalLine(r) << "\n";
-  installStopHandlers();
-  requireStdoutWritten();
-  physics::writeRehearsal(d, r);
-  if (!o.json) note("wrote " + d + "/rehearsal.png and the \"rehearsal\" entry of " + d + "/report.json");
+  rehearseAndWrite(d, ro, o.json ? RehearsalPrint::kJson : RehearsalPrint::kLine, "", " (nothing written)",
+                   "rehearse: stopped during the simulation, nothing written");
   return kExitOk;
 }
 

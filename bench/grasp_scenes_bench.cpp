@@ -371,21 +371,20 @@ int main(int argc, char** argv) {
   out << line;
   if (!g_rehearse_app.empty()) {
     int rh = 0, rh_dyn = 0, rh_grasp = 0;
+    std::ostringstream lines;
     for (const auto& r : recs)
-      for (const RunOutcome* o : {&r.run, &r.after})
-        if (o->ok && o->rehearsal.ran) {
-          ++rh;
-          rh_dyn += o->rehearsal.dynamics_pass;
-          rh_grasp += o->rehearsal.grasp_pass;
-        }
+      for (const RunOutcome* o : {&r.run, &r.after}) {
+        if (!o->ok || o->rehearsal.line.empty()) continue;
+        lines << "    seed " << r.scene.seed << (o == &r.after ? " (after the move)" : "") << ": " << o->rehearsal.line
+              << "\n";
+        if (!o->rehearsal.ran) continue;
+        ++rh;
+        rh_dyn += o->rehearsal.dynamics_pass;
+        rh_grasp += o->rehearsal.grasp_pass;
+      }
     std::snprintf(line, sizeof line, "  %-62s %d; dynamics pass %d, grasp (indicative) pass %d\n",
                   "trajectories rehearsed in physics (MuJoCo, the scene's payload)", rh, rh_dyn, rh_grasp);
-    out << line;
-    for (const auto& r : recs)
-      for (const RunOutcome* o : {&r.run, &r.after})
-        if (o->ok && !o->rehearsal.line.empty())
-          out << "    seed " << r.scene.seed << (o == &r.after ? " (after the move)" : "") << ": " << o->rehearsal.line
-              << "\n";
+    out << line << lines.str();
   }
   out << "  refusals by cause (" << refused << "):";
   for (const auto& [k, n] : refusals) out << " " << k << " " << n << ";";

@@ -36,14 +36,11 @@ HandReach handReach(const HandModel& hand) {
   r.min_width_m = hand.minWidth();
   r.finger_length_m = hand.tip(Digit::kFinger1, 1.0).x();
   r.palm_front_m = hand.palm().T_torso_box.translation().x() + hand.palm().half_extents.x();
-  r.squeeze_depth = [hand](double w) {
-    const auto h = hand.closingFor(std::clamp(w, hand.minWidth(), hand.maxUsableOpening()));
-    return hand.graspCenter(h ? *h : 1.0).x();
-  };
   r.grasp_center = [hand](double w) {
     const auto h = hand.closingFor(std::clamp(w, hand.minWidth(), hand.maxUsableOpening()));
     return hand.graspCenter(h ? *h : 1.0);
   };
+  r.squeeze_depth = [centre = r.grasp_center](double w) { return centre(w).x(); };
   r.open_solids = hand.approachSolids();
   return r;
 }

@@ -117,15 +117,14 @@ void ArmCollisionConfig::validate(const std::string& source) const {
   for (std::size_t i = 0; i < arm_only_boxes.size(); ++i)
     rule(source, "arm_only_boxes[" + std::to_string(i) + "].half_extents", arm_only_boxes[i].half_extents.minCoeff(),
          arm_only_boxes[i].half_extents.minCoeff() > 0, "must be > 0");
-  if (held.attached)
-    rule(source, "held object half_extents", held.half_extents.minCoeff(),
-         held.half_extents.minCoeff() > 0 && held.half_extents.maxCoeff() <= 0.3 && held.half_extents.allFinite(),
+  auto handBox = [&](const std::string& name, const HeldObject& h) {
+    rule(source, name, h.half_extents.minCoeff(),
+         h.half_extents.minCoeff() > 0 && h.half_extents.maxCoeff() <= 0.3 && h.half_extents.allFinite(),
          "must be in (0, 0.3] m");
+  };
+  if (held.attached) handBox("held object half_extents", held);
   for (std::size_t i = 0; i < hand_solids.size(); ++i)
-    rule(source, "hand_solids[" + std::to_string(i) + "].half_extents", hand_solids[i].half_extents.minCoeff(),
-         hand_solids[i].half_extents.minCoeff() > 0 && hand_solids[i].half_extents.maxCoeff() <= 0.3 &&
-             hand_solids[i].half_extents.allFinite(),
-         "must be in (0, 0.3] m");
+    handBox("hand_solids[" + std::to_string(i) + "].half_extents", hand_solids[i]);
 }
 
 std::string toYaml(const ArmCollisionConfig& c) {

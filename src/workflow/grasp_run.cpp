@@ -269,9 +269,10 @@ SegR jointSegment(const std::string& from, const std::string& to, const JointVec
 /// `q_grasp` (the candidate's pose) backwards by position IK each nearest to the next (2 mm apart), so the
 /// hand keeps nearly the grasp's orientation on the way in (a straight joint motion from the pre-grasp pose
 /// would swing the open fingers round the object). Every piece is checked with `ph`'s checker.
+/// `q_pre` gets the arm at `pre` (the chain's first state; the segment's joints start after it).
 SegR approachSegment(const std::string& from, const std::string& to, const Vec3& pre, const Vec3& grasp,
                      const JointVector& q_grasp, const kinematics::ArmModel& arm, Phase& ph, const GraspConfig& config,
-                     const std::function<std::string(const JointVector&)>& detail) {
+                     const std::function<std::string(const JointVector&)>& detail, JointVector& q_pre) {
   SegmentResult seg;
   seg.from = from;
   seg.to = to;
@@ -284,6 +285,7 @@ SegR approachSegment(const std::string& from, const std::string& to, const Vec3&
     if (!joints.isMotionValid(chain[std::size_t(k) - 1], chain[std::size_t(k)]))
       return SegR::failure(Status::kInvalidInput, "the straight approach " + from + " -> " + to + " is in collision (" + detail(chain[std::size_t(k)]) + ")");
   seg.straight_free = true;
+  q_pre = chain.front();
   seg.joints.assign(chain.begin() + 1, chain.end());
   seg.hand_path.push_back(pre);
   for (const auto& q : seg.joints) seg.hand_path.push_back(kinematics::handPosition(arm, q));
@@ -382,6 +384,11 @@ Result<JointVector> waypointJoints(const Waypoint& w, const Phase& phase, const 
                                                                  "is in collision (nearest to the start: " + why + ")");
 }
 
+/// Corner `c` (0..7) of `box`, in the frame the box is placed in.
+Vec3 boxCorner(const mapping::Box& box, int c) {
+  return box.T_torso_box * Vec3(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1).cwiseProduct(box.half_extents);
+}
+
 /// With candidates the hand capsule shrinks to this radius round the wrist-hand axis (m): the hand's own
 /// solids from the URDF (the palm box and a box per phalanx, ArmCollisionConfig::hand_solids) stand for the
 /// hand instead of a 28 mm capsule that is fatter than NAO's palm (37 x 37 mm) and misses the open thumb.
@@ -392,10 +399,7 @@ constexpr double kWristCapsuleM = 0.015;
 double openHandHalfHeight(const grasp::HandSolids& open) {
   double y = 0.0;
   for (const mapping::Box& b : grasp::boundingBoxes(open))
-    for (int c = 0; c < 8; ++c) {
-      const Vec3 corner(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1);
-      y = std::max(y, std::abs((b.T_torso_box * corner.cwiseProduct(b.half_extents)).y()));
-    }
+    for (int c = 0; c < 8; ++c) y = std::max(y, std::abs(boxCorner(b, c).y()));
   return y;
 }
 
@@ -615,11 +619,8 @@ std::vector<mapping::HeldObject> handSolidsOutsideCapsule(const grasp::HandSolid
   std::vector<mapping::HeldObject> out;
   for (const mapping::Box& box : grasp::boundingBoxes(solids)) {
     bool inside = true;
-    for (int c = 0; c < 8 && inside; ++c) {
-      const Vec3 corner(c & 1 ? 1 : -1, c & 2 ? 1 : -1, c & 4 ? 1 : -1);
-      inside = mapping::distancePointSegment(box.T_torso_box * corner.cwiseProduct(box.half_extents), a, b) <=
-               collision.hand_radius_m;
-    }
+    for (int c = 0; c < 8 && inside; ++c)
+      inside = mapping::distancePointSegment(boxCorner(box, c), a, b) <= collision.hand_radius_m;
     if (!inside) out.push_back({true, box.T_torso_box, box.half_extents});
   }
   return out;
@@ -1028,7 +1029,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
     auto tryGrasp = [&]() -> std::optional<R> {
       Rng rng(config.planner.seed);
       JointVector q_pre, q_grasp, q_lift;
-      SegR approach = SegR::failure(Status::kFailed, "no approach");
+      std::optional<SegR> approach;  // candidates: the final approach, made before the move to its start
       if (cand) {
         auto w = candidateWaypoints(*cand, run, config, arm, reach_ik);
         if (!w) return R::failure(w.status(), w.message());
@@ -1041,15 +1042,16 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
                                                                                  " m is out of reach near the grasp pose");
           return q;
         };
-        approach = approachSegment(label(WaypointId::kPreGrasp), label(WaypointId::kGrasp), cand->pregrasp,
-                                   cand->grasp_point, q_grasp, arm, near_phase, config, [&](const JointVector& q) {
-                                     return collisionDetail(arm, near_collision, map.get(), &run.table.box,
-                                                            &run.target_solid, q);
-                                   });
-        if (!approach) return R::failure(approach.status(), approach.message());
+        approach = approachSegment(
+            label(WaypointId::kPreGrasp), label(WaypointId::kGrasp), cand->pregrasp, cand->grasp_point, q_grasp, arm,
+            near_phase, config,
+            [&](const JointVector& q) {
+              return collisionDetail(arm, near_collision, map.get(), &run.table.box, &run.target_solid, q);
+            },
+            q_pre);
+        if (!*approach) return R::failure(approach->status(), approach->message());
         auto ql = near_pose(cand->lift, "lift");
         if (!ql) return R::failure(ql.status(), ql.message());
-        q_pre = approach->joints.empty() ? q_grasp : JointVector(kinematics::solvePositionIk(arm, cand->pregrasp, approach->joints.front()).value());
         q_lift = *ql;
         if (const auto k = free_phase.current().joints->explain(q_pre); k != mapping::CollisionKind::kNone)
           return R::failure(Status::kInvalidInput, "the pre-grasp pose is in collision (" +
@@ -1097,21 +1099,17 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
         if (auto fail = joint(label(WaypointId::kStart), label(WaypointId::kPreGrasp), q_pre, free_phase)) return fail;
         {
           Stopwatch sw;
-          if (auto fail = add(std::move(approach), sw)) return fail;
+          if (auto fail = add(std::move(*approach), sw)) return fail;
         }
-        // The open hand round the target along the planned approach (in joint space: the hand's path bends),
-        // on the target's shape, 0.005 rad steps.
+        // The open hand round the target along the approach as the joints move between the chain's states
+        // (0.005 rad steps), on the target's shape.
         const auto& js = run.segments.back().joints;
-        kinematics::ArmData fk(arm);
-        double fit = std::numeric_limits<double>::infinity();
+        std::vector<JointVector> dense(js.begin(), js.begin() + std::min<std::size_t>(js.size(), 1));
         for (std::size_t i = 1; i < js.size(); ++i) {
           const int n = std::max(1, int(std::ceil((js[i] - js[i - 1]).cwiseAbs().maxCoeff() / 0.005)));
-          for (int k = 0; k <= n; ++k) {
-            kinematics::forwardKinematics(arm, js[i - 1] + (js[i] - js[i - 1]) * (double(k) / n), fk);
-            fit = std::min(fit, grasp::handClearance(grasp::placed(*hand.open_solids, fk.T_torso_link[int(kinematics::ArmLink::kHand)]),
-                                                     run.shape));
-          }
+          for (int k = 1; k <= n; ++k) dense.push_back(js[i - 1] + (js[i] - js[i - 1]) * (double(k) / n));
         }
+        const double fit = grasp::chainClearance(arm, dense, *hand.open_solids, run.shape);
         if (fit < 0.0)
           return R::failure(Status::kInvalidInput, "the open hand meets the object on the final approach (" +
                                                        fmtNumber(std::round(-fit * 1e4) / 10) + " mm inside it)");
