@@ -15,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <stdexcept>
 #include <sstream>
 
 #include "naograsp/core/timer.hpp"
@@ -685,6 +686,8 @@ BenchScene makeScene(std::uint64_t seed, const JointVector& start_joints) {
   const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
   const Vec3 shoulder = arm.shoulderPosition();
   for (int attempt = 0;; ++attempt) {
+    // A start pose no draw clears would loop for ever.
+    if (attempt >= 10000) throw std::runtime_error("makeScene: no draw of 10000 has the start pose clear");
     BenchScene b;
     b.seed = seed;
     perception::Scene& s = b.scene;
@@ -742,9 +745,13 @@ BenchScene makeScene(std::uint64_t seed, const JointVector& start_joints) {
     b.payload_kg = U(0, 1) < 0.75 ? U(0.02, 0.15) : U(0.15, 0.6);
     const Vec3 cam = Vec3(0.80, -0.10, 0.40) + Vec3(U(-0.03, 0.03), U(-0.03, 0.03), U(-0.03, 0.03));
     s.T_torso_camera = perception::lookAtCamera(cam, Vec3(c.x(), c.y(), kTableTopZ));
-    // The arm where it stands must be clear of every solid (else the scene says nothing about grasping).
-    const World w(s, OracleParams{});
-    if (!w.free(start_joints, Phase{})) continue;
+    // The arm where it stands must be clear of every solid by the run's safety margin (the run refuses a
+    // start within it; else the scene says nothing about grasping). The bundled start pose's open hand is
+    // 10-15 mm from the table's near edge, so a perceived edge a few millimetres off the true one can still
+    // make the run refuse the start.
+    OracleParams start_check;
+    start_check.margin_m = 0.010;
+    if (!World(s, start_check).free(start_joints, Phase{})) continue;
     std::ostringstream d;
     d << toString(t.shape) << " " << mm(t.size_m.x()) << "x" << mm(t.size_m.y()) << "x" << mm(t.size_m.z())
       << " mm yaw " << std::lround(deg(yaw)) % 360 << " deg at (" << f3(c.x()) << ", " << f3(c.y()) << "), "

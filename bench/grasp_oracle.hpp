@@ -38,7 +38,8 @@ struct BenchScene {
 /// shoulder at a bearing of -100..20 deg (65 % at 10-26 cm, the rest 26-36 cm); with probability 0.5 a grey box obstacle
 /// (2-6 cm wide, 5-15 cm tall, any yaw) 2-8 cm from the target; the payload 0.02-0.15 kg (75 %) or
 /// 0.15-0.6 kg (25 %). The camera stands about where the bundled scenes' does ((0.80, -0.10, 0.40) +- 3 cm)
-/// and looks at the target. Draws are repeated until the arm at `start_joints` is clear of every solid.
+/// and looks at the target. Draws are repeated until the arm at `start_joints` is clear of every solid by 10 mm (the run's
+/// safety margin).
 BenchScene makeScene(std::uint64_t seed, const JointVector& start_joints);
 
 /// The scene as seen from the torso after the base move (dx, dy, dtheta) of grasp/base_move.hpp: every

@@ -49,6 +49,8 @@
 #include "naograsp/perception/simulate.hpp"
 #include "naograsp/physics/rehearsal.hpp"
 #include "naograsp/workflow/grasp_run.hpp"
+#include "naograsp/kinematics/forward.hpp"
+#include "naograsp/grasp/hand_model.hpp"
 
 namespace {
 
@@ -95,6 +97,7 @@ struct RunOutcome {
 /// --rehearse APP: the scenes that get a trajectory are written (capture PCD, the true pose as a calibration
 /// file), run again as a user would (APP grasp ... --out) and rehearsed in physics with the scene's payload.
 std::string g_rehearse_app;
+bool g_why = false;  ///< --why: print a failed run's candidates (diagnosis).
 
 RehearsalOutcome rehearseScene(const perception::Cloud& cloud, const calibration::Similarity& T, double payload_kg,
                                std::uint64_t seed) {
@@ -134,6 +137,61 @@ RehearsalOutcome rehearseScene(const perception::Cloud& cloud, const calibration
   return out;
 }
 
+/// --why: the failed run's candidates as the run checked them, the best aligned of each kind with its reason.
+void printWhy(const perception::Cloud& cloud, const calibration::Similarity& T, grasp::GraspConfig config,
+              std::uint64_t seed) {
+  const auto target = workflow::perceiveTarget(cloud, T, config.perception);
+  if (!target) return;
+  config.collision.static_boxes.push_back(target->table.box);
+  {
+    const auto& b = target->table.box;
+    const Vec3 c = b.T_torso_box.translation(), e = b.half_extents;
+    int part = -1;
+    auto geo = config.collision;
+    geo.hand_radius_m = std::min(geo.hand_radius_m, 0.015);
+    const double d = grasp::armClearance(kinematics::ArmModel::nao(config.side, 4), geo, config.start_joints,
+                                         {b}, &part);
+    std::fprintf(stderr, "  why: perceived table box centre (%.3f, %.3f, %.3f) half (%.3f, %.3f, %.3f); start arm clearance %.1f mm (part %d)\n",
+                 c.x(), c.y(), c.z(), e.x(), e.y(), e.z(), d * 1000, part);
+  }
+  const auto shape = workflow::targetShape(target->perception, target->box_torso, target->table.normal, cloud, T);
+  auto cands = workflow::rankedCandidates(shape, config);
+  std::fprintf(stderr, "  why seed %llu: %s, size %.0f x %.0f x %.0f mm\n", static_cast<unsigned long long>(seed),
+               shape.reason.c_str(), shape.size_m.x() * 1000, shape.size_m.y() * 1000, shape.size_m.z() * 1000);
+  std::sort(cands.begin(), cands.end(), [](const auto& a, const auto& b) { return a.approach_error_rad < b.approach_error_rad; });
+  for (auto kind : {grasp::GraspCandidate::Kind::kTop, grasp::GraspCandidate::Kind::kSide, grasp::GraspCandidate::Kind::kOblique}) {
+    int shown = 0;
+    for (const auto& g : cands) {
+      if (g.kind != kind || shown >= 4) continue;
+      ++shown;
+      std::fprintf(stderr, "    %s #%d az %.0f h %.0f mm w %.0f mm deeper %.0f mm err %.1f deg: %s\n", grasp::toString(g.kind),
+                   g.index, g.azimuth_rad * 180 / M_PI, g.height_m * 1000, g.width_m * 1000, g.deeper_m * 1000,
+                   g.approach_error_rad * 180 / M_PI, g.feasible ? "feasible" : g.reason.c_str());
+      if (g.approach_joints.size() == 4 && shown == 1 && kind != grasp::GraspCandidate::Kind::kTop) {
+        // The open hand at the grasp state, solid by solid (mm, negative inside the fitted shape).
+        const auto arm = kinematics::ArmModel::nao(config.side, 4);
+        kinematics::ArmData data(arm);
+        kinematics::forwardKinematics(arm, g.approach_joints, data);
+        const auto H = data.T_torso_link[int(kinematics::ArmLink::kHand)];
+        const auto open = grasp::placed(grasp::HandModel::nao(config.side).approachSolids(), H);
+        std::fprintf(stderr, "      at the grasp: object centre in the hand frame (%.1f, %.1f, %.1f) mm; solids:",
+                     (H.inverse() * g.contact_point).x() * 1000, (H.inverse() * g.contact_point).y() * 1000,
+                     (H.inverse() * g.contact_point).z() * 1000);
+        for (int k = 0; k < grasp::kNumPhalanges; ++k) {
+          grasp::HandSolids one = open;
+          for (int j = 0; j < grasp::kNumPhalanges; ++j)
+            if (j != k) one.phalanges[std::size_t(j)] = {Vec3(9, 9, 9), Vec3(9, 9, 9), 0.001};
+          one.palm.T_torso_box.translation() = Vec3(9, 9, 9);
+          std::fprintf(stderr, " p%d %.1f", k, grasp::handClearance(one, shape) * 1000);
+        }
+        grasp::HandSolids palm = open;
+        for (auto& c : palm.phalanges) c = {Vec3(9, 9, 9), Vec3(9, 9, 9), 0.001};
+        std::fprintf(stderr, " palm %.1f\n", grasp::handClearance(palm, shape) * 1000);
+      }
+    }
+  }
+}
+
 RunOutcome runOne(const perception::Scene& scene, std::uint64_t seed, const grasp::GraspConfig& config) {
   RunOutcome o;
   Rng rng(seed);
@@ -149,6 +207,7 @@ RunOutcome runOne(const perception::Scene& scene, std::uint64_t seed, const gras
   if (!r.ok()) {
     o.reason = r.message();
     o.cls = classify(o.reason);
+    if (g_why) printWhy(cap.cloud, T, config, seed);
     return o;
   }
   o.cls = "trajectory";
@@ -213,6 +272,8 @@ int main(int argc, char** argv) {
   std::string json_path;
   bool list = false, moves = true, reach_map = false;
   double approach_override = 0;
+  int azimuths = 0, heights = 0;
+  std::vector<std::uint64_t> only_seeds;
   bg::OracleParams op;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -232,10 +293,21 @@ int main(int argc, char** argv) {
     else if (a == "--approach-distance") approach_override = std::atof(next().c_str());
     else if (a == "--rrt-time") op.rrt_time_s = std::atof(next().c_str());
     else if (a == "--rehearse") g_rehearse_app = next();
-    else {
+    else if (a == "--why") g_why = true;
+    else if (a == "--azimuths") azimuths = std::atoi(next().c_str());
+    else if (a == "--heights") heights = std::atoi(next().c_str());
+    else if (a == "--seeds") {
+      // A comma-separated list of scene seeds (instead of --scenes/--seed), for diagnosis.
+      std::string list = next();
+      for (std::size_t p = 0; p < list.size();) {
+        const std::size_t q = std::min(list.find(',', p), list.size());
+        only_seeds.push_back(std::strtoull(list.substr(p, q - p).c_str(), nullptr, 10));
+        p = q + 1;
+      }
+    } else {
       std::fprintf(stderr,
                    "grasp_scenes_bench: unknown option %s (--scenes N, --seed S, --json FILE, --list, --no-moves, "
-                   "--rrt-time S, --rehearse APP)\n",
+                   "--rrt-time S, --rehearse APP, --azimuths N, --heights N, --seeds A,B,...)\n",
                    a.c_str());
       return 2;
     }
@@ -268,6 +340,9 @@ int main(int argc, char** argv) {
   config.place_on_table = true;
   config.planner.time_s = 30.0;  // the iteration budget decides (a safety cap only, as the tests set it)
   if (approach_override > 0) config.approach_distance_m = approach_override;  // for diagnosis (--approach-distance)
+  if (azimuths > 0) config.grasp.azimuths = azimuths;  // for diagnosis: the run's candidate grid
+  if (heights > 0) config.grasp.heights = heights;
+  if (!only_seeds.empty()) n_scenes = int(only_seeds.size());
   op.place_m = Vec3(config.place_m.x(), config.place_m.y(), 0);
   op.place_clearance_m = config.place_clearance_m;
   op.approach_distance_m = config.approach_distance_m;
@@ -278,7 +353,7 @@ int main(int argc, char** argv) {
   Stopwatch total;
   for (int k = 0; k < n_scenes; ++k) {
     Record rec;
-    const std::uint64_t seed = seed0 + std::uint64_t(k);
+    const std::uint64_t seed = only_seeds.empty() ? seed0 + std::uint64_t(k) : only_seeds[std::size_t(k)];
     rec.scene = bg::makeScene(seed, config.start_joints);
     rec.oracle = bg::runOracle(rec.scene.scene, rec.scene.payload_kg, config.start_joints, op);
     auto cfg = config;

@@ -16,7 +16,7 @@ place_clearance_m: 0.005
 # yaw held at 0), planned in rank order; the target is an obstacle until the fingers close; payload torque
 # checked against the URDF effort; out of reach: the base move that helps (ALMotion.moveTo). centre: the
 # paper's (the hand point at the object's centre + grasp_offset_m, from `approach`), for the comparison.
-grasp: {mode: candidates, payload_kg: 0.05, approach_cone_deg: 20, azimuths: 8, heights: 3, max_attempts: 6}
+grasp: {mode: candidates, payload_kg: 0.05, approach_cone_deg: 20, azimuths: 24, heights: 6, max_attempts: 6}
 exclude_margin_m: 0.015               # the map config's exclude_margin_m (one setting), around target and arm
 planner:
   name: irrtstar

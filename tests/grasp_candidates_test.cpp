@@ -19,6 +19,8 @@
 #include "naograsp/grasp/grasp_config.hpp"
 #include "naograsp/grasp/hand_model.hpp"
 #include "naograsp/kinematics/forward.hpp"
+#include "naograsp/kinematics/inverse.hpp"
+#include "naograsp/mapping/arm_collision.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 #include "naograsp/workflow/grasp_run.hpp"
 #include "sent_motion_truth.hpp"
@@ -93,13 +95,22 @@ TEST(GraspCandidates, EveryCandidateClosesAcrossTheObjectsTrueExtent) {
   grasp::CandidateParams p;
   const grasp::HandReach hand;
   const auto cands = grasp::generateCandidates(box, hand, p);
-  ASSERT_EQ(cands.size(), std::size_t(2 + p.azimuths * p.heights));
+  ASSERT_EQ(cands.size(), std::size_t(2 + (p.oblique ? 2 : 1) * p.azimuths * p.heights));
   const Mat3 R = box.T_torso_object.linear();
   for (const auto& g : cands) {
     EXPECT_NEAR(g.approach.norm(), 1.0, 1e-12);
     EXPECT_NEAR(g.closing_axis.norm(), 1.0, 1e-12);
     EXPECT_NEAR(g.approach.dot(g.closing_axis), 0.0, 1e-12);
     EXPECT_NEAR(g.closing_axis.z(), 0.0, 1e-12);  // closing horizontally
+    // The approach's elevation by kind: straight down, level, 45 deg down.
+    const double down = -g.approach.dot(box.up());
+    if (g.kind == grasp::GraspCandidate::Kind::kTop) {
+      EXPECT_NEAR(down, 1.0, 1e-12);
+    } else if (g.kind == grasp::GraspCandidate::Kind::kSide) {
+      EXPECT_NEAR(down, 0.0, 1e-12);
+    } else {
+      EXPECT_NEAR(down, std::sqrt(0.5), 1e-12);
+    }
     // The box's width along the closing axis from its corners (independent of widthAcross).
     double lo = 1e9, hi = -1e9;
     for (int k = 0; k < 4; ++k) {
@@ -119,6 +130,48 @@ TEST(GraspCandidates, EveryCandidateClosesAcrossTheObjectsTrueExtent) {
     EXPECT_TRUE(outside) << local.transpose();
     EXPECT_GT((g.contact_point - g.grasp_point).dot(g.approach), 0.0);
   }
+}
+
+// The table as a known solid: no candidate the check accepts has the arm in the table on its final approach,
+// at the grasp or at the lift, decided by FCL on the arm's capsules (not by the check's own sampling); and
+// low grasps whose forearm dips into it are refused with the table named.
+TEST(GraspCandidates, AcceptedCandidatesKeepTheArmOutOfTheTableByFcl) {
+  const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
+  const grasp::HandReach nao = grasp::handReach(grasp::HandModel::nao(kinematics::Side::kRight));
+  mapping::Box table;
+  table.T_torso_box.translation() = Vec3(0.25, -0.10, -0.035);  // top at z = -0.02, near edge at x = 0.08
+  table.half_extents = Vec3(0.17, 0.35, 0.015);
+  grasp::CandidateParams p;
+  p.bottom_clearance_m = 0.0285;
+  p.known_solids = {table};
+  p.arm_geometry = mapping::defaultArmCollisionConfig(kinematics::Side::kRight);
+  p.arm_geometry->hand_radius_m = 0.015;
+  mapping::ArmCollisionConfig fcl_config = *p.arm_geometry;
+  fcl_config.self_collision = false;
+  fcl_config.static_boxes = {table};
+  const mapping::FclArmChecker fcl(arm, fcl_config, nullptr);
+  int accepted = 0, table_refusals = 0;
+  for (const Vec3& at : {Vec3(0.23, -0.12, 0.025), Vec3(0.20, -0.05, 0.015), Vec3(0.15, -0.20, 0.025)}) {
+    grasp::ObjectShape can;
+    can.model = grasp::ObjectShape::Model::kCylinder;
+    can.T_torso_object.translation() = at;
+    can.size_m = Vec3(0.035, 0.035, 2 * (at.z() + 0.02));
+    auto cands = grasp::generateCandidates(can, nao, p);
+    grasp::checkCandidates(cands, can, nao, arm, p);
+    for (const auto& g : cands) {
+      table_refusals += g.reason.find("the arm meets a known solid (the table)") != std::string::npos;
+      if (!g.feasible) continue;
+      ++accepted;
+      const auto chain = grasp::approachChain(arm, g.pregrasp, g.grasp_point, g.approach_joints);
+      ASSERT_FALSE(chain.empty());
+      for (const auto& q : chain) EXPECT_EQ(fcl.check(q), mapping::CollisionKind::kNone) << g.index;
+      const auto q_lift = kinematics::solvePositionIk(arm, g.lift, g.approach_joints);
+      ASSERT_TRUE(q_lift.ok());
+      EXPECT_EQ(fcl.check(*q_lift), mapping::CollisionKind::kNone) << g.index;
+    }
+  }
+  EXPECT_GT(accepted, 0);
+  EXPECT_GT(table_refusals, 0);
 }
 
 TEST(GraspCandidates, RefusalsNameTheMeasuredCauseAndFeasibleOnesCarryTheirJoints) {
@@ -172,30 +225,48 @@ TEST(GraspCandidates, RefusalsNameTheMeasuredCauseAndFeasibleOnesCarryTheirJoint
     ASSERT_FALSE(chain.empty());
     EXPECT_GE(grasp::chainClearance(arm, chain, *nao.open_solids, can), p.open_hand_clearance_m);
     // In the hand frame the object's axis point is on the hand's x-z plane at graspCenter's offset along z
-    // (the thumb and fingers are not symmetric about the hand's x axis).
+    // (the thumb and fingers are not symmetric about the hand's x axis), moved across by at most the
+    // configured steps where the open hand fits only so.
     const Vec3 local = T.inverse() * g.contact_point;
-    EXPECT_NEAR(local.z(), nao.graspCenter(g.width_m).z(), 0.001) << g.index;
+    EXPECT_LE(std::abs(g.across_m), p.across_step_m * p.across_steps + 1e-12) << g.index;
+    EXPECT_NEAR(local.z(), nao.graspCenter(g.width_m).z() + g.across_m, 0.001) << g.index;
     EXPECT_NEAR(local.y(), 0.0, 0.001) << g.index;
   }
   EXPECT_GT(feasible, 0);
   // A can 45 mm across is within the usable opening (54.7 mm, tip to tip) but the open fingers, straight along
-  // the approach 9.3 mm above the hand's axis, would run into it: every candidate is refused for the open hand.
+  // the approach 9.3 mm above the hand's axis, would run into it at the grasp centre: a candidate that fits
+  // does so only with its hand point farther out or the can off the grasp centre across the closing axis,
+  // and keeps the clearance all along its approach.
   grasp::ObjectShape wide = can;
   wide.size_m = Vec3(0.045, 0.045, 0.09);
   auto wide_cands = grasp::generateCandidates(wide, nao, p);
   grasp::checkCandidates(wide_cands, wide, nao, arm, p);
   int open_hand_refusals = 0;
   for (const auto& g : wide_cands) {
-    EXPECT_FALSE(g.feasible) << grasp::toString(g.kind) << " #" << g.index << " from_above " << g.from_above
-                             << " pre " << g.pregrasp.transpose() << " grasp " << g.grasp_point.transpose();
     open_hand_refusals += g.reason.find("the open hand does not fit round the object") != std::string::npos;
+    if (!g.feasible) continue;
+    EXPECT_TRUE(g.deeper_m > 0 || g.across_m != 0) << grasp::toString(g.kind) << " #" << g.index;
+    const auto chain = grasp::approachChain(arm, g.pregrasp, g.grasp_point, g.approach_joints);
+    ASSERT_FALSE(chain.empty());
+    EXPECT_GE(grasp::chainClearance(arm, chain, *nao.open_solids, wide), p.open_hand_clearance_m);
   }
   EXPECT_GT(open_hand_refusals, 0);
+  // Above the usable opening nothing fits, for the width.
+  grasp::ObjectShape too_wide = can;
+  too_wide.size_m = Vec3(0.056, 0.056, 0.09);
+  auto too_wide_cands = grasp::generateCandidates(too_wide, nao, p);
+  grasp::checkCandidates(too_wide_cands, too_wide, nao, arm, p);
+  for (const auto& g : too_wide_cands) {
+    EXPECT_FALSE(g.feasible);
+    EXPECT_NE(g.reason.find("the hand opens 55 mm"), std::string::npos) << g.reason;
+  }
   // Ranked: feasible first, scores not increasing.
   const auto ranked = grasp::rankCandidates(cands, can);
   for (std::size_t i = 1; i < ranked.size(); ++i) {
-    if (ranked[i].feasible) EXPECT_TRUE(ranked[i - 1].feasible);
-    if (ranked[i].feasible) EXPECT_GE(ranked[i - 1].score, ranked[i].score);
+    if (ranked[i].feasible) {
+      EXPECT_TRUE(ranked[i - 1].feasible);
+      EXPECT_GE(ranked[i - 1].score, ranked[i].score);
+    }
   }
 }
 

@@ -68,6 +68,13 @@ GraspCandidate movedCandidate(const GraspCandidate& g, const Pose& T_new_old) {
   return m;
 }
 
+/// The candidate settings as seen after the move: the known solids (the table) move with the world.
+CandidateParams movedParams(const CandidateParams& p, const Pose& T_new_old) {
+  CandidateParams m = p;
+  for (auto& b : m.known_solids) b.T_torso_box = T_new_old * b.T_torso_box;
+  return m;
+}
+
 enum class Verdict { kPass, kFail, kHandRejected };
 
 /// The reach tests that need no checkCandidates, cheapest first.
@@ -120,10 +127,11 @@ class MarginTester {
   }
 
   /// Every test, checkCandidates last (its sweep of the IK family is the expensive part).
-  Verdict judge(const GraspCandidate& g, const ObjectShape& shape, const HandReach& hand, const char** why) const {
+  Verdict judge(const GraspCandidate& g, const ObjectShape& shape, const HandReach& hand, const CandidateParams& cparams,
+                const char** why) const {
     if (!cheapPass(g, why) || !ikPass(g, why)) return Verdict::kFail;
     std::vector<GraspCandidate> one{g};
-    checkCandidates(one, shape, hand, arm_, cparams_);
+    checkCandidates(one, shape, hand, arm_, cparams);
     if (one[0].feasible) return Verdict::kPass;
     if (why) *why = nullptr;
     // The grasp point is reached with margin, so an arm-side rejection carries the joints of its best
@@ -166,10 +174,13 @@ struct Search {
     ObjectShape moved = shape;
     moved.T_torso_object = T * shape.T_torso_object;
     if (!objectInFront(moved, params)) return false;
+    const CandidateParams cp = movedParams(cparams, T);
+    // The arm where it stands must be clear of the known solids after the walk (the table comes nearer).
+    if (!startClear(cp)) return false;
     for (std::size_t i = 0; i < here.size(); ++i) {
       if (hand_rejected[i]) continue;
       const GraspCandidate g = movedCandidate(here[i], T);
-      const Verdict v = tester.judge(g, moved, hand, nullptr);
+      const Verdict v = tester.judge(g, moved, hand, cp, nullptr);
       if (v == Verdict::kPass) return true;
       if (v == Verdict::kHandRejected) hand_rejected[i] = 1;
     }
@@ -181,13 +192,20 @@ struct Search {
   int bestAfter(const GridMove& m) const {
     const ObjectShape moved = moveShape(shape, m.dx, m.dy, m.dtheta);
     if (!objectInFront(moved, params)) return -1;
-    std::vector<GraspCandidate> cands = generateCandidates(moved, hand, cparams);
-    checkCandidates(cands, moved, hand, arm, cparams);
+    const CandidateParams cp = movedParams(cparams, baseMoveTransform(m.dx, m.dy, m.dtheta));
+    if (!startClear(cp)) return -1;
+    std::vector<GraspCandidate> cands = generateCandidates(moved, hand, cp);
+    checkCandidates(cands, moved, hand, arm, cp);
     std::vector<GraspCandidate> passing;
     for (const auto& g : cands)
       if (g.feasible && tester.cheapPass(g, nullptr) && tester.ikPass(g, nullptr)) passing.push_back(g);
     if (passing.empty()) return -1;
     return rankCandidates(std::move(passing), moved).front().index;
+  }
+
+  bool startClear(const CandidateParams& cp) const {
+    if (params.start_joints.size() != arm.dof() || !cp.arm_geometry) return true;
+    return armClearance(arm, *cp.arm_geometry, params.start_joints, cp.known_solids) >= 0.0;
   }
 
   bool allHandRejected() const { return std::all_of(hand_rejected.begin(), hand_rejected.end(), [](char c) { return c != 0; }); }

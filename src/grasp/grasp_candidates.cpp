@@ -8,6 +8,7 @@
 
 #include <Eigen/Dense>
 
+#include "naograsp/grasp/base_move.hpp"
 #include "naograsp/grasp/hand_model.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/kinematics/inverse.hpp"
@@ -46,23 +47,32 @@ HandReach handReach(const HandModel& hand) {
 }
 
 double ObjectShape::signedDistance(const Vec3& p) const {
-  const Vec3 l = T_torso_object.inverse() * p;
+  // R^T (p - t) without forming the inverse; sqrt rather than hypot (no overflow at these scales, and
+  // hypot dominated the open hand's clearance checks).
+  const Vec3 l = T_torso_object.linear().transpose() * (p - T_torso_object.translation());
   const double hz = 0.5 * size_m.z();
   if (model == Model::kCylinder) {
-    const double dr = std::hypot(l.x(), l.y()) - radius(), dz = std::abs(l.z()) - hz;
-    return std::hypot(std::max(dr, 0.0), std::max(dz, 0.0)) + std::min(std::max(dr, dz), 0.0);
+    const double dr = std::sqrt(l.x() * l.x() + l.y() * l.y()) - radius(), dz = std::abs(l.z()) - hz;
+    const double ex = std::max(dr, 0.0), ez = std::max(dz, 0.0);
+    return std::sqrt(ex * ex + ez * ez) + std::min(std::max(dr, dz), 0.0);
   }
   const Vec3 q = l.cwiseAbs() - 0.5 * size_m;
   return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
 }
 
-double handClearance(const HandSolids& solids, const ObjectShape& shape) {
-  double d = std::numeric_limits<double>::infinity();
+namespace {
+
+/// handClearance, lowered from `d`: a solid whose bounding sphere keeps it at least `d` from the object
+/// (signedDistance is 1-Lipschitz) is skipped, so the answer is min(d, handClearance) exactly.
+double handClearanceBelow(const HandSolids& solids, const ObjectShape& shape, double d) {
   for (const auto& c : solids.phalanges) {
+    const Vec3 mid = 0.5 * (c.a + c.b);
+    if (shape.signedDistance(mid) - 0.5 * (c.b - c.a).norm() - c.radius >= d) continue;
     const int n = std::max(1, int(std::ceil((c.b - c.a).norm() / 0.001)));
     for (int i = 0; i <= n; ++i) d = std::min(d, shape.signedDistance(c.a + (c.b - c.a) * (double(i) / n)) - c.radius);
   }
   const auto& palm = solids.palm;
+  if (shape.signedDistance(palm.T_torso_box.translation()) - palm.half_extents.norm() >= d) return d;
   constexpr int kGrid = 6;
   for (int axis = 0; axis < 3; ++axis)
     for (int side : {-1, 1})
@@ -77,7 +87,20 @@ double handClearance(const HandSolids& solids, const ObjectShape& shape) {
   return d;
 }
 
-const char* toString(GraspCandidate::Kind k) { return k == GraspCandidate::Kind::kTop ? "top" : "side"; }
+}  // namespace
+
+double handClearance(const HandSolids& solids, const ObjectShape& shape) {
+  return handClearanceBelow(solids, shape, std::numeric_limits<double>::infinity());
+}
+
+const char* toString(GraspCandidate::Kind k) {
+  switch (k) {
+    case GraspCandidate::Kind::kTop: return "top";
+    case GraspCandidate::Kind::kSide: return "side";
+    case GraspCandidate::Kind::kOblique: return "oblique";
+  }
+  return "?";
+}
 
 double ObjectShape::widthAcross(const Vec3& u) const {
   if (model == Model::kCylinder) return size_m.x();
@@ -225,200 +248,348 @@ std::vector<GraspCandidate> generateCandidates(const ObjectShape& shape, const H
       finish(g);
     }
   }
-  // Side grasps: toward the axis from n_az directions, at `heights` heights, closing horizontally.
+  // Side grasps (horizontal) and oblique ones (45 deg down): toward the axis from n_az directions, at
+  // `heights` heights, closing horizontally across the axis.
   const int n_h = std::max(1, p.heights);
   const double lo = std::min(p.bottom_clearance_m, 0.5 * h), hi = std::max(lo, h - 0.01);
-  for (int j = 0; j < n_h; ++j) {
-    const double z = n_h == 1 ? 0.5 * (lo + hi) : lo + (hi - lo) * j / (n_h - 1);
-    for (int i = 0; i < n_az; ++i) {
-      const double a = 2 * M_PI * i / n_az;
-      const Vec3 out_dir = std::cos(a) * R.col(0) + std::sin(a) * R.col(1);
-      GraspCandidate g;
-      g.kind = GraspCandidate::Kind::kSide;
-      g.approach = -out_dir;
-      g.closing_axis = up.cross(out_dir).normalized();
-      g.azimuth_rad = a;
-      g.height_m = z;
-      // The fingers squeeze at the object's axis; the palm must stay clear of the near side.
-      g.contact_point = bottom + z * up;
-      g.width_m = shape.widthAcross(g.closing_axis);
-      const double depth = shape.widthAcross(out_dir);
-      const double back = std::max(hand.squeezeDepth(g.width_m), 0.5 * depth + hand.palm_front_m + hand.palm_clearance_m);
-      g.grasp_point = g.contact_point + out_dir * back;
-      g.surface_distance_m = back - 0.5 * depth;
-      finish(g);
+  for (const bool oblique : {false, true}) {
+    if (oblique && !p.oblique) break;
+    const double el = oblique ? M_PI / 4 : 0.0;
+    for (int j = 0; j < n_h; ++j) {
+      const double z = n_h == 1 ? 0.5 * (lo + hi) : lo + (hi - lo) * j / (n_h - 1);
+      for (int i = 0; i < n_az; ++i) {
+        const double a = 2 * M_PI * i / n_az;
+        const Vec3 out_dir = std::cos(a) * R.col(0) + std::sin(a) * R.col(1);
+        GraspCandidate g;
+        g.kind = oblique ? GraspCandidate::Kind::kOblique : GraspCandidate::Kind::kSide;
+        g.approach = -(std::cos(el) * out_dir + std::sin(el) * up);
+        g.closing_axis = up.cross(out_dir).normalized();
+        g.azimuth_rad = a;
+        g.height_m = z;
+        // The fingers squeeze at the object's axis; the palm must stay clear of the surface where the
+        // approach line leaves the object (its side, or for an oblique grasp possibly its top).
+        g.contact_point = bottom + z * up;
+        g.width_m = shape.widthAcross(g.closing_axis);
+        const double side_exit = 0.5 * shape.widthAcross(out_dir) / std::cos(el);
+        const double exit = oblique ? std::min(side_exit, (h - z) / std::sin(el)) : side_exit;
+        const double back = std::max(hand.squeezeDepth(g.width_m), exit + hand.palm_front_m + hand.palm_clearance_m);
+        g.grasp_point = g.contact_point - g.approach * back;
+        g.surface_distance_m = back - exit;
+        finish(g);
+      }
     }
   }
   return out;
 }
 
+double armClearance(const kinematics::ArmModel& arm, const mapping::ArmCollisionConfig& geometry, const JointVector& q,
+                    const std::vector<mapping::Box>& solids, int* part) {
+  double d = std::numeric_limits<double>::infinity();
+  if (solids.empty()) return d;
+  const auto caps = mapping::armCapsules(arm, geometry, q);
+  for (int k = 0; k < mapping::kNumArmParts; ++k) {
+    const auto& c = caps[std::size_t(k)];
+    const int n = std::max(1, int(std::ceil((c.b - c.a).norm() / 0.002)));
+    for (int i = 0; i <= n; ++i) {
+      const Vec3 x = c.a + (c.b - c.a) * (double(i) / n);
+      for (const auto& b : solids) {
+        const double e = mapping::distancePointBox(x, b) - c.radius;
+        if (e < d) {
+          d = e;
+          if (part) *part = k;
+        }
+      }
+    }
+  }
+  return d;
+}
+
+namespace {
+
+/// checkCandidates for one candidate (see there); `deeper` says whether a rejection may be helped by the hand
+/// point farther out (set false for rejections no depth changes: width, the fingers' reach).
+void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand, const kinematics::ArmModel& arm,
+              const CandidateParams& params, kinematics::ArmData& data, bool& deeper, bool& misfit) {
+  std::array<JointVector, 4> sols;
+  const double lo = arm.lowerLimits()[2], hi = arm.upperLimits()[2];
+  const double wrist = 0.0;  // the run holds the wrist yaw at 0: the hand's z must meet the closing axis
+  deeper = false;
+  misfit = false;
+  g.feasible = true;
+  g.reason.clear();
+  g.approach_joints = JointVector();
+  if (g.width_m > hand.max_width_m) {
+    g.feasible = false;
+    g.reason = "object " + mm(g.width_m) + " mm across the closing axis, the hand opens " + mm(hand.max_width_m) + " mm";
+    return;
+  }
+  if (g.width_m < hand.min_width_m) {
+    g.feasible = false;
+    g.reason = "object " + mm(g.width_m) + " mm across, below the " + mm(hand.min_width_m) + " mm the fingers hold";
+    return;
+  }
+  // The fingers must reach from the hand point to where they close (the object's axis for a side grasp).
+  const double needed = (g.contact_point - g.grasp_point).dot(g.approach) + hand.tip_margin_m;
+  if (needed > hand.finger_length_m + 1e-9) {
+    g.feasible = false;
+    g.reason = "the fingers (" + mm(hand.finger_length_m) + " mm) do not reach round the object: " + mm(needed) +
+               " mm from the palm to beyond its axis";
+    return;
+  }
+  // Beyond the arm's reach (and the hand point's offset from the wrist): no IK solution; skip the sweep. The
+  // hand point farther out helps only where that brings it nearer the shoulder.
+  const double beyond = (g.grasp_point - arm.shoulderPosition()).norm() - arm.maxReach();
+  if (beyond > 1e-9) {
+    deeper = g.kind != GraspCandidate::Kind::kTop && g.approach.dot(g.grasp_point - arm.shoulderPosition()) > 0;
+    g.feasible = false;
+    g.reason = "grasp point out of the arm's reach";
+    g.approach_error_rad = M_PI;
+    return;
+  }
+  // A necessary condition first (base_move.hpp): where the elbow cannot be placed for a forearm within the
+  // cone, no sweep is needed.
+  if (!approachMayPass(arm, g.grasp_point, g.approach, params.approach_cone_rad)) {
+    g.feasible = false;
+    g.approach_error_rad = M_PI;
+    g.reason = "the arm cannot approach from there: no elbow position gives a forearm within the cone (" +
+               std::to_string(std::lround(params.approach_cone_rad * 180 / M_PI)) + " deg)";
+    return;
+  }
+  // The forearm (hand x axis) over the position-IK family at the grasp point, elbow yaw swept. `sign`
+  // 0: the closing axis either way round; +-1: the hand's z along sign * closing_axis (the thumb's side
+  // kept once the hand point was placed for it).
+  double best = M_PI;
+  bool any = false;
+  Pose best_hand = Pose::Identity();
+  auto sweep = [&](const Vec3& point, int sign) {
+    best = M_PI;
+    any = false;
+    double best_yaw = lo;
+    auto at = [&](double yaw) {
+      const int n = kinematics::positionIkAtElbowYaw(arm, point, yaw, wrist, sols);
+      for (int s = 0; s < n; ++s) {
+        if (!arm.withinLimits(sols[std::size_t(s)], 1e-9)) continue;
+        kinematics::forwardKinematics(arm, sols[std::size_t(s)], data);
+        const Pose& H = data.T_torso_link[int(kinematics::ArmLink::kHand)];
+        if ((H.translation() - point).norm() > 1e-6) continue;
+        any = true;
+        const double zc = H.linear().col(2).dot(g.closing_axis);
+        const double err = std::max(std::acos(std::clamp(H.linear().col(0).dot(g.approach), -1.0, 1.0)),
+                                    std::acos(std::clamp(sign == 0 ? std::abs(zc) : sign * zc, -1.0, 1.0)));
+        if (err < best) {
+          best = err;
+          best_yaw = yaw;
+          best_hand = H;
+          g.approach_joints = sols[std::size_t(s)];
+        }
+      }
+    };
+    // A coarse sweep of the elbow yaw (about 4 deg steps), then a fine one (0.27 deg) round the best sample:
+    // the alignment varies smoothly along each branch.
+    constexpr int kCoarse = 60, kFine = 30;
+    const double step = (hi - lo) / kCoarse;
+    for (int k = 0; k <= kCoarse; ++k) at(lo + step * k);
+    if (any) {
+      const double c = best_yaw;
+      for (int k = -kFine / 2; k <= kFine / 2; ++k) at(std::clamp(c + step * k / (kFine / 2.0), lo, hi));
+    }
+  };
+  sweep(g.grasp_point, 0);
+  // The object's axis goes where the hand holds an object of this width: graspCenter's offset along the
+  // hand's z (the closing axis; the fingers sit above the hand point, the thumb below), which turns with
+  // the arm's solution: the hand point moves and the sweep is repeated, the thumb's side kept.
+  const Vec3 gc = hand.graspCenter(g.width_m) + Vec3(0.0, 0.0, g.across_m);
+  if (any && best <= params.approach_cone_rad && std::abs(gc.z()) > 1e-9) {
+    // Fixed-point steps at the chosen solution's elbow yaw (the nearest branch each time), so the hand turns
+    // only as much as the small move of its point makes it: the offset converges to well under a millimetre.
+    // The object's axis point (contact_point) goes to (depth, 0, graspCenter's z) in the hand frame, the depth
+    // the generator chose along the approach: so it sits between the digits however the forearm deviates
+    // from the nominal approach within the cone.
+    const double depth = (g.contact_point - g.grasp_point).dot(g.approach);
+    const int sign = best_hand.linear().col(2).dot(g.closing_axis) >= 0 ? 1 : -1;
+    const double yaw = g.approach_joints[2];
+    bool ok = true;
+    for (int it = 0; it < 6 && ok; ++it) {
+      const Vec3 point = g.contact_point - best_hand.linear() * Vec3(depth, 0.0, gc.z());
+      const int n = kinematics::positionIkAtElbowYaw(arm, point, yaw, wrist, sols);
+      double nearest = std::numeric_limits<double>::infinity();
+      JointVector q_best;
+      for (int k = 0; k < n; ++k) {
+        const JointVector& q = sols[std::size_t(k)];
+        if (!arm.withinLimits(q, 1e-9)) continue;
+        const double dq = (q - g.approach_joints).cwiseAbs().maxCoeff();
+        if (dq < nearest) {
+          nearest = dq;
+          q_best = q;
+        }
+      }
+      if (!std::isfinite(nearest)) {
+        ok = false;
+        break;
+      }
+      kinematics::forwardKinematics(arm, q_best, data);
+      best_hand = data.T_torso_link[int(kinematics::ArmLink::kHand)];
+      g.approach_joints = arm.clampToLimits(q_best);
+      g.lift += point - g.grasp_point;
+      g.grasp_point = point;
+    }
+    if (ok) {
+      const double zc = sign * best_hand.linear().col(2).dot(g.closing_axis);
+      best = std::max(std::acos(std::clamp(best_hand.linear().col(0).dot(g.approach), -1.0, 1.0)),
+                      std::acos(std::clamp(zc, -1.0, 1.0)));
+    } else {
+      any = false;  // the point that puts the object between the digits is out of reach at that swivel
+    }
+  }
+  g.approach_error_rad = best;
+  if (!any) {
+    g.feasible = false;
+    g.reason = "grasp point out of the arm's reach";
+    return;
+  }
+  if (best > params.approach_cone_rad) {
+    g.feasible = false;
+    g.reason = "the arm cannot approach from there: its forearm and closing axis come within " +
+               std::to_string(std::lround(best * 180 / M_PI)) + " deg of the approach at best (cone " +
+               std::to_string(std::lround(params.approach_cone_rad * 180 / M_PI)) + " deg)";
+    return;
+  }
+  // The arm's capsules clear of the known solids (the table): at a state of the approach, the grasp or the
+  // lift.
+  const bool solids = params.arm_geometry && !params.known_solids.empty();
+  auto armMeets = [&](const JointVector& q, double* depth_m, int* part) {
+    if (!solids) return false;
+    const double d = armClearance(arm, *params.arm_geometry, q, params.known_solids, part);
+    if (d >= 0) return false;
+    *depth_m = std::max(*depth_m, -d);
+    return true;
+  };
+  // From here a rejection (the arm at a known solid, the open hand's fit, the pre-grasp, the lift) may be
+  // helped by the hand point farther out; the approach's alignment hardly changes with it.
+  deeper = g.kind != GraspCandidate::Kind::kTop;
+  static const char* const kPart[] = {"upper arm", "forearm", "wrist and hand"};
+  double solid_depth = 0.0;
+  int solid_part = 0;
+  if (armMeets(g.approach_joints, &solid_depth, &solid_part)) {
+    g.feasible = false;
+    g.reason = std::string("the arm meets a known solid (the table) at the grasp: its ") + kPart[solid_part] + " " +
+               mm(solid_depth) + " mm deep";
+    return;
+  }
+  // The open hand round the object at the grasp itself (the last state of every approach below): a cheap
+  // test that spares the approach chains of a hand that does not fit.
+  if (hand.open_solids) {
+    const double f = handClearance(placed(*hand.open_solids, best_hand), shape);
+    if (f < params.open_hand_clearance_m) {
+      misfit = true;
+      g.feasible = false;
+      g.reason = "the open hand does not fit round the object " + mm(g.width_m) + " mm across: at the grasp its digits or palm come " +
+                 (f < 0 ? mm(-f) + " mm inside it" : "within " + mm(f) + " mm of it") + " (clearance " +
+                 mm(params.open_hand_clearance_m) + " mm)";
+      return;
+    }
+  }
+  // The pre-grasp and the lift must be reachable near that pose (the run plans to them from it). Near
+  // the shoulder the arm cannot fold back far enough for the full approach distance: it is shortened to
+  // 3/4 and 1/2 (never below 2 cm) before the candidate is dropped.
+  bool pre_ok = false, reachable = false, blocked = false;
+  double fit = -std::numeric_limits<double>::infinity();
+  // A pre-grasp is taken when the arm reaches it and follows the straight approach from it to the grasp
+  // as the run does (approachChain) with the open hand clear of the object all the way and the arm clear of
+  // the known solids.
+  auto tryPre = [&](const Vec3& pre) {
+    if (!kinematics::solvePositionIk(arm, pre, g.approach_joints)) return false;
+    const auto chain = approachChain(arm, pre, g.grasp_point, g.approach_joints);
+    if (chain.empty()) return false;
+    reachable = true;
+    const double f = hand.open_solids ? chainClearance(arm, chain, *hand.open_solids, shape)
+                                      : std::numeric_limits<double>::infinity();
+    fit = std::max(fit, f);
+    if (f < params.open_hand_clearance_m) return false;
+    if (solids)
+      for (const auto& q : chain)
+        if (armMeets(q, &solid_depth, &solid_part)) {
+          blocked = true;
+          return false;
+        }
+    g.pregrasp = pre;
+    return true;
+  };
+  // The open fingers reach finger_length_m ahead of the hand point: at the pre-grasp their tips must be
+  // tip_clearance_m short of the object's near surface.
+  const double d_min = hand.finger_length_m - g.surface_distance_m + params.tip_clearance_m;
+  for (double f : {1.0, 0.75, 0.5}) {
+    const double d = std::max(f * params.approach_distance_m, d_min);
+    if (f < 1.0 && d < 0.02) break;
+    // Backing off along the hand's own x (the open fingers slide along themselves, not across).
+    if ((pre_ok = tryPre(g.grasp_point - d * best_hand.linear().col(0)))) break;
+  }
+  // A side grasp may also come down from above the object's top (the open fingers straddle it, the
+  // closing axis horizontal): where backing off along the approach would fold the arm too far.
+  if (!pre_ok && g.kind == GraspCandidate::Kind::kSide) {
+    const Vec3 up = shape.up();
+    if ((pre_ok = tryPre(g.grasp_point + up * (shape.height() - g.height_m + 0.03)))) g.from_above = true;
+  }
+  if (!pre_ok && !reachable) {
+    g.feasible = false;
+    g.reason = "pre-grasp point out of the arm's reach (also at half the approach distance)";
+  } else if (!pre_ok && blocked) {
+    g.feasible = false;
+    g.reason = std::string("the arm meets a known solid (the table) on the final approach: its ") + kPart[solid_part] +
+               " " + mm(solid_depth) + " mm deep";
+  } else if (!pre_ok) {
+    misfit = true;
+    g.feasible = false;
+    g.reason = "the open hand does not fit round the object " + mm(g.width_m) + " mm across: its digits or palm come " +
+               (fit < 0 ? mm(-fit) + " mm inside it" : "within " + mm(fit) + " mm of it") + " (clearance " +
+               mm(params.open_hand_clearance_m) + " mm)";
+  } else {
+    const auto q_lift = kinematics::solvePositionIk(arm, g.lift, g.approach_joints);
+    if (!q_lift) {
+      g.feasible = false;
+      g.reason = "lift point out of the arm's reach";
+    } else if (armMeets(q_lift.value(), &solid_depth, &solid_part)) {
+      g.feasible = false;
+      g.reason = std::string("the arm meets a known solid (the table) at the lift: its ") + kPart[solid_part] + " " +
+                 mm(solid_depth) + " mm deep";
+    }
+  }
+}
+
+}  // namespace
+
 void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape& shape, const HandReach& hand,
                      const kinematics::ArmModel& arm, const CandidateParams& params) {
   kinematics::ArmData data(arm);
-  std::array<JointVector, 4> sols;
-  const double lo = arm.lowerLimits()[2], hi = arm.upperLimits()[2];
-  const double wrist = 0.0;  // the 5-DOF wrist yaw turns the fingers to the closing axis, not the forearm
   for (auto& g : candidates) {
-    if (g.width_m > hand.max_width_m) {
-      g.feasible = false;
-      g.reason = "object " + mm(g.width_m) + " mm across the closing axis, the hand opens " + mm(hand.max_width_m) + " mm";
-      continue;
-    }
-    if (g.width_m < hand.min_width_m) {
-      g.feasible = false;
-      g.reason = "object " + mm(g.width_m) + " mm across, below the " + mm(hand.min_width_m) + " mm the fingers hold";
-      continue;
-    }
-    // The fingers must reach from the hand point to where they close (the object's axis for a side grasp).
-    const double needed = (g.contact_point - g.grasp_point).dot(g.approach) + hand.tip_margin_m;
-    if (needed > hand.finger_length_m + 1e-9) {
-      g.feasible = false;
-      g.reason = "the fingers (" + mm(hand.finger_length_m) + " mm) do not reach round the object: " + mm(needed) +
-                 " mm from the palm to beyond its axis";
-      continue;
-    }
-    // The forearm (hand x axis) over the position-IK family at the grasp point, elbow yaw swept. `sign`
-    // 0: the closing axis either way round; +-1: the hand's z along sign * closing_axis (the thumb's side
-    // kept once the hand point was placed for it).
-    double best = M_PI;
-    bool any = false;
-    Pose best_hand = Pose::Identity();
-    auto sweep = [&](const Vec3& point, int sign) {
-      best = M_PI;
-      any = false;
-      double best_yaw = lo;
-      auto at = [&](double yaw) {
-        const int n = kinematics::positionIkAtElbowYaw(arm, point, yaw, wrist, sols);
-        for (int s = 0; s < n; ++s) {
-          if (!arm.withinLimits(sols[std::size_t(s)], 1e-9)) continue;
-          kinematics::forwardKinematics(arm, sols[std::size_t(s)], data);
-          const Pose& H = data.T_torso_link[int(kinematics::ArmLink::kHand)];
-          if ((H.translation() - point).norm() > 1e-6) continue;
-          any = true;
-          const double zc = H.linear().col(2).dot(g.closing_axis);
-          const double err = std::max(std::acos(std::clamp(H.linear().col(0).dot(g.approach), -1.0, 1.0)),
-                                      std::acos(std::clamp(sign == 0 ? std::abs(zc) : sign * zc, -1.0, 1.0)));
-          if (err < best) {
-            best = err;
-            best_yaw = yaw;
-            best_hand = H;
-            g.approach_joints = sols[std::size_t(s)];
-          }
-        }
-      };
-      // A coarse sweep of the elbow yaw (about 4 deg steps), then a fine one (0.27 deg) round the best sample:
-      // the alignment varies smoothly along each branch.
-      constexpr int kCoarse = 60, kFine = 30;
-      const double step = (hi - lo) / kCoarse;
-      for (int k = 0; k <= kCoarse; ++k) at(lo + step * k);
-      if (any) {
-        const double c = best_yaw;
-        for (int k = -kFine / 2; k <= kFine / 2; ++k) at(std::clamp(c + step * k / (kFine / 2.0), lo, hi));
+    const GraspCandidate generated = g;
+    bool deeper = false, misfit = false;
+    checkOne(g, shape, hand, arm, params, data, deeper, misfit);
+    // Rejected at its generated place: the hand point farther out along the approach (the object nearer the
+    // fingertips, the palm farther from it) while the fingers reach round the axis; and where the open hand
+    // does not fit, the object's centre moved across the closing axis (the open digits are not symmetric
+    // about the closed hand's grasp centre: the fingers open farther than the thumb).
+    for (int k = 0; !g.feasible && deeper && k <= params.deeper_steps; ++k) {
+      bool reach = true;
+      for (int s = 0; !g.feasible && s <= 2 * params.across_steps; ++s) {
+        if (k == 0 && s == 0) continue;  // the generated candidate, checked above
+        if (s > 0 && !misfit) break;
+        const double across = s == 0 ? 0.0 : (s % 2 ? 1.0 : -1.0) * params.across_step_m * ((s + 1) / 2);
+        GraspCandidate t = generated;
+        const Vec3 back = -g.approach * (params.deeper_step_m * k);
+        t.grasp_point += back;
+        t.pregrasp += back;
+        t.lift += back;
+        t.surface_distance_m += params.deeper_step_m * k;
+        t.deeper_m = params.deeper_step_m * k;
+        t.across_m = across;
+        bool more = false, t_misfit = false;
+        checkOne(t, shape, hand, arm, params, data, more, t_misfit);
+        if (t.feasible) g = t;
+        if (!more) reach = false;  // the fingers no longer reach round the axis
+        if (s == 0) misfit = t_misfit;
       }
-    };
-    sweep(g.grasp_point, 0);
-    // The object's axis goes where the hand holds an object of this width: graspCenter's offset along the
-    // hand's z (the closing axis; the fingers sit above the hand point, the thumb below), which turns with
-    // the arm's solution: the hand point moves and the sweep is repeated, the thumb's side kept.
-    const Vec3 gc = hand.graspCenter(g.width_m);
-    if (any && best <= params.approach_cone_rad && std::abs(gc.z()) > 1e-9) {
-      // Fixed-point steps at the chosen solution's elbow yaw (the nearest branch each time), so the hand turns
-      // only as much as the small move of its point makes it: the offset converges to well under a millimetre.
-      // The object's axis point (contact_point) goes to (depth, 0, graspCenter's z) in the hand frame, the depth
-      // the generator chose along the approach: so it sits between the digits however the forearm deviates
-      // from the nominal approach within the cone.
-      const double depth = (g.contact_point - g.grasp_point).dot(g.approach);
-      const int sign = best_hand.linear().col(2).dot(g.closing_axis) >= 0 ? 1 : -1;
-      const double yaw = g.approach_joints[2];
-      bool ok = true;
-      for (int it = 0; it < 6 && ok; ++it) {
-        const Vec3 point = g.contact_point - best_hand.linear() * Vec3(depth, 0.0, gc.z());
-        const int n = kinematics::positionIkAtElbowYaw(arm, point, yaw, wrist, sols);
-        double nearest = std::numeric_limits<double>::infinity();
-        JointVector q_best;
-        for (int k = 0; k < n; ++k) {
-          const JointVector& q = sols[std::size_t(k)];
-          if (!arm.withinLimits(q, 1e-9)) continue;
-          const double dq = (q - g.approach_joints).cwiseAbs().maxCoeff();
-          if (dq < nearest) {
-            nearest = dq;
-            q_best = q;
-          }
-        }
-        if (!std::isfinite(nearest)) {
-          ok = false;
-          break;
-        }
-        kinematics::forwardKinematics(arm, q_best, data);
-        best_hand = data.T_torso_link[int(kinematics::ArmLink::kHand)];
-        g.approach_joints = arm.clampToLimits(q_best);
-        g.lift += point - g.grasp_point;
-        g.grasp_point = point;
-      }
-      if (ok) {
-        const double zc = sign * best_hand.linear().col(2).dot(g.closing_axis);
-        best = std::max(std::acos(std::clamp(best_hand.linear().col(0).dot(g.approach), -1.0, 1.0)),
-                        std::acos(std::clamp(zc, -1.0, 1.0)));
-      } else {
-        any = false;  // the point that puts the object between the digits is out of reach at that swivel
-      }
-    }
-    g.approach_error_rad = best;
-    if (!any) {
-      g.feasible = false;
-      g.reason = "grasp point out of the arm's reach";
-    } else if (best > params.approach_cone_rad) {
-      g.feasible = false;
-      g.reason = "the arm cannot approach from there: its forearm and closing axis come within " +
-                 std::to_string(std::lround(best * 180 / M_PI)) + " deg of the approach at best (cone " +
-                 std::to_string(std::lround(params.approach_cone_rad * 180 / M_PI)) + " deg)";
-    } else {
-      // The pre-grasp and the lift must be reachable near that pose (the run plans to them from it). Near
-      // the shoulder the arm cannot fold back far enough for the full approach distance: it is shortened to
-      // 3/4 and 1/2 (never below 2 cm) before the candidate is dropped.
-      bool pre_ok = false, reachable = false;
-      double fit = -std::numeric_limits<double>::infinity();
-      // A pre-grasp is taken when the arm reaches it and follows the straight approach from it to the grasp
-      // as the run does (approachChain) with the open hand clear of the object all the way.
-      auto tryPre = [&](const Vec3& pre) {
-        if (!kinematics::solvePositionIk(arm, pre, g.approach_joints)) return false;
-        const auto chain = approachChain(arm, pre, g.grasp_point, g.approach_joints);
-        if (chain.empty()) return false;
-        reachable = true;
-        const double f = hand.open_solids ? chainClearance(arm, chain, *hand.open_solids, shape)
-                                          : std::numeric_limits<double>::infinity();
-        fit = std::max(fit, f);
-        if (f < params.open_hand_clearance_m) return false;
-        g.pregrasp = pre;
-        return true;
-      };
-      // The open fingers reach finger_length_m ahead of the hand point: at the pre-grasp their tips must be
-      // tip_clearance_m short of the object's near surface.
-      const double d_min = hand.finger_length_m - g.surface_distance_m + params.tip_clearance_m;
-      for (double f : {1.0, 0.75, 0.5}) {
-        const double d = std::max(f * params.approach_distance_m, d_min);
-        if (f < 1.0 && d < 0.02) break;
-        // Backing off along the hand's own x (the open fingers slide along themselves, not across).
-        if ((pre_ok = tryPre(g.grasp_point - d * best_hand.linear().col(0)))) break;
-      }
-      // A side grasp may also come down from above the object's top (the open fingers straddle it, the
-      // closing axis horizontal): where backing off along the approach would fold the arm too far.
-      if (!pre_ok && g.kind == GraspCandidate::Kind::kSide) {
-        const Vec3 up = shape.up();
-        if ((pre_ok = tryPre(g.grasp_point + up * (shape.height() - g.height_m + 0.03)))) g.from_above = true;
-      }
-      if (!pre_ok && !reachable) {
-        g.feasible = false;
-        g.reason = "pre-grasp point out of the arm's reach (also at half the approach distance)";
-      } else if (!pre_ok) {
-        g.feasible = false;
-        g.reason = "the open hand does not fit round the object " + mm(g.width_m) + " mm across: its digits or palm come " +
-                   (fit < 0 ? mm(-fit) + " mm inside it" : "within " + mm(fit) + " mm of it") + " (clearance " +
-                   mm(params.open_hand_clearance_m) + " mm)";
-      } else if (!kinematics::solvePositionIk(arm, g.lift, g.approach_joints)) {
-        g.feasible = false;
-        g.reason = "lift point out of the arm's reach";
-      }
+      if (!reach) break;
     }
   }
 }
@@ -467,7 +638,7 @@ double chainClearance(const kinematics::ArmModel& arm, const std::vector<JointVe
   double d = std::numeric_limits<double>::infinity();
   for (const auto& q : chain) {
     kinematics::forwardKinematics(arm, q, data);
-    d = std::min(d, handClearance(placed(open, data.T_torso_link[int(kinematics::ArmLink::kHand)]), shape));
+    d = handClearanceBelow(placed(open, data.T_torso_link[int(kinematics::ArmLink::kHand)]), shape, d);
   }
   return d;
 }

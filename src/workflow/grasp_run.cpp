@@ -416,6 +416,12 @@ grasp::CandidateParams candidateParams(const GraspConfig& config, const grasp::H
   // At the pre-grasp the open fingertips' boxes (half a digit beyond the tips, grown by the margin) stop 2 mm
   // short of the object.
   p.tip_clearance_m = open.phalanges[0].radius + config.collision.safety_margin_m + 0.002;
+  // The known solids (the table's box and any configured box) against the arm's capsules, the hand's shrunk
+  // to the wrist capsule as the run's checkers have it.
+  p.known_solids = config.collision.static_boxes;
+  p.arm_geometry = config.collision;
+  p.arm_geometry->hand_radius_m = std::min(p.arm_geometry->hand_radius_m, kWristCapsuleM);
+  p.arm_geometry->static_boxes.clear();
   return p;
 }
 
@@ -853,6 +859,24 @@ Result<std::vector<Waypoint>> checkWaypoints(const Vec3& target_center_torso, co
   return w;
 }
 
+grasp::ObjectShape targetShape(const perception::PerceptionResult& perception, const mapping::Box& box_torso,
+                               const Vec3& up, const perception::Cloud& capture,
+                               const calibration::Similarity& T_torso_camera) {
+  std::vector<Vec3> pts;
+  pts.reserve(perception.target.indices.size());
+  for (int i : perception.target.indices) pts.push_back(T_torso_camera.apply(capture.xyz[std::size_t(i)].vec()));
+  return grasp::fitObjectShape(pts, box_torso, up);
+}
+
+std::vector<grasp::GraspCandidate> rankedCandidates(const grasp::ObjectShape& shape, const GraspConfig& config) {
+  const auto arm = kinematics::ArmModel::nao(config.side, 4);
+  const grasp::HandReach hand = grasp::handReach(grasp::HandModel::nao(config.side));
+  const grasp::CandidateParams cp = candidateParams(config, *hand.open_solids);
+  auto cands = grasp::generateCandidates(shape, hand, cp);
+  grasp::checkCandidates(cands, shape, hand, arm, cp);
+  return grasp::rankCandidates(std::move(cands), shape);
+}
+
 Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
                           const GraspConfig& config_in, const RobotState& current, const std::function<bool()>& cancel) {
   using R = Result<GraspRun>;
@@ -894,14 +918,9 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   const grasp::HandReach hand = grasp::handReach(hand_model);
   std::vector<std::size_t> order;  // candidates to plan, in rank order
   if (use_candidates) {
-    std::vector<Vec3> pts;
-    pts.reserve(run.perception.target.indices.size());
-    for (int i : run.perception.target.indices) pts.push_back(T_torso_camera.apply(capture.xyz[std::size_t(i)].vec()));
-    run.shape = grasp::fitObjectShape(pts, run.target_box_torso, run.table.normal);
+    run.shape = targetShape(run.perception, run.target_box_torso, run.table.normal, capture, T_torso_camera);
     const grasp::CandidateParams cp = candidateParams(config, *hand.open_solids);
-    auto cands = grasp::generateCandidates(run.shape, hand, cp);
-    grasp::checkCandidates(cands, run.shape, hand, arm, cp);
-    run.candidates = grasp::rankCandidates(std::move(cands), run.shape);
+    run.candidates = rankedCandidates(run.shape, config);
     for (std::size_t i = 0; i < run.candidates.size() && int(order.size()) < config.grasp.max_attempts; ++i)
       if (run.candidates[i].feasible) order.push_back(i);
     if (order.empty()) {
@@ -911,7 +930,9 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
       grasp::CandidateParams search = cp;
       search.azimuths = std::min(search.azimuths, 8);
       search.heights = std::min(search.heights, 3);
-      const auto move = grasp::suggestBaseMove(run.shape, hand, arm, search);
+      grasp::BaseMoveParams move_params;
+      move_params.start_joints = config.start_joints;
+      const auto move = grasp::suggestBaseMove(run.shape, hand, arm, search, move_params);
       if (move.found && move.needed)
         return R::failure(Status::kUnreachable,
                           "out of reach from here: " + move.naoqi() +

@@ -14,7 +14,8 @@
 ///
 /// Reachable with margin (candidateReachableWithMargin), for one candidate after the move, because NAO's walk
 /// misses its target by a few centimetres:
-///  - checkCandidates accepts it (width, fingers, the arm's approach within the cone at the grasp point);
+///  - checkCandidates accepts it (width, fingers, the arm's approach within the cone at the grasp point, the
+///    arm clear of the known solids, which move with the world);
 ///  - the grasp point, the pre-grasp and the lift are reached by the position IK within the joint limits;
 ///  - the grasp point is at least `reach_margin_m` (2 cm) inside the reachable set: the 14 points of the
 ///    sphere of that radius round it (the 6 axis points and the 8 cube diagonals) are reached too (so every
@@ -57,6 +58,10 @@ struct BaseMoveParams {
   double reach_margin_m = 0.02;              ///< The grasp point this deep inside the reachable set.
   double waypoint_margin_m = 0.0;            ///< The pre-grasp and the lift this deep (0: reached is enough).
   double max_bearing_rad = degToRad(60.0);   ///< The object's centre at most this far off straight ahead.
+  /// The arm's joints where the robot stands (the run's start pose); with CandidateParams::arm_geometry, a
+  /// move after which they meet a known solid (the table, moved with the world) is not taken. Empty: not
+  /// checked.
+  JointVector start_joints;
 };
 
 /// The answer of suggestBaseMove.

@@ -13,6 +13,7 @@
 #include "naograsp/core/types.hpp"
 #include "naograsp/grasp/hand_model.hpp"
 #include "naograsp/kinematics/arm_model.hpp"
+#include "naograsp/mapping/arm_collision.hpp"
 #include "naograsp/mapping/geometry.hpp"
 
 namespace naograsp::grasp {
@@ -81,7 +82,9 @@ HandReach handReach(const HandModel& hand);
 
 /// One grasp: where the hand point goes, from where it comes, how it closes.
 struct GraspCandidate {
-  enum class Kind { kTop, kSide };
+  /// kTop: straight down; kSide: horizontal; kOblique: 45 deg down toward the axis (the closing axis
+  /// horizontal), for objects the forearm cannot meet level or from straight above.
+  enum class Kind { kTop, kSide, kOblique };
   Kind kind = Kind::kTop;
   int index = 0;                       ///< Order of generation (stable across runs).
   Vec3 grasp_point = Vec3::Zero();     ///< The hand point at the grasp (torso frame): the palm, clear of the object.
@@ -89,11 +92,15 @@ struct GraspCandidate {
   Vec3 approach = -Vec3::UnitZ();      ///< Unit direction the hand moves along on its way in (the fingers point so).
   Vec3 closing_axis = Vec3::UnitY();   ///< Unit, perpendicular to `approach`: the fingers close along it.
   double width_m = 0.0;                ///< The object's extent along the closing axis.
-  double azimuth_rad = 0.0;            ///< Side grasps: direction from the object's axis to the hand; top: closing axis.
+  double azimuth_rad = 0.0;            ///< Side and oblique grasps: direction from the object's axis to the hand; top: closing axis.
   double height_m = 0.0;               ///< Grasp point height above the object's bottom.
   Vec3 pregrasp = Vec3::Zero();        ///< grasp_point - approach_distance * approach (see from_above).
   bool from_above = false;             ///< Side grasp whose pre-grasp is above the object's top instead.
   double surface_distance_m = 0.0;     ///< At the grasp, from the hand point to the object's near surface along the approach.
+  double deeper_m = 0.0;               ///< How much farther out than generated the hand point went (the object nearer the fingertips).
+  /// The object's centre this far from the closed hand's grasp centre along the hand's z (the closing axis),
+  /// so the open hand fits round it; the closing digits bring it back to the grasp centre.
+  double across_m = 0.0;
   Vec3 lift = Vec3::Zero();            ///< grasp_point + lift_height * up.
   // Verdict (filled by the checks).
   bool feasible = true;
@@ -103,12 +110,12 @@ struct GraspCandidate {
   JointVector approach_joints;         ///< The arm joints that achieve it (empty when out of reach).
   double score = 0.0;                  ///< Higher is better (rankCandidates).
 };
-/// "top" or "side".
+/// "top", "side" or "oblique".
 const char* toString(GraspCandidate::Kind k);
 
 struct CandidateParams {
-  int azimuths = 8;                 ///< Side grasps: directions round the object (and top grasps' closing axes).
-  int heights = 3;                  ///< Side grasps: heights between the bottom clearance and the top.
+  int azimuths = 24;                ///< Side and oblique grasps: directions round the object (and top grasps' closing axes).
+  int heights = 6;                  ///< Side and oblique grasps: heights between the bottom clearance and the top.
   double approach_distance_m = 0.05;
   double lift_height_m = 0.04;
   double bottom_clearance_m = 0.025;  ///< Side grasps keep the fingers this far above the table.
@@ -119,7 +126,28 @@ struct CandidateParams {
   /// The open hand's solids keep at least this from the object on the final approach and at the grasp, before
   /// the fingers close (the object's width is perceived to a few millimetres).
   double open_hand_clearance_m = 0.001;
+  /// Side and oblique grasps rejected at their generated depth are tried again with the hand point this much
+  /// farther out along the approach, up to `deeper_steps` times (the object nearer the fingertips, the palm
+  /// farther from it), while the fingers still reach round the object's axis.
+  double deeper_step_m = 0.004;
+  int deeper_steps = 3;
+  /// Where the open hand does not fit round the object, the object's centre is tried this much farther along
+  /// the hand's z either way (GraspCandidate::across_m), up to `across_steps` times each way.
+  double across_step_m = 0.003;
+  int across_steps = 3;
+  /// Known solids (torso frame: the table as a box) the arm's capsules must clear on the final approach, at
+  /// the grasp and at the lift; `arm_geometry` gives the capsules (radii grown by its safety margin). The
+  /// target is not among them (the open hand's fit is checked on its shape). Empty: not checked.
+  std::vector<mapping::Box> known_solids;
+  std::optional<mapping::ArmCollisionConfig> arm_geometry;
+  /// Oblique candidates (Kind::kOblique) besides the top and side ones.
+  bool oblique = true;
 };
+
+/// Smallest clearance (m; negative: how deep) of the arm's capsules at `q` (radii grown by the config's
+/// safety margin) from `solids`: each capsule's axis sampled every 2 mm; +inf with no solids.
+double armClearance(const kinematics::ArmModel& arm, const mapping::ArmCollisionConfig& geometry, const JointVector& q,
+                    const std::vector<mapping::Box>& solids, int* part = nullptr);
 
 /// Top grasps (approach straight down, closing across the object at `azimuths` axes: a box's two axes, a
 /// cylinder's diameters; the palm `palm_clearance_m` above the top, the fingers closing on the top

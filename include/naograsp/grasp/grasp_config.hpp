@@ -69,8 +69,8 @@ struct GraspChoiceConfig {
   GraspMode mode = GraspMode::kCandidates;
   double payload_kg = 0.05;         ///< The object's mass for the torque check (a small can or box).
   double approach_cone_rad = 0.3490658503988659;  ///< Largest angle between the forearm and a candidate's approach (20 deg).
-  int azimuths = 8;                 ///< Candidate directions round the object.
-  int heights = 3;                  ///< Side-grasp heights.
+  int azimuths = 24;                ///< Candidate directions round the object (15 deg apart: within the cone of any approach).
+  int heights = 6;                  ///< Side- and oblique-grasp heights.
   int max_attempts = 6;             ///< Feasible candidates planned at most, in rank order.
 };
 

@@ -147,6 +147,16 @@ struct PerceivedTarget {
 Result<PerceivedTarget> perceiveTarget(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
                                        const perception::PerceptionConfig& config);
 
+/// Stage 2 (candidates): the target as a shape primitive (grasp::fitObjectShape of the target's points of
+/// `perception` in the torso frame, its box `box_torso`, the table's normal `up`).
+grasp::ObjectShape targetShape(const perception::PerceptionResult& perception, const mapping::Box& box_torso,
+                               const Vec3& up, const perception::Cloud& capture,
+                               const calibration::Similarity& T_torso_camera);
+/// Stage 2 (candidates): the grasp candidates of `shape` generated, checked (the hand's opening, the arm's
+/// approach within the cone, the arm clear of config.collision.static_boxes, to which the run adds the
+/// table's solid) and ranked, as the run plans them.
+std::vector<grasp::GraspCandidate> rankedCandidates(const grasp::ObjectShape& shape, const GraspConfig& config);
+
 /// The occupancy map of the capture without the target and the arm.
 struct ObstacleMap {
   std::shared_ptr<mapping::OccupancyMap> map;
