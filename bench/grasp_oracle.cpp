@@ -154,7 +154,6 @@ struct Piece {
 struct Phase {
   double h = 1.0;             ///< Hand value (1 open).
   bool target_obstacle = true;  ///< The target is an obstacle (until the fingers close).
-  bool digits_straddle = false;  ///< The final approach: the target stops the arm and the palm, not the digits.
   bool held = false;          ///< The target moves with the hand (T_hand_obj).
   Pose T_hand_obj = Pose::Identity();
 };
@@ -256,8 +255,6 @@ class World {
       const Piece& pc = pieces[i];
       for (const auto& o : objs_) {
         if (o.target && !ph.target_obstacle) continue;
-        // The final approach and the grasp: the open digits straddle the target (only the palm meets it).
-        if (o.target && ph.digits_straddle && pc.hand && i != first_hand) continue;
         if ((pc.c - o.c).norm() > pc.r + o.r) continue;
         const fcl::CollisionGeometryd* g = pc.g;
         const fcl::Transform3d* tf = &pc.tf;
@@ -571,8 +568,10 @@ OracleResult runOracle(const perception::Scene& scene, double payload_kg, const 
     return finish(Verdict::kStartBlocked, "the arm at its start pose meets " + w.hit(start, Phase{}));
 
   const Phase free_phase;  // open hand, the target an obstacle
-  Phase near_phase;        // the final approach: the open digits straddle the target
-  near_phase.digits_straddle = true;
+  // The final approach and the grasp: the target stops the whole arm and the open hand (its digits and palm
+  // within target_hand_margin_m, the palm's front face allowed kPalmContactM into it); only the closing is
+  // exempt (issue #25 item 0).
+  const Phase near_phase;
   const JointVector& q0 = start;
   int grasp_coll = 0, approach_coll = 0, lift_coll = 0, no_place = 0, plan_fail = 0, heavy = 0;
   double heavy_ratio = 0;

@@ -216,7 +216,8 @@ RunOutcome runOne(const perception::Scene& scene, std::uint64_t seed, const gras
   o.through_truth = o.truth.passesThrough();
   if (r->chosen >= 0) {
     const auto& c = r->candidates[std::size_t(r->chosen)];
-    o.chosen = std::string(grasp::toString(c.kind)) + " " + std::to_string(std::lround(c.width_m * 1000)) + " mm";
+    o.chosen = std::string(grasp::toString(c.kind)) + " " + std::to_string(std::lround(c.width_m * 1000)) + " mm" +
+               (c.deeper_m > 0 ? ", " + std::to_string(std::lround(c.deeper_m * 1000)) + " mm farther out" : "");
   }
   return o;
 }
@@ -450,7 +451,7 @@ int main(int argc, char** argv) {
     for (const auto& r : recs)
       for (const RunOutcome* o : {&r.run, &r.after}) {
         if (!o->ok || o->rehearsal.line.empty()) continue;
-        lines << "    seed " << r.scene.seed << (o == &r.after ? " (after the move)" : "") << ": " << o->rehearsal.line
+        lines << "    seed " << r.scene.seed << (o == &r.after ? " (after the move)" : "") << " [" << o->chosen << "]: " << o->rehearsal.line
               << "\n";
         if (!o->rehearsal.ran) continue;
         ++rh;

@@ -225,18 +225,15 @@ TEST(GraspCandidates, RefusalsNameTheMeasuredCauseAndFeasibleOnesCarryTheirJoint
     ASSERT_FALSE(chain.empty());
     EXPECT_GE(grasp::chainClearance(arm, chain, *nao.open_solids, can), p.open_hand_clearance_m);
     // In the hand frame the object's axis point is on the hand's x-z plane at graspCenter's offset along z
-    // (the thumb and fingers are not symmetric about the hand's x axis), moved across by at most the
-    // configured steps where the open hand fits only so.
+    // (the thumb and fingers are not symmetric about the hand's x axis).
     const Vec3 local = T.inverse() * g.contact_point;
-    EXPECT_LE(std::abs(g.across_m), p.across_step_m * p.across_steps + 1e-12) << g.index;
-    EXPECT_NEAR(local.z(), nao.graspCenter(g.width_m).z() + g.across_m, 0.001) << g.index;
+    EXPECT_NEAR(local.z(), nao.graspCenter(g.width_m).z(), 0.001) << g.index;
     EXPECT_NEAR(local.y(), 0.0, 0.001) << g.index;
   }
   EXPECT_GT(feasible, 0);
   // A can 45 mm across is within the usable opening (54.7 mm, tip to tip) but the open fingers, straight along
   // the approach 9.3 mm above the hand's axis, would run into it at the grasp centre: a candidate that fits
-  // does so only with its hand point farther out or the can off the grasp centre across the closing axis,
-  // and keeps the clearance all along its approach.
+  // does so only with its hand point farther out, and keeps the clearance all along its approach.
   grasp::ObjectShape wide = can;
   wide.size_m = Vec3(0.045, 0.045, 0.09);
   auto wide_cands = grasp::generateCandidates(wide, nao, p);
@@ -245,7 +242,7 @@ TEST(GraspCandidates, RefusalsNameTheMeasuredCauseAndFeasibleOnesCarryTheirJoint
   for (const auto& g : wide_cands) {
     open_hand_refusals += g.reason.find("the open hand does not fit round the object") != std::string::npos;
     if (!g.feasible) continue;
-    EXPECT_TRUE(g.deeper_m > 0 || g.across_m != 0) << grasp::toString(g.kind) << " #" << g.index;
+    EXPECT_GT(g.deeper_m, 0.0) << grasp::toString(g.kind) << " #" << g.index;
     const auto chain = grasp::approachChain(arm, g.pregrasp, g.grasp_point, g.approach_joints);
     ASSERT_FALSE(chain.empty());
     EXPECT_GE(grasp::chainClearance(arm, chain, *nao.open_solids, wide), p.open_hand_clearance_m);

@@ -175,13 +175,12 @@ struct Search {
     moved.T_torso_object = T * shape.T_torso_object;
     if (!objectInFront(moved, params)) return false;
     const CandidateParams cp = movedParams(cparams, T);
-    // The arm where it stands must be clear of the known solids after the walk (the table comes nearer).
-    if (!startClear(cp)) return false;
     for (std::size_t i = 0; i < here.size(); ++i) {
       if (hand_rejected[i]) continue;
       const GraspCandidate g = movedCandidate(here[i], T);
       const Verdict v = tester.judge(g, moved, hand, cp, nullptr);
-      if (v == Verdict::kPass) return true;
+      // The arm where it stands must be clear of the known solids after the walk (the table comes nearer).
+      if (v == Verdict::kPass) return !params.start_clear || params.start_clear(T);
       if (v == Verdict::kHandRejected) hand_rejected[i] = 1;
     }
     return false;
@@ -192,8 +191,9 @@ struct Search {
   int bestAfter(const GridMove& m) const {
     const ObjectShape moved = moveShape(shape, m.dx, m.dy, m.dtheta);
     if (!objectInFront(moved, params)) return -1;
-    const CandidateParams cp = movedParams(cparams, baseMoveTransform(m.dx, m.dy, m.dtheta));
-    if (!startClear(cp)) return -1;
+    const Pose T = baseMoveTransform(m.dx, m.dy, m.dtheta);
+    if (params.start_clear && !params.start_clear(T)) return -1;
+    const CandidateParams cp = movedParams(cparams, T);
     std::vector<GraspCandidate> cands = generateCandidates(moved, hand, cp);
     checkCandidates(cands, moved, hand, arm, cp);
     std::vector<GraspCandidate> passing;
@@ -201,11 +201,6 @@ struct Search {
       if (g.feasible && tester.cheapPass(g, nullptr) && tester.ikPass(g, nullptr)) passing.push_back(g);
     if (passing.empty()) return -1;
     return rankCandidates(std::move(passing), moved).front().index;
-  }
-
-  bool startClear(const CandidateParams& cp) const {
-    if (params.start_joints.size() != arm.dof() || !cp.arm_geometry) return true;
-    return armClearance(arm, *cp.arm_geometry, params.start_joints, cp.known_solids) >= 0.0;
   }
 
   bool allHandRejected() const { return std::all_of(hand_rejected.begin(), hand_rejected.end(), [](char c) { return c != 0; }); }

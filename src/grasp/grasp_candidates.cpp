@@ -309,12 +309,11 @@ namespace {
 /// checkCandidates for one candidate (see there); `deeper` says whether a rejection may be helped by the hand
 /// point farther out (set false for rejections no depth changes: width, the fingers' reach).
 void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand, const kinematics::ArmModel& arm,
-              const CandidateParams& params, kinematics::ArmData& data, bool& deeper, bool& misfit) {
+              const CandidateParams& params, kinematics::ArmData& data, bool& deeper) {
   std::array<JointVector, 4> sols;
   const double lo = arm.lowerLimits()[2], hi = arm.upperLimits()[2];
   const double wrist = 0.0;  // the run holds the wrist yaw at 0: the hand's z must meet the closing axis
   deeper = false;
-  misfit = false;
   g.feasible = true;
   g.reason.clear();
   g.approach_joints = JointVector();
@@ -398,7 +397,7 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
   // The object's axis goes where the hand holds an object of this width: graspCenter's offset along the
   // hand's z (the closing axis; the fingers sit above the hand point, the thumb below), which turns with
   // the arm's solution: the hand point moves and the sweep is repeated, the thumb's side kept.
-  const Vec3 gc = hand.graspCenter(g.width_m) + Vec3(0.0, 0.0, g.across_m);
+  const Vec3 gc = hand.graspCenter(g.width_m);
   if (any && best <= params.approach_cone_rad && std::abs(gc.z()) > 1e-9) {
     // Fixed-point steps at the chosen solution's elbow yaw (the nearest branch each time), so the hand turns
     // only as much as the small move of its point makes it: the offset converges to well under a millimetre.
@@ -481,7 +480,6 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
   if (hand.open_solids) {
     const double f = handClearance(placed(*hand.open_solids, best_hand), shape);
     if (f < params.open_hand_clearance_m) {
-      misfit = true;
       g.feasible = false;
       g.reason = "the open hand does not fit round the object " + mm(g.width_m) + " mm across: at the grasp its digits or palm come " +
                  (f < 0 ? mm(-f) + " mm inside it" : "within " + mm(f) + " mm of it") + " (clearance " +
@@ -538,7 +536,6 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
     g.reason = std::string("the arm meets a known solid (the table) on the final approach: its ") + kPart[solid_part] +
                " " + mm(solid_depth) + " mm deep";
   } else if (!pre_ok) {
-    misfit = true;
     g.feasible = false;
     g.reason = "the open hand does not fit round the object " + mm(g.width_m) + " mm across: its digits or palm come " +
                (fit < 0 ? mm(-fit) + " mm inside it" : "within " + mm(fit) + " mm of it") + " (clearance " +
@@ -563,33 +560,20 @@ void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape&
   kinematics::ArmData data(arm);
   for (auto& g : candidates) {
     const GraspCandidate generated = g;
-    bool deeper = false, misfit = false;
-    checkOne(g, shape, hand, arm, params, data, deeper, misfit);
-    // Rejected at its generated place: the hand point farther out along the approach (the object nearer the
-    // fingertips, the palm farther from it) while the fingers reach round the axis; and where the open hand
-    // does not fit, the object's centre moved across the closing axis (the open digits are not symmetric
-    // about the closed hand's grasp centre: the fingers open farther than the thumb).
-    for (int k = 0; !g.feasible && deeper && k <= params.deeper_steps; ++k) {
-      bool reach = true;
-      for (int s = 0; !g.feasible && s <= 2 * params.across_steps; ++s) {
-        if (k == 0 && s == 0) continue;  // the generated candidate, checked above
-        if (s > 0 && !misfit) break;
-        const double across = s == 0 ? 0.0 : (s % 2 ? 1.0 : -1.0) * params.across_step_m * ((s + 1) / 2);
-        GraspCandidate t = generated;
-        const Vec3 back = -g.approach * (params.deeper_step_m * k);
-        t.grasp_point += back;
-        t.pregrasp += back;
-        t.lift += back;
-        t.surface_distance_m += params.deeper_step_m * k;
-        t.deeper_m = params.deeper_step_m * k;
-        t.across_m = across;
-        bool more = false, t_misfit = false;
-        checkOne(t, shape, hand, arm, params, data, more, t_misfit);
-        if (t.feasible) g = t;
-        if (!more) reach = false;  // the fingers no longer reach round the axis
-        if (s == 0) misfit = t_misfit;
-      }
-      if (!reach) break;
+    bool deeper = false;
+    checkOne(g, shape, hand, arm, params, data, deeper);
+    // Rejected at its generated depth: the hand point farther out along the approach (the object nearer the
+    // fingertips, the palm farther from it) while the fingers reach round the axis.
+    for (int k = 1; !g.feasible && deeper && k <= params.deeper_steps; ++k) {
+      GraspCandidate t = generated;
+      const Vec3 back = -g.approach * (params.deeper_step_m * k);
+      t.grasp_point += back;
+      t.pregrasp += back;
+      t.lift += back;
+      t.surface_distance_m += params.deeper_step_m * k;
+      t.deeper_m = params.deeper_step_m * k;
+      checkOne(t, shape, hand, arm, params, data, deeper);
+      if (t.feasible) g = t;
     }
   }
 }

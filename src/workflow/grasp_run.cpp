@@ -930,8 +930,19 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
       grasp::CandidateParams search = cp;
       search.azimuths = std::min(search.azimuths, 8);
       search.heights = std::min(search.heights, 3);
+      // The start pose after the walk must pass the run's own start check (FCL: the arm's capsules and the
+      // open hand's solids grown by the margin) against the known solids and the target as moved: the table
+      // comes nearer.
       grasp::BaseMoveParams move_params;
-      move_params.start_joints = config.start_joints;
+      move_params.start_clear = [&](const Pose& T_new_old) {
+        mapping::ArmCollisionConfig c = config.collision;
+        c.static_boxes.push_back(shapeBox(run.shape));  // the target too, an obstacle until the grasp
+        for (auto& b : c.static_boxes) b.T_torso_box = T_new_old * b.T_torso_box;
+        c.hand_radius_m = std::min(c.hand_radius_m, kWristCapsuleM);
+        c.hand_solids = handSolidsOutsideCapsule(*hand.open_solids, arm, c);
+        return arm.withinLimits(config.start_joints) &&
+               mapping::FclArmChecker(arm, c, nullptr).check(config.start_joints) == mapping::CollisionKind::kNone;
+      };
       const auto move = grasp::suggestBaseMove(run.shape, hand, arm, search, move_params);
       if (move.found && move.needed)
         return R::failure(Status::kUnreachable,

@@ -37,6 +37,7 @@
 /// cone), then the position IK, and only then checkCandidates; the move found is re-checked on candidates
 /// generated afresh from the moved shape (generateCandidates), at the exact values printed by naoqi().
 
+#include <functional>
 #include <string>
 
 #include "naograsp/core/types.hpp"
@@ -58,10 +59,10 @@ struct BaseMoveParams {
   double reach_margin_m = 0.02;              ///< The grasp point this deep inside the reachable set.
   double waypoint_margin_m = 0.0;            ///< The pre-grasp and the lift this deep (0: reached is enough).
   double max_bearing_rad = degToRad(60.0);   ///< The object's centre at most this far off straight ahead.
-  /// The arm's joints where the robot stands (the run's start pose); with CandidateParams::arm_geometry, a
-  /// move after which they meet a known solid (the table, moved with the world) is not taken. Empty: not
-  /// checked.
-  JointVector start_joints;
+  /// The run's own start check against its known solids (the table) as seen after the move `T_new_old`
+  /// (baseMoveTransform): false when the arm where it stands would meet them, and the move is not taken.
+  /// Called only for moves after which a candidate passes. Empty: not checked.
+  std::function<bool(const Pose& T_new_old)> start_clear;
 };
 
 /// The answer of suggestBaseMove.

@@ -98,9 +98,6 @@ struct GraspCandidate {
   bool from_above = false;             ///< Side grasp whose pre-grasp is above the object's top instead.
   double surface_distance_m = 0.0;     ///< At the grasp, from the hand point to the object's near surface along the approach.
   double deeper_m = 0.0;               ///< How much farther out than generated the hand point went (the object nearer the fingertips).
-  /// The object's centre this far from the closed hand's grasp centre along the hand's z (the closing axis),
-  /// so the open hand fits round it; the closing digits bring it back to the grasp centre.
-  double across_m = 0.0;
   Vec3 lift = Vec3::Zero();            ///< grasp_point + lift_height * up.
   // Verdict (filled by the checks).
   bool feasible = true;
@@ -129,12 +126,12 @@ struct CandidateParams {
   /// Side and oblique grasps rejected at their generated depth are tried again with the hand point this much
   /// farther out along the approach, up to `deeper_steps` times (the object nearer the fingertips, the palm
   /// farther from it), while the fingers still reach round the object's axis.
+  /// (In the physics rehearsal of the grasp benchmark's runs, `grasp_scenes_bench --scenes 200 --rehearse`,
+  /// the object was held in 7 of 10 runs at the generated depth, 6 of 9 at 4 mm farther out, 0 of 8 at 8 mm
+  /// (the object nearer the fingertips slips out); moving the object off the grasp centre across the closing
+  /// axis so that the open hand fits held it in 7 of 25 runs, and is not tried.)
   double deeper_step_m = 0.004;
-  int deeper_steps = 3;
-  /// Where the open hand does not fit round the object, the object's centre is tried this much farther along
-  /// the hand's z either way (GraspCandidate::across_m), up to `across_steps` times each way.
-  double across_step_m = 0.003;
-  int across_steps = 3;
+  int deeper_steps = 1;
   /// Known solids (torso frame: the table as a box) the arm's capsules must clear on the final approach, at
   /// the grasp and at the lift; `arm_geometry` gives the capsules (radii grown by its safety margin). The
   /// target is not among them (the open hand's fit is checked on its shape). Empty: not checked.
