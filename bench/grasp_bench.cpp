@@ -56,13 +56,21 @@ void BM_GraspClearCartesian(benchmark::State& s) { runScene(s, "grasp_clear", gr
 // The expected failures of `naograsp grasp`: how long each takes to answer, the whole run and (counters) the
 // stages it passes through, timed by calling the stage functions one after another as runGrasp does
 // (perception; waypoints and reachability; map; the start state's FCL check).
-enum class Failure { kUnreachable, kStartInCollision, kNoTarget };
+enum class Failure { kUnreachable, kOutOfReachMove, kStartInCollision, kNoTarget };
 
 void runFailure(benchmark::State& state, Failure f) {
   auto config = grasp::loadGraspConfig(repo("grasp/grasp.yaml"));
   Status expected = Status::kUnreachable;
+  Vec3 scene_shift = Vec3::Zero();  // the whole scene moved (the calibration's translation), torso frame
   switch (f) {
-    case Failure::kUnreachable: config.grasp_offset_m = Vec3(0.25, 0, 0); break;  // 25 cm beyond the can
+    case Failure::kUnreachable:  // the paper's grasp (--grasp centre) 25 cm beyond the can
+      config.grasp.mode = grasp::GraspMode::kCentre;
+      config.grasp_offset_m = Vec3(0.25, 0, 0);
+      break;
+    case Failure::kOutOfReachMove:  // the can 12 cm farther ahead: candidates, then where to stand
+      scene_shift = Vec3(0.12, 0, 0);
+      break;
+
     case Failure::kStartInCollision:  // arm folded across the chest, into the torso
       config.start_joints << degToRad(0), degToRad(18), degToRad(0), degToRad(88);
       expected = Status::kInvalidInput;
@@ -72,7 +80,8 @@ void runFailure(benchmark::State& state, Failure f) {
       expected = Status::kNotFound;
       break;
   }
-  const auto T = calibration::loadCalibration(repo("calib/calib.yaml"));
+  auto T = calibration::loadCalibration(repo("calib/calib.yaml"));
+  T.translation += scene_shift;
   const auto cloud = perception::loadPcd(repo("clouds/grasp_clear.pcd"));
   std::map<std::string, double> stage_ms;
   for (auto _ : state) {
@@ -108,6 +117,7 @@ void runFailure(benchmark::State& state, Failure f) {
 }
 
 void BM_GraspFailUnreachable(benchmark::State& s) { runFailure(s, Failure::kUnreachable); }
+void BM_GraspFailOutOfReachMove(benchmark::State& s) { runFailure(s, Failure::kOutOfReachMove); }
 void BM_GraspFailStartInCollision(benchmark::State& s) { runFailure(s, Failure::kStartInCollision); }
 void BM_GraspFailNoTarget(benchmark::State& s) { runFailure(s, Failure::kNoTarget); }
 
@@ -122,6 +132,7 @@ BENCHMARK(BM_GraspObstacleCartesian)->Unit(benchmark::kMillisecond)->UseRealTime
 BENCHMARK(BM_GraspObstacleJoint)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GraspClearCartesian)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GraspFailUnreachable)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GraspFailOutOfReachMove)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GraspFailStartInCollision)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GraspFailNoTarget)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_LoadCapture)->Unit(benchmark::kMillisecond)->UseRealTime();
