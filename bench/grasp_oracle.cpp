@@ -462,6 +462,7 @@ OracleResult runOracle(const perception::Scene& scene, double payload_kg, const 
   const double ey_lo = arm.lowerLimits()[2], ey_hi = arm.upperLimits()[2];
   const Vec3 shoulder = arm.shoulderPosition();
   const double tip_x = hand.tip(grasp::Digit::kFinger1, 1.0).x();
+  const double palm_front = hand.palm().T_torso_box.translation().x() + hand.palm().half_extents.x();
   std::vector<Option> options;
   int too_wide = 0, too_narrow = 0;
   double best_err = 1e9;
@@ -474,10 +475,21 @@ OracleResult runOracle(const perception::Scene& scene, double payload_kg, const 
     const Vec3 gc0 = hand.graspCenter(*hand.closingFor(width0));
     // How deep the object's centre sits in the hand (hand-frame x): at the pinch point graspCenter(h), or,
     // side and oblique grasps, deeper towards the fingertips (the fingers wrap round it; the palm must not
-    // enter it, which FCL decides), at most tip_margin short of the open fingertips.
+    // enter it, which FCL decides), at most tip_margin short of the open fingertips, and with the palm's
+    // front face at most 9 mm from the object along the approach: in the physics rehearsal of the run's
+    // grasps the object was held in 7 of 10 runs with the palm 5 mm from it, 6 of 9 at 9 mm, none of 8 at
+    // 13 mm (it slips out of the fingertips).
     std::vector<double> depths = {gc0.x()};
-    if (gg.kind != 0)
-      for (double d = gc0.x() + 0.004; d <= tip_x - kTipMarginM + 1e-9; d += 0.004) depths.push_back(d);
+    if (gg.kind != 0) {
+      const Vec3 u = Vec3(-gg.a.x(), -gg.a.y(), 0.0).normalized();  // from the axis towards the hand
+      const Vec3 axis_at(t.T.translation().x(), t.T.translation().y(), gg.P.z());
+      const double side = 0.5 * widthAcross(t, u) - (gg.P - axis_at).dot(u);
+      const double top = t.T.translation().z() + 0.5 * t.size.z() - gg.P.z();
+      const double el = std::asin(std::clamp(-gg.a.z(), -1.0, 1.0));
+      const double exit = el < 1e-6 ? side : std::min(side / std::cos(el), top / std::sin(el));
+      const double deepest = std::min(tip_x - kTipMarginM, std::max(gc0.x(), exit + palm_front + 0.009));
+      for (double d = gc0.x() + 0.004; d <= deepest + 1e-9; d += 0.004) depths.push_back(d);
+    }
     std::vector<Option> mine;
     bool any_in_cone = false;
     for (double depth : depths) {
