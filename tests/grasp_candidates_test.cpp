@@ -179,16 +179,21 @@ TEST(GraspCandidates, RefusalsNameTheMeasuredCauseAndFeasibleOnesCarryTheirJoint
   grasp::HandReach hand;
   hand.max_width_m = 0.062;
   grasp::CandidateParams p;
+  // Every candidate of `shape` refused for its width, the hand's opening named.
+  auto expectAllTooWide = [&](const grasp::ObjectShape& shape, const grasp::HandReach& h, const std::string& opens) {
+    auto all = grasp::generateCandidates(shape, h, p);
+    grasp::checkCandidates(all, shape, h, arm, p);
+    for (const auto& g : all) {
+      EXPECT_FALSE(g.feasible);
+      EXPECT_NE(g.reason.find("the hand opens " + opens), std::string::npos) << g.reason;
+    }
+  };
   // A flat object 205 x 178 mm: no candidate fits the hand.
   grasp::ObjectShape flat;
   flat.T_torso_object.translation() = Vec3(0.17, -0.1, 0.0);
   flat.size_m = Vec3(0.205, 0.178, 0.04);
-  auto cands = grasp::generateCandidates(flat, hand, p);
-  grasp::checkCandidates(cands, flat, hand, arm, p);
-  for (const auto& g : cands) {
-    EXPECT_FALSE(g.feasible);
-    EXPECT_NE(g.reason.find("the hand opens 62 mm"), std::string::npos) << g.reason;
-  }
+  expectAllTooWide(flat, hand, "62 mm");
+  std::vector<grasp::GraspCandidate> cands;
   // A can within reach: some candidates are feasible, each with joints reaching the grasp point with the
   // forearm within the cone of its approach.
   grasp::ObjectShape can;
@@ -251,12 +256,7 @@ TEST(GraspCandidates, RefusalsNameTheMeasuredCauseAndFeasibleOnesCarryTheirJoint
   // Above the usable opening nothing fits, for the width.
   grasp::ObjectShape too_wide = can;
   too_wide.size_m = Vec3(0.056, 0.056, 0.09);
-  auto too_wide_cands = grasp::generateCandidates(too_wide, nao, p);
-  grasp::checkCandidates(too_wide_cands, too_wide, nao, arm, p);
-  for (const auto& g : too_wide_cands) {
-    EXPECT_FALSE(g.feasible);
-    EXPECT_NE(g.reason.find("the hand opens 55 mm"), std::string::npos) << g.reason;
-  }
+  expectAllTooWide(too_wide, nao, "55 mm");
   // Ranked: feasible first, scores not increasing.
   const auto ranked = grasp::rankCandidates(cands, can);
   for (std::size_t i = 1; i < ranked.size(); ++i) {

@@ -189,9 +189,10 @@ struct Search {
   /// The re-check at the move's exact value on candidates generated afresh from the moved shape: the best
   /// ranked one that passes, or -1.
   int bestAfter(const GridMove& m) const {
-    const ObjectShape moved = moveShape(shape, m.dx, m.dy, m.dtheta);
-    if (!objectInFront(moved, params)) return -1;
     const Pose T = baseMoveTransform(m.dx, m.dy, m.dtheta);
+    ObjectShape moved = shape;
+    moved.T_torso_object = T * shape.T_torso_object;
+    if (!objectInFront(moved, params)) return -1;
     if (params.start_clear && !params.start_clear(T)) return -1;
     const CandidateParams cp = movedParams(cparams, T);
     std::vector<GraspCandidate> cands = generateCandidates(moved, hand, cp);

@@ -306,6 +306,20 @@ double armClearance(const kinematics::ArmModel& arm, const mapping::ArmCollision
 
 namespace {
 
+/// The rejection of an open hand that comes within `f` (m) of the object, `where` it was measured.
+std::string misfitReason(double width_m, double f, double clearance_m, const char* where) {
+  return "the open hand does not fit round the object " + mm(width_m) + " mm across: " + where +
+         "its digits or palm come " + (f < 0 ? mm(-f) + " mm inside it" : "within " + mm(f) + " mm of it") +
+         " (clearance " + mm(clearance_m) + " mm)";
+}
+
+/// The rejection of an arm whose capsule `part` goes `depth_m` into a known solid `where`.
+std::string knownSolidReason(const char* where, int part, double depth_m) {
+  static const char* const kPart[] = {"upper arm", "forearm", "wrist and hand"};
+  return std::string("the arm meets a known solid (the table) ") + where + ": its " + kPart[part] + " " + mm(depth_m) +
+         " mm deep";
+}
+
 /// checkCandidates for one candidate (see there); `deeper` says whether a rejection may be helped by the hand
 /// point farther out (set false for rejections no depth changes: width, the fingers' reach).
 void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand, const kinematics::ArmModel& arm,
@@ -466,13 +480,11 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
   // From here a rejection (the arm at a known solid, the open hand's fit, the pre-grasp, the lift) may be
   // helped by the hand point farther out; the approach's alignment hardly changes with it.
   deeper = g.kind != GraspCandidate::Kind::kTop;
-  static const char* const kPart[] = {"upper arm", "forearm", "wrist and hand"};
   double solid_depth = 0.0;
   int solid_part = 0;
   if (armMeets(g.approach_joints, &solid_depth, &solid_part)) {
     g.feasible = false;
-    g.reason = std::string("the arm meets a known solid (the table) at the grasp: its ") + kPart[solid_part] + " " +
-               mm(solid_depth) + " mm deep";
+    g.reason = knownSolidReason("at the grasp", solid_part, solid_depth);
     return;
   }
   // The open hand round the object at the grasp itself (the last state of every approach below): a cheap
@@ -481,9 +493,7 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
     const double f = handClearance(placed(*hand.open_solids, best_hand), shape);
     if (f < params.open_hand_clearance_m) {
       g.feasible = false;
-      g.reason = "the open hand does not fit round the object " + mm(g.width_m) + " mm across: at the grasp its digits or palm come " +
-                 (f < 0 ? mm(-f) + " mm inside it" : "within " + mm(f) + " mm of it") + " (clearance " +
-                 mm(params.open_hand_clearance_m) + " mm)";
+      g.reason = misfitReason(g.width_m, f, params.open_hand_clearance_m, "at the grasp ");
       return;
     }
   }
@@ -504,12 +514,11 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
                                       : std::numeric_limits<double>::infinity();
     fit = std::max(fit, f);
     if (f < params.open_hand_clearance_m) return false;
-    if (solids)
-      for (const auto& q : chain)
-        if (armMeets(q, &solid_depth, &solid_part)) {
-          blocked = true;
-          return false;
-        }
+    for (const auto& q : chain)
+      if (armMeets(q, &solid_depth, &solid_part)) {
+        blocked = true;
+        return false;
+      }
     g.pregrasp = pre;
     return true;
   };
@@ -533,13 +542,10 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
     g.reason = "pre-grasp point out of the arm's reach (also at half the approach distance)";
   } else if (!pre_ok && blocked) {
     g.feasible = false;
-    g.reason = std::string("the arm meets a known solid (the table) on the final approach: its ") + kPart[solid_part] +
-               " " + mm(solid_depth) + " mm deep";
+    g.reason = knownSolidReason("on the final approach", solid_part, solid_depth);
   } else if (!pre_ok) {
     g.feasible = false;
-    g.reason = "the open hand does not fit round the object " + mm(g.width_m) + " mm across: its digits or palm come " +
-               (fit < 0 ? mm(-fit) + " mm inside it" : "within " + mm(fit) + " mm of it") + " (clearance " +
-               mm(params.open_hand_clearance_m) + " mm)";
+    g.reason = misfitReason(g.width_m, fit, params.open_hand_clearance_m, "");
   } else {
     const auto q_lift = kinematics::solvePositionIk(arm, g.lift, g.approach_joints);
     if (!q_lift) {
@@ -547,8 +553,7 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
       g.reason = "lift point out of the arm's reach";
     } else if (armMeets(q_lift.value(), &solid_depth, &solid_part)) {
       g.feasible = false;
-      g.reason = std::string("the arm meets a known solid (the table) at the lift: its ") + kPart[solid_part] + " " +
-                 mm(solid_depth) + " mm deep";
+      g.reason = knownSolidReason("at the lift", solid_part, solid_depth);
     }
   }
 }

@@ -868,13 +868,21 @@ grasp::ObjectShape targetShape(const perception::PerceptionResult& perception, c
   return grasp::fitObjectShape(pts, box_torso, up);
 }
 
-std::vector<grasp::GraspCandidate> rankedCandidates(const grasp::ObjectShape& shape, const GraspConfig& config) {
-  const auto arm = kinematics::ArmModel::nao(config.side, 4);
-  const grasp::HandReach hand = grasp::handReach(grasp::HandModel::nao(config.side));
-  const grasp::CandidateParams cp = candidateParams(config, *hand.open_solids);
+namespace {
+
+std::vector<grasp::GraspCandidate> rankedCandidates(const grasp::ObjectShape& shape, const grasp::HandReach& hand,
+                                                    const kinematics::ArmModel& arm, const grasp::CandidateParams& cp) {
   auto cands = grasp::generateCandidates(shape, hand, cp);
   grasp::checkCandidates(cands, shape, hand, arm, cp);
   return grasp::rankCandidates(std::move(cands), shape);
+}
+
+}  // namespace
+
+std::vector<grasp::GraspCandidate> rankedCandidates(const grasp::ObjectShape& shape, const GraspConfig& config) {
+  const grasp::HandReach hand = grasp::handReach(grasp::HandModel::nao(config.side));
+  return rankedCandidates(shape, hand, kinematics::ArmModel::nao(config.side, 4),
+                          candidateParams(config, *hand.open_solids));
 }
 
 Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
@@ -920,7 +928,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   if (use_candidates) {
     run.shape = targetShape(run.perception, run.target_box_torso, run.table.normal, capture, T_torso_camera);
     const grasp::CandidateParams cp = candidateParams(config, *hand.open_solids);
-    run.candidates = rankedCandidates(run.shape, config);
+    run.candidates = rankedCandidates(run.shape, hand, arm, cp);
     for (std::size_t i = 0; i < run.candidates.size() && int(order.size()) < config.grasp.max_attempts; ++i)
       if (run.candidates[i].feasible) order.push_back(i);
     if (order.empty()) {
@@ -933,15 +941,17 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
       // The start pose after the walk must pass the run's own start check (FCL: the arm's capsules and the
       // open hand's solids grown by the margin) against the known solids and the target as moved: the table
       // comes nearer.
+      mapping::ArmCollisionConfig here = config.collision;
+      here.static_boxes.push_back(shapeBox(run.shape));  // the target too, an obstacle until the grasp
+      here.hand_radius_m = std::min(here.hand_radius_m, kWristCapsuleM);
+      here.hand_solids = handSolidsOutsideCapsule(*hand.open_solids, arm, here);
+      const bool start_in_limits = arm.withinLimits(config.start_joints);
       grasp::BaseMoveParams move_params;
       move_params.start_clear = [&](const Pose& T_new_old) {
-        mapping::ArmCollisionConfig c = config.collision;
-        c.static_boxes.push_back(shapeBox(run.shape));  // the target too, an obstacle until the grasp
-        for (auto& b : c.static_boxes) b.T_torso_box = T_new_old * b.T_torso_box;
-        c.hand_radius_m = std::min(c.hand_radius_m, kWristCapsuleM);
-        c.hand_solids = handSolidsOutsideCapsule(*hand.open_solids, arm, c);
-        return arm.withinLimits(config.start_joints) &&
-               mapping::FclArmChecker(arm, c, nullptr).check(config.start_joints) == mapping::CollisionKind::kNone;
+        if (!start_in_limits) return false;
+        mapping::ArmCollisionConfig moved = here;
+        for (auto& b : moved.static_boxes) b.T_torso_box = T_new_old * b.T_torso_box;
+        return mapping::FclArmChecker(arm, moved, nullptr).check(config.start_joints) == mapping::CollisionKind::kNone;
       };
       const auto move = grasp::suggestBaseMove(run.shape, hand, arm, search, move_params);
       if (move.found && move.needed)
