@@ -92,7 +92,7 @@ json reportJson(const GraspOptions& o, const grasp::GraspConfig& c, const workfl
                         {"grasp_point_m", toJson(k.grasp_point)}, {"contact_point_m", toJson(k.contact_point)},
                         {"approach", toJson(k.approach)}, {"closing_axis", toJson(k.closing_axis)},
                         {"pregrasp_m", toJson(k.pregrasp)}, {"pregrasp_from_above", k.from_above},
-                        {"deeper_m", k.deeper_m},
+                        {"deeper_m", k.deeper_m}, {"approach_holds_elbow_yaw", k.hold_elbow_yaw},
                         {"lift_m", toJson(k.lift)}, {"approach_error_deg", radToDeg(k.approach_error_rad)},
                         {"feasible", k.feasible}, {"planned", k.planned}, {"score", k.score},
                         {"verdict", int(i) == r.chosen ? "chosen" : (k.reason.empty() ? "not tried" : "rejected")},

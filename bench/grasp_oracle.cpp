@@ -430,6 +430,7 @@ struct Option {
   double err = 0, ey = 0, h = 1, width = 0;
   JointVector q;
   Vec3 p = Vec3::Zero();  ///< Hand point.
+  double depth = 0;       ///< The object's centre along the hand's x (m).
 };
 
 }  // namespace
@@ -536,7 +537,7 @@ OracleResult runOracle(const perception::Scene& scene, double payload_kg, const 
                                     std::acos(std::min(1.0, std::abs(H.linear().col(2).dot(gg.c)))));
         best_err = std::min(best_err, err);
         if (err > P.cone_rad) continue;
-        mine.push_back({gi, err, ey, hv, width, q, H.translation()});
+        mine.push_back({gi, err, ey, hv, width, q, H.translation(), std::max(gc.x(), depth)});
       }
     }
     if (mine.empty()) continue;
@@ -668,7 +669,8 @@ OracleResult runOracle(const perception::Scene& scene, double payload_kg, const 
     }
     std::ostringstream d;
     d << kindName(gg.kind) << " grasp " << mm(o.width) << " mm across at " << mm(gg.P.z() - kTableTopZ)
-      << " mm up, cone " << std::lround(deg(o.err)) << " deg, torque " << std::lround(100 * ratio) << " % of effort";
+      << " mm up, azimuth " << std::lround(deg(std::atan2(-gg.a.y(), -gg.a.x()))) << " deg, depth " << mm(o.depth)
+      << " mm, cone " << std::lround(deg(o.err)) << " deg, torque " << std::lround(100 * ratio) << " % of effort";
     r.grasp_kind = kindName(gg.kind);
     return finish(Verdict::kFeasible, d.str());
   }

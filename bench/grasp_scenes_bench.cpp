@@ -63,7 +63,7 @@ std::string repo(const std::string& rel) { return std::string(NAOGRASP_SOURCE_DI
 std::string classify(const std::string& msg) {
   auto has = [&](const char* s) { return msg.find(s) != std::string::npos; };
   if (has("perception:")) return "perception";
-  if (has("ALMotion.moveTo(")) return "out_of_reach_move";
+  if (has("out of reach from here: ALMotion.moveTo(")) return "out_of_reach_move";
   if (has("payload") && has("kg needs")) return "torque";
   if (has("narrowest graspable extent") || has("the fingers hold")) return "width";
   if (has("out of reach")) return "out_of_reach_no_move";
@@ -98,6 +98,7 @@ struct RunOutcome {
 /// file), run again as a user would (APP grasp ... --out) and rehearsed in physics with the scene's payload.
 std::string g_rehearse_app;
 bool g_why = false;  ///< --why: print a failed run's candidates (diagnosis).
+double g_why_az = 1e9;  ///< --why-az DEG: also every candidate whose approach comes from within 10 deg of that world azimuth.
 
 RehearsalOutcome rehearseScene(const perception::Cloud& cloud, const calibration::Similarity& T, double payload_kg,
                                std::uint64_t seed) {
@@ -159,6 +160,14 @@ void printWhy(const perception::Cloud& cloud, const calibration::Similarity& T, 
   std::fprintf(stderr, "  why seed %llu: %s, size %.0f x %.0f x %.0f mm\n", static_cast<unsigned long long>(seed),
                shape.reason.c_str(), shape.size_m.x() * 1000, shape.size_m.y() * 1000, shape.size_m.z() * 1000);
   std::sort(cands.begin(), cands.end(), [](const auto& a, const auto& b) { return a.approach_error_rad < b.approach_error_rad; });
+  if (g_why_az < 1e8)
+    for (const auto& g : cands) {
+      const double az = std::atan2(-g.approach.y(), -g.approach.x()) * 180 / M_PI;
+      if (g.kind == grasp::GraspCandidate::Kind::kTop || std::abs(std::remainder(az - g_why_az, 360.0)) > 10) continue;
+      std::fprintf(stderr, "    near az %.0f: %s #%d h %.0f mm w %.0f mm deeper %.0f mm err %.1f deg: %s\n", az,
+                   grasp::toString(g.kind), g.index, g.height_m * 1000, g.width_m * 1000, g.deeper_m * 1000,
+                   g.approach_error_rad * 180 / M_PI, g.feasible ? "feasible" : g.reason.c_str());
+    }
   for (auto kind : {grasp::GraspCandidate::Kind::kTop, grasp::GraspCandidate::Kind::kSide, grasp::GraspCandidate::Kind::kOblique}) {
     int shown = 0;
     for (const auto& g : cands) {
@@ -236,6 +245,7 @@ struct Record {
   double dx = 0, dy = 0, dth = 0;
   bg::OracleResult oracle_after;
   RunOutcome after;
+  RunOutcome after_walk;  ///< After the move missed as NAO's walk does (up to 2 cm each way and 3 deg).
 };
 
 double quantile(std::vector<double> v, double q) {
@@ -295,6 +305,7 @@ int main(int argc, char** argv) {
     else if (a == "--rrt-time") op.rrt_time_s = std::atof(next().c_str());
     else if (a == "--rehearse") g_rehearse_app = next();
     else if (a == "--why") g_why = true;
+    else if (a == "--why-az") g_why = true, g_why_az = std::atof(next().c_str());
     else if (a == "--azimuths") azimuths = std::atoi(next().c_str());
     else if (a == "--heights") heights = std::atoi(next().c_str());
     else if (a == "--seeds") {
@@ -365,6 +376,11 @@ int main(int argc, char** argv) {
       const auto moved = bg::moveScene(rec.scene.scene, rec.dx, rec.dy, rec.dth);
       rec.oracle_after = bg::runOracle(moved, rec.scene.payload_kg, config.start_joints, op);
       rec.after = runOne(moved, seed, cfg);
+      // NAO's walk misses its target by a few centimetres: the same move with an error drawn per scene.
+      Rng walk(seed * 7919 + 17);
+      const double ex = walk.uniform(-0.02, 0.02), ey = walk.uniform(-0.02, 0.02),
+                   et = walk.uniform(-degToRad(3), degToRad(3));
+      rec.after_walk = runOne(bg::moveScene(rec.scene.scene, rec.dx + ex, rec.dy + ey, rec.dth + et), seed, cfg);
     }
     std::fprintf(stderr, "[%d/%d] seed %llu: oracle %s (%.0f ms), run %s (%.0f ms)%s\n", k + 1, n_scenes,
                  static_cast<unsigned long long>(seed), bg::toString(rec.oracle.verdict), rec.oracle.ms,
@@ -379,7 +395,7 @@ int main(int argc, char** argv) {
   std::map<std::string, std::map<std::string, int>> cross;
   int feasible = 0, feasible_traj = 0, infeasible_traj = 0, infeasible_wide_heavy_traj = 0, unnamed = 0,
       refused = 0, through = 0, traj = 0, moves_n = 0, moves_plan = 0, moves_oracle_ok = 0, moves_plan_of_ok = 0,
-      oracle_oor = 0, oor_with_move = 0, feasible_ts = 0, feasible_ts_traj = 0;
+      oracle_oor = 0, oor_with_move = 0, feasible_ts = 0, feasible_ts_traj = 0, walk_plan = 0;
   std::vector<double> run_ms, oracle_ms, after_ms;
   for (const auto& r : recs) {
     const std::string v = bg::toString(r.oracle.verdict);
@@ -418,6 +434,7 @@ int main(int argc, char** argv) {
       after_ms.push_back(r.after.ms);
       const bool ok_after = r.after.ok && !r.after.through_truth;
       if (ok_after) ++moves_plan;
+      if (r.after_walk.ok && !r.after_walk.through_truth) ++walk_plan;
       if (r.oracle_after.verdict == bg::Verdict::kFeasible) {
         ++moves_oracle_ok;
         if (ok_after) ++moves_plan_of_ok;
@@ -468,6 +485,9 @@ int main(int argc, char** argv) {
   std::snprintf(line, sizeof line, "  %-62s %d / %d  (%s; goal >= 90 %%)\n",
                 "out-of-reach refusals with a move that plan after the move", moves_plan, moves_n,
                 pct(moves_plan, moves_n).c_str());
+  out << line;
+  std::snprintf(line, sizeof line, "  %-62s %d / %d  (%s)\n", "  ... after a walk that misses by up to 2 cm and 3 deg", walk_plan,
+                moves_n, pct(walk_plan, moves_n).c_str());
   out << line;
   std::snprintf(line, sizeof line, "  %-62s %d / %d  (%s)\n", "  ... of those the oracle finds feasible after the move",
                 moves_plan_of_ok, moves_oracle_ok, pct(moves_plan_of_ok, moves_oracle_ok).c_str());

@@ -317,6 +317,46 @@ TEST(BaseMove, TheSameShapeGivesTheSameMove) {
   }
 }
 
+TEST(BaseMove, AMoveTheRunDoesNotPlanIsNotTakenAndTheSearchGoesOn) {
+  // BaseMoveParams::verify stands for the run planned after the move: a move it refuses is never returned;
+  // the next cheapest that passes is; when it refuses every one (up to max_verifications) there is no move,
+  // and the reason names the first refused walk and why.
+  const auto& arm = rightArm();
+  grasp::HandReach hand;
+  grasp::CandidateParams cp;
+  const ObjectShape shape = placed(kCases[0]);
+  const grasp::BaseMove plain = grasp::suggestBaseMove(shape, hand, arm, cp);
+  ASSERT_TRUE(plain.found && plain.needed) << plain.reason;
+  EXPECT_EQ(plain.verified, 0);
+  std::vector<Pose> asked;
+  grasp::BaseMoveParams bp;
+  bp.verify = [&](const Pose& T) -> std::string {
+    asked.push_back(T);
+    return asked.size() <= 2 ? "the straight approach p1 -> p2 is in collision (map)" : "";
+  };
+  const grasp::BaseMove m = grasp::suggestBaseMove(shape, hand, arm, cp, bp);
+  ASSERT_TRUE(m.found) << m.reason;
+  ASSERT_GE(asked.size(), 3u);
+  EXPECT_EQ(m.verified, int(asked.size()));
+  // The moves refused are not the one returned, which the check accepted; none is cheaper than the move
+  // found without the check (the cheapest of the grids).
+  const Pose Tm = grasp::baseMoveTransform(m.dx, m.dy, m.dtheta);
+  for (std::size_t k = 0; k < 2; ++k) EXPECT_GT((asked[k].matrix() - Tm.matrix()).norm(), 1e-9) << k;
+  bool returned_was_accepted = false;
+  for (std::size_t k = 2; k < asked.size(); ++k) returned_was_accepted |= (asked[k].matrix() - Tm.matrix()).norm() < 1e-12;
+  EXPECT_TRUE(returned_was_accepted);
+  EXPECT_GE(m.cost, plain.cost - 1e-12);
+
+  bp.verify = [&](const Pose&) -> std::string { return "start configuration is in collision (map)"; };
+  bp.max_verifications = 3;
+  const grasp::BaseMove none = grasp::suggestBaseMove(shape, hand, arm, cp, bp);
+  EXPECT_FALSE(none.found);
+  EXPECT_EQ(none.verified, 3);
+  EXPECT_NE(none.reason.find("after a walk of dx"), std::string::npos) << none.reason;
+  EXPECT_NE(none.reason.find("start configuration is in collision (map)"), std::string::npos) << none.reason;
+  EXPECT_EQ(none.reason.find("ALMotion.moveTo("), std::string::npos) << "no move to suggest: " << none.reason;
+}
+
 TEST(BaseMove, TheApproachShortcutNeverRefusesWhatCheckCandidatesAccepts) {
   // approachMayPass is a necessary condition of the approach check: over cans across the reachable region,
   // every accepted candidate passes it; and it refuses some refused ones (else it would be no shortcut).

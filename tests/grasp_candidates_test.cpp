@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <random>
 #include <sstream>
 
@@ -18,6 +19,7 @@
 #include "naograsp/grasp/grasp_candidates.hpp"
 #include "naograsp/grasp/grasp_config.hpp"
 #include "naograsp/grasp/hand_model.hpp"
+#include "naograsp/kinematics/dynamics.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/kinematics/inverse.hpp"
 #include "naograsp/mapping/arm_collision.hpp"
@@ -146,11 +148,23 @@ TEST(GraspCandidates, AcceptedCandidatesKeepTheArmOutOfTheTableByFcl) {
   p.known_solids = {table};
   p.arm_geometry = mapping::defaultArmCollisionConfig(kinematics::Side::kRight);
   p.arm_geometry->hand_radius_m = 0.015;
+  // The open hand's boxes too (grown by the margin, as the run's checkers grow them); FCL gets the same boxes
+  // as hand solids. At the grasp and the lift the hand is closed: FCL with the closed hand's boxes there.
+  const auto hand_model = grasp::HandModel::nao(kinematics::Side::kRight);
+  for (const auto& b : grasp::boundingBoxes(hand_model.approachSolids())) p.open_hand_boxes.push_back(b);
   mapping::ArmCollisionConfig fcl_config = *p.arm_geometry;
   fcl_config.self_collision = false;
   fcl_config.static_boxes = {table};
+  for (const auto& b : p.open_hand_boxes) fcl_config.hand_solids.push_back({true, b.T_torso_box, b.half_extents});
   const mapping::FclArmChecker fcl(arm, fcl_config, nullptr);
-  int accepted = 0, table_refusals = 0;
+  auto closedChecker = [&](double width) {
+    mapping::ArmCollisionConfig c = fcl_config;
+    c.hand_solids.clear();
+    for (const auto& b : grasp::boundingBoxes(*hand_model.carrySolids(width)))
+      c.hand_solids.push_back({true, b.T_torso_box, b.half_extents});
+    return mapping::FclArmChecker(arm, c, nullptr);
+  };
+  int accepted = 0, table_refusals = 0, hand_refusals = 0;
   for (const Vec3& at : {Vec3(0.23, -0.12, 0.025), Vec3(0.20, -0.05, 0.015), Vec3(0.15, -0.20, 0.025)}) {
     grasp::ObjectShape can;
     can.model = grasp::ObjectShape::Model::kCylinder;
@@ -160,18 +174,82 @@ TEST(GraspCandidates, AcceptedCandidatesKeepTheArmOutOfTheTableByFcl) {
     grasp::checkCandidates(cands, can, nao, arm, p);
     for (const auto& g : cands) {
       table_refusals += g.reason.find("the arm meets a known solid (the table)") != std::string::npos;
+      hand_refusals += g.reason.find("hand's digits or palm") != std::string::npos;
       if (!g.feasible) continue;
       ++accepted;
-      const auto chain = grasp::approachChain(arm, g.pregrasp, g.grasp_point, g.approach_joints);
+      const auto chain =
+          grasp::approachChain(arm, g.pregrasp, g.grasp_point, g.approach_joints, 0.002, 0.2, g.hold_elbow_yaw);
       ASSERT_FALSE(chain.empty());
       for (const auto& q : chain) EXPECT_EQ(fcl.check(q), mapping::CollisionKind::kNone) << g.index;
       const auto q_lift = kinematics::solvePositionIk(arm, g.lift, g.approach_joints);
       ASSERT_TRUE(q_lift.ok());
-      EXPECT_EQ(fcl.check(*q_lift), mapping::CollisionKind::kNone) << g.index;
+      const auto closed = closedChecker(g.width_m);
+      EXPECT_EQ(closed.check(g.approach_joints), mapping::CollisionKind::kNone) << g.index;
+      EXPECT_EQ(closed.check(*q_lift), mapping::CollisionKind::kNone) << g.index;
     }
   }
   EXPECT_GT(accepted, 0);
   EXPECT_GT(table_refusals, 0);
+  EXPECT_GT(hand_refusals, 0);
+}
+
+TEST(GraspCandidates, APayloadTheArmCannotHoldAtTheGraspOrTheLiftIsRefusedThere) {
+  // The static torque of the payload (kinematics::gravityTorques, itself checked against KDL's RNE in
+  // dynamics_test) against the URDF efforts: with a light can every accepted candidate is within them at
+  // the grasp and the lift; a heavier can loses exactly the candidates that exceed them, each refused with
+  // the joint and its figures; far too heavy, none is left.
+  const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
+  const grasp::HandReach nao = grasp::handReach(grasp::HandModel::nao(kinematics::Side::kRight));
+  const JointVector effort = kinematics::effortLimits(arm);
+  grasp::ObjectShape can;
+  can.model = grasp::ObjectShape::Model::kCylinder;
+  can.T_torso_object.translation() = Vec3(0.19, -0.10, 0.025);
+  can.size_m = Vec3(0.035, 0.035, 0.09);
+  auto exceeds = [&](const JointVector& q, double kg) {
+    const JointVector tau = kinematics::gravityTorques(arm, q, kg);
+    for (int j = 0; j < arm.dof(); ++j)
+      if (std::abs(tau[j]) > effort[j]) return true;
+    return false;
+  };
+  std::map<double, int> accepted, cut;
+  for (double kg : {0.05, 0.5, 0.7, 3.0}) {
+    grasp::CandidateParams p;
+    p.payload_kg = kg;
+    auto cands = grasp::generateCandidates(can, nao, p);
+    grasp::checkCandidates(cands, can, nao, arm, p);
+    grasp::CandidateParams unweighed = p;
+    unweighed.payload_kg = -1;
+    auto plain = grasp::generateCandidates(can, nao, unweighed);
+    grasp::checkCandidates(plain, can, nao, arm, unweighed);
+    ASSERT_EQ(plain.size(), cands.size());
+    for (std::size_t i = 0; i < cands.size(); ++i) {
+      const auto& g = cands[i];
+      const auto q_lift = kinematics::solvePositionIk(arm, g.lift, g.approach_joints);
+      if (g.feasible) {
+        ++accepted[kg];
+        EXPECT_TRUE(plain[i].feasible) << g.index;
+        ASSERT_TRUE(q_lift.ok());
+        EXPECT_FALSE(exceeds(g.approach_joints, kg) || exceeds(*q_lift, kg)) << g.index;
+      } else if (plain[i].feasible) {
+        // Lost to the payload alone (at its generated depth or the deeper retry's, whose pose is plain's).
+        ++cut[kg];
+        const auto& h = plain[i];
+        const auto h_lift = kinematics::solvePositionIk(arm, h.lift, h.approach_joints);
+        ASSERT_TRUE(h_lift.ok());
+        EXPECT_TRUE(exceeds(h.approach_joints, kg) || exceeds(*h_lift, kg)) << g.index << ": " << g.reason;
+      }
+      if (g.reason.find("payload") != std::string::npos) {
+        EXPECT_NE(g.reason.find(" N m at R"), std::string::npos) << g.reason;
+        EXPECT_NE(g.reason.find("URDF effort"), std::string::npos) << g.reason;
+        EXPECT_TRUE(exceeds(g.approach_joints, kg) || (q_lift.ok() && exceeds(*q_lift, kg))) << g.reason;
+      }
+    }
+    std::printf("  payload %.2f kg: %d accepted, %d lost to the payload\n", kg, accepted[kg], cut[kg]);
+  }
+  EXPECT_GT(accepted[0.05], 0);
+  EXPECT_EQ(cut[0.05], 0);
+  EXPECT_GT(cut[0.5] + cut[0.7], 0);
+  EXPECT_EQ(accepted[3.0], 0);
 }
 
 TEST(GraspCandidates, RefusalsNameTheMeasuredCauseAndFeasibleOnesCarryTheirJoints) {
@@ -371,6 +449,17 @@ TEST(GraspCandidatesRun, RefusalsSayWhatWouldMakeAGraspExist) {
   EXPECT_EQ(near.status(), Status::kUnreachable);
   EXPECT_NE(near.message().find("ALMotion.moveTo("), std::string::npos) << near.message();
   EXPECT_NE(near.message().find("capture again"), std::string::npos) << near.message();
+  {
+    // The walk as suggested, then a capture of the can where the robot then sees it: it plans.
+    double dx = 0, dy = 0, dth = 0;
+    const auto at = near.message().find("ALMotion.moveTo(");
+    ASSERT_EQ(std::sscanf(near.message().c_str() + at, "ALMotion.moveTo(%lf, %lf, %lf)", &dx, &dy, &dth), 3);
+    const double co = std::cos(dth), si = std::sin(dth), x = 0.17 - dx, y = -0.10 - dy;
+    const std::string after_dir = test::makeTempDir("after_walk");
+    const auto after = workflow::runGrasp(canScene(Vec3(co * x + si * y, -si * x + co * y, 0.025), after_dir), T, c);
+    fs::remove_all(after_dir);
+    EXPECT_TRUE(after.ok()) << near.message() << " -> " << after.message();
+  }
   // Too heavy: the torque at the shoulder above the URDF effort.
   const std::string dir = test::makeTempDir("heavy");
   const auto cloud = canScene(Vec3(0.23, -0.14, 0.025), dir);

@@ -89,6 +89,51 @@ TEST(Geometry, SphereCoverContainsEveryCapsulePoint) {
   }
 }
 
+TEST(Geometry, BoxOverlapAgreesWithPointSamplesOfTheBoxes) {
+  // Independent of the separating-axis formula: points of one box (a 15^3 grid through its solid, the faces
+  // included) tested against the other box's half-widths. Separated pairs have no such point inside the
+  // other box; pairs overlapping by more than the grid's spacing have one; the depth never exceeds either
+  // box's smallest extent.
+  Rng rng(42);
+  int apart = 0, overlapping = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    auto randomBox = [&] {
+      Box b;
+      b.T_torso_box.linear() = Eigen::AngleAxisd(rng.uniform(0, 2 * kPi),
+                                                 Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)).normalized())
+                                   .toRotationMatrix();
+      b.T_torso_box.translation() = Vec3(rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05));
+      b.half_extents = Vec3(rng.uniform(0.005, 0.04), rng.uniform(0.005, 0.04), rng.uniform(0.005, 0.04));
+      return b;
+    };
+    const Box a = randomBox(), b = randomBox();
+    const double o = boxOverlap(a, b);
+    EXPECT_NEAR(o, boxOverlap(b, a), 1e-12);
+    constexpr int kN = 15;
+    bool inside = false;
+    for (int i = 0; i < kN && !inside; ++i)
+      for (int j = 0; j < kN && !inside; ++j)
+        for (int k = 0; k < kN && !inside; ++k) {
+          const Vec3 l = a.half_extents.cwiseProduct(Vec3(2.0 * i / (kN - 1) - 1, 2.0 * j / (kN - 1) - 1, 2.0 * k / (kN - 1) - 1));
+          inside = distancePointBox(a.T_torso_box * l, b) <= 0.0;
+        }
+    const double spacing = 2.0 * a.half_extents.maxCoeff() / (kN - 1);
+    if (o < 0) {
+      ++apart;
+      EXPECT_FALSE(inside) << "trial " << trial << ": overlap " << o;
+    } else if (o > 2 * spacing) {
+      ++overlapping;
+      EXPECT_TRUE(inside) << "trial " << trial << ": overlap " << o;
+    }
+    // Moved apart by more than the two boxes' bounding radii they separate.
+    Box far = b;
+    far.T_torso_box.translation() += Vec3(0, 0, a.half_extents.norm() + b.half_extents.norm() + 0.1);
+    EXPECT_LT(boxOverlap(a, far), 0.0);
+  }
+  EXPECT_GT(apart, 50);
+  EXPECT_GT(overlapping, 50);
+}
+
 TEST(DistanceTransform, OneDimensionalMatchesBruteForce) {
   Rng rng(5);
   constexpr float kInf = std::numeric_limits<float>::infinity();

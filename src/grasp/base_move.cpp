@@ -306,6 +306,17 @@ BaseMove suggestBaseMove(const ObjectShape& shape, const HandReach& hand, const 
       if (!s.feasible(m)) continue;
       const int best = s.bestAfter(m);
       if (best < 0) continue;
+      if (params.verify) {
+        if (out.verified >= params.max_verifications) return false;
+        ++out.verified;
+        const std::string why = params.verify(baseMoveTransform(m.dx, m.dy, m.dtheta));
+        if (!why.empty()) {
+          if (out.verify_failure.empty())
+            out.verify_failure = "after a walk of dx " + trimmed(m.dx, 2) + " m, dy " + trimmed(m.dy, 2) + " m, dtheta " +
+                                 trimmed(m.dtheta, 3) + " rad: " + why;
+          continue;
+        }
+      }
       out.found = true;
       out.dx = m.dx;
       out.dy = m.dy;
@@ -343,6 +354,9 @@ BaseMove suggestBaseMove(const ObjectShape& shape, const HandReach& hand, const 
                 "and the object in front",
                 params.max_shift_m, radToDeg(params.max_turn_rad), params.reach_margin_m * 1000.0);
   out.reason = buf;
+  if (!out.verify_failure.empty())
+    out.reason += " and plans: the " + std::to_string(out.verified) + " cheapest that pass the other checks do not (" +
+                  out.verify_failure + ")";
   return out;
 }
 

@@ -10,6 +10,7 @@
 
 #include "naograsp/grasp/base_move.hpp"
 #include "naograsp/grasp/hand_model.hpp"
+#include "naograsp/kinematics/dynamics.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/kinematics/inverse.hpp"
 
@@ -43,6 +44,7 @@ HandReach handReach(const HandModel& hand) {
   };
   r.squeeze_depth = [centre = r.grasp_center](double w) { return centre(w).x(); };
   r.open_solids = hand.approachSolids();
+  r.carry_solids = [hand](double w) { return hand.carrySolids(w); };
   return r;
 }
 
@@ -213,6 +215,37 @@ ObjectShape fitObjectShape(const std::vector<Vec3>& points_torso, const mapping:
   return s;
 }
 
+namespace {
+
+/// A side (horizontal) or oblique (45 deg down) candidate from object-frame azimuth `a` (from the axis to
+/// the hand) at height `z` above the bottom, closing horizontally across the axis; no pre-grasp or lift yet.
+GraspCandidate sideCandidate(const ObjectShape& shape, const HandReach& hand, bool oblique, double a, double z) {
+  const Mat3 R = shape.T_torso_object.linear();
+  const Vec3 up = R.col(2);
+  const double h = shape.height();
+  const Vec3 bottom = shape.center() - 0.5 * h * up;
+  const double el = oblique ? M_PI / 4 : 0.0;
+  const Vec3 out_dir = std::cos(a) * R.col(0) + std::sin(a) * R.col(1);
+  GraspCandidate g;
+  g.kind = oblique ? GraspCandidate::Kind::kOblique : GraspCandidate::Kind::kSide;
+  g.approach = -(std::cos(el) * out_dir + std::sin(el) * up);
+  g.closing_axis = up.cross(out_dir).normalized();
+  g.azimuth_rad = a;
+  g.height_m = z;
+  // The fingers squeeze at the object's axis; the palm must stay clear of the surface where the approach
+  // line leaves the object (its side, or for an oblique grasp possibly its top).
+  g.contact_point = bottom + z * up;
+  g.width_m = shape.widthAcross(g.closing_axis);
+  const double side_exit = 0.5 * shape.widthAcross(out_dir) / std::cos(el);
+  const double exit = oblique ? std::min(side_exit, (h - z) / std::sin(el)) : side_exit;
+  const double back = std::max(hand.squeezeDepth(g.width_m), exit + hand.palm_front_m + hand.palm_clearance_m);
+  g.grasp_point = g.contact_point - g.approach * back;
+  g.surface_distance_m = back - exit;
+  return g;
+}
+
+}  // namespace
+
 std::vector<GraspCandidate> generateCandidates(const ObjectShape& shape, const HandReach& hand,
                                                const CandidateParams& p) {
   std::vector<GraspCandidate> out;
@@ -254,29 +287,9 @@ std::vector<GraspCandidate> generateCandidates(const ObjectShape& shape, const H
   const double lo = std::min(p.bottom_clearance_m, 0.5 * h), hi = std::max(lo, h - 0.01);
   for (const bool oblique : {false, true}) {
     if (oblique && !p.oblique) break;
-    const double el = oblique ? M_PI / 4 : 0.0;
     for (int j = 0; j < n_h; ++j) {
       const double z = n_h == 1 ? 0.5 * (lo + hi) : lo + (hi - lo) * j / (n_h - 1);
-      for (int i = 0; i < n_az; ++i) {
-        const double a = 2 * M_PI * i / n_az;
-        const Vec3 out_dir = std::cos(a) * R.col(0) + std::sin(a) * R.col(1);
-        GraspCandidate g;
-        g.kind = oblique ? GraspCandidate::Kind::kOblique : GraspCandidate::Kind::kSide;
-        g.approach = -(std::cos(el) * out_dir + std::sin(el) * up);
-        g.closing_axis = up.cross(out_dir).normalized();
-        g.azimuth_rad = a;
-        g.height_m = z;
-        // The fingers squeeze at the object's axis; the palm must stay clear of the surface where the
-        // approach line leaves the object (its side, or for an oblique grasp possibly its top).
-        g.contact_point = bottom + z * up;
-        g.width_m = shape.widthAcross(g.closing_axis);
-        const double side_exit = 0.5 * shape.widthAcross(out_dir) / std::cos(el);
-        const double exit = oblique ? std::min(side_exit, (h - z) / std::sin(el)) : side_exit;
-        const double back = std::max(hand.squeezeDepth(g.width_m), exit + hand.palm_front_m + hand.palm_clearance_m);
-        g.grasp_point = g.contact_point - g.approach * back;
-        g.surface_distance_m = back - exit;
-        finish(g);
-      }
+      for (int i = 0; i < n_az; ++i) finish(sideCandidate(shape, hand, oblique, 2 * M_PI * i / n_az, z));
     }
   }
   return out;
@@ -315,7 +328,8 @@ std::string misfitReason(double width_m, double f, double clearance_m, const cha
 
 /// The rejection of an arm whose capsule `part` goes `depth_m` into a known solid `where`.
 std::string knownSolidReason(const char* where, int part, double depth_m) {
-  static const char* const kPart[] = {"upper arm", "forearm", "wrist and hand"};
+  static const char* const kPart[] = {"upper arm", "forearm", "wrist and hand", "open hand's digits or palm",
+                                      "closed hand's digits or palm"};
   return std::string("the arm meets a known solid (the table) ") + where + ": its " + kPart[part] + " " + mm(depth_m) +
          " mm deep";
 }
@@ -470,11 +484,36 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
   // The arm's capsules clear of the known solids (the table): at a state of the approach, the grasp or the
   // lift.
   const bool solids = params.arm_geometry && !params.known_solids.empty();
-  auto armMeets = [&](const JointVector& q, double* depth_m, int* part) {
+  // The hand's boxes `boxes` (hand frame; the open hand's, or the closed hand's at the grasp and the lift),
+  // grown by the margin, against `against`: the largest overlap (m; <= 0 clear).
+  const double grow = params.arm_geometry ? params.arm_geometry->safety_margin_m : 0.0;
+  auto boxesOverlap = [&](const JointVector& q, const std::vector<mapping::Box>& boxes,
+                          const std::vector<mapping::Box>& against) {
+    double worst = -std::numeric_limits<double>::infinity();
+    if (boxes.empty() || against.empty()) return worst;
+    kinematics::forwardKinematics(arm, q, data);
+    const Pose& H = data.T_torso_link[int(kinematics::ArmLink::kHand)];
+    for (const auto& b : boxes) {
+      const mapping::Box placed_box{H * b.T_torso_box, b.half_extents + Vec3::Constant(grow)};
+      for (const auto& s : against) worst = std::max(worst, mapping::boxOverlap(placed_box, s));
+    }
+    return worst;
+  };
+  std::vector<mapping::Box> closed_boxes;
+  if (hand.carry_solids)
+    if (const auto closed = hand.carry_solids(g.width_m)) closed_boxes = boundingBoxes(*closed);
+  // The arm's capsules, then the hand's boxes (`open`: the open hand's; else the closed hand's).
+  auto armMeets = [&](const JointVector& q, double* depth_m, int* part, bool open = true) {
     if (!solids) return false;
     const double d = armClearance(arm, *params.arm_geometry, q, params.known_solids, part);
-    if (d >= 0) return false;
-    *depth_m = std::max(*depth_m, -d);
+    if (d < 0) {
+      *depth_m = std::max(*depth_m, -d);
+      return true;
+    }
+    const double o = boxesOverlap(q, open ? params.open_hand_boxes : closed_boxes, params.known_solids);
+    if (o <= 0) return false;
+    *depth_m = std::max(*depth_m, o);
+    *part = open ? 3 : 4;
     return true;
   };
   // From here a rejection (the arm at a known solid, the open hand's fit, the pre-grasp, the lift) may be
@@ -482,7 +521,8 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
   deeper = g.kind != GraspCandidate::Kind::kTop;
   double solid_depth = 0.0;
   int solid_part = 0;
-  if (armMeets(g.approach_joints, &solid_depth, &solid_part)) {
+  if (armMeets(g.approach_joints, &solid_depth, &solid_part) ||
+      armMeets(g.approach_joints, &solid_depth, &solid_part, false)) {
     g.feasible = false;
     g.reason = knownSolidReason("at the grasp", solid_part, solid_depth);
     return;
@@ -500,14 +540,14 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
   // The pre-grasp and the lift must be reachable near that pose (the run plans to them from it). Near
   // the shoulder the arm cannot fold back far enough for the full approach distance: it is shortened to
   // 3/4 and 1/2 (never below 2 cm) before the candidate is dropped.
-  bool pre_ok = false, reachable = false, blocked = false;
+  bool pre_ok = false, reachable = false, blocked = false, pre_at_target = false;
+  const mapping::Box target_box{shape.T_torso_object, 0.5 * shape.size_m};
   double fit = -std::numeric_limits<double>::infinity();
   // A pre-grasp is taken when the arm reaches it and follows the straight approach from it to the grasp
   // as the run does (approachChain) with the open hand clear of the object all the way and the arm clear of
   // the known solids.
-  auto tryPre = [&](const Vec3& pre) {
-    if (!kinematics::solvePositionIk(arm, pre, g.approach_joints)) return false;
-    const auto chain = approachChain(arm, pre, g.grasp_point, g.approach_joints);
+  auto tryChain = [&](const Vec3& pre, bool hold) {
+    const auto chain = approachChain(arm, pre, g.grasp_point, g.approach_joints, 0.002, 0.2, hold);
     if (chain.empty()) return false;
     reachable = true;
     const double f = hand.open_solids ? chainClearance(arm, chain, *hand.open_solids, shape)
@@ -519,8 +559,19 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
         blocked = true;
         return false;
       }
+    // Up to the pre-grasp the object is an obstacle as its box, for the open hand grown by the margin.
+    if (boxesOverlap(chain.front(), params.open_hand_boxes, {target_box}) > 0) {
+      pre_at_target = true;
+      return false;
+    }
     g.pregrasp = pre;
+    g.hold_elbow_yaw = hold;
     return true;
+  };
+  // The hand kept as near the grasp's orientation as the arm allows, else the elbow yaw held.
+  auto tryPre = [&](const Vec3& pre) {
+    if (!kinematics::solvePositionIk(arm, pre, g.approach_joints)) return false;
+    return tryChain(pre, false) || tryChain(pre, true);
   };
   // The open fingers reach finger_length_m ahead of the hand point: at the pre-grasp their tips must be
   // tip_clearance_m short of the object's near surface.
@@ -535,7 +586,21 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
   // closing axis horizontal): where backing off along the approach would fold the arm too far.
   if (!pre_ok && g.kind == GraspCandidate::Kind::kSide) {
     const Vec3 up = shape.up();
-    if ((pre_ok = tryPre(g.grasp_point + up * (shape.height() - g.height_m + 0.03)))) g.from_above = true;
+    const double over_top = shape.height() - g.height_m + 0.03;
+    // Up and back at 30 and 60 deg in the plane of the hand's x and the object's axis (the fingers slide
+    // along the object, the tips clear of it behind its near surface or above its top), then straight down
+    // from above.
+    const Vec3 x = best_hand.linear().col(0);
+    Vec3 v_up = up - x * x.dot(up);
+    if (v_up.norm() > 0.5) {
+      v_up.normalize();
+      const double back = std::max(params.approach_distance_m, d_min);
+      for (double th : {M_PI / 6, M_PI / 3}) {
+        const double d = std::min(back / std::cos(th), over_top / std::sin(th));
+        if ((pre_ok = tryPre(g.grasp_point + d * (std::sin(th) * v_up - std::cos(th) * x)))) break;
+      }
+    }
+    if (!pre_ok && (pre_ok = tryPre(g.grasp_point + up * over_top))) g.from_above = true;
   }
   if (!pre_ok && !reachable) {
     g.feasible = false;
@@ -543,6 +608,9 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
   } else if (!pre_ok && blocked) {
     g.feasible = false;
     g.reason = knownSolidReason("on the final approach", solid_part, solid_depth);
+  } else if (!pre_ok && pre_at_target) {
+    g.feasible = false;
+    g.reason = "at the pre-grasp the open hand comes within " + mm(grow) + " mm of the object's box";
   } else if (!pre_ok) {
     g.feasible = false;
     g.reason = misfitReason(g.width_m, fit, params.open_hand_clearance_m, "");
@@ -551,9 +619,27 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
     if (!q_lift) {
       g.feasible = false;
       g.reason = "lift point out of the arm's reach";
-    } else if (armMeets(q_lift.value(), &solid_depth, &solid_part)) {
+    } else if (armMeets(q_lift.value(), &solid_depth, &solid_part, false)) {
       g.feasible = false;
       g.reason = knownSolidReason("at the lift", solid_part, solid_depth);
+    } else if (params.payload_kg >= 0) {
+      // The payload's static torque at the grasp and the lift within every joint's URDF effort.
+      const JointVector effort = kinematics::effortLimits(arm);
+      const JointVector& ql = q_lift.value();
+      for (const JointVector* q : std::array<const JointVector*, 2>{&g.approach_joints, &ql}) {
+        const JointVector tau = kinematics::gravityTorques(arm, *q, params.payload_kg);
+        for (int j = 0; j < arm.dof() && g.feasible; ++j)
+          if (std::abs(tau[j]) > effort[j]) {
+            g.feasible = false;
+            deeper = false;
+            std::ostringstream r;
+            r << "payload " << params.payload_kg << " kg needs " << std::lround(std::abs(tau[j]) * 100) / 100.0
+              << " N m at " << arm.jointNames()[std::size_t(j)] << (q == &g.approach_joints ? " at the grasp" : " at the lift")
+              << ", limit " << effort[j] << " N m (URDF effort)";
+            g.reason = r.str();
+          }
+        if (!g.feasible) break;
+      }
     }
   }
 }
@@ -563,12 +649,12 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
 void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape& shape, const HandReach& hand,
                      const kinematics::ArmModel& arm, const CandidateParams& params) {
   kinematics::ArmData data(arm);
-  for (auto& g : candidates) {
+  // One candidate at its generated depth, then (rejected) with the hand point farther out along the approach
+  // (the object nearer the fingertips, the palm farther from it) while the fingers reach round the axis.
+  auto check = [&](GraspCandidate& g) {
     const GraspCandidate generated = g;
     bool deeper = false;
     checkOne(g, shape, hand, arm, params, data, deeper);
-    // Rejected at its generated depth: the hand point farther out along the approach (the object nearer the
-    // fingertips, the palm farther from it) while the fingers reach round the axis.
     for (int k = 1; !g.feasible && deeper && k <= params.deeper_steps; ++k) {
       GraspCandidate t = generated;
       const Vec3 back = -g.approach * (params.deeper_step_m * k);
@@ -580,11 +666,35 @@ void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape&
       checkOne(t, shape, hand, arm, params, data, deeper);
       if (t.feasible) g = t;
     }
+  };
+  const Mat3 R = shape.T_torso_object.linear();
+  const Vec3 up = R.col(2);
+  for (auto& g : candidates) {
+    check(g);
+    // A side or oblique candidate the arm meets only turned (its forearm off the approach's azimuth: the
+    // candidates are azimuths_ apart) is tried again from the azimuth the forearm came from, at the same height.
+    if (!(params.azimuth_snap_window_rad >= 0) || g.feasible || g.kind == GraspCandidate::Kind::kTop || g.approach_joints.size() != arm.dof() ||
+        g.approach_error_rad > params.approach_cone_rad + params.azimuth_snap_window_rad ||
+        g.approach_error_rad < degToRad(1.0))
+      continue;
+    kinematics::forwardKinematics(arm, g.approach_joints, data);
+    const Vec3 f = data.T_torso_link[int(kinematics::ArmLink::kHand)].linear().col(0);
+    const Vec3 u = -(f - up * up.dot(f));
+    if (u.norm() < 0.3) continue;
+    const double a = std::atan2(u.dot(R.col(1)), u.dot(R.col(0)));
+    if (std::abs(std::remainder(a - g.azimuth_rad, 2 * M_PI)) < degToRad(0.5)) continue;
+    GraspCandidate t = sideCandidate(shape, hand, g.kind == GraspCandidate::Kind::kOblique, a, g.height_m);
+    t.index = g.index;
+    t.pregrasp = t.grasp_point - params.approach_distance_m * t.approach;
+    t.lift = t.grasp_point + params.lift_height_m * up;
+    check(t);
+    if (t.feasible) g = t;
   }
 }
 
 std::vector<JointVector> approachChain(const kinematics::ArmModel& arm, const Vec3& pre, const Vec3& grasp,
-                                       const JointVector& q_grasp, double step_m, double max_jump_rad) {
+                                       const JointVector& q_grasp, double step_m, double max_jump_rad,
+                                       bool hold_elbow_yaw) {
   // Each point's arm: of the position-IK family (the elbow yaw swept near the next point's), the one whose
   // hand turns least from the grasp's orientation (a 4-joint arm cannot keep it exactly), within the limits
   // and the largest joint step.
@@ -602,7 +712,8 @@ std::vector<JointVector> approachChain(const kinematics::ArmModel& arm, const Ve
     const JointVector& next = chain[std::size_t(k) + 1];
     double best = std::numeric_limits<double>::infinity();
     for (int y = 0; y <= kYaws; ++y) {
-      const double yaw = next[2] + yaw_window * (2.0 * y / kYaws - 1.0);
+      if (hold_elbow_yaw && y != kYaws / 2) continue;
+      const double yaw = hold_elbow_yaw ? q_grasp[2] : next[2] + yaw_window * (2.0 * y / kYaws - 1.0);
       const int m = kinematics::positionIkAtElbowYaw(arm, p, yaw, 0.0, sols);
       for (int i = 0; i < m; ++i) {
         const JointVector& q = sols[std::size_t(i)];
@@ -610,8 +721,9 @@ std::vector<JointVector> approachChain(const kinematics::ArmModel& arm, const Ve
         kinematics::forwardKinematics(arm, q, data);
         const Mat3 dR = R_grasp.transpose() * data.T_torso_link[int(kinematics::ArmLink::kHand)].linear();
         const double turn = std::acos(std::clamp(0.5 * (dR.trace() - 1.0), -1.0, 1.0));
-        if (turn < best) {
-          best = turn;
+        const double cost = hold_elbow_yaw ? (q - next).cwiseAbs().maxCoeff() : turn;
+        if (cost < best) {
+          best = cost;
           chain[std::size_t(k)] = arm.clampToLimits(q);
         }
       }

@@ -272,11 +272,13 @@ SegR jointSegment(const std::string& from, const std::string& to, const JointVec
 /// `q_pre` gets the arm at `pre` (the chain's first state; the segment's joints start after it).
 SegR approachSegment(const std::string& from, const std::string& to, const Vec3& pre, const Vec3& grasp,
                      const JointVector& q_grasp, const kinematics::ArmModel& arm, Phase& ph, const GraspConfig& config,
-                     const std::function<std::string(const JointVector&)>& detail, JointVector& q_pre) {
+                     const std::function<std::string(const JointVector&)>& detail, JointVector& q_pre,
+                     bool hold_elbow_yaw) {
   SegmentResult seg;
   seg.from = from;
   seg.to = to;
-  const auto chain = grasp::approachChain(arm, pre, grasp, q_grasp, 0.002, config.planner.max_joint_jump_rad);
+  const auto chain =
+      grasp::approachChain(arm, pre, grasp, q_grasp, 0.002, config.planner.max_joint_jump_rad, hold_elbow_yaw);
   if (chain.empty())
     return SegR::failure(Status::kFailed, "the straight approach " + from + " -> " + to + " cannot be followed by the arm");
   const int n = int(chain.size()) - 1;
@@ -403,6 +405,10 @@ double openHandHalfHeight(const grasp::HandSolids& open) {
   return y;
 }
 
+std::vector<mapping::HeldObject> handSolidsOutsideCapsule(const grasp::HandSolids& solids,
+                                                         const kinematics::ArmModel& arm,
+                                                         const mapping::ArmCollisionConfig& collision);
+
 grasp::CandidateParams candidateParams(const GraspConfig& config, const grasp::HandSolids& open) {
   grasp::CandidateParams p;
   p.azimuths = config.grasp.azimuths;
@@ -422,6 +428,9 @@ grasp::CandidateParams candidateParams(const GraspConfig& config, const grasp::H
   p.arm_geometry = config.collision;
   p.arm_geometry->hand_radius_m = std::min(p.arm_geometry->hand_radius_m, kWristCapsuleM);
   p.arm_geometry->static_boxes.clear();
+  for (const auto& b : handSolidsOutsideCapsule(open, kinematics::ArmModel::nao(config.side, 4), *p.arm_geometry))
+    p.open_hand_boxes.push_back({b.T_hand_object, b.half_extents});
+  p.payload_kg = config.grasp.payload_kg;
   return p;
 }
 
@@ -938,6 +947,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
       grasp::CandidateParams search = cp;
       search.azimuths = std::min(search.azimuths, 8);
       search.heights = std::min(search.heights, 3);
+      search.azimuth_snap_window_rad = degToRad(10.0);  // the 8 azimuths are 45 deg apart
       // The start pose after the walk must pass the run's own start check (FCL: the arm's capsules and the
       // open hand's solids grown by the margin) against the known solids and the target as moved: the table
       // comes nearer.
@@ -953,13 +963,26 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
         for (auto& b : moved.static_boxes) b.T_torso_box = T_new_old * b.T_torso_box;
         return mapping::FclArmChecker(arm, moved, nullptr).check(config.start_joints) == mapping::CollisionKind::kNone;
       };
-      const auto move = grasp::suggestBaseMove(run.shape, hand, arm, search, move_params);
+      // A move is taken only when the whole run plans after it: the same capture, the calibration moved
+      // with the robot (the world stays where it is), the map and every check as the run after the walk
+      // will have them (but for the capture's noise and the walk's error).
+      move_params.verify = [&](const Pose& T_new_old) -> std::string {
+        GraspConfig after = config_in;
+        after.grasp.suggest_moves = false;
+        const auto T_move = calibration::Similarity::fromParts(1.0, Mat3(T_new_old.linear()), Vec3(T_new_old.translation()));
+        const auto r = runGrasp(capture, T_move * T_torso_camera, after, current, cancel);
+        return r.ok() ? std::string() : r.message();
+      };
+      const auto move = config.grasp.suggest_moves ? grasp::suggestBaseMove(run.shape, hand, arm, search, move_params)
+                                                   : grasp::BaseMove{};
       if (move.found && move.needed)
         return R::failure(Status::kUnreachable,
                           "out of reach from here: " + move.naoqi() +
                               " then capture again (the Kinect does not move with the robot: redo the capture and "
                               "the calibration after the walk); " + noCandidateMessage(run, hand, cp));
-      return R::failure(Status::kInvalidInput, noCandidateMessage(run, hand, cp));
+      std::string message = noCandidateMessage(run, hand, cp);
+      if (!move.verify_failure.empty()) message += "; walking does not help: " + move.reason;
+      return R::failure(Status::kInvalidInput, message);
     }
     run.reach_distance_m = 0.0;
   } else {
@@ -1090,7 +1113,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
             [&](const JointVector& q) {
               return collisionDetail(arm, near_collision, map.get(), &run.table.box, &run.target_solid, q);
             },
-            q_pre);
+            q_pre, cand->hold_elbow_yaw);
         if (!*approach) return R::failure(approach->status(), approach->message());
         auto ql = near_pose(cand->lift, "lift");
         if (!ql) return R::failure(ql.status(), ql.message());
@@ -1169,7 +1192,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
       Phase& carry_phase = *carry_storage;
       const auto grasp_kind = carry_phase.current().joints->explain(q_prev);
       if (grasp_kind != mapping::CollisionKind::kNone)
-        return R::failure(Status::kInvalidInput, std::string("the held object's box at the grasp is in collision (") +
+        return R::failure(Status::kInvalidInput, std::string("the closed hand or the held object's box at the grasp is in collision (") +
                                                      collisionName(grasp_kind) + ")");
       for (WaypointId id : {WaypointId::kLift, WaypointId::kPlace}) {
         const auto q = waypointJoints(waypoint(run.waypoints, id), carry_phase, reach_ik, "with the held object ");

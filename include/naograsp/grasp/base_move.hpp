@@ -63,6 +63,12 @@ struct BaseMoveParams {
   /// (baseMoveTransform): false when the arm where it stands would meet them, and the move is not taken.
   /// Called only for moves after which a candidate passes. Empty: not checked.
   std::function<bool(const Pose& T_new_old)> start_clear;
+  /// The run itself, planned after the move `T_new_old` on the same capture (the world as seen moved):
+  /// "" when it gives a checked trajectory, else why not. Called for moves that pass every other test, at
+  /// most `max_verifications` times; a move that does not plan is not taken and the search goes on.
+  /// Empty: not checked.
+  std::function<std::string(const Pose& T_new_old)> verify;
+  int max_verifications = 4;
 };
 
 /// The answer of suggestBaseMove.
@@ -75,6 +81,9 @@ struct BaseMove {
   double cost = 0.0;    ///< baseMoveCost of the move.
   int candidate = -1;   ///< GraspCandidate::index of the best candidate after the move (-1 when not found).
   int moves_checked = 0;  ///< Grid points examined (both stages).
+  int verified = 0;       ///< Moves planned by BaseMoveParams::verify (including the one returned).
+  /// When no move is returned but some were rejected by verify: the first such move and why it did not plan.
+  std::string verify_failure;
   std::string reason;   ///< When not found: why, with the measured cause.
   /// "ALMotion.moveTo(0.06, -0.03, 0.0)": metres to 2 decimals (the fine grid's 1 cm), radians to 3.
   std::string naoqi() const;

@@ -70,6 +70,9 @@ struct HandReach {
   /// The open hand's solids (hand frame): checked against the object on the final approach and at the grasp
   /// (checkCandidates). Empty: not checked.
   std::optional<HandSolids> open_solids;
+  /// The hand closed on an object of a given width (hand frame; HandModel::carrySolids): its boxes, grown by
+  /// the arm geometry's margin, must clear the known solids at the grasp and the lift. Empty: not checked.
+  std::function<std::optional<HandSolids>(double)> carry_solids;
 };
 
 /// Smallest signed distance (m; negative: how deep inside) from the hand's solids `solids_torso` (placed in
@@ -96,6 +99,7 @@ struct GraspCandidate {
   double height_m = 0.0;               ///< Grasp point height above the object's bottom.
   Vec3 pregrasp = Vec3::Zero();        ///< grasp_point - approach_distance * approach (see from_above).
   bool from_above = false;             ///< Side grasp whose pre-grasp is above the object's top instead.
+  bool hold_elbow_yaw = false;         ///< Its final approach holds the grasp's elbow yaw (approachChain).
   double surface_distance_m = 0.0;     ///< At the grasp, from the hand point to the object's near surface along the approach.
   double deeper_m = 0.0;               ///< How much farther out than generated the hand point went (the object nearer the fingertips).
   Vec3 lift = Vec3::Zero();            ///< grasp_point + lift_height * up.
@@ -132,11 +136,24 @@ struct CandidateParams {
   /// axis so that the open hand fits held it in 7 of 25 runs, and is not tried.)
   double deeper_step_m = 0.004;
   int deeper_steps = 1;
+  /// A rejected side or oblique candidate whose forearm came within the cone plus this of its approach is
+  /// tried again from the azimuth its forearm came from (the same height; a cylinder's width unchanged).
+  /// Negative: not tried. Off by default: with 24 azimuths (15 deg apart) it found no grasp the run did not
+  /// and took 19 ms of the bundled run's 45 ms of candidate checks; the base-move search, whose candidates
+  /// are 8 azimuths apart, uses 10 deg (`grasp_scenes_bench --scenes 200`: 42 suggested moves instead of 36).
+  double azimuth_snap_window_rad = -1.0;
   /// Known solids (torso frame: the table as a box) the arm's capsules must clear on the final approach, at
   /// the grasp and at the lift; `arm_geometry` gives the capsules (radii grown by its safety margin). The
   /// target is not among them (the open hand's fit is checked on its shape). Empty: not checked.
   std::vector<mapping::Box> known_solids;
   std::optional<mapping::ArmCollisionConfig> arm_geometry;
+  /// The open hand's solids as the run's checkers have them (boxes in the hand frame, each grown by
+  /// arm_geometry's safety margin) must not overlap the known solids at the grasp and on the final approach
+  /// (the digits at the table). Empty: not checked.
+  std::vector<mapping::Box> open_hand_boxes;
+  /// The payload (kg) whose static gravity torque at the grasp and the lift must stay within every joint's
+  /// URDF effort (kinematics::gravityTorques; the run checks the whole carried motion). Negative: not checked.
+  double payload_kg = -1.0;
   /// Oblique candidates (Kind::kOblique) besides the top and side ones.
   bool oblique = true;
 };
@@ -166,7 +183,8 @@ void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape&
 /// the grasp's orientation. Returns the joints from `pre` (front) to `q_grasp` (back), or empty when a point is
 /// out of reach or a step moves a joint more than `max_jump_rad`.
 std::vector<JointVector> approachChain(const kinematics::ArmModel& arm, const Vec3& pre, const Vec3& grasp,
-                                       const JointVector& q_grasp, double step_m = 0.002, double max_jump_rad = 0.2);
+                                       const JointVector& q_grasp, double step_m = 0.002, double max_jump_rad = 0.2,
+                                       bool hold_elbow_yaw = false);
 
 /// The smallest clearance of the open hand's solids (hand frame) from the object along `chain` (FK of each
 /// state; m, negative inside).

@@ -72,6 +72,9 @@ struct GraspChoiceConfig {
   int azimuths = 24;                ///< Candidate directions round the object (15 deg apart: within the cone of any approach).
   int heights = 6;                  ///< Side- and oblique-grasp heights.
   int max_attempts = 6;             ///< Feasible candidates planned at most, in rank order.
+  /// With no candidate feasible from here: search for where to stand (and plan the run from there on the
+  /// same capture to confirm it). The confirming run itself does not search again.
+  bool suggest_moves = true;
 };
 
 /// Everything a grasp run needs besides the capture and the calibration.

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "naograsp/core/types.hpp"
 
@@ -52,6 +53,32 @@ inline double distancePointBox(const Vec3& p, const Box& box) {
   const Vec3 local = box.T_torso_box.linear().transpose() * (p - box.T_torso_box.translation());
   const Vec3 excess = (local.cwiseAbs() - box.half_extents).cwiseMax(0.0);
   return excess.norm();
+}
+
+/// Separating-axis test of two oriented boxes: the smallest overlap of their projections over the 15 axes
+/// (the 3 + 3 face normals and the 9 edge cross products, m). Negative: they are apart (some axis separates
+/// them); positive: they overlap, and the figure is the depth along the axis of least overlap (exact for a
+/// face against a face, an upper bound on the penetration depth otherwise).
+inline double boxOverlap(const Box& a, const Box& b) {
+  const Mat3 A = a.T_torso_box.linear(), B = b.T_torso_box.linear();
+  const Vec3 t = b.T_torso_box.translation() - a.T_torso_box.translation();
+  double least = std::numeric_limits<double>::infinity();
+  auto axis = [&](const Vec3& l) {
+    const double ra = a.half_extents.x() * std::abs(A.col(0).dot(l)) + a.half_extents.y() * std::abs(A.col(1).dot(l)) +
+                      a.half_extents.z() * std::abs(A.col(2).dot(l));
+    const double rb = b.half_extents.x() * std::abs(B.col(0).dot(l)) + b.half_extents.y() * std::abs(B.col(1).dot(l)) +
+                      b.half_extents.z() * std::abs(B.col(2).dot(l));
+    least = std::min(least, ra + rb - std::abs(t.dot(l)));
+  };
+  for (int i = 0; i < 3; ++i) axis(A.col(i));
+  for (int i = 0; i < 3; ++i) axis(B.col(i));
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const Vec3 l = A.col(i).cross(B.col(j));
+      const double n = l.norm();
+      if (n > 1e-9) axis(l / n);
+    }
+  return least;
 }
 
 /// True when the point lies inside (or on) the box.
