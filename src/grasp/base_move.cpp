@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <set>
 #include <vector>
 
 #include "naograsp/kinematics/inverse.hpp"
@@ -299,39 +300,70 @@ BaseMove suggestBaseMove(const ObjectShape& shape, const HandReach& hand, const 
   for (std::size_t i = 0; i < here.size(); ++i)
     if (here[i].width_m > hand.max_width_m || here[i].width_m < hand.min_width_m) s.hand_rejected[i] = 1;
 
-  // First feasible point of a cost-ordered list whose re-check also passes; sets `out`.
-  auto firstFeasible = [&](const std::vector<GridMove>& moves) {
-    for (const GridMove& m : moves) {
+  // params.verify on move `m` (counted, capped; the first failure kept): true when the run plans after it.
+  std::set<std::array<double, 3>> did_not_plan;  // not asked twice
+  auto verified = [&](const GridMove& m) {
+    if (!params.verify) return true;
+    if (did_not_plan.count({m.dx, m.dy, m.dtheta}) || out.verified >= params.max_verifications) return false;
+    ++out.verified;
+    const std::string why = params.verify(baseMoveTransform(m.dx, m.dy, m.dtheta));
+    if (why.empty()) return true;
+    did_not_plan.insert({m.dx, m.dy, m.dtheta});
+    if (out.verify_failure.empty())
+      out.verify_failure = "after a walk of dx " + trimmed(m.dx, 2) + " m, dy " + trimmed(m.dy, 2) + " m, dtheta " +
+                           trimmed(m.dtheta, 3) + " rad: " + why;
+    return false;
+  };
+  auto take = [&](const GridMove& m, int best) {
+    out.found = true;
+    out.dx = m.dx;
+    out.dy = m.dy;
+    out.dtheta = m.dtheta;
+    out.cost = m.cost;
+    out.candidate = best;
+  };
+  // The first point of a cost-ordered list, from index `from`, whose re-check passes (and, with `verify`,
+  // that plans); its index in `at` and its candidate in `best`.
+  // `verify`: at most `cap` runs in all (out.verified) before giving up.
+  auto firstFeasible = [&](const std::vector<GridMove>& moves, std::size_t from, bool verify, std::size_t* at,
+                           int* best, int cap = 0) {
+    for (std::size_t i = from; i < moves.size(); ++i) {
+      const GridMove& m = moves[i];
       if (s.allHandRejected()) return false;
+      if (verify && out.verified >= cap) return false;
       if (!s.feasible(m)) continue;
-      const int best = s.bestAfter(m);
-      if (best < 0) continue;
-      if (params.verify) {
-        if (out.verified >= params.max_verifications) return false;
-        ++out.verified;
-        const std::string why = params.verify(baseMoveTransform(m.dx, m.dy, m.dtheta));
-        if (!why.empty()) {
-          if (out.verify_failure.empty())
-            out.verify_failure = "after a walk of dx " + trimmed(m.dx, 2) + " m, dy " + trimmed(m.dy, 2) + " m, dtheta " +
-                                 trimmed(m.dtheta, 3) + " rad: " + why;
-          continue;
-        }
-      }
-      out.found = true;
-      out.dx = m.dx;
-      out.dy = m.dy;
-      out.dtheta = m.dtheta;
-      out.cost = m.cost;
-      out.candidate = best;
+      const int b = s.bestAfter(m);
+      if (b < 0) continue;
+      if (verify && !verified(m)) continue;
+      *at = i;
+      *best = b;
       return true;
     }
     return false;
   };
   const double inf = std::numeric_limits<double>::infinity();
-  // The fine grid only under the coarse answer's cost: searching all of it when the coarse grid has no
-  // feasible point took 1-5 s (most points pass the cheap tests and fail in the IK).
-  if (firstFeasible(gridMoves(params, params.coarse_step_m, params.coarse_turn_rad, inf)))
-    firstFeasible(gridMoves(params, params.fine_step_m, params.fine_turn_rad, out.cost));
+  // The coarse grid's cheapest feasible point, then the fine grid only under its cost (searching all of it
+  // when the coarse grid has no feasible point took 1-5 s: most points pass the cheap tests and fail in the
+  // IK). With params.verify the fine point is planned first and the coarse one only when no cheaper fine
+  // point plans (one run saved in the common case); a coarse point that does not plan gives way to the next.
+  const auto coarse = gridMoves(params, params.coarse_step_m, params.coarse_turn_rad, inf);
+  std::size_t ci = 0, fi = 0;
+  int best = -1;
+  while (!out.found && firstFeasible(coarse, ci, false, &ci, &best)) {
+    const GridMove c = coarse[ci];
+    const int c_best = best;
+    const auto fine = gridMoves(params, params.fine_step_m, params.fine_turn_rad, c.cost);
+    // The cheapest fine point only, then the coarse point itself: the budget goes to coarse points that
+    // differ (fine points near one that does not plan rarely do).
+    if (firstFeasible(fine, 0, true, &fi, &best, std::min(out.verified + 1, params.max_verifications - 1))) {
+      take(fine[fi], best);
+    } else if (verified(c)) {
+      take(c, c_best);
+    } else if (params.verify && out.verified >= params.max_verifications) {
+      break;
+    }
+    ++ci;
+  }
   out.moves_checked = s.checked;
   if (out.found) return out;
   if (s.allHandRejected()) {
