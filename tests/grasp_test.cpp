@@ -260,6 +260,35 @@ TEST_F(GraspRunTest, StartInCollisionIsReportedBeforePlanning) {
   EXPECT_NE(r.message().find("is within reach: 0 m from the arm's reachable set"), std::string::npos) << r.message();
 }
 
+TEST_F(GraspRunTest, AStartWithinTheSafetyMarginOnlyIsToldSo) {
+  // The forearm lowered towards the table, the shoulder pitch swept: a refusal that names the table says
+  // "without the ... safety margin" exactly where FCL (the run's own perceived table box, no margin) finds
+  // the arm clear of it. Both kinds occur.
+  auto c = config();
+  const auto cloud = test::paperGraspScene("grasp_clear");
+  const auto T = calibration::loadCalibration(repo("calib/calib.yaml"));
+  const auto target = workflow::perceiveTarget(cloud, T, c.perception);
+  ASSERT_TRUE(target.ok()) << target.message();
+  const auto arm = kinematics::ArmModel::nao(c.side, 4);
+  mapping::ArmCollisionConfig bare = c.collision;
+  bare.safety_margin_m = 0.0;
+  bare.static_boxes.push_back(target->table.box);
+  const mapping::FclArmChecker exact(arm, bare, nullptr);
+  int margin_only = 0, inside = 0;
+  for (double pitch = 55.0; pitch <= 75.0; pitch += 1.0) {
+    c.start_joints << degToRad(pitch), degToRad(-20), 0.0, degToRad(10);
+    const auto r = workflow::runGrasp(cloud, T, c);
+    if (r.ok() || r.message().find("start configuration is in collision (start_joints_deg: the table") == std::string::npos)
+      continue;
+    const bool says = r.message().find("mm safety margin: move the arm a little away") != std::string::npos;
+    const bool clear = exact.check(c.start_joints) == mapping::CollisionKind::kNone;
+    EXPECT_EQ(says, clear) << pitch << " deg: " << r.message();
+    ++(clear ? margin_only : inside);
+  }
+  EXPECT_GT(margin_only, 0);
+  EXPECT_GT(inside, 0);
+}
+
 // A joint checker that hides the arm checker's type: a HandIkMap over it runs without the hand point
 // pre-test, so it computes the IK map by its definition.
 class Opaque final : public planning::StateChecker {

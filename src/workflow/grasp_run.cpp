@@ -1003,19 +1003,35 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
   // The start states against everything but the map (self, table, boxes: FCL checks those before the map,
   // so a collision found here is the one the full check reports), before the map is built: a folded arm is
   // refused without mapping the scene.
-  auto refuseStart = [&](const mapping::FclArmChecker& exact) -> std::optional<R> {
+  auto refuseStart = [&](const mapping::ArmCollisionConfig& collision,
+                         const mapping::OccupancyMap* with_map) -> std::optional<R> {
+    const mapping::FclArmChecker exact(arm, collision, with_map);
     auto explain = [&](const JointVector& q) {
       if (q.size() != arm.dof() || !arm.withinLimits(q)) return mapping::CollisionKind::kJointLimits;
       return exact.check(q);
     };
+    // What the arm meets and whether it only comes within the safety margin (it is there: it cannot be in
+    // the table, but the margin stops every motion that starts there).
+    auto why = [&](const JointVector& q, mapping::CollisionKind kind) {
+      if (kind == mapping::CollisionKind::kJointLimits || kind == mapping::CollisionKind::kSelf)
+        return collisionName(kind);
+      std::string text = collisionDetail(arm, collision, with_map, &run.table.box,
+                                         use_candidates ? &run.target_solid : nullptr, q);
+      mapping::ArmCollisionConfig bare = collision;
+      bare.safety_margin_m = 0.0;
+      if (mapping::FclArmChecker(arm, bare, with_map).check(q) == mapping::CollisionKind::kNone)
+        text += "; clear of it without the " + mmText(collision.safety_margin_m) +
+                " mm safety margin: move the arm a little away from it before the capture";
+      return text;
+    };
     const auto start_kind = explain(config.start_joints);
     if (start_kind != mapping::CollisionKind::kNone)
       return R::failure(Status::kInvalidInput, std::string("start configuration is in collision (start_joints_deg: ") +
-                                                   collisionName(start_kind) + ")" + reach_note);
+                                                   why(config.start_joints, start_kind) + ")" + reach_note);
     const auto now_kind = explain(run.start_joints);
     if (now_kind != mapping::CollisionKind::kNone)
       return R::failure(Status::kInvalidInput, std::string("current configuration is in collision (--joints-deg: ") +
-                                                   collisionName(now_kind) + ")" + reach_note);
+                                                   why(run.start_joints, now_kind) + ")" + reach_note);
     return std::nullopt;
   };
   // With candidates the target is an obstacle until the fingers close on it: a solid for the whole arm and
@@ -1038,7 +1054,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
     far_collision.hand_solids = run.open_hand_solids;
     near_collision.hand_solids = run.open_hand_solids;
   }
-  if (auto refused = refuseStart(mapping::FclArmChecker(arm, far_collision, nullptr))) return std::move(*refused);
+  if (auto refused = refuseStart(far_collision, nullptr)) return std::move(*refused);
 
   // 3. Occupancy map from the same capture, without the target and without the arm at its capture state.
   auto obstacles = buildObstacleMap(capture, T_torso_camera, *target, config, cancel);
@@ -1059,7 +1075,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
 
   // 4. The capture-time and the current state must be free (decided by FCL, as ArmStateChecker::explain
   // does, before the distance field is built), then the arm checkers over the map.
-  if (auto refused = refuseStart(mapping::FclArmChecker(arm, far_collision, map.get()))) return std::move(*refused);
+  if (auto refused = refuseStart(far_collision, map.get())) return std::move(*refused);
   Phase free_phase(arm, config, far_collision, map, cancel);
   std::optional<Phase> near_storage, plain_storage;
   if (use_candidates) {
