@@ -244,6 +244,12 @@ GraspCandidate sideCandidate(const ObjectShape& shape, const HandReach& hand, bo
   return g;
 }
 
+/// The generated pre-grasp (back along the approach) and lift (up the object's axis) of `g`.
+void setPregraspAndLift(GraspCandidate& g, const ObjectShape& shape, const CandidateParams& p) {
+  g.pregrasp = g.grasp_point - p.approach_distance_m * g.approach;
+  g.lift = g.grasp_point + p.lift_height_m * shape.up();
+}
+
 }  // namespace
 
 std::vector<GraspCandidate> generateCandidates(const ObjectShape& shape, const HandReach& hand,
@@ -256,8 +262,7 @@ std::vector<GraspCandidate> generateCandidates(const ObjectShape& shape, const H
   const int n_az = std::max(1, p.azimuths);
   auto finish = [&](GraspCandidate g) {
     g.index = int(out.size());
-    g.pregrasp = g.grasp_point - p.approach_distance_m * g.approach;
-    g.lift = g.grasp_point + p.lift_height_m * up;
+    setPregraspAndLift(g, shape, p);
     out.push_back(g);
   };
   // Top grasps: down the object's axis, the hand point top_depth below the top, closing across.
@@ -499,9 +504,16 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
     }
     return worst;
   };
-  std::vector<mapping::Box> closed_boxes;
-  if (hand.carry_solids)
-    if (const auto closed = hand.carry_solids(g.width_m)) closed_boxes = boundingBoxes(*closed);
+  // The closed hand's boxes, made when first needed (most candidates are refused before).
+  std::optional<std::vector<mapping::Box>> closed_boxes;
+  auto closedBoxes = [&]() -> const std::vector<mapping::Box>& {
+    if (!closed_boxes) {
+      closed_boxes.emplace();
+      if (hand.carry_solids)
+        if (const auto closed = hand.carry_solids(g.width_m)) *closed_boxes = boundingBoxes(*closed);
+    }
+    return *closed_boxes;
+  };
   // The arm's capsules, then the hand's boxes (`open`: the open hand's; else the closed hand's).
   auto armMeets = [&](const JointVector& q, double* depth_m, int* part, bool open = true) {
     if (!solids) return false;
@@ -510,7 +522,7 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
       *depth_m = std::max(*depth_m, -d);
       return true;
     }
-    const double o = boxesOverlap(q, open ? params.open_hand_boxes : closed_boxes, params.known_solids);
+    const double o = boxesOverlap(q, open ? params.open_hand_boxes : closedBoxes(), params.known_solids);
     if (o <= 0) return false;
     *depth_m = std::max(*depth_m, o);
     *part = open ? 3 : 4;
@@ -625,20 +637,22 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
     } else if (params.payload_kg >= 0) {
       // The payload's static torque at the grasp and the lift within every joint's URDF effort.
       const JointVector effort = kinematics::effortLimits(arm);
-      const JointVector& ql = q_lift.value();
-      for (const JointVector* q : std::array<const JointVector*, 2>{&g.approach_joints, &ql}) {
-        const JointVector tau = kinematics::gravityTorques(arm, *q, params.payload_kg);
-        for (int j = 0; j < arm.dof() && g.feasible; ++j)
+      auto tooHeavy = [&](const JointVector& q, const char* where) {
+        const JointVector tau = kinematics::gravityTorques(arm, q, params.payload_kg);
+        for (int j = 0; j < arm.dof(); ++j)
           if (std::abs(tau[j]) > effort[j]) {
-            g.feasible = false;
-            deeper = false;
             std::ostringstream r;
             r << "payload " << params.payload_kg << " kg needs " << std::lround(std::abs(tau[j]) * 100) / 100.0
-              << " N m at " << arm.jointNames()[std::size_t(j)] << (q == &g.approach_joints ? " at the grasp" : " at the lift")
-              << ", limit " << effort[j] << " N m (URDF effort)";
+              << " N m at " << arm.jointNames()[std::size_t(j)] << " " << where << ", limit " << effort[j]
+              << " N m (URDF effort)";
             g.reason = r.str();
+            return true;
           }
-        if (!g.feasible) break;
+        return false;
+      };
+      if (tooHeavy(g.approach_joints, "at the grasp") || tooHeavy(q_lift.value(), "at the lift")) {
+        g.feasible = false;
+        deeper = false;
       }
     }
   }
@@ -685,8 +699,7 @@ void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape&
     if (std::abs(std::remainder(a - g.azimuth_rad, 2 * M_PI)) < degToRad(0.5)) continue;
     GraspCandidate t = sideCandidate(shape, hand, g.kind == GraspCandidate::Kind::kOblique, a, g.height_m);
     t.index = g.index;
-    t.pregrasp = t.grasp_point - params.approach_distance_m * t.approach;
-    t.lift = t.grasp_point + params.lift_height_m * up;
+    setPregraspAndLift(t, shape, params);
     check(t);
     if (t.feasible) g = t;
   }
@@ -711,8 +724,7 @@ std::vector<JointVector> approachChain(const kinematics::ArmModel& arm, const Ve
     const Vec3 p = pre + (grasp - pre) * (double(k) / n);
     const JointVector& next = chain[std::size_t(k) + 1];
     double best = std::numeric_limits<double>::infinity();
-    for (int y = 0; y <= kYaws; ++y) {
-      if (hold_elbow_yaw && y != kYaws / 2) continue;
+    for (int y = 0; y <= (hold_elbow_yaw ? 0 : kYaws); ++y) {
       const double yaw = hold_elbow_yaw ? q_grasp[2] : next[2] + yaw_window * (2.0 * y / kYaws - 1.0);
       const int m = kinematics::positionIkAtElbowYaw(arm, p, yaw, 0.0, sols);
       for (int i = 0; i < m; ++i) {
