@@ -634,6 +634,8 @@ struct CarryCheckers {
   Checkers c;
   HeldObject held;
   std::unique_ptr<ArmStateChecker> carry_both, carry_exact;
+  /// The held object and two finger-like hand solids, one turned (grown by the margin in both checkers).
+  std::unique_ptr<ArmStateChecker> hand_both, hand_exact;
   CarryCheckers(const ArmModel& arm, Rng& rng)
       : c(makeCheckers(arm, defaultArmCollisionConfig(Side::kRight), clutter(rng, 25))) {
     held.attached = true;
@@ -641,9 +643,18 @@ struct CarryCheckers {
     held.half_extents = Vec3(0.02, 0.025, 0.03);
     carry_both = std::make_unique<ArmStateChecker>(*c.both, held);
     carry_exact = std::make_unique<ArmStateChecker>(*c.exact, held);
+    std::vector<HeldObject> fingers(2);
+    fingers[0].T_hand_object.translation() = Vec3(0.04, 0.03, 0.0);
+    fingers[0].half_extents = Vec3(0.025, 0.006, 0.008);
+    fingers[1].T_hand_object = Eigen::AngleAxisd(0.6, Vec3(0.3, 0.2, 1.0).normalized()) * Pose::Identity();
+    fingers[1].T_hand_object.translation() = Vec3(0.035, -0.03, 0.01);
+    fingers[1].half_extents = Vec3(0.02, 0.005, 0.007);
+    for (auto& f : fingers) f.attached = true;
+    hand_both = std::make_unique<ArmStateChecker>(*c.both, held, fingers);
+    hand_exact = std::make_unique<ArmStateChecker>(*c.exact, held, fingers);
   }
   std::vector<std::pair<const ArmStateChecker*, const ArmStateChecker*>> pairs() const {
-    return {{c.both.get(), c.exact.get()}, {carry_both.get(), carry_exact.get()}};
+    return {{c.both.get(), c.exact.get()}, {carry_both.get(), carry_exact.get()}, {hand_both.get(), hand_exact.get()}};
   }
 };
 
@@ -764,12 +775,12 @@ TEST(ArmChecker, FastThenExactAsksFclOnlyAboutUnsurePartsAndStillEqualsFcl) {
 
 // The exact refinement of unsure states: every part it clears is free for FCL on its own, every state it
 // calls colliding collides for FCL, and it decides most of what the field's bound left unsure (with and
-// without a held object, whose bit it must leave to FCL).
+// without a held object and hand solids, whose bit it decides as boxes against the voxels and solids).
 TEST(ArmChecker, RefinedUnsurePartsAgreeWithFclAndMostAreDecided) {
   const ArmModel arm = ArmModel::nao(Side::kRight, 4);
   Rng rng(43);
   const CarryCheckers cc(arm, rng);
-  int unsure_parts = 0, decided_parts = 0, collisions = 0;
+  int unsure_parts = 0, decided_parts = 0, collisions = 0, unsure_held = 0, decided_held = 0;
   for (int k = 0; k < 20000; ++k) {
     const JointVector q = randomState(arm, rng);
     for (const auto& [both, exact_ptr] : cc.pairs()) {
@@ -784,12 +795,11 @@ TEST(ArmChecker, RefinedUnsurePartsAgreeWithFclAndMostAreDecided) {
         continue;
       }
       ASSERT_EQ(parts & ~before, 0u) << "refinement only clears bits";
-      if (both == cc.carry_both.get()) ASSERT_EQ(parts >> kNumArmParts, before >> kNumArmParts) << "held bit left to FCL";
-      for (int p = 0; p < kNumArmParts; ++p) {
+      for (int p = 0; p <= kNumArmParts; ++p) {
         if (!((before >> p) & 1u)) continue;
-        ++unsure_parts;
+        ++(p == kNumArmParts ? unsure_held : unsure_parts);
         if ((parts >> p) & 1u) continue;
-        ++decided_parts;
+        ++(p == kNumArmParts ? decided_held : decided_parts);
         ASSERT_EQ(exact.exact()->check(q, 1u << p), CollisionKind::kNone) << "part " << p << " " << q.transpose();
       }
       EXPECT_EQ(v == FastVerdict::kFree, parts == 0u);
@@ -798,6 +808,8 @@ TEST(ArmChecker, RefinedUnsurePartsAgreeWithFclAndMostAreDecided) {
   EXPECT_GT(collisions, 200);
   EXPECT_GT(unsure_parts, 500);
   EXPECT_GT(decided_parts, unsure_parts / 2) << "most unsure parts should be decided without FCL";
+  EXPECT_GT(unsure_held, 500);
+  EXPECT_GT(decided_held, unsure_held / 2) << "most unsure held-object and hand-solid bits should be decided";
 }
 
 TEST(ArmChecker, MotionChecksFindAnObstacleBetweenFreeEnds) {

@@ -481,12 +481,88 @@ FastVerdict FastArmChecker::classify(const JointVector& q, unsigned& unsure_part
   return unsure_parts ? FastVerdict::kUnsure : FastVerdict::kFree;
 }
 
+FastVerdict FastArmChecker::refineHandBoxes(const Pose& T_hand) const {
+  constexpr double kSure = 1e-4;  // as refineUnsure: contact within this is left to FCL
+  const DistanceField* f = field_.get();
+  bool clear = true;
+  // `o`: a separating-axis overlap or a signed distance's negative (m): above kSure certainly overlapping
+  // (FCL agrees), below -kSure certainly apart (a separating axis's gap bounds the distance from below).
+  auto test = [&](double o) {
+    if (o > kSure) return true;
+    if (o >= -kSure) clear = false;
+    return false;
+  };
+  auto one = [&](const HeldObject& h, double grow) {
+    Box b = heldBox(h, T_hand);
+    b.half_extents += Vec3::Constant(grow);
+    const Vec3 c = b.T_torso_box.translation();
+    const Mat3 R = b.T_torso_box.linear();
+    const Vec3 aabb = R.cwiseAbs() * b.half_extents;  // half extents of the box's axis-aligned bound
+    const double bound = b.half_extents.norm();
+    auto sphere = [&](const Sphere& sp) { return sp.radius - distancePointBox(sp.center, b); };
+    if (config_.self_collision) {
+      if (test(boxOverlap(b, config_.torso))) return true;
+      if (config_.has_head && test(sphere(config_.head))) return true;
+      if (config_.has_other_shoulder && test(sphere(config_.other_shoulder))) return true;
+    }
+    if (config_.has_table) {
+      // FCL's half-space holds the points with n.x <= offset (signedDistance <= 0).
+      const Vec3& n = config_.table.normal;
+      if (test((R.transpose() * n).cwiseAbs().dot(b.half_extents) - signedDistance(config_.table, c))) return true;
+    }
+    for (const Box& s : config_.static_boxes)
+      if (test(boxOverlap(b, s))) return true;
+    for (const Sphere& sp : config_.static_spheres)
+      if (test(sphere(sp))) return true;
+    if (!f || f->lowerBound(c) > bound + kSure) return false;  // the field clears the box's bounding ball
+    // The occupied voxels that meet the box's axis-aligned bound, each as a cube against the box.
+    const double vs = f->voxelSize();
+    std::int64_t v0[3], v1[3];
+    const std::int64_t n[3] = {f->voxelsX(), f->voxelsY(), f->voxelsZ()};
+    for (int a = 0; a < 3; ++a) {
+      const double lo = (c[a] - aabb[a] - kSure - f->origin()[a]) / vs, hi = (c[a] + aabb[a] + kSure - f->origin()[a]) / vs;
+      if (!(lo >= 0.0) || !(hi < static_cast<double>(n[a])) || hi - lo > 64) {
+        clear = false;  // beyond the voxel grid (or too large for this test): FCL decides
+        return false;
+      }
+      v0[a] = static_cast<std::int64_t>(std::floor(lo));
+      v1[a] = static_cast<std::int64_t>(std::floor(hi));
+    }
+    Box cube;
+    cube.T_torso_box = Pose::Identity();
+    cube.half_extents = Vec3::Constant(0.5 * vs);
+    const double reach = bound + 0.5 * std::sqrt(3.0) * vs + kSure;
+    for (std::int64_t z = v0[2]; z <= v1[2]; ++z)
+      for (std::int64_t y = v0[1]; y <= v1[1]; ++y)
+        for (std::int64_t x = v0[0]; x <= v1[0]; ++x) {
+          if (!f->voxelOccupied(x, y, z)) continue;
+          const Vec3 m = f->origin() + vs * Vec3(double(x) + 0.5, double(y) + 0.5, double(z) + 0.5);
+          if ((m - c).norm() > reach) continue;
+          cube.T_torso_box.translation() = m;
+          if (test(boxOverlap(b, cube))) return true;
+        }
+    return false;
+  };
+  if (config_.held.attached && one(config_.held, 0.0)) return FastVerdict::kCollision;
+  for (const HeldObject& h : config_.hand_solids)
+    if (one(h, config_.safety_margin_m)) return FastVerdict::kCollision;
+  return clear ? FastVerdict::kFree : FastVerdict::kUnsure;
+}
+
 FastVerdict FastArmChecker::refineUnsure(const JointVector& q, unsigned& unsure_parts) const {
   constexpr unsigned kArmBits = (1u << kNumArmParts) - 1;
-  if ((unsure_parts & kArmBits) == 0) return unsure_parts ? FastVerdict::kUnsure : FastVerdict::kFree;
+  constexpr unsigned kHandBit = 1u << kNumArmParts;
+  if (unsure_parts == 0) return FastVerdict::kFree;
   kinematics::ArmData data(arm_);
   std::array<Capsule, kNumArmParts> caps;
   armCapsules(arm_, config_, q, data, caps);
+  // The held object's and the hand solids' boxes, decided exactly as boxes where the cover was unsure.
+  if (unsure_parts & kHandBit) {
+    const FastVerdict v = refineHandBoxes(data.T_torso_link[static_cast<int>(kinematics::ArmLink::kHand)]);
+    if (v == FastVerdict::kCollision) return v;
+    if (v == FastVerdict::kFree) unsure_parts &= ~kHandBit;
+  }
+  if ((unsure_parts & kArmBits) == 0) return unsure_parts ? FastVerdict::kUnsure : FastVerdict::kFree;
   constexpr double kSure = 1e-4;  // as classify: a centre this much deeper than R is a collision for FCL too
   const DistanceField* f = field_.get();
   for (int p = kNumArmParts - 1; p >= 0; --p) {

@@ -154,9 +154,12 @@ class Phase {
       : arm_(arm), config_(config), collision_(collision), map_(std::move(map)), cancel_(std::move(cancel)) {
     exact_ = make(std::make_unique<mapping::ArmStateChecker>(arm_, collision_, map_, mapping::CheckMode::kExact));
   }
-  /// The same arm and map as `base` against other solids (`collision`: the same arm geometry).
-  Phase(const Phase& base, const mapping::ArmCollisionConfig& collision)
-      : Phase(base.arm_, base.config_, collision, base.map_, base.cancel_) {}
+  /// The same arm and map as `base` against other solids (`collision`: the same arm geometry); its planning
+  /// checker shares `base`'s distance field over the map (which must outlive it).
+  Phase(Phase& base, const mapping::ArmCollisionConfig& collision)
+      : Phase(base.arm_, base.config_, collision, base.map_, base.cancel_) {
+    field_base_ = &base;
+  }
   /// The carrying phase over `base` (which must outlive it), the hand's own solids `hand_solids`.
   Phase(Phase& base, const mapping::HeldObject& held, std::vector<mapping::HeldObject> hand_solids = {})
       : arm_(base.arm_), config_(base.config_), collision_(base.collision_), map_(base.map_), cancel_(base.cancel_),
@@ -179,6 +182,8 @@ class Phase {
     if (!fast_.joints) {
       if (base_)
         fast_ = make(std::make_unique<mapping::ArmStateChecker>(*base_->planning().joints, held_, hand_solids_));
+      else if (field_base_)  // the same map: one distance field for both
+        fast_ = make(std::make_unique<mapping::ArmStateChecker>(*field_base_->planning().joints, collision_));
       else
         fast_ = make(std::make_unique<mapping::ArmStateChecker>(arm_, collision_, map_,
                                                                 mapping::CheckMode::kFastThenExact));
@@ -203,6 +208,7 @@ class Phase {
   std::shared_ptr<const mapping::OccupancyMap> map_;
   CancelFn cancel_;
   Phase* base_ = nullptr;
+  Phase* field_base_ = nullptr;
   mapping::HeldObject held_;
   std::vector<mapping::HeldObject> hand_solids_;
   Set exact_, fast_;

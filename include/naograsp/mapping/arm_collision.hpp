@@ -153,9 +153,9 @@ class FastArmChecker {
   /// voxels as boxes, from the field's voxel grid, instead of the field's bound, which can be a cell
   /// diagonal short). A part whose spheres are all clear of every solid is free (its bit is cleared); a
   /// part with a centre deeper than its capsule radius inside a solid is in collision (kCollision). The
-  /// same certificates as classify's, without the field's slack, so FCL agrees with both answers; what
-  /// stays unsure (contact within about a millimetre, spheres leaving the field's region, the held object's
-  /// bit) is left in `unsure` for the exact checker. Returns kFree when nothing is left.
+  /// same certificates as classify's, without the field's slack, so FCL agrees with both answers. The held
+  /// object's bit is decided by refineHandBoxes. What stays unsure (contact within about a millimetre, spheres
+  /// leaving the field's region) is left in `unsure` for the exact checker. Returns kFree when nothing is left.
   FastVerdict refineUnsure(const JointVector& q, unsigned& unsure) const;
   /// Collision of an arbitrary sphere (torso frame) with the table, static boxes, static spheres and map
   /// (not the body solids, not the arm-only boxes).
@@ -196,6 +196,10 @@ class FastArmChecker {
   bool sphereHitsScene(const Vec3& c, double r, CollisionKind& kind, const SceneNear& near) const;
   /// The held object's cover at hand pose T: kNone, or what one of its spheres hits (body: kSelf).
   CollisionKind heldHit(const Pose& T_torso_hand) const;
+  /// The held object's and the hand solids' boxes at hand pose T as the exact checker takes them, tested
+  /// exactly (separating axes against the boxes and the map's occupied voxels, distances to the spheres
+  /// and the table's plane): kFree or kCollision only where FCL must agree (1e-4 m either side), else kUnsure.
+  FastVerdict refineHandBoxes(const Pose& T_torso_hand) const;
   kinematics::ArmModel arm_;
   ArmCollisionConfig config_;
   std::shared_ptr<const DistanceField> field_;
