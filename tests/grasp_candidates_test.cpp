@@ -193,6 +193,73 @@ TEST(GraspCandidates, AcceptedCandidatesKeepTheArmOutOfTheTableByFcl) {
   EXPECT_GT(hand_refusals, 0);
 }
 
+// Near the torso the arm cannot fold back far enough for a pre-grasp with the fingertips short of the object;
+// one with the open digits either side of it (the fingertips past its near surface) is taken instead, but only
+// where FCL finds the open hand's boxes, grown by the margin, clear of the object's box and of the table there
+// (the far phase's rule), and the arm clear of the table along the approach. Every candidate feasible without
+// such pre-grasps stays feasible with them.
+TEST(GraspCandidates, AStraddlingPreGraspIsTakenOnlyWithTheOpenHandClearOfTheObjectsBox) {
+  const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
+  const auto hand_model = grasp::HandModel::nao(kinematics::Side::kRight);
+  const grasp::HandReach nao = grasp::handReach(hand_model);
+  mapping::Box table;
+  table.T_torso_box.translation() = Vec3(0.25, -0.10, -0.035);  // top at z = -0.02
+  table.half_extents = Vec3(0.17, 0.35, 0.015);
+  grasp::CandidateParams p;
+  p.bottom_clearance_m = 0.0285;
+  p.known_solids = {table};
+  p.arm_geometry = mapping::defaultArmCollisionConfig(kinematics::Side::kRight);
+  p.arm_geometry->hand_radius_m = 0.015;
+  for (const auto& b : grasp::boundingBoxes(hand_model.approachSolids())) p.open_hand_boxes.push_back(b);
+  // The shipped run's candidate grid and fingertip rule.
+  const auto shipped = grasp::loadGraspConfig(repo("grasp/grasp.yaml"));
+  p.azimuths = shipped.grasp.azimuths;
+  p.heights = shipped.grasp.heights;
+  p.approach_cone_rad = shipped.grasp.approach_cone_rad;
+  p.tip_clearance_m = hand_model.approachSolids().phalanges[0].radius + p.arm_geometry->safety_margin_m + 0.002;
+  grasp::CandidateParams strict = p;
+  strict.straddling_pregrasp = false;
+  int straddling = 0, feasible = 0;
+  for (double x : {0.16, 0.18, 0.20, 0.22, 0.24})
+    for (double y : {-0.08, -0.05, -0.02, 0.01}) {
+      grasp::ObjectShape box;
+      box.model = grasp::ObjectShape::Model::kBox;
+      box.size_m = Vec3(0.031, 0.030, 0.128);
+      box.T_torso_object = uprightBox(Vec3(x, y, -0.02 + 0.064), box.size_m, -0.05).T_torso_box;
+      auto with = grasp::generateCandidates(box, nao, p);
+      auto without = with;
+      grasp::checkCandidates(with, box, nao, arm, p);
+      grasp::checkCandidates(without, box, nao, arm, strict);
+      mapping::ArmCollisionConfig fcl_config = *p.arm_geometry;
+      fcl_config.self_collision = false;
+      fcl_config.static_boxes = {table, {box.T_torso_object, 0.5 * box.size_m}};
+      for (const auto& b : p.open_hand_boxes) fcl_config.hand_solids.push_back({true, b.T_torso_box, b.half_extents});
+      const mapping::FclArmChecker far(arm, fcl_config, nullptr);
+      fcl_config.static_boxes = {table};
+      fcl_config.hand_solids.clear();
+      const mapping::FclArmChecker arm_only(arm, fcl_config, nullptr);
+      ASSERT_EQ(with.size(), without.size());
+      for (std::size_t i = 0; i < with.size(); ++i) {
+        const auto& g = with[i];
+        if (without[i].feasible) EXPECT_TRUE(g.feasible) << g.index << ": " << g.reason;
+        if (!g.feasible) continue;
+        ++feasible;
+        if (without[i].feasible) continue;
+        // Fingertips past the object's near surface at the pre-grasp: the case the strict rule refused.
+        const double d_min = nao.finger_length_m - g.surface_distance_m + p.tip_clearance_m;
+        if (g.from_above || (g.pregrasp - g.grasp_point).norm() >= d_min - 1e-9) continue;
+        ++straddling;
+        const auto chain =
+            grasp::approachChain(arm, g.pregrasp, g.grasp_point, g.approach_joints, 0.002, 0.2, g.hold_elbow_yaw);
+        ASSERT_FALSE(chain.empty());
+        EXPECT_EQ(far.check(chain.front()), mapping::CollisionKind::kNone) << g.index;
+        for (const auto& q : chain) EXPECT_EQ(arm_only.check(q), mapping::CollisionKind::kNone) << g.index;
+      }
+    }
+  EXPECT_GT(feasible, 0);
+  EXPECT_GT(straddling, 0) << "near the torso some candidate should need a straddling pre-grasp";
+}
+
 TEST(GraspCandidates, APayloadTheArmCannotHoldAtTheGraspOrTheLiftIsRefusedThere) {
   // The static torque of the payload (kinematics::gravityTorques, itself checked against KDL's RNE in
   // dynamics_test) against the URDF efforts: with a light can every accepted candidate is within them at

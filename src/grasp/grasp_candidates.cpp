@@ -588,12 +588,18 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
   // The open fingers reach finger_length_m ahead of the hand point: at the pre-grasp their tips must be
   // tip_clearance_m short of the object's near surface.
   const double d_min = hand.finger_length_m - g.surface_distance_m + params.tip_clearance_m;
-  for (double f : {1.0, 0.75, 0.5}) {
-    const double d = std::max(f * params.approach_distance_m, d_min);
-    if (f < 1.0 && d < 0.02) break;
-    // Backing off along the hand's own x (the open fingers slide along themselves, not across).
-    if ((pre_ok = tryPre(g.grasp_point - d * best_hand.linear().col(0)))) break;
-  }
+  // First with the fingertips short of the object, then (straddling_pregrasp) past its near surface.
+  double tried[6];
+  int n_tried = 0;
+  for (int pass = 0; pass < (params.straddling_pregrasp ? 2 : 1) && !pre_ok; ++pass)
+    for (double f : {1.0, 0.75, 0.5}) {
+      const double d = pass == 0 ? std::max(f * params.approach_distance_m, d_min) : f * params.approach_distance_m;
+      if (f < 1.0 && d < 0.02) break;
+      if (std::find(tried, tried + n_tried, d) != tried + n_tried) continue;
+      tried[n_tried++] = d;
+      // Backing off along the hand's own x (the open fingers slide along themselves, not across).
+      if ((pre_ok = tryPre(g.grasp_point - d * best_hand.linear().col(0)))) break;
+    }
   // A side grasp may also come down from above the object's top (the open fingers straddle it, the
   // closing axis horizontal): where backing off along the approach would fold the arm too far.
   if (!pre_ok && g.kind == GraspCandidate::Kind::kSide) {

@@ -124,6 +124,15 @@ struct CandidateParams {
   /// At the pre-grasp the open fingertips stay this far short of the object (the hand solid's radius and
   /// margin beyond the tips, plus a clearance).
   double tip_clearance_m = 0.005;
+  /// When no pre-grasp with the fingertips short of the object works, approach_distance_m and its 3/4 and
+  /// 1/2 (never below 2 cm) are tried once more without that rule, the fingertips past the object's near
+  /// surface, the open digits either side of it (as MoveIt's pick takes a grasp's min_distance when the
+  /// desired one fails). Such a pre-grasp is still taken only with the open hand's boxes, grown by the safety
+  /// margin, clear of the object's box (the far phase's rule) and the open hand clear of the object along the
+  /// whole approach. (Near the shoulder the arm cannot fold back the full distance: on
+  /// `grasp_scenes_bench --scenes 200` this turned 2 of the 4 oracle-feasible scenes the run missed into
+  /// checked trajectories.)
+  bool straddling_pregrasp = true;
   /// The open hand's solids keep at least this from the object on the final approach and at the grasp, before
   /// the fingers close (the object's width is perceived to a few millimetres).
   double open_hand_clearance_m = 0.001;
