@@ -1171,8 +1171,10 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
         const auto& wb = waypoint(run.waypoints, ib);
         if (config.planner.space == PlanningSpace::kCartesian) {
           auto seg = handSegment(wa.label, wb.label, wa.position, wb.position, q_prev, arm, ph, config, rng, cancel);
-          // With candidates a hand path the IK conversion cannot follow is planned again in joint space.
-          if (!(cand && !seg && seg.status() == Status::kFailed)) return add(std::move(seg), sw);
+          // With candidates a hand path the IK conversion cannot follow, or none found within the budget, is
+          // planned again in joint space (no IK continuity to keep there).
+          if (!(cand && !seg && (seg.status() == Status::kFailed || seg.status() == Status::kTimeout)))
+            return add(std::move(seg), sw);
         }
         const auto qb = waypointJoints(wb, ph, reach_ik, int(ib) >= int(WaypointId::kLift) ? "with the held object " : "");
         if (!qb) return R::failure(qb.status(), qb.message());
