@@ -77,6 +77,7 @@ find_package(ZLIB REQUIRED)
 find_package(octomap REQUIRED)
 find_package(fcl REQUIRED)
 find_package(Ceres REQUIRED)
+find_package(Threads REQUIRED)
 
 if(NAOGRASP_WITH_PEERS)
   find_package(ompl QUIET)

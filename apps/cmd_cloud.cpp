@@ -25,6 +25,7 @@
 #include <thread>
 
 #include "app_common.hpp"
+#include "naograsp/core/parallel.hpp"
 #include "naograsp/core/output_set.hpp"
 #include "naograsp/core/validate.hpp"
 #include "naograsp/calibration/similarity.hpp"
@@ -438,6 +439,7 @@ CloudRun processFiles(const CloudArgs& o, const std::vector<std::string>& files,
   // No OpenCV thread pool: its few-millisecond image steps gain nothing from it, and its threads would
   // compete with the frame workers for the same cores (the results do not depend on it).
   setImageThreads(1);
+  if (workers > 1) setInnerThreads(1);  // likewise for the library's own parallel loops
   std::vector<Outcome> outcomes(n);
   std::vector<char> finished(n, 0);
   std::size_t started = 0, done = 0;

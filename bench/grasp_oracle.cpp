@@ -764,6 +764,7 @@ BenchScene makeScene(std::uint64_t seed, const JointVector& start_joints) {
     // make the run refuse the start.
     OracleParams start_check;
     start_check.margin_m = 0.010;
+    start_check.target_hand_margin_m = 0.010;  // the open hand from the target too (not the 1 mm of the grasp)
     if (!World(s, start_check).free(start_joints, Phase{})) continue;
     std::ostringstream d;
     d << toString(t.shape) << " " << mm(t.size_m.x()) << "x" << mm(t.size_m.y()) << "x" << mm(t.size_m.z())

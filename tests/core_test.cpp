@@ -1,11 +1,15 @@
 // Tests of the core module: angle helpers, CSV and YAML strictness, atomic writes.
 #include <gtest/gtest.h>
+
+#include <atomic>
+#include <vector>
 #include <sys/wait.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 
+#include "naograsp/core/parallel.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/csv.hpp"
 #include "naograsp/core/error.hpp"
@@ -214,6 +218,25 @@ TEST(Streams, OctoMapPrintsNothingOfItsOwn) {
                               "/calib/calib.yaml' --out '" + dir + "/m.bt'");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err, "") << "stderr: " << r.err;
+}
+
+// Every index once, on one thread and on several, whatever the split; the setting is kept within 1..64.
+TEST(ParallelFor, VisitsEveryIndexExactlyOnce) {
+  const int before = innerThreads();
+  for (int threads : {1, 2, 5}) {
+    setInnerThreads(threads);
+    EXPECT_EQ(innerThreads(), threads);
+    for (std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{7}, std::size_t{1000}}) {
+      std::vector<std::atomic<int>> seen(n);
+      parallelFor(n, [&](std::size_t i) { seen[i].fetch_add(1); }, 1);
+      for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(seen[i].load(), 1) << "index " << i << " of " << n << ", " << threads << " threads";
+    }
+  }
+  setInnerThreads(0);
+  EXPECT_EQ(innerThreads(), 1);
+  setInnerThreads(1000);
+  EXPECT_EQ(innerThreads(), 64);
+  setInnerThreads(before);
 }
 
 }  // namespace

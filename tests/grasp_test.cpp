@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "naograsp/core/parallel.hpp"
 #include "naograsp/calibration/similarity.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/rng.hpp"
@@ -192,6 +193,37 @@ TEST_F(GraspRunTest, ObstacleSceneDetoursAndEverySamplePassesAnIndependentCheck)
       EXPECT_LT((kinematics::handPosition(arm, r->trajectory.joints[k]) - truth.target_center).norm(), 0.005);
     }
   }
+}
+
+// The final check decides its states on several threads: its verdict, first problem and counts must be the
+// serial loop's, on a checked run and on the same motion with a keyframe folded into the torso.
+TEST_F(GraspRunTest, TheIndependentCheckSaysTheSameOnOneThreadAndOnSeveral) {
+  const auto c = config();
+  const auto r = run("grasp_obstacle", c);
+  ASSERT_TRUE(r.ok()) << r.message();
+  const auto arm = kinematics::ArmModel::nao(c.side, 4);
+  const mapping::FclArmChecker exact(arm, c.collision, r->map.get());
+  grasp::JointTrajectory bad = r->trajectory;
+  JointVector inside(4);
+  inside << degToRad(0), degToRad(18), degToRad(0), degToRad(88);  // arm folded across the chest
+  bad.joints[bad.size() / 2] = inside;
+  const int before = innerThreads();
+  for (const grasp::JointTrajectory* t : {&r->trajectory, static_cast<const grasp::JointTrajectory*>(&bad)}) {
+    setInnerThreads(1);
+    const auto one = grasp::checkTrajectory(*t, r->start_joints, arm, exact, 0.005);
+    setInnerThreads(4);
+    const auto many = grasp::checkTrajectory(*t, r->start_joints, arm, exact, 0.005);
+    EXPECT_EQ(one.collision_free, many.collision_free);
+    EXPECT_EQ(one.within_limits, many.within_limits);
+    EXPECT_EQ(one.within_velocity, many.within_velocity);
+    EXPECT_EQ(one.first_problem, many.first_problem);
+    EXPECT_EQ(one.exact_checks, many.exact_checks);
+    EXPECT_EQ(one.max_check_spacing_rad, many.max_check_spacing_rad);
+    EXPECT_EQ(one.max_sent_velocity_ratio, many.max_sent_velocity_ratio);
+    EXPECT_GT(one.exact_checks, 100u);
+    if (t == &bad) EXPECT_FALSE(many.collision_free) << "the folded keyframe hits the torso";
+  }
+  setInnerThreads(before);
 }
 
 TEST_F(GraspRunTest, SameSeedSameTrajectoryAcrossRuns) {

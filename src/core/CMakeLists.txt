@@ -1,1 +1,1 @@
-naograsp_module(NAME core PUBLIC_DEPS Eigen3::Eigen yaml-cpp)
+naograsp_module(NAME core PUBLIC_DEPS Eigen3::Eigen yaml-cpp Threads::Threads)

@@ -8,6 +8,7 @@
 
 #include <Eigen/Dense>
 
+#include "naograsp/core/parallel.hpp"
 #include "naograsp/grasp/base_move.hpp"
 #include "naograsp/grasp/hand_model.hpp"
 #include "naograsp/kinematics/dynamics.hpp"
@@ -668,10 +669,9 @@ void checkOne(GraspCandidate& g, const ObjectShape& shape, const HandReach& hand
 
 void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape& shape, const HandReach& hand,
                      const kinematics::ArmModel& arm, const CandidateParams& params) {
-  kinematics::ArmData data(arm);
   // One candidate at its generated depth, then (rejected) with the hand point farther out along the approach
   // (the object nearer the fingertips, the palm farther from it) while the fingers reach round the axis.
-  auto check = [&](GraspCandidate& g) {
+  auto check = [&](GraspCandidate& g, kinematics::ArmData& data) {
     const GraspCandidate generated = g;
     bool deeper = false;
     checkOne(g, shape, hand, arm, params, data, deeper);
@@ -687,10 +687,16 @@ void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape&
       if (t.feasible) g = t;
     }
   };
+  // Each candidate is decided on its own (on innerThreads() threads, each with its own arm scratch): the same
+  // verdicts as one after the other.
+  parallelFor(candidates.size(), [&](std::size_t i) {
+    kinematics::ArmData data(arm);
+    check(candidates[i], data);
+  });
+  kinematics::ArmData data(arm);
   const Mat3 R = shape.T_torso_object.linear();
   const Vec3 up = R.col(2);
   for (auto& g : candidates) {
-    check(g);
     // A side or oblique candidate the arm meets only turned (its forearm off the approach's azimuth: the
     // candidates are azimuths_ apart) is tried again from the azimuth the forearm came from, at the same height.
     if (!(params.azimuth_snap_window_rad >= 0) || g.feasible || g.kind == GraspCandidate::Kind::kTop || g.approach_joints.size() != arm.dof() ||
@@ -706,7 +712,7 @@ void checkCandidates(std::vector<GraspCandidate>& candidates, const ObjectShape&
     GraspCandidate t = sideCandidate(shape, hand, g.kind == GraspCandidate::Kind::kOblique, a, g.height_m);
     t.index = g.index;
     setPregraspAndLift(t, shape, params);
-    check(t);
+    check(t, data);
     if (t.feasible) g = t;
   }
 }

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "naograsp/core/parallel.hpp"
 #include "naograsp/core/sampling.hpp"
 #include "naograsp/core/validate.hpp"
 
@@ -86,20 +87,73 @@ TrajectoryCheck checkTrajectory(const JointTrajectory& traj, const JointVector& 
   auto note = [&](const std::string& what) {
     if (c.first_problem.empty()) c.first_problem = what;
   };
+  const auto tangents = sentTangents(traj, start);
+  // Every state FCL must decide, gathered first (the straight segment between the keyframes and the sent
+  // motion's states, each with its phase's checker), decided on innerThreads() threads, then read in the
+  // serial order below: the verdicts, notes and counts are the serial loop's.
+  struct Interval {
+    bool checkable = false;
+    std::size_t straight_begin = 0, sent_begin = 0, end = 0;  // into `states`
+  };
+  std::vector<Interval> intervals(traj.size());
+  std::vector<JointVector> states, rates;
+  std::vector<const mapping::FclArmChecker*> checkers;
+  states.push_back(start);
+  rates.push_back(JointVector());
+  checkers.push_back(&exact);
+  {
+    JointVector prev = start;
+    double t_prev = 0.0;
+    JointVector qs, dqs;
+    for (std::size_t k = 0; k < traj.size(); ++k) {
+      const JointVector& q = traj.joints[k];
+      const double t = traj.times_s[k];
+      const bool carried = carrying_exact && k < traj.carrying.size() && traj.carrying[k];
+      const bool near = near_exact && k < traj.near_target.size() && traj.near_target[k];
+      const mapping::FclArmChecker* checker = carried ? carrying_exact : (near ? near_exact : &exact);
+      const double dt = t - t_prev;
+      const double span = (q - prev).cwiseAbs().maxCoeff();
+      const auto pieces = edgePieces(span, resolution_rad);
+      const auto sent_pieces = edgePieces(1.5 * span, resolution_rad);
+      Interval& iv = intervals[k];
+      iv.checkable = pieces && sent_pieces && dt > 0;
+      iv.straight_begin = states.size();
+      if (iv.checkable) {
+        const std::int64_t n = *pieces;
+        for (std::int64_t i = 1; i <= n; ++i) {
+          states.push_back(prev + (q - prev) * (static_cast<double>(i) / n));
+          rates.push_back(JointVector());
+          checkers.push_back(checker);
+        }
+        iv.sent_begin = states.size();
+        for (std::int64_t i = 1; i <= *sent_pieces; ++i) {
+          interpolate(traj, start, tangents, t_prev + dt * (static_cast<double>(i) / *sent_pieces), qs, dqs);
+          states.push_back(qs);
+          rates.push_back(dqs);
+          checkers.push_back(checker);
+        }
+      } else {
+        iv.sent_begin = states.size();
+      }
+      iv.end = states.size();
+      prev = q;
+      t_prev = t;
+    }
+  }
+  std::vector<mapping::CollisionKind> kinds(states.size(), mapping::CollisionKind::kNone);
+  parallelFor(states.size(), [&](std::size_t i) { kinds[i] = checkers[i]->check(states[i]); }, 64);
+
   JointVector prev = start;
   double t_prev = 0.0;
-  if (!exact.isFree(start)) {
+  if (kinds[0] != mapping::CollisionKind::kNone) {
     c.collision_free = false;
     note("start state in collision");
   }
   ++c.exact_checks;
-  const auto tangents = sentTangents(traj, start);
   for (std::size_t k = 0; k < traj.size(); ++k) {
     const JointVector& q = traj.joints[k];
     const double t = traj.times_s[k];
     const bool carried = carrying_exact && k < traj.carrying.size() && traj.carrying[k];
-    const bool near = near_exact && k < traj.near_target.size() && traj.near_target[k];
-    const mapping::FclArmChecker& checker = carried ? *carrying_exact : (near ? *near_exact : exact);
     const std::string at = "keyframe " + std::to_string(k) + " (t = " + fmtNumber(t) + " s)";
     if (!arm.withinLimits(q, 1e-9)) {
       c.within_limits = false;
@@ -119,13 +173,10 @@ TrajectoryCheck checkTrajectory(const JointTrajectory& traj, const JointVector& 
         }
       }
     }
-    // Exact checks along the straight joint-space segment between the keyframes.
-    const double span = (q - prev).cwiseAbs().maxCoeff();
-    const auto pieces = edgePieces(span, resolution_rad);
-    // The sent motion moves each joint at most 1.5 x its straight rate: 1.5 x the pieces keep its steps
-    // within the resolution too.
-    const auto sent_pieces = edgePieces(1.5 * span, resolution_rad);
-    if (!pieces || !sent_pieces || !(dt > 0)) {
+    // Exact checks along the straight joint-space segment between the keyframes. The sent motion moves each
+    // joint at most 1.5 x its straight rate: 1.5 x the pieces keep its steps within the resolution too.
+    const Interval& iv = intervals[k];
+    if (!iv.checkable) {
       // Never a pass with fewer checks than the resolution asks for.
       c.collision_free = false;
       note(at + ": the interval cannot be checked at resolution " + fmtNumber(resolution_rad) + " rad");
@@ -133,23 +184,22 @@ TrajectoryCheck checkTrajectory(const JointTrajectory& traj, const JointVector& 
       t_prev = t;
       continue;
     }
-    const std::int64_t n = *pieces;
-    c.max_check_spacing_rad = std::max(c.max_check_spacing_rad, span / static_cast<double>(n));
-    for (std::int64_t i = 1; i <= n; ++i) {
-      const JointVector s = prev + (q - prev) * (static_cast<double>(i) / n);
+    const std::size_t n = iv.sent_begin - iv.straight_begin;
+    c.max_check_spacing_rad = std::max(c.max_check_spacing_rad, (q - prev).cwiseAbs().maxCoeff() / static_cast<double>(n));
+    for (std::size_t i = iv.straight_begin; i < iv.sent_begin; ++i) {
       ++c.exact_checks;
-      const auto kind = checker.check(s);
-      if (kind != mapping::CollisionKind::kNone) {
+      if (kinds[i] != mapping::CollisionKind::kNone) {
         c.collision_free = false;
         note(at + ": arm" + (carried ? " with the held object" : "") + " in collision (" +
-             std::string(mapping::toString(kind)) + ") on the way to it");
+             std::string(mapping::toString(kinds[i])) + ") on the way to it");
         break;
       }
     }
     // The sent motion: its states (limits, collisions) and velocities.
-    JointVector qs, dqs, q_last = prev;
-    for (std::int64_t i = 1; i <= *sent_pieces; ++i) {
-      interpolate(traj, start, tangents, t_prev + dt * (static_cast<double>(i) / *sent_pieces), qs, dqs);
+    JointVector q_last = prev;
+    for (std::size_t i = iv.sent_begin; i < iv.end; ++i) {
+      const JointVector& qs = states[i];
+      const JointVector& dqs = rates[i];
       for (int j = 0; j < arm.dof(); ++j)
         c.max_sent_velocity_ratio = std::max(c.max_sent_velocity_ratio, std::abs(dqs[j]) / arm.velocityLimits()[j]);
       c.max_check_spacing_rad = std::max(c.max_check_spacing_rad, (qs - q_last).cwiseAbs().maxCoeff());
@@ -159,10 +209,9 @@ TrajectoryCheck checkTrajectory(const JointTrajectory& traj, const JointVector& 
         note(at + ": the sent motion leaves the joint limits on the way to it");
       }
       ++c.exact_checks;
-      const auto kind = checker.check(qs);
-      if (kind != mapping::CollisionKind::kNone) {
+      if (kinds[i] != mapping::CollisionKind::kNone) {
         c.collision_free = false;
-        note(at + ": the sent motion is in collision (" + std::string(mapping::toString(kind)) + ") on the way to it");
+        note(at + ": the sent motion is in collision (" + std::string(mapping::toString(kinds[i])) + ") on the way to it");
         break;
       }
     }
