@@ -795,6 +795,7 @@ MotionTruth measureSentMotion(const workflow::GraspRun& run, const perception::S
   }
   const auto tangents = grasp::sentTangents(run.trajectory, run.start_joints);
   kinematics::ArmData data(arm);
+  const auto open = grasp::HandModel::nao(kinematics::Side::kRight).solidsAt(1.0);
   JointVector q, dq;
   for (double t = 0; t <= run.trajectory.duration(); t += 0.002) {
     grasp::interpolate(run.trajectory, run.start_joints, tangents, t, q, dq);
@@ -809,6 +810,11 @@ MotionTruth measureSentMotion(const workflow::GraspRun& run, const perception::S
       if (o.target) {
         if (t <= t2) m.target_before_grasp_m = std::min(m.target_before_grasp_m, axis);
         if (t <= t1) m.fingers_before_pregrasp_m = std::min(m.fingers_before_pregrasp_m, segmentDistance(s, pts[3], pts[4]));
+        if (t >= t1 && t <= t2) {
+          const auto digits = grasp::placed(open, H);
+          for (const auto& c : digits.phalanges)
+            m.digits_final_approach_m = std::min(m.digits_final_approach_m, segmentDistance(s, c.a, c.b) - c.radius);
+        }
       } else if (o.role == "table") {
         m.table_m = std::min(m.table_m, axis);
       } else {

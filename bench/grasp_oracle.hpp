@@ -94,6 +94,9 @@ struct MotionTruth {
   double fingers_before_pregrasp_m = 1e9;  ///< Fingertip segment to the true target, until the pre-grasp.
   double obstacles_m = 1e9;             ///< Axis to the obstacles, whole motion.
   double table_m = 1e9;                 ///< Axis to the table solid, whole motion.
+  /// The open hand's digits (the hand model's capsules) to the true target from the pre-grasp to the grasp
+  /// (negative: they enter it, pushing the object before the fingers close). Reported, not in passesThrough().
+  double digits_final_approach_m = 1e9;
   /// The motion passes through a true solid (any of the above negative).
   bool passesThrough() const {
     return target_before_grasp_m < 0 || fingers_before_pregrasp_m < 0 || obstacles_m < 0 || table_m < 0;

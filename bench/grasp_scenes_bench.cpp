@@ -91,6 +91,9 @@ struct RunOutcome {
   bool through_truth = false;  ///< The sent motion passes through a true solid.
   bg::MotionTruth truth;
   std::string chosen;  ///< The chosen candidate ("top"/"side" and its width).
+  /// The payload's static torque along the sent keyframes while carried (straight between them, 0.05 rad
+  /// steps, as the oracle measures its own motions): the largest |tau| / URDF effort over the joints.
+  double torque_ratio = 0;
   RehearsalOutcome rehearsal;  ///< --rehearse: the physics rehearsal of the same run from the command line.
 };
 
@@ -223,6 +226,21 @@ RunOutcome runOne(const perception::Scene& scene, std::uint64_t seed, const gras
   o.rehearsal = rehearseScene(cap.cloud, T, config.grasp.payload_kg, seed);
   o.truth = bg::measureSentMotion(*r, scene);
   o.through_truth = o.truth.passesThrough();
+  {
+    const auto arm = kinematics::ArmModel::nao(config.side, 4);
+    const JointVector effort = kinematics::effortLimits(arm);
+    const auto& tr = r->trajectory;
+    for (std::size_t k = 1; k < tr.size(); ++k) {
+      if (!(k < tr.carrying.size() && tr.carrying[k] && tr.carrying[k - 1])) continue;
+      const JointVector& a = tr.joints[k - 1];
+      const JointVector& b = tr.joints[k];
+      const int n = std::max(1, int(std::ceil((b - a).cwiseAbs().maxCoeff() / 0.05)));
+      for (int i = 0; i <= n; ++i) {
+        const JointVector tau = kinematics::gravityTorques(arm, a + (b - a) * (double(i) / n), config.grasp.payload_kg);
+        for (int j = 0; j < arm.dof(); ++j) o.torque_ratio = std::max(o.torque_ratio, std::abs(tau[j]) / effort[j]);
+      }
+    }
+  }
   if (r->chosen >= 0) {
     const auto& c = r->candidates[std::size_t(r->chosen)];
     o.chosen = std::string(grasp::toString(c.kind)) + " " + std::to_string(std::lround(c.width_m * 1000)) + " mm" +
@@ -394,7 +412,7 @@ int main(int argc, char** argv) {
   std::map<std::string, int> verdicts, refusals;
   std::map<std::string, std::map<std::string, int>> cross;
   int feasible = 0, feasible_traj = 0, infeasible_traj = 0, infeasible_wide_heavy_traj = 0, unnamed = 0,
-      refused = 0, through = 0, traj = 0, moves_n = 0, moves_plan = 0, moves_oracle_ok = 0, moves_plan_of_ok = 0,
+      refused = 0, through = 0, digits_in = 0, traj = 0, moves_n = 0, moves_plan = 0, moves_oracle_ok = 0, moves_plan_of_ok = 0,
       oracle_oor = 0, oor_with_move = 0, feasible_ts = 0, feasible_ts_traj = 0, walk_plan = 0;
   std::vector<double> run_ms, oracle_ms, after_ms;
   for (const auto& r : recs) {
@@ -407,6 +425,7 @@ int main(int argc, char** argv) {
     if (r.run.ok) {
       ++traj;
       if (r.run.through_truth) ++through;
+      if (r.run.truth.digits_final_approach_m < 0) ++digits_in;
     } else {
       ++refused;
       ++refusals[r.run.cls];
@@ -459,6 +478,9 @@ int main(int argc, char** argv) {
                 "oracle-infeasible scenes that got a trajectory", infeasible_traj, infeasible_wide_heavy_traj);
   out << line;
   std::snprintf(line, sizeof line, "  %-62s %d / %d\n", "trajectories through a true solid (axis inside)", through, traj);
+  out << line;
+  std::snprintf(line, sizeof line, "  %-62s %d / %d\n", "  ... whose open digits enter the true target on the final approach",
+                digits_in, traj);
   out << line;
   std::snprintf(line, sizeof line, "  %-62s %d  (goal 0)\n", "refusals with no named cause", unnamed);
   out << line;
@@ -528,11 +550,12 @@ int main(int argc, char** argv) {
     out << "      oracle " << bg::toString(r.oracle.verdict) << ": " << r.oracle.detail << "\n";
     if (r.run.ok) {
       std::snprintf(line, sizeof line,
-                    "      run: trajectory (%s), %.0f ms; truth: target %.1f mm, fingers %.1f mm, obstacles %.1f mm, "
-                    "table %.1f mm\n",
-                    r.run.chosen.c_str(), r.run.ms, 1000 * r.run.truth.target_before_grasp_m,
+                    "      run: trajectory (%s), %.0f ms; payload torque along it %.0f %% of effort; truth: target %.1f mm, "
+                    "fingers %.1f mm, obstacles %.1f mm, table %.1f mm, open digits on the final approach %.1f mm\n",
+                    r.run.chosen.c_str(), r.run.ms, 100 * r.run.torque_ratio, 1000 * r.run.truth.target_before_grasp_m,
                     1000 * r.run.truth.fingers_before_pregrasp_m,
-                    r.run.truth.obstacles_m > 1e8 ? -0.0 : 1000 * r.run.truth.obstacles_m, 1000 * r.run.truth.table_m);
+                    r.run.truth.obstacles_m > 1e8 ? -0.0 : 1000 * r.run.truth.obstacles_m, 1000 * r.run.truth.table_m,
+                    1000 * r.run.truth.digits_final_approach_m);
       out << line;
     } else {
       out << "      run " << r.run.status << " [" << r.run.cls << "] " << std::lround(r.run.ms) << " ms: " << r.run.reason
