@@ -56,9 +56,7 @@ std::optional<JointVector> HandIkMap::solveNear(const Vec3& p, const JointVector
   // A hand certainly in collision at p: every candidate below would be rejected by the checker.
   if (handBlocked(p)) return std::nullopt;
   // The exact nearest in-limits solution first: along a path it is the continuous choice.
-  kinematics::PositionIkOptions options;
-  options.redundancy_samples = samples_;
-  auto nearest = kinematics::solvePositionIk(arm_, p, seed, options);
+  auto nearest = kinematics::solvePositionIk(arm_, p, seed);
   if (!nearest.ok()) return std::nullopt;
   if (!checker_ || checker_->isValid(nearest.value())) return std::move(nearest).value();
   // Otherwise the other members of the redundant family, nearest to the seed first.

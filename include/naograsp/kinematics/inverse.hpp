@@ -50,9 +50,6 @@ PoseIkResult solvePoseIk(const ArmModel& model, const Pose& T_torso_hand, const 
 
 /// Options of the position-only IK.
 struct PositionIkOptions {
-  /// Not used by solvePositionIk any more (it searches the swivel circle itself); kept for callers that
-  /// size their own sampling of the redundancy from it (grasp::HandIkMap).
-  int redundancy_samples = 24;
   double tolerance_m = 1e-9;              ///< Required FK residual (met down to about 1e-14 m).
   std::optional<double> elbow_yaw_rad;    ///< Fix the redundancy (elbow yaw) instead of searching it.
   JointVector weights;                    ///< Per-joint weights of the distance to the seed (empty: all 1).
