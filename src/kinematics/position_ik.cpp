@@ -101,6 +101,121 @@ void polishPosition(const ArmModel& model, const Vec3& target, double tolerance_
 
 }  // namespace
 
+namespace {
+
+// solvePositionIk's strategies, in the order it tries them.
+
+// At a given elbow yaw q3 (closed form): the in-limits member nearest the seed, where it beats `best_cost`
+// (both updated). True if one did.
+bool nearestAtElbowYaw(const ArmModel& model, const Vec3& target, double q3, double q5, const JointVector& seed,
+                       const JointVector& w, double& best_cost, JointVector& best) {
+  std::array<JointVector, 4> sols;
+  const int ns = positionIkAtElbowYaw(model, target, q3, q5, sols);
+  bool found = false;
+  for (int i = 0; i < ns; ++i) {
+    if (!model.withinLimits(sols[i], kLimitSlack)) continue;
+    const JointVector q = model.clampToLimits(sols[i]);
+    const double c = jointDistance2(q, seed, w);
+    if (c < best_cost) {
+      best_cost = c;
+      best = q;
+      found = true;
+    }
+  }
+  return found;
+}
+
+// At the two elbow-yaw limits, in closed form. A family can touch the limits at isolated points (the elbow-yaw
+// and elbow-roll limits at once, near the stretched elbow) that the sampled swivel search does not see.
+bool nearestAtYawLimits(const ArmModel& model, const Vec3& target, double q5, const JointVector& seed,
+                        const JointVector& w, double& best_cost, JointVector& best) {
+  bool found = false;
+  for (double q3 : {model.lowerLimits()[2], model.upperLimits()[2]})
+    found = nearestAtElbowYaw(model, target, q3, q5, seed, w, best_cost, best) || found;
+  return found;
+}
+
+// The swivel search's problem for `target` (its failure: the target outside the shell the arm reaches).
+Result<SwivelProblem> swivelProblem(const ArmModel& model, const Vec3& target, const JointVector& seed,
+                                    const JointVector& w, double q5) {
+  const int n = model.dof();
+  const Vec3 P = target - model.shoulderPosition();
+  const double dist = P.norm();
+  SwivelProblem pb;
+  const Vec3 e = model.elbowOffset();
+  const double L = model.dimensions().lower_arm_length_m;
+  const Vec3 hw = model.handOffsetFromWrist();
+  double c5, s5;
+  fastSinCos(q5, s5, c5);
+  pb.h = Vec3(L + hw.x(), c5 * hw.y() - s5 * hw.z(), s5 * hw.y() + c5 * hw.z());
+  pb.a = e.norm();
+  pb.cos_psi = e.x() / pb.a;
+  pb.sin_psi = e.y() / pb.a;
+  pb.rho_h = std::sqrt(pb.h.x() * pb.h.x() + pb.h.y() * pb.h.y());
+  pb.inv_rho_h = 1.0 / pb.rho_h;
+  pb.inv_a = 1.0 / pb.a;
+  pb.gamma = fastAtan2(pb.h.y(), pb.h.x());
+  pb.cos_gamma = pb.h.x() / pb.rho_h;
+  pb.sin_gamma = pb.h.y() / pb.rho_h;
+  pb.psi = fastAtan2(e.y(), e.x());
+  pb.P = P;
+  for (int i = 0; i < 4; ++i) {
+    pb.lo[i] = model.lowerLimits()[i];
+    pb.hi[i] = model.upperLimits()[i];
+    pb.w[i] = w.size() == n ? w[i] : 1.0;
+    pb.s[i] = seed[i];
+  }
+  // Elbow circle: |D| = a, |P - D| = |h|.
+  const double b = pb.h.norm();
+  if (dist < 1e-12) return Result<SwivelProblem>::failure(Status::kUnreachable, "target is at the shoulder centre");
+  const Vec3 nrm = P / dist;
+  const double x0 = (pb.a * pb.a - b * b + dist * dist) / (2.0 * dist);
+  const double r2 = pb.a * pb.a - x0 * x0;
+  if (r2 < -1e-12) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "target is %.4f m from the shoulder (arm reaches %.4f to %.4f m)", dist,
+                  std::abs(pb.a - b), pb.a + b);
+    return Result<SwivelProblem>::failure(Status::kUnreachable, buf);
+  }
+  pb.r = std::sqrt(std::max(0.0, r2));
+  pb.c = x0 * nrm;
+  // Swivel 0 = elbow towards -z (as elbowSwivelAngle measures it), or towards -x for a vertical axis.
+  Vec3 ref = Vec3(0.0, 0.0, -1.0) + nrm.z() * nrm;
+  if (ref.norm() < 1e-6) ref = Vec3(-1.0, 0.0, 0.0) + nrm.x() * nrm;
+  pb.u = ref.normalized();
+  pb.v = nrm.cross(pb.u);
+  pb.ru = pb.r * pb.u;
+  pb.rv = pb.r * pb.v;
+  pb.J1 = Vec3(P.z(), 0.0, -P.x());
+  return pb;
+}
+
+// Last resort for targets whose in-limits family degenerates to a corner of the limits (hand points of
+// configurations with several joints exactly at a limit): the numerical IK with its active set from the least
+// infeasible swivel sample, then from the seed.
+bool numericalFallback(const ArmModel& model, const Vec3& target, const JointVector& seed, double q5,
+                       const SwivelBest& sb, const PositionIkOptions& options, JointVector& best) {
+  const int n = model.dof();
+  NumericalIkOptions no;
+  no.tolerance_m = std::min(options.tolerance_m, 1e-10);
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    if (attempt == 0 && !std::isfinite(sb.near_margin)) continue;
+    JointVector start = seed;
+    if (attempt == 0)
+      for (int i = 0; i < 4; ++i) start[i] = sb.near_q[i];
+    start = model.clampToLimits(start);
+    if (n == 5) start[4] = q5;
+    const auto r = solveNumericalIk(model, target, start, no, nullptr);
+    if (r.ok() && model.withinLimits(r->q) && (n == 4 || r->q[4] == q5)) {
+      best = r->q;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
 Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_torso_m, const JointVector& seed,
                                     const PositionIkOptions& options) {
   const int n = model.dof();
@@ -110,8 +225,7 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
   if (!seed.allFinite() || !target_torso_m.allFinite())
     return Result<JointVector>::failure(Status::kInvalidInput, "seed or target is not finite");
   const JointVector& w = options.weights;
-  const Vec3 P = target_torso_m - model.shoulderPosition();
-  const double dist = P.norm();
+  const double dist = (target_torso_m - model.shoulderPosition()).norm();
   if (dist > model.maxReach() + 1e-12) {
     char buf[160];
     std::snprintf(buf, sizeof buf, "target is %.4f m from the shoulder (arm reaches at most %.4f m)", dist,
@@ -120,125 +234,30 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
   }
   const double q5 = n == 5 ? std::clamp(seed[4], model.lowerLimits()[4], model.upperLimits()[4]) : 0.0;
   JointVector best(n);
+  double best_cost = std::numeric_limits<double>::infinity();
   if (options.elbow_yaw_rad) {
-    // The redundancy fixed by the caller: the nearest in-limits branch at that elbow yaw.
-    std::array<JointVector, 4> sols;
-    const int ns = positionIkAtElbowYaw(model, target_torso_m, *options.elbow_yaw_rad, q5, sols);
-    double best_cost = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < ns; ++i) {
-      if (!model.withinLimits(sols[i], 1e-10)) continue;
-      const JointVector q = model.clampToLimits(sols[i]);
-      const double c = jointDistance2(q, seed, w);
-      if (c < best_cost) {
-        best_cost = c;
-        best = q;
-      }
-    }
-    if (!std::isfinite(best_cost))
+    // The redundancy fixed by the caller.
+    if (!nearestAtElbowYaw(model, target_torso_m, *options.elbow_yaw_rad, q5, seed, w, best_cost, best))
       return Result<JointVector>::failure(Status::kUnreachable,
                                           "no solution within the joint limits reaches the target at this elbow yaw");
   } else {
-    SwivelProblem pb;
-    const Vec3 e = model.elbowOffset();
-    const double L = model.dimensions().lower_arm_length_m;
-    const Vec3 hw = model.handOffsetFromWrist();
-    double c5, s5;
-    fastSinCos(q5, s5, c5);
-    pb.h = Vec3(L + hw.x(), c5 * hw.y() - s5 * hw.z(), s5 * hw.y() + c5 * hw.z());
-    pb.a = e.norm();
-    pb.cos_psi = e.x() / pb.a;
-    pb.sin_psi = e.y() / pb.a;
-    pb.rho_h = std::sqrt(pb.h.x() * pb.h.x() + pb.h.y() * pb.h.y());
-    pb.inv_rho_h = 1.0 / pb.rho_h;
-    pb.inv_a = 1.0 / pb.a;
-    pb.gamma = fastAtan2(pb.h.y(), pb.h.x());
-    pb.cos_gamma = pb.h.x() / pb.rho_h;
-    pb.sin_gamma = pb.h.y() / pb.rho_h;
-    pb.psi = fastAtan2(e.y(), e.x());
-    pb.P = P;
-    for (int i = 0; i < 4; ++i) {
-      pb.lo[i] = model.lowerLimits()[i];
-      pb.hi[i] = model.upperLimits()[i];
-      pb.w[i] = w.size() == n ? w[i] : 1.0;
-      pb.s[i] = seed[i];
-    }
-    // Elbow circle: |D| = a, |P - D| = |h|.
-    const double b = pb.h.norm();
-    if (dist < 1e-12)
-      return Result<JointVector>::failure(Status::kUnreachable, "target is at the shoulder centre");
-    const Vec3 nrm = P / dist;
-    const double x0 = (pb.a * pb.a - b * b + dist * dist) / (2.0 * dist);
-    const double r2 = pb.a * pb.a - x0 * x0;
-    if (r2 < -1e-12) {
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "target is %.4f m from the shoulder (arm reaches %.4f to %.4f m)", dist,
-                    std::abs(pb.a - b), pb.a + b);
-      return Result<JointVector>::failure(Status::kUnreachable, buf);
-    }
-    pb.r = std::sqrt(std::max(0.0, r2));
-    pb.c = x0 * nrm;
-    // Swivel 0 = elbow towards -z (as elbowSwivelAngle measures it), or towards -x for a vertical axis.
-    Vec3 ref = Vec3(0.0, 0.0, -1.0) + nrm.z() * nrm;
-    if (ref.norm() < 1e-6) ref = Vec3(-1.0, 0.0, 0.0) + nrm.x() * nrm;
-    pb.u = ref.normalized();
-    pb.v = nrm.cross(pb.u);
-    pb.ru = pb.r * pb.u;
-    pb.rv = pb.r * pb.v;
-    pb.J1 = Vec3(P.z(), 0.0, -P.x());
+    const auto pb = swivelProblem(model, target_torso_m, seed, w, q5);
+    if (!pb) return Result<JointVector>::failure(pb.status(), pb.message());
     SwivelBest sb;
-    const bool swivel_ok = solveSwivel(pb, sb);
-    // The in-limit members at the two elbow-yaw limits, in closed form, where they beat `best_cost`. A family
-    // can touch the limits at isolated points (the elbow-yaw and elbow-roll limits at once, near the
-    // stretched elbow) that the sampled swivel search does not see.
-    double best_cost = std::numeric_limits<double>::infinity();
-    auto atYawLimits = [&] {
-      bool found = false;
-      for (double q3 : {pb.lo[2], pb.hi[2]}) {
-        std::array<JointVector, 4> sols;
-        const int ns = positionIkAtElbowYaw(model, target_torso_m, q3, q5, sols);
-        for (int i = 0; i < ns; ++i) {
-          if (!model.withinLimits(sols[i], kLimitSlack)) continue;
-          const JointVector q = model.clampToLimits(sols[i]);
-          const double c = jointDistance2(q, seed, w);
-          if (c < best_cost) {
-            best_cost = c;
-            best = q;
-            found = true;
-          }
-        }
-      }
-      return found;
-    };
-    if (swivel_ok) {
-      for (int i = 0; i < 4; ++i) best[i] = std::clamp(sb.q[i], pb.lo[i], pb.hi[i]);
+    if (solveSwivel(*pb, sb)) {
+      // The swivel search's nearest, and where the elbow roll binds near the stretched elbow, the yaw limits.
+      for (int i = 0; i < 4; ++i) best[i] = std::clamp(sb.q[i], pb->lo[i], pb->hi[i]);
       if (n == 5) best[4] = q5;
       if (sb.near_stretched && sb.roll_binds) {
         best_cost = jointDistance2(best, seed, w);
-        atYawLimits();
+        nearestAtYawLimits(model, target_torso_m, q5, seed, w, best_cost, best);
       }
-    } else {
-      // Last resort for targets whose in-limits family degenerates to a corner of the limits (hand points of
-      // configurations with several joints exactly at a limit): the elbow-yaw limits in closed form, then the
-      // numerical IK with its active set from the least infeasible swivel sample and from the seed.
-      bool found = atYawLimits();
-      NumericalIkOptions no;
-      no.tolerance_m = std::min(options.tolerance_m, 1e-10);
-      for (int attempt = 0; attempt < 2 && !found; ++attempt) {
-        if (attempt == 0 && !std::isfinite(sb.near_margin)) continue;
-        JointVector start = seed;
-        if (attempt == 0)
-          for (int i = 0; i < 4; ++i) start[i] = sb.near_q[i];
-        start = model.clampToLimits(start);
-        if (n == 5) start[4] = q5;
-        const auto r = solveNumericalIk(model, target_torso_m, start, no, nullptr);
-        found = r.ok() && model.withinLimits(r->q) && (n == 4 || r->q[4] == q5);
-        if (found) best = r->q;
-      }
-      if (!found)
-        return Result<JointVector>::failure(Status::kUnreachable,
-                                            "no solution within the joint limits reaches the target");
+    } else if (!nearestAtYawLimits(model, target_torso_m, q5, seed, w, best_cost, best) &&
+               !numericalFallback(model, target_torso_m, seed, q5, sb, options, best)) {
+      return Result<JointVector>::failure(Status::kUnreachable, "no solution within the joint limits reaches the target");
     }
   }
+  // Then polished where it misses by more than the tolerance but less than kPolishBelowM.
   double err = (handPointUrdf(model, best) - target_torso_m).norm();
   if (err > options.tolerance_m && err < kPolishBelowM) polishPosition(model, target_torso_m, options.tolerance_m, best, err);
   if (err > options.tolerance_m) {
