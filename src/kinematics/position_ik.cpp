@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <string>
 
 #include "swivel_search.hpp"
 #include "naograsp/kinematics/forward.hpp"
@@ -135,13 +136,13 @@ bool nearestAtYawLimits(const ArmModel& model, const Vec3& target, double q5, co
   return found;
 }
 
-// The swivel search's problem for `target` (its failure: the target outside the shell the arm reaches).
-Result<SwivelProblem> swivelProblem(const ArmModel& model, const Vec3& target, const JointVector& seed,
-                                    const JointVector& w, double q5) {
+// The swivel search's problem for `target` in `pb`; "" or why there is none (the target outside the shell the
+// arm reaches).
+std::string swivelProblem(const ArmModel& model, const Vec3& target, const JointVector& seed, const JointVector& w,
+                          double q5, SwivelProblem& pb) {
   const int n = model.dof();
   const Vec3 P = target - model.shoulderPosition();
   const double dist = P.norm();
-  SwivelProblem pb;
   const Vec3 e = model.elbowOffset();
   const double L = model.dimensions().lower_arm_length_m;
   const Vec3 hw = model.handOffsetFromWrist();
@@ -167,7 +168,7 @@ Result<SwivelProblem> swivelProblem(const ArmModel& model, const Vec3& target, c
   }
   // Elbow circle: |D| = a, |P - D| = |h|.
   const double b = pb.h.norm();
-  if (dist < 1e-12) return Result<SwivelProblem>::failure(Status::kUnreachable, "target is at the shoulder centre");
+  if (dist < 1e-12) return "target is at the shoulder centre";
   const Vec3 nrm = P / dist;
   const double x0 = (pb.a * pb.a - b * b + dist * dist) / (2.0 * dist);
   const double r2 = pb.a * pb.a - x0 * x0;
@@ -175,7 +176,7 @@ Result<SwivelProblem> swivelProblem(const ArmModel& model, const Vec3& target, c
     char buf[160];
     std::snprintf(buf, sizeof buf, "target is %.4f m from the shoulder (arm reaches %.4f to %.4f m)", dist,
                   std::abs(pb.a - b), pb.a + b);
-    return Result<SwivelProblem>::failure(Status::kUnreachable, buf);
+    return buf;
   }
   pb.r = std::sqrt(std::max(0.0, r2));
   pb.c = x0 * nrm;
@@ -187,7 +188,7 @@ Result<SwivelProblem> swivelProblem(const ArmModel& model, const Vec3& target, c
   pb.ru = pb.r * pb.u;
   pb.rv = pb.r * pb.v;
   pb.J1 = Vec3(P.z(), 0.0, -P.x());
-  return pb;
+  return "";
 }
 
 // Last resort for targets whose in-limits family degenerates to a corner of the limits (hand points of
@@ -241,12 +242,13 @@ Result<JointVector> solvePositionIk(const ArmModel& model, const Vec3& target_to
       return Result<JointVector>::failure(Status::kUnreachable,
                                           "no solution within the joint limits reaches the target at this elbow yaw");
   } else {
-    const auto pb = swivelProblem(model, target_torso_m, seed, w, q5);
-    if (!pb) return Result<JointVector>::failure(pb.status(), pb.message());
+    SwivelProblem pb;
+    if (const std::string why = swivelProblem(model, target_torso_m, seed, w, q5, pb); !why.empty())
+      return Result<JointVector>::failure(Status::kUnreachable, why);
     SwivelBest sb;
-    if (solveSwivel(*pb, sb)) {
+    if (solveSwivel(pb, sb)) {
       // The swivel search's nearest, and where the elbow roll binds near the stretched elbow, the yaw limits.
-      for (int i = 0; i < 4; ++i) best[i] = std::clamp(sb.q[i], pb->lo[i], pb->hi[i]);
+      for (int i = 0; i < 4; ++i) best[i] = std::clamp(sb.q[i], pb.lo[i], pb.hi[i]);
       if (n == 5) best[4] = q5;
       if (sb.near_stretched && sb.roll_binds) {
         best_cost = jointDistance2(best, seed, w);
