@@ -124,7 +124,7 @@ planning::PlanResult runPlanner(const GraspPlannerConfig& pc, const planning::Pl
 }
 
 struct Stages {
-  std::vector<StageTiming>& out;
+  std::vector<StageTime>& out;
   Stopwatch sw;
   void mark(const std::string& stage) {
     out.push_back({stage, sw.elapsedMs()});

@@ -2,6 +2,7 @@
 /// \file Wall-clock stopwatch for reports (never for test assertions).
 
 #include <chrono>
+#include <string>
 
 namespace naograsp {
 
@@ -16,6 +17,12 @@ class Stopwatch {
  private:
   using Clock = std::chrono::steady_clock;
   Clock::time_point start_;
+};
+
+/// One stage's wall time, as the perception pipeline and the grasp run report them.
+struct StageTime {
+  std::string stage;
+  double ms = 0.0;
 };
 
 }  // namespace naograsp

@@ -19,6 +19,7 @@
 
 #include "naograsp/core/error.hpp"
 #include "naograsp/core/rng.hpp"
+#include "naograsp/core/timer.hpp"
 #include "naograsp/core/types.hpp"
 #include "naograsp/perception/cloud.hpp"
 
@@ -201,12 +202,6 @@ struct TargetEstimate {
   double height_m = 0;              ///< Height of the top above the plane.
   std::string center_model = "visible_centroid";  ///< The centre's assumption: "box", "cylinder", "visible_centroid".
   std::string center_reason;        ///< Why that model (and, for the fallback, why no shape model was used).
-};
-
-/// One stage's wall time.
-struct StageTime {
-  std::string stage;
-  double ms = 0;
 };
 
 /// Everything the pipeline produced, for reports and output files. Index sets refer to the input cloud.

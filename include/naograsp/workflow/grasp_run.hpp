@@ -75,12 +75,6 @@ struct RobotState {
   std::string calibration_source = "calibration (T_torso_camera)";
 };
 
-/// One stage's wall time.
-struct StageTiming {
-  std::string stage;
-  double ms = 0.0;
-};
-
 /// Everything a successful run produced.
 struct GraspRun {
   perception::PerceptionResult perception;   ///< Camera-frame perception output.
@@ -124,7 +118,7 @@ struct GraspRun {
   JointTrajectory trajectory;
   TrajectoryCheck check;
   double final_hand_error_m = 0.0;           ///< |FK(joints at p2) - p2|.
-  std::vector<StageTiming> timing;
+  std::vector<StageTime> timing;
   double total_ms = 0.0;
   /// Exact (FCL) state checks of the arm checkers, from the waypoints to the keyframes (the independent
   /// check's own count is check.exact_checks): what the fast checker could not decide.

@@ -1,4 +1,4 @@
-// The second round of the bad-input corpus (issue #14), classes 2 and 6, the parts round 2 left open:
+// Bad values (the bad-input corpus, issue #14, classes 2 and 6):
 // magnitudes validated before Ceres sees them (no glog internals), a calibration file's bad translation
 // named, byte order marks, hues echoed with their range, long and NUL-carrying cells escaped and cut, the
 // work a map config implies refused before it starts, and a map insertion stopped by a signal at once.
@@ -67,7 +67,7 @@ class ScopedEnv {
   bool had_ = false;
 };
 
-class Round2b : public ::testing::Test {
+class BadValues : public ::testing::Test {
  protected:
   void SetUp() override { tmp_ = test::makeTempDir("bad_input_round2b"); }
   void TearDown() override { fs::remove_all(tmp_); }
@@ -79,7 +79,7 @@ class Round2b : public ::testing::Test {
 
 // Class 6: a coordinate far beyond any Kinect range is refused naming file:line:column before LTLS or Ceres
 // run (Ceres and glog printed a pointer and -nan for 1e300), and so is a marker offset beyond the hand.
-TEST_F(Round2b, HugeCoordinatesAndMarkerOffsetsAreRefusedBeforeTheSolvers) {
+TEST_F(BadValues, HugeCoordinatesAndMarkerOffsetsAreRefusedBeforeTheSolvers) {
   std::string text = pairs();
   const std::size_t header = text.find("kx,ky,kz,rx,ry,rz\n");
   ASSERT_NE(header, std::string::npos);
@@ -114,7 +114,7 @@ TEST_F(Round2b, HugeCoordinatesAndMarkerOffsetsAreRefusedBeforeTheSolvers) {
 }
 
 // Class 6: a calibration whose translation is 1e300 fails naming the file and the key, for every consumer.
-TEST_F(Round2b, ACalibrationWithAHugeTranslationNamesTheFileAndKey) {
+TEST_F(BadValues, ACalibrationWithAHugeTranslationNamesTheFileAndKey) {
   std::string text = readFile(calib_);
   const std::regex tr(R"(\n  translation_m: \[[^\]]*\])");
   ASSERT_TRUE(std::regex_search(text, tr)) << "calib/calib.yaml is expected to hold T_torso_camera.translation_m";
@@ -133,7 +133,7 @@ TEST_F(Round2b, ACalibrationWithAHugeTranslationNamesTheFileAndKey) {
 
 // Class 6: a UTF-8 byte order mark (spreadsheets and Windows editors write one) is not part of the first
 // header name or key: the file reads as without it.
-TEST_F(Round2b, ByteOrderMarksAreSkipped) {
+TEST_F(BadValues, ByteOrderMarksAreSkipped) {
   const std::string bom = "\xEF\xBB\xBF";
   writeFileAtomic(tmp_ + "/bom.csv", bom + pairs());
   const test::RunResult c = test::runApp("calibrate --pairs " + q(tmp_ + "/bom.csv") + " --out " + q(tmp_ + "/c.yaml"));
@@ -148,7 +148,7 @@ TEST_F(Round2b, ByteOrderMarksAreSkipped) {
 
 // Class 6: a hue (or saturation, value) out of range is reported as the value given with its range, never
 // as a wrapped-around number (4294967295 was reported as "hue = -1") or as another field's value.
-TEST_F(Round2b, OutOfRangeHsvValuesEchoTheValueAndTheRange) {
+TEST_F(BadValues, OutOfRangeHsvValuesEchoTheValueAndTheRange) {
   const std::string out = " --out " + q(tmp_ + "/o");
   expectRefused("cloud " + q(capture_) + " --target-hsv 4294967295:10,100:255,40:255" + out, 2,
                 R"(option --target-hsv: hue H1 = 4294967295 in '4294967295:10,100:255,40:255' \(must be 0\.\.179\))");
@@ -165,7 +165,7 @@ TEST_F(Round2b, OutOfRangeHsvValuesEchoTheValueAndTheRange) {
 
 // Class 6: a message that echoes a cell stays short and printable: a 10 MB cell is cut, a NUL byte is
 // escaped instead of ending the message.
-TEST_F(Round2b, LongAndNulCellsAreEscapedAndCut) {
+TEST_F(BadValues, LongAndNulCellsAreEscapedAndCut) {
   const std::string head = "kx,ky,kz,rx,ry,rz\n";
   writeFileAtomic(tmp_ + "/long.csv", head + "1," + std::string(10 << 20, 'a') + ",3,4,5,6\n");
   const test::RunResult r = expectRefused("calibrate --pairs " + q(tmp_ + "/long.csv") + " --out " + q(tmp_ + "/c.yaml"), 2,
@@ -182,7 +182,7 @@ TEST_F(Round2b, LongAndNulCellsAreEscapedAndCut) {
 
 // Class 2: a pairs CSV far beyond any calibration (10^6 rows ran minutes without progress) is refused at
 // once above a stated budget, NAOGRASP_MAX_PAIRS (default 200000), naming the file; below it, it runs.
-TEST_F(Round2b, PairsBeyondTheBudgetAreRefusedAtOnce) {
+TEST_F(BadValues, PairsBeyondTheBudgetAreRefusedAtOnce) {
   writeFileAtomic(tmp_ + "/p.csv", pairs());
   {
     ScopedEnv small("NAOGRASP_MAX_PAIRS", "10");
@@ -204,7 +204,7 @@ TEST_F(Round2b, PairsBeyondTheBudgetAreRefusedAtOnce) {
 
 // Class 2: the work a map config implies (rays x cells per ray) and the memory of the cells it may touch
 // are estimated before the first ray and refused above a stated budget, naming the keys.
-TEST_F(Round2b, MapWorkBeyondTheBudgetIsRefusedBeforeItStarts) {
+TEST_F(BadValues, MapWorkBeyondTheBudgetIsRefusedBeforeItStarts) {
   const std::string args = "map " + q(capture_) + " --calib " + q(calib_) + " --out " + q(tmp_ + "/m.bt");
   {
     ScopedEnv small("NAOGRASP_MAX_RAY_STEPS", "1000");
@@ -278,7 +278,7 @@ INSTANTIATE_TEST_SUITE_P(Signals, MapStop, ::testing::Values(SIGINT, SIGTERM),
 #endif
 
 // Class 6: a folder that cannot be read is reported as such, not as missing (root reads everything: skipped).
-TEST_F(Round2b, AnUnreadableCaptureFolderSaysPermissionDenied) {
+TEST_F(BadValues, AnUnreadableCaptureFolderSaysPermissionDenied) {
   if (::geteuid() == 0) GTEST_SKIP() << "running as root: permissions are not enforced";
   fs::create_directory(tmp_ + "/locked");
   fs::create_directory(tmp_ + "/locked/caps");

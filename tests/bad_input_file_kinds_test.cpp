@@ -1,4 +1,4 @@
-// The second round of the bad-input corpus (issue #14): file kinds, names, strictness, budgets. Each case
+// Bad input by file kind, name, strictness and budget (the bad-input corpus, issue #14). Each case
 // runs the naograsp command on an input made here (FIFOs, symlink loops and odd names cannot be stored in
 // git) and asserts the exit status, one printable line naming the file/option/key and the problem, and
 // that the previous outputs are intact and nothing else was written.
@@ -39,7 +39,7 @@ void expectRefused(const std::string& args, int code, const std::string& pattern
 
 std::string q(const std::string& s) { return "'" + s + "'"; }
 
-class Round2 : public ::testing::Test {
+class BadFileKinds : public ::testing::Test {
  protected:
   void SetUp() override { tmp_ = test::makeTempDir("bad_input_round2"); }
   void TearDown() override { fs::remove_all(tmp_); }
@@ -49,7 +49,7 @@ class Round2 : public ::testing::Test {
 };
 
 // Class 3: inputs that are not regular files are refused at once, naming the file and its kind.
-TEST_F(Round2, FifoDeviceDirectoryAndSymlinkLoopInputsAreRefused) {
+TEST_F(BadFileKinds, FifoDeviceDirectoryAndSymlinkLoopInputsAreRefused) {
   const std::string fifo = tmp_ + "/pairs.csv";
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   expectRefused("calibrate --pairs " + q(fifo) + " --out " + q(tmp_ + "/c.yaml"), 2, R"(pairs\.csv: is a FIFO)");
@@ -63,7 +63,7 @@ TEST_F(Round2, FifoDeviceDirectoryAndSymlinkLoopInputsAreRefused) {
 }
 
 // Class 3: an output path that is a symlink or a device is not replaced.
-TEST_F(Round2, OutputOntoASymlinkOrADeviceIsRefusedAndLeavesItIntact) {
+TEST_F(BadFileKinds, OutputOntoASymlinkOrADeviceIsRefusedAndLeavesItIntact) {
   writeFileAtomic(tmp_ + "/precious.pcd", "keep me");
   fs::create_symlink("precious.pcd", tmp_ + "/link.pcd");
   expectRefused("simulate " + q(scene_) + " --out " + q(tmp_ + "/link.pcd"), 2, R"(link\.pcd: exists and is a symbolic link)");
@@ -75,7 +75,7 @@ TEST_F(Round2, OutputOntoASymlinkOrADeviceIsRefusedAndLeavesItIntact) {
 
 // Class 3: a legal long name gets a legal temporary name; odd names stay inside the output folder; a
 // Latin-1 (not UTF-8) name reaches the JSON report escaped.
-TEST_F(Round2, LongOddAndNonUtf8NamesWork) {
+TEST_F(BadFileKinds, LongOddAndNonUtf8NamesWork) {
   const std::string long_name = tmp_ + "/" + std::string(246, 'a') + ".pcd";  // 250 bytes
   const test::RunResult r = test::runApp("simulate " + q(scene_) + " --out " + q(long_name));
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -98,7 +98,7 @@ TEST_F(Round2, LongOddAndNonUtf8NamesWork) {
 }
 
 // Class 3: a scenario's name is not a path.
-TEST_F(Round2, AScenarioNameCannotMakeBenchWriteOutsideItsFolder) {
+TEST_F(BadFileKinds, AScenarioNameCannotMakeBenchWriteOutsideItsFolder) {
   std::string text = readFile(test::sourceDir() + "/tests/data/scenarios/plane2d_two_quads.yaml");
   text = std::regex_replace(text, std::regex("^name: .*$", std::regex::multiline), "name: /../../escaped");
   const std::string work = tmp_ + "/w";
@@ -124,7 +124,7 @@ TEST_F(Round2, AScenarioNameCannotMakeBenchWriteOutsideItsFolder) {
 }
 
 // Class 5: strictness of YAML and PCD.
-TEST_F(Round2, DuplicateKeysHexNumbersAndShortAsciiRowsAreRefused) {
+TEST_F(BadFileKinds, DuplicateKeysHexNumbersAndShortAsciiRowsAreRefused) {
   const std::string grasp = readFile(test::sourceDir() + "/grasp/grasp.yaml");
   ASSERT_NE(grasp.find("\narm:"), std::string::npos) << "grasp.yaml is expected to set arm";
   writeFileAtomic(tmp_ + "/dup.yaml", grasp + "\narm: left\n");
@@ -161,7 +161,7 @@ TEST_F(Round2, DuplicateKeysHexNumbersAndShortAsciiRowsAreRefused) {
 
 // Class 6: a configuration that can never give a path is a configuration error (exit 2 naming the key),
 // not "no path" (exit 3) after the whole planning budget.
-TEST_F(Round2, AJointJumpLimitNoHandEdgeCanMeetIsAConfigurationError) {
+TEST_F(BadFileKinds, AJointJumpLimitNoHandEdgeCanMeetIsAConfigurationError) {
   std::string grasp = readFile(test::sourceDir() + "/grasp/grasp.yaml");
   const std::string res_line = "  resolution_m: 0.004\n";
   const auto at = grasp.find(res_line);
@@ -177,7 +177,7 @@ TEST_F(Round2, AJointJumpLimitNoHandEdgeCanMeetIsAConfigurationError) {
 }
 
 // Class 5: options.
-TEST_F(Round2, SameOutputTwiceAndHugeAnglesAreRefused) {
+TEST_F(BadFileKinds, SameOutputTwiceAndHugeAnglesAreRefused) {
   expectRefused("simulate " + q(scene_) + " --out " + q(tmp_ + "/x") + " --truth " + q(tmp_ + "/x"), 2,
                 R"(option --truth: .*same file as --out)");
   EXPECT_FALSE(fs::exists(tmp_ + "/x"));
@@ -185,7 +185,7 @@ TEST_F(Round2, SameOutputTwiceAndHugeAnglesAreRefused) {
 }
 
 // Class 2: sizes that would exhaust memory are refused before the work starts.
-TEST_F(Round2, ACompressedPcdDeclaringGigabytesAndHugeRunCountsAreRefusedAtOnce) {
+TEST_F(BadFileKinds, ACompressedPcdDeclaringGigabytesAndHugeRunCountsAreRefusedAtOnce) {
   // A valid LZF stream of 4 MB of zeros declaring 500 M points x 12 bytes: refused from the header, in
   // well under a second, by the memory budget (the whole point of the check is not to decompress it).
   perception::Cloud small;

@@ -1,4 +1,4 @@
-// Issue #24, "safe to send, round two": a map the configuration has emptied or hollowed is refused, the
+// The map, the table and the first move as safe to send (issue #24): a map the configuration has emptied or hollowed is refused, the
 // table is an obstacle whatever the map holds, the arm is cut out of the map only where the capture shows
 // it, the first move without the current joints is slow enough from any pose, and calibrations no
 // calibration made are marked unverified and checked for plausibility. Truth comes from the scenes' own
