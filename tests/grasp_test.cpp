@@ -221,7 +221,9 @@ TEST_F(GraspRunTest, TheIndependentCheckSaysTheSameOnOneThreadAndOnSeveral) {
     EXPECT_EQ(one.max_check_spacing_rad, many.max_check_spacing_rad);
     EXPECT_EQ(one.max_sent_velocity_ratio, many.max_sent_velocity_ratio);
     EXPECT_GT(one.exact_checks, 100u);
-    if (t == &bad) EXPECT_FALSE(many.collision_free) << "the folded keyframe hits the torso";
+    if (t == &bad) {
+      EXPECT_FALSE(many.collision_free) << "the folded keyframe hits the torso";
+    }
   }
   setInnerThreads(before);
 }
