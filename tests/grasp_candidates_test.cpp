@@ -137,21 +137,33 @@ TEST(GraspCandidates, EveryCandidateClosesAcrossTheObjectsTrueExtent) {
 // The table as a known solid: no candidate the check accepts has the arm in the table on its final approach,
 // at the grasp or at the lift, decided by FCL on the arm's capsules (not by the check's own sampling); and
 // low grasps whose forearm dips into it are refused with the table named.
-TEST(GraspCandidates, AcceptedCandidatesKeepTheArmOutOfTheTableByFcl) {
-  const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
-  const grasp::HandReach nao = grasp::handReach(grasp::HandModel::nao(kinematics::Side::kRight));
+// The table of the candidate tests (top at z = -0.02, near edge at x = 0.08) and candidate parameters against
+// it: the arm's capsules (the hand's shrunk to the wrist) and the open hand's boxes, as the run has them.
+mapping::Box testTable() {
   mapping::Box table;
-  table.T_torso_box.translation() = Vec3(0.25, -0.10, -0.035);  // top at z = -0.02, near edge at x = 0.08
+  table.T_torso_box.translation() = Vec3(0.25, -0.10, -0.035);
   table.half_extents = Vec3(0.17, 0.35, 0.015);
+  return table;
+}
+grasp::CandidateParams tableParams(const mapping::Box& table) {
   grasp::CandidateParams p;
   p.bottom_clearance_m = 0.0285;
   p.known_solids = {table};
   p.arm_geometry = mapping::defaultArmCollisionConfig(kinematics::Side::kRight);
   p.arm_geometry->hand_radius_m = 0.015;
+  for (const auto& b : grasp::boundingBoxes(grasp::HandModel::nao(kinematics::Side::kRight).approachSolids()))
+    p.open_hand_boxes.push_back(b);
+  return p;
+}
+
+TEST(GraspCandidates, AcceptedCandidatesKeepTheArmOutOfTheTableByFcl) {
+  const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
+  const grasp::HandReach nao = grasp::handReach(grasp::HandModel::nao(kinematics::Side::kRight));
+  const mapping::Box table = testTable();
   // The open hand's boxes too (grown by the margin, as the run's checkers grow them); FCL gets the same boxes
   // as hand solids. At the grasp and the lift the hand is closed: FCL with the closed hand's boxes there.
+  grasp::CandidateParams p = tableParams(table);
   const auto hand_model = grasp::HandModel::nao(kinematics::Side::kRight);
-  for (const auto& b : grasp::boundingBoxes(hand_model.approachSolids())) p.open_hand_boxes.push_back(b);
   mapping::ArmCollisionConfig fcl_config = *p.arm_geometry;
   fcl_config.self_collision = false;
   fcl_config.static_boxes = {table};
@@ -202,15 +214,8 @@ TEST(GraspCandidates, AStraddlingPreGraspIsTakenOnlyWithTheOpenHandClearOfTheObj
   const auto arm = kinematics::ArmModel::nao(kinematics::Side::kRight, 4);
   const auto hand_model = grasp::HandModel::nao(kinematics::Side::kRight);
   const grasp::HandReach nao = grasp::handReach(hand_model);
-  mapping::Box table;
-  table.T_torso_box.translation() = Vec3(0.25, -0.10, -0.035);  // top at z = -0.02
-  table.half_extents = Vec3(0.17, 0.35, 0.015);
-  grasp::CandidateParams p;
-  p.bottom_clearance_m = 0.0285;
-  p.known_solids = {table};
-  p.arm_geometry = mapping::defaultArmCollisionConfig(kinematics::Side::kRight);
-  p.arm_geometry->hand_radius_m = 0.015;
-  for (const auto& b : grasp::boundingBoxes(hand_model.approachSolids())) p.open_hand_boxes.push_back(b);
+  const mapping::Box table = testTable();
+  grasp::CandidateParams p = tableParams(table);
   // The shipped run's candidate grid and fingertip rule.
   const auto shipped = grasp::loadGraspConfig(repo("grasp/grasp.yaml"));
   p.azimuths = shipped.grasp.azimuths;
