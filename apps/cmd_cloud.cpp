@@ -68,7 +68,7 @@ nlohmann::json reportJson(const std::string& file, const Cloud& cloud, const Per
                  {"center_camera_m", toJson(t.center)},
                  {"grasp_point_camera_m", toJson(t.grasp_point)},
                  {"height_m", t.height_m},
-                 {"center_model", t.center_model},
+                 {"center_model", toString(t.center_model)},
                  {"center_reason", t.center_reason},
                  {"selection", r.selection_reason},
                  {"bbox", {{"center_m", toJson(t.box.center)}, {"size_m", toJson(t.box.size_m)},

@@ -59,7 +59,7 @@ nlohmann::json scoreJson(const ObjectScore& s) {
     j["center_to_centroid_mm"] = s.center_to_centroid_mm;
     j["iou"] = s.iou >= 0 ? nlohmann::json(s.iou) : nlohmann::json(nullptr);
     j["plane_angle_deg"] = s.plane_angle_deg >= 0 ? nlohmann::json(s.plane_angle_deg) : nlohmann::json(nullptr);
-    j["center_model"] = s.center_model;
+    j["center_model"] = toString(s.center_model);
     j["center_reason"] = s.center_reason;
     j["centroid_camera_m"] = toJson(s.centroid);
     j["center_camera_m"] = toJson(s.center);
@@ -151,7 +151,7 @@ EvalReport evalReport(const EvalArgs& o, const std::vector<FrameEval>& frames) {
       std::snprintf(line, sizeof line, "%s,%s,%d,%d,%s,%d,%zu,%zu,%.2f,%.2f,%.4f,%.3f,%s,%s\n", f.file.c_str(),
                     f.category.c_str(), t.object, t.colour_unique ? 1 : 0, s ? s->hsv.c_str() : "", s && s->found ? 1 : 0,
                     t.points, s ? s->found_points : 0, s ? s->centroid_error_mm : -1.0, s ? s->center_to_centroid_mm : -1.0,
-                    s ? s->iou : -1.0, s ? s->plane_angle_deg : -1.0, s ? s->center_model.c_str() : "", msg.c_str());
+                    s ? s->iou : -1.0, s ? s->plane_angle_deg : -1.0, s && s->found ? toString(s->center_model) : "", msg.c_str());
       csv_out += line;
     }
   }
@@ -176,7 +176,7 @@ void printEval(const EvalArgs& o, const std::vector<FrameEval>& frames, const Ev
         if (s.found)
           std::printf("%-12s %-10s %3d %-16s %7zu %8.1f %6.3f %6.2f %-10s\n", s.file.c_str(), s.category.c_str(),
                       s.object, s.hsv.c_str(), s.found_points, s.centroid_error_mm, s.iou, s.plane_angle_deg,
-                      s.center_model.c_str());
+                      toString(s.center_model));
         else
           std::printf("%-12s %-10s %3d %-16s not found: %s\n", s.file.c_str(), s.category.c_str(), s.object,
                       s.hsv.c_str(), s.message.c_str());

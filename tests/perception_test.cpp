@@ -499,17 +499,16 @@ TEST(Plane, OnePassAboveBandEqualsAbovePlaneInBothOrientations) {
     ap.max_height_m = 0.3;
     Rng r1(5), r2(5);
     auto plain = fitPlane(c, idx, pp, r1);
-    std::vector<int> fused_above;
-    auto fused = fitPlane(c, idx, pp, r2, &ap, &fused_above);
+    auto fused = fitPlaneAndAbove(c, idx, pp, ap, r2);
     ASSERT_TRUE(plain && fused) << "trial " << trial;
-    EXPECT_EQ(plain.value().inliers, fused.value().inliers);
-    EXPECT_EQ(plain.value().normal, fused.value().normal);
-    const auto expect = abovePlane(c, idx, fused.value(), ap);
-    EXPECT_EQ(fused_above, expect) << "trial " << trial << " orientation " << toString(pp.normal_toward);
+    EXPECT_EQ(plain.value().inliers, fused.value().plane.inliers);
+    EXPECT_EQ(plain.value().normal, fused.value().plane.normal);
+    const auto expect = abovePlane(c, idx, fused.value().plane, ap);
+    EXPECT_EQ(fused.value().above, expect) << "trial " << trial << " orientation " << toString(pp.normal_toward);
     if (pp.normal_toward == NormalToward::kAuto && !organized) {
       // The origin (a camera-frame capture's sensor) lies 1.2 m off the plane: auto faces it, whichever
       // side holds more points.
-      EXPECT_GT(fused.value().d, 0.2) << "trial " << trial;
+      EXPECT_GT(fused.value().plane.d, 0.2) << "trial " << trial;
     } else {
       EXPECT_GT(expect.size(), 100u) << "trial " << trial;
     }
@@ -843,12 +842,12 @@ TEST(Centre, BoxesAndCylindersKeepTheirModelAndCentreOnTheSimulator) {
     // Cylinders within 3 mm; boxes at random yaws within 8 mm (the box model takes the footprint along the
     // viewing direction; the shipped scenes keep 5 mm, SimulatedAccuracy in simulate_test).
     EXPECT_LT((r->target.center - t.center_camera).norm(), cyl ? 0.003 : 0.008)
-        << "trial " << trial << " " << r->target.center_model << ": " << r->target.center_reason;
+        << "trial " << trial << " " << toString(r->target.center_model) << ": " << r->target.center_reason;
     if (cyl) {
       ++cylinder_trials;
-      cylinders_named += r->target.center_model == "cylinder" ? 1 : 0;
+      cylinders_named += r->target.center_model == CenterModel::kCylinder ? 1 : 0;
     } else {
-      ASSERT_EQ(r->target.center_model, "box") << r->target.center_reason;
+      ASSERT_EQ(r->target.center_model, CenterModel::kBox) << r->target.center_reason;
     }
   }
   EXPECT_GE(cylinders_named, cylinder_trials - 1) << "upright cylinders not recognised as cylinders";

@@ -7,7 +7,7 @@ naograsp_module(NAME perception
 # The pipeline's inner loops take square roots of values that are never negative; without errno handling
 # the compiler can vectorise them (measured in bench/perception_bench).
 target_compile_options(naograsp_perception PRIVATE -fno-math-errno)
-# The crease test's row kernels (grow.cpp) select between values instead of branching; the compiler
+# The crease test's row kernels (boundaries.cpp) select between values instead of branching; the compiler
 # vectorises such selects only when it may assume floating-point operations do not trap. The results are
 # the same IEEE values (bench/perception_bench, and the learn-set targets are unchanged).
-set_source_files_properties(grow.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+set_source_files_properties(boundaries.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)

@@ -6,7 +6,7 @@
 #include <array>
 #include <cstring>
 
-#include "naograsp/perception/pipeline.hpp"
+#include "naograsp/perception/color.hpp"
 #include "perception/pixel_rect.hpp"
 
 namespace naograsp::perception {

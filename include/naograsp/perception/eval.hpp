@@ -70,7 +70,7 @@ struct ObjectScore {
   double center_to_centroid_mm = -1;  ///< Estimated whole-object centre vs visible truth centroid.
   double iou = -1;                 ///< With the labelled points (unorganized: those the voxel grid kept; -1 for CSV truth or not found).
   double plane_angle_deg = -1;     ///< Fitted vs labelled table normal (-1 when unknown).
-  std::string center_model;        ///< The centre estimate's assumption (box, cylinder, visible centroid).
+  CenterModel center_model = CenterModel::kVisibleCentroid;  ///< The centre estimate's assumption (when found).
   std::string center_reason;       ///< Why that assumption.
   Vec3 centroid = Vec3::Zero(), center = Vec3::Zero();
   std::vector<int> found_indices;  ///< Target points (for overlays).
