@@ -146,123 +146,149 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
   return growTarget(cloud, seed, buildGrowDomain(cloud, allowed, pre ? *pre : own, plane, p), range, p, neighbour_m);
 }
 
-std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, const GrowDomain& domain,
-                            const HsvRange& range, const GrowParams& p, double neighbour_m) {
-  if (!p.enabled || !cloud.hasColor() || seed.empty()) return seed;
-  if (!cloud.organized()) return growUnorganized(cloud, seed, domain.idx, range, p, domain.hsv, neighbour_m);
-  const int W = int(cloud.width), H = int(cloud.height), w = p.window_px;
-  GrowDomain::Boundaries* bounds = domain.boundaries_.get();
-  std::vector<PixelState> state(cloud.size(), PixelState::kOutside);
-  for (std::size_t k = 0; k < domain.idx.size(); ++k)
-    state[std::size_t(domain.idx[k])] = conflicts(&domain.hsv[3 * k], range, p) ? PixelState::kOther : PixelState::kUnclassified;
-  auto classify = [&](int j) {
-    PixelState& st = state[std::size_t(j)];
-    if (st == PixelState::kOutside && bounds && bounds->inBand(j)) {
-      std::uint8_t v[3];
-      hsvOfPixel(cloud.rgba[std::size_t(j)], v);
-      st = conflicts(v, range, p) ? PixelState::kOther : PixelState::kUnclassified;
-    }
-    if (st == PixelState::kUnclassified) st = bounds && bounds->crease(j) ? PixelState::kCrease : PixelState::kMayJoin;
-  };
-  const float tol2 = float(p.tolerance_m * p.tolerance_m);
-  std::vector<int> stack, grown;
-  for (int i : seed) {
-    if (state[std::size_t(i)] == PixelState::kInTarget) continue;
-    state[std::size_t(i)] = PixelState::kInTarget;
-    stack.push_back(i);
+namespace {
+
+// The growth over an organized cloud, as its steps: flood from the seed (classifying the pixels it meets),
+// take the crease pixels it touched, join small regions of print of another colour, fill enclosed holes,
+// and read the target out sorted. The pixels' states (PixelState) are the steps' shared record.
+class OrganizedGrowth {
+ public:
+  OrganizedGrowth(const Cloud& cloud, const GrowDomain& domain, GrowDomain::Boundaries* bounds, const HsvRange& range,
+                  const GrowParams& p)
+      : cloud_(cloud), bounds_(bounds), range_(range), p_(p), W_(int(cloud.width)), H_(int(cloud.height)),
+        tol2_(float(p.tolerance_m * p.tolerance_m)), state_(cloud.size(), PixelState::kOutside) {
+    for (std::size_t k = 0; k < domain.idx.size(); ++k)
+      state_[std::size_t(domain.idx[k])] =
+          conflicts(&domain.hsv[3 * k], range, p) ? PixelState::kOther : PixelState::kUnclassified;
   }
-  auto near = [&](int i, int j) {
-    const Xyz& a = cloud.xyz[std::size_t(i)];
-    const Xyz& b = cloud.xyz[std::size_t(j)];
+
+  std::vector<int> run(const std::vector<int>& seed) {
+    flood(seed);
+    const std::size_t n_main = grown_.size();
+    takeTouchedCreases();
+    joinSmallPrint(n_main);
+    // The target's rectangle, inclusive (the holes joined lie inside it, so it also bounds the output scan).
+    const Rect rect = boundingRect(cloud_, grown_, 0);
+    const int x0 = rect.x0, y0 = rect.y0, x1 = rect.x1 - 1, y1 = rect.y1 - 1;
+    if (!grown_.empty()) fillHoles(x0, y0, x1, y1);
+    return sortedTarget(x0, y0, x1, y1);
+  }
+
+ private:
+  PixelState& at(int j) { return state_[std::size_t(j)]; }
+
+  bool near(int i, int j) const {
+    const Xyz& a = cloud_.xyz[std::size_t(i)];
+    const Xyz& b = cloud_.xyz[std::size_t(j)];
     const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
-    return dx * dx + dy * dy + dz * dz <= tol2;
-  };
-  // One pass over each grown pixel's window: it classifies the pixels it meets, grows into those that may
-  // join, and notes the crease pixels (kCrease) and other-colour pixels within one pixel (kOther) that it
-  // touches, for the two steps after the growth (which would otherwise scan every window again).
-  std::vector<int> crease_touched, other_touched;
-  auto spread = [&](int i, std::vector<int>* next) {
-    const int x = i % W, y = i / W;
-    for (int yy = std::max(0, y - w); yy <= std::min(H - 1, y + w); ++yy)
-      for (int xx = std::max(0, x - w); xx <= std::min(W - 1, x + w); ++xx) {
-        const int j = yy * W + xx;
-        PixelState st = state[std::size_t(j)];
-        if (st == PixelState::kInTarget || !near(i, j)) continue;
-        if (st == PixelState::kOutside || st == PixelState::kUnclassified) classify(j), st = state[std::size_t(j)];
-        if (st == PixelState::kMayJoin) {
-          state[std::size_t(j)] = PixelState::kInTarget;
-          next->push_back(j);
-        } else if (st == PixelState::kCrease) {
-          crease_touched.push_back(j);
-        } else if (st == PixelState::kOther && std::abs(xx - x) <= 1 && std::abs(yy - y) <= 1) {
-          other_touched.push_back(j);
-        }
-      }
-  };
-  while (!stack.empty()) {
-    const int i = stack.back();
-    stack.pop_back();
-    grown.push_back(i);
-    spread(i, &stack);
+    return dx * dx + dy * dy + dz * dz <= tol2_;
   }
+
+  // A pixel met for the first time: a bottom-band pixel gets its colour verdict, a domain pixel its crease test.
+  void classify(int j) {
+    PixelState& st = at(j);
+    if (st == PixelState::kOutside && bounds_ && bounds_->inBand(j)) {
+      std::uint8_t v[3];
+      hsvOfPixel(cloud_.rgba[std::size_t(j)], v);
+      st = conflicts(v, range_, p_) ? PixelState::kOther : PixelState::kUnclassified;
+    }
+    if (st == PixelState::kUnclassified) st = bounds_ && bounds_->crease(j) ? PixelState::kCrease : PixelState::kMayJoin;
+  }
+
+  // Flood fill from the seed over the pixels that may join. One pass over each grown pixel's window: it
+  // classifies the pixels it meets, grows into those that may join, and notes the crease pixels (kCrease)
+  // and other-colour pixels within one pixel (kOther) that it touches, for the two steps after the growth
+  // (which would otherwise scan every window again).
+  void flood(const std::vector<int>& seed) {
+    std::vector<int> stack;
+    for (int i : seed) {
+      if (at(i) == PixelState::kInTarget) continue;
+      at(i) = PixelState::kInTarget;
+      stack.push_back(i);
+    }
+    const int w = p_.window_px;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      grown_.push_back(i);
+      const int x = i % W_, y = i / W_;
+      for (int yy = std::max(0, y - w); yy <= std::min(H_ - 1, y + w); ++yy)
+        for (int xx = std::max(0, x - w); xx <= std::min(W_ - 1, x + w); ++xx) {
+          const int j = yy * W_ + xx;
+          PixelState st = at(j);
+          if (st == PixelState::kInTarget || !near(i, j)) continue;
+          if (st == PixelState::kOutside || st == PixelState::kUnclassified) classify(j), st = at(j);
+          if (st == PixelState::kMayJoin) {
+            at(j) = PixelState::kInTarget;
+            stack.push_back(j);
+          } else if (st == PixelState::kCrease) {
+            crease_touched_.push_back(j);
+          } else if (st == PixelState::kOther && std::abs(xx - x) <= 1 && std::abs(yy - y) <= 1) {
+            other_touched_.push_back(j);
+          }
+        }
+    }
+  }
+
   // The crease pixels next to the target belong to one side or the other: take those it touches (one step,
   // so the crease still separates the two sides).
-  const std::size_t n_main = grown.size();
-  for (int j : crease_touched)
-    if (state[std::size_t(j)] == PixelState::kCrease) state[std::size_t(j)] = PixelState::kInTarget, grown.push_back(j);
+  void takeTouchedCreases() {
+    for (int j : crease_touched_)
+      if (at(j) == PixelState::kCrease) at(j) = PixelState::kInTarget, grown_.push_back(j);
+  }
+
   // Print of another colour at the target's edge (a picture on its side): a connected region of such
   // pixels reached from the target without crossing a crease joins when it is small beside the target
   // (at most a quarter); a neighbouring object of another colour is as large as an object. The starts are
-  // the other-colour pixels next to the target: those the growth noted, and those next to the crease
-  // pixels just taken. A visited pixel that stays out is marked kOtherLeftOut.
-  {
-    for (std::size_t g = w >= 1 ? n_main : 0; g < grown.size(); ++g) {
-      const int i = grown[g], x = i % W, y = i / W;
-      for (int yy = std::max(0, y - 1); yy <= std::min(H - 1, y + 1); ++yy)
-        for (int xx = std::max(0, x - 1); xx <= std::min(W - 1, x + 1); ++xx) {
-          const int j = yy * W + xx;
-          if (state[std::size_t(j)] == PixelState::kOther && near(i, j)) other_touched.push_back(j);
+  // the other-colour pixels next to the target: those the flood noted, and those next to the crease
+  // pixels just taken (grown_ from n_main on). A visited pixel that stays out is marked kOtherLeftOut.
+  void joinSmallPrint(std::size_t n_main) {
+    for (std::size_t g = p_.window_px >= 1 ? n_main : 0; g < grown_.size(); ++g) {
+      const int i = grown_[g], x = i % W_, y = i / W_;
+      for (int yy = std::max(0, y - 1); yy <= std::min(H_ - 1, y + 1); ++yy)
+        for (int xx = std::max(0, x - 1); xx <= std::min(W_ - 1, x + 1); ++xx) {
+          const int j = yy * W_ + xx;
+          if (at(j) == PixelState::kOther && near(i, j)) other_touched_.push_back(j);
         }
     }
     std::vector<int> comp, st;
-    const std::size_t n0 = grown.size();
-    for (int j0 : other_touched) {
-      if (state[std::size_t(j0)] != PixelState::kOther) continue;
+    const std::size_t n0 = grown_.size();
+    for (int j0 : other_touched_) {
+      if (at(j0) != PixelState::kOther) continue;
       comp.clear();
       st.assign(1, j0);
-      state[std::size_t(j0)] = PixelState::kOtherLeftOut;
+      at(j0) = PixelState::kOtherLeftOut;
       while (!st.empty()) {
         const int q = st.back();
         st.pop_back();
         comp.push_back(q);
-        const int qx = q % W, qy = q / W;
-        for (int y2 = std::max(0, qy - 1); y2 <= std::min(H - 1, qy + 1); ++y2)
-          for (int x2 = std::max(0, qx - 1); x2 <= std::min(W - 1, qx + 1); ++x2) {
-            const int r2 = y2 * W + x2;
-            if (state[std::size_t(r2)] != PixelState::kOther || !near(q, r2)) continue;
-            state[std::size_t(r2)] = PixelState::kOtherLeftOut;
+        const int qx = q % W_, qy = q / W_;
+        for (int y2 = std::max(0, qy - 1); y2 <= std::min(H_ - 1, qy + 1); ++y2)
+          for (int x2 = std::max(0, qx - 1); x2 <= std::min(W_ - 1, qx + 1); ++x2) {
+            const int r2 = y2 * W_ + x2;
+            if (at(r2) != PixelState::kOther || !near(q, r2)) continue;
+            at(r2) = PixelState::kOtherLeftOut;
             st.push_back(r2);
           }
       }
       if (4 * comp.size() <= n0)
-        for (int q : comp) state[std::size_t(q)] = PixelState::kInTarget, grown.push_back(q);
+        for (int q : comp) at(q) = PixelState::kInTarget, grown_.push_back(q);
     }
   }
+
   // Holes: regions not in the target that it encloses (print of another colour, specular spots, crease
-  // specks on a face). A 4-connected region of the target's rectangle that does not reach the rectangle's
-  // edge joins, as far as its pixels are in the domain and at the range of the target around them (a hole
-  // through which the background shows stays out). A neighbouring object is never enclosed.
-  // The target's rectangle, inclusive (the holes joined below lie inside it, so it also bounds the output scan).
-  const Rect rect = boundingRect(cloud, grown, 0);
-  const int x0 = rect.x0, y0 = rect.y0, x1 = rect.x1 - 1, y1 = rect.y1 - 1;
-  if (!grown.empty()) {
+  // specks on a face). A 4-connected region of the target's rectangle [x0, x1] x [y0, y1] that does not
+  // reach the rectangle's edge joins, as far as its pixels are in the domain and at the range of the target
+  // around them (a hole through which the background shows stays out). A neighbouring object is never enclosed.
+  void fillHoles(int x0, int y0, int x1, int y1) {
     const int rw = x1 - x0 + 1, rh = y1 - y0 + 1;
     std::vector<int> comp(std::size_t(rw) * std::size_t(rh), -1);  // -1 unvisited, -2 target
-    for (int i : grown) {
-      const int y = i / W, x = i - y * W;
+    for (int i : grown_) {
+      const int y = i / W_, x = i - y * W_;
       comp[std::size_t(y - y0) * rw + std::size_t(x - x0)] = -2;
     }
-    std::vector<int> stack2, members;
+    auto range = [](const Xyz& t) { return std::sqrt(double(t.x) * t.x + double(t.y) * t.y + double(t.z) * t.z); };
+    std::vector<int> stack, members;
     for (int start = 0; start < rw * rh; ++start) {
       if (comp[std::size_t(start)] != -1) continue;
       members.clear();
@@ -270,10 +296,10 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
       double ring_sum = 0, hole_sum = 0;
       int ring_n = 0, hole_n = 0;
       comp[std::size_t(start)] = start;
-      stack2.assign(1, start);
-      while (!stack2.empty()) {
-        const int q = stack2.back();
-        stack2.pop_back();
+      stack.assign(1, start);
+      while (!stack.empty()) {
+        const int q = stack.back();
+        stack.pop_back();
         members.push_back(q);
         const int qx = q % rw, qy = q / rw;
         if (qx == 0 || qy == 0 || qx == rw - 1 || qy == rh - 1) open = true;
@@ -283,47 +309,67 @@ std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, co
           if (nx < 0 || ny < 0 || nx >= rw || ny >= rh) continue;
           const int o = ny * rw + nx;
           if (comp[std::size_t(o)] == -2) {
-            const Xyz& t = cloud.xyz[std::size_t((y0 + ny) * W + x0 + nx)];
-            ring_sum += std::sqrt(double(t.x) * t.x + double(t.y) * t.y + double(t.z) * t.z), ++ring_n;
+            ring_sum += range(cloud_.xyz[std::size_t((y0 + ny) * W_ + x0 + nx)]), ++ring_n;
           } else if (comp[std::size_t(o)] == -1) {
             comp[std::size_t(o)] = start;
-            stack2.push_back(o);
+            stack.push_back(o);
           }
         }
       }
-      if (open || members.size() > grown.size() / 4) continue;
+      if (open || members.size() > grown_.size() / 4) continue;
       for (int q : members) {
-        const std::size_t i = std::size_t((y0 + q / rw) * W + x0 + q % rw);
-        if (state[i] == PixelState::kOutside) continue;
-        const Xyz& t = cloud.xyz[i];
-        hole_sum += std::sqrt(double(t.x) * t.x + double(t.y) * t.y + double(t.z) * t.z), ++hole_n;
+        const int i = (y0 + q / rw) * W_ + x0 + q % rw;
+        if (at(i) == PixelState::kOutside) continue;
+        hole_sum += range(cloud_.xyz[std::size_t(i)]), ++hole_n;
       }
-      if (hole_n == 0 || ring_n == 0 || std::abs(hole_sum / hole_n - ring_sum / ring_n) > 2 * p.tolerance_m) continue;
+      if (hole_n == 0 || ring_n == 0 || std::abs(hole_sum / hole_n - ring_sum / ring_n) > 2 * p_.tolerance_m) continue;
       for (int q : members) {
-        const int i = (y0 + q / rw) * W + x0 + q % rw;
-        if (state[std::size_t(i)] == PixelState::kOutside) continue;
-        state[std::size_t(i)] = PixelState::kInTarget;
-        grown.push_back(i);
+        const int i = (y0 + q / rw) * W_ + x0 + q % rw;
+        if (at(i) == PixelState::kOutside) continue;
+        at(i) = PixelState::kInTarget;
+        grown_.push_back(i);
       }
     }
   }
+
   // Sorted output by scanning the target's rectangle, branch-free (cheaper than sorting a compact region's
-  // indices, and than testing every pixel of its rows). Every target pixel is in `grown` once, so that is the
+  // indices, and than testing every pixel of its rows). Every target pixel is in grown_ once, so that is the
   // count, and all of them lie in the rectangle.
-  std::vector<int> out;
-  if (grown.empty()) return out;
-  const std::size_t cap = grown.size();
-  out.resize(cap + 1);  // one slot more: the branch-free loop writes one past the last target pixel
-  int* o = out.data();
-  std::size_t m = 0;
-  const PixelState* stp = state.data();
-  for (int y = y0; y <= y1; ++y)
-    for (int j = y * W + x0, e = y * W + x1; j <= e; ++j) {
-      o[m] = j;
-      m += (stp[j] == PixelState::kInTarget) & (m < cap) ? 1 : 0;  // never past the buffer, even if the count were wrong
-    }
-  out.resize(m);
-  return out;
+  std::vector<int> sortedTarget(int x0, int y0, int x1, int y1) const {
+    std::vector<int> out;
+    if (grown_.empty()) return out;
+    const std::size_t cap = grown_.size();
+    out.resize(cap + 1);  // one slot more: the branch-free loop writes one past the last target pixel
+    int* o = out.data();
+    std::size_t m = 0;
+    const PixelState* stp = state_.data();
+    for (int y = y0; y <= y1; ++y)
+      for (int j = y * W_ + x0, e = y * W_ + x1; j <= e; ++j) {
+        o[m] = j;
+        m += (stp[j] == PixelState::kInTarget) & (m < cap) ? 1 : 0;  // never past the buffer, even if the count were wrong
+      }
+    out.resize(m);
+    return out;
+  }
+
+  const Cloud& cloud_;
+  GrowDomain::Boundaries* bounds_;  // null: no boundary test (no creases, no bottom band)
+  const HsvRange& range_;
+  const GrowParams& p_;
+  const int W_, H_;
+  const float tol2_;
+  std::vector<PixelState> state_;
+  std::vector<int> grown_;                          // the target's pixels, in the order they joined
+  std::vector<int> crease_touched_, other_touched_;  // noted by the flood for the steps after it
+};
+
+}  // namespace
+
+std::vector<int> growTarget(const Cloud& cloud, const std::vector<int>& seed, const GrowDomain& domain,
+                            const HsvRange& range, const GrowParams& p, double neighbour_m) {
+  if (!p.enabled || !cloud.hasColor() || seed.empty()) return seed;
+  if (!cloud.organized()) return growUnorganized(cloud, seed, domain.idx, range, p, domain.hsv, neighbour_m);
+  return OrganizedGrowth(cloud, domain, domain.boundaries_.get(), range, p).run(seed);
 }
 
 }  // namespace naograsp::perception
