@@ -10,6 +10,7 @@
 
 #include "naograsp/core/error.hpp"
 #include "naograsp/core/rng.hpp"
+#include "naograsp/planning/plan.hpp"
 #include "naograsp/planning/planner.hpp"
 #include "naograsp/planning/scenario.hpp"
 #include "naograsp/planning/spatial_grid.hpp"
@@ -768,17 +769,54 @@ TEST(Planners, EveryAblationSettingProducesValidPathsAndNeverRisingCosts) {
   }
 }
 
-TEST(Planners, BadSettingsAreRejectedNamingTheField) {
+TEST(Planners, OneErrorRuleBadSettingsAndProblemsComeBackAsInvalidInputNamingTheField) {
+  // Every planner, through its own entry point and through plan(): a status with the reason, no exception.
   const Scenario s = loadScenario(scenarioPath("plane2d_two_quads.yaml"));
   ScenarioChecker chk(s);
-  Rng rng(1);
-  RrtStarSettings st;
-  st.step = -1;
-  try {
-    planRrtStar(s.problem, chk, st, rng, StopCondition::iterations(10));
-    FAIL() << "no error";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("step = -1"), std::string::npos) << e.what();
+  auto expectRefused = [](const PlanResult& r, const std::string& part, const std::string& what) {
+    EXPECT_EQ(r.status, Status::kInvalidInput) << what;
+    EXPECT_NE(r.message.find(part), std::string::npos) << what << ": " << r.message;
+    EXPECT_TRUE(r.path.empty()) << what;
+    EXPECT_EQ(r.iterations, 0u) << what;
+  };
+  const auto stop = StopCondition::iterations(10);
+  {
+    Rng rng(1);
+    RrtSettings st;
+    st.step = -1;
+    PlanResult r;
+    EXPECT_NO_THROW(r = planRrt(s.problem, chk, st, rng, stop));
+    expectRefused(r, "step = -1", "RRT step");
+  }
+  {
+    Rng rng(1);
+    RrtStarSettings st;
+    st.step = -1;
+    PlanResult r;
+    EXPECT_NO_THROW(r = planRrtStar(s.problem, chk, st, rng, stop));
+    expectRefused(r, "step = -1", "RRT* step");
+  }
+  {
+    Rng rng(1);
+    ImprovedRrtStarSettings st;
+    st.tighten_sweeps = 0;
+    PlanResult r;
+    EXPECT_NO_THROW(r = planImprovedRrtStar(s.problem, chk, st, rng, stop));
+    expectRefused(r, "tighten_sweeps", "improved RRT* tighten_sweeps");
+  }
+  PlanProblem bad = s.problem;
+  bad.goal = JointVector::Zero(3);  // one value too many
+  PlanProblem nan = s.problem;
+  nan.start[0] = std::numeric_limits<double>::quiet_NaN();
+  for (const PlannerKind kind : {PlannerKind::kRrt, PlannerKind::kRrtStar, PlannerKind::kImprovedRrtStar}) {
+    PlannerSettings st;
+    st.step = s.step;
+    Rng rng(1);
+    PlanResult r;
+    EXPECT_NO_THROW(r = plan(kind, bad, chk, st, rng, stop));
+    expectRefused(r, "goal has 3", std::string(toString(kind)) + " goal size");
+    EXPECT_NO_THROW(r = plan(kind, nan, chk, st, rng, stop));
+    expectRefused(r, "not finite", std::string(toString(kind)) + " NaN start");
   }
 }
 

@@ -297,7 +297,6 @@ double karamanFrazzoliGamma(const PlanProblem& pb) {
 }
 
 bool checkEndpoints(Context& ctx, PlanResult& r) {
-  ctx.pb.validate();
   auto inside = [&](const JointVector& q) {
     for (int i = 0; i < ctx.dim; ++i)
       if (q[i] < ctx.pb.low[i] || q[i] > ctx.pb.high[i]) return false;
@@ -355,9 +354,9 @@ void offerPath(Context& ctx, PlanResult& r, std::vector<JointVector> path, std::
 PlanResult planRrt(const PlanProblem& problem, const StateChecker& checker, const RrtSettings& settings, Rng& rng,
                    const StopCondition& stop) {
   using namespace detail;
-  settings.validate();
-  Context ctx(problem, checker, rng, stop);
   PlanResult r;
+  if (!acceptInputs(problem, settings, r)) return r;
+  Context ctx(problem, checker, rng, stop);
   if (!checkEndpoints(ctx, r)) return r;
   const int dim = ctx.dim;
   const double cell = settings.step;
@@ -391,9 +390,9 @@ PlanResult planRrt(const PlanProblem& problem, const StateChecker& checker, cons
 PlanResult planRrtStar(const PlanProblem& problem, const StateChecker& checker, const RrtStarSettings& settings,
                        Rng& rng, const StopCondition& stop) {
   using namespace detail;
-  settings.validate();
-  Context ctx(problem, checker, rng, stop);
   PlanResult r;
+  if (!acceptInputs(problem, settings, r)) return r;
+  Context ctx(problem, checker, rng, stop);
   if (!checkEndpoints(ctx, r)) return r;
   const int dim = ctx.dim;
   const double gamma = karamanFrazzoliGamma(problem);

@@ -220,7 +220,26 @@ class Context {
 /// gamma = 1.1 * (2 (1 + 1/d) mu / zeta_d)^(1/d), with mu the volume of the bounds and zeta_d the unit-ball volume.
 double karamanFrazzoliGamma(const PlanProblem& pb);
 
-/// Validates start and goal before planning; fills `r` and returns false if planning cannot start.
+/// The planners' one error rule: a planner never throws for its inputs. Settings out of range, a malformed
+/// problem (sizes, dimension, bounds, non-finite values) and an invalid start or goal all come back before
+/// planning as kInvalidInput with the reason in `message` (the settings' and problem's own ConfigError
+/// text, naming the field). acceptInputs checks the settings and the problem; it runs before a Context is
+/// made (whose buffers assume a well-formed problem).
+template <class Settings>
+bool acceptInputs(const PlanProblem& pb, const Settings& settings, PlanResult& r) {
+  try {
+    settings.validate();
+    pb.validate();
+  } catch (const ConfigError& e) {
+    r.status = Status::kInvalidInput;
+    r.message = e.what();
+    return false;
+  }
+  return true;
+}
+
+/// Validates start and goal (in the bounds, valid) before planning; fills `r` and returns false if planning
+/// cannot start. Call after acceptInputs.
 bool checkEndpoints(Context& ctx, PlanResult& r);
 
 /// Nodes to reserve per tree for a stop condition: the iteration budget (plus root and goal) up to a cap

@@ -138,7 +138,9 @@ struct TreeSnapshot {
 /// Planner output (after OMPL's PlannerStatus plus VAMP's statistics).
 struct PlanResult {
   Status status = Status::kFailed;  ///< kOk (path found), kTimeout (budget spent, no path), kInvalidInput
-                                    ///< (start/goal invalid, checked before planning), kCancelled.
+                                    ///< (settings out of range, malformed problem, or start/goal invalid:
+                                    ///< checked before planning), kCancelled. Planners never throw for
+                                    ///< their inputs: every such problem is this status with its reason.
   std::string message;              ///< Human-readable reason when status != kOk.
   std::vector<JointVector> path;    ///< Start ... first state in the goal ball (empty without a path).
   double cost = std::numeric_limits<double>::infinity();  ///< Length of `path`.
@@ -162,6 +164,8 @@ struct PlanResult {
 };
 
 /// Goal-biased RRT; returns at the first path. Start and goal centre must be valid (else kInvalidInput).
+/// All three planners follow one error rule: bad settings, a malformed problem and an invalid start or goal
+/// give PlanResult::status kInvalidInput with the reason (the field named), never an exception.
 PlanResult planRrt(const PlanProblem& problem, const StateChecker& checker, const RrtSettings& settings, Rng& rng,
                    const StopCondition& stop);
 /// RRT* (one tree, goal bias, ChooseParent + Rewire); anytime until `stop` unless stop_at_first.
