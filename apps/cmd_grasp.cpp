@@ -82,7 +82,7 @@ json reportJson(const GraspOptions& o, const grasp::GraspConfig& c, const workfl
     json g = {{"mode", grasp::toString(c.grasp.mode)}};
     if (c.grasp.mode == grasp::GraspMode::kCandidates) {
       const auto& sh = r.shape;
-      g["shape"] = {{"model", sh.model == grasp::ObjectShape::Model::kCylinder ? "cylinder" : "box"},
+      g["shape"] = {{"model", enumName(sh.model)},
                     {"center_m", toJson(sh.center())}, {"size_m", toJson(sh.size_m)}, {"reason", sh.reason}};
       json list = json::array();
       for (std::size_t i = 0; i < r.candidates.size(); ++i) {
@@ -622,9 +622,8 @@ int runGraspCommand(const GraspOptions& o) {
                                     : "start_joints_deg in " + (o.config.empty() ? std::string("the defaults") : o.config) +
                                           " (no --capture-joints-deg given)";
   if (o.seed >= 0) config.planner.seed = static_cast<std::uint64_t>(o.seed);
-  if (o.grasp_mode == "candidates") config.grasp.mode = grasp::GraspMode::kCandidates;
-  else if (o.grasp_mode == "centre" || o.grasp_mode == "center") config.grasp.mode = grasp::GraspMode::kCentre;
-  else if (!o.grasp_mode.empty()) badOption("--grasp", "'" + o.grasp_mode + "' (must be candidates or centre)");
+  if (!o.grasp_mode.empty() && !tryParseEnum(o.grasp_mode, config.grasp.mode))
+    badOption("--grasp", "'" + o.grasp_mode + "' (must be " + enumChoices<grasp::GraspMode>() + ")");
   const auto calib = loadCalibOption(o.calib, o.allow_rejected_calib);
   const auto cloud = perception::loadPcd(o.capture);
   OutputFolder folder(o.out, "grasp");  // refuses a second writer or a foreign folder before the work
@@ -671,7 +670,7 @@ int runGraspCommand(const GraspOptions& o) {
       std::cout << "grasp: " << grasp::toString(k.kind) << " grasp #" << k.index << " of " << run.candidates.size()
                 << " candidates (" << feasible << " the hand and arm can make), closing on "
                 << std::lround(k.width_m * 1000) << " mm across the "
-                << (run.shape.model == grasp::ObjectShape::Model::kCylinder ? "cylinder" : "box") << "\n";
+                << enumName(run.shape.model) << "\n";
     }
     for (const auto& s : run.segments)
       std::cout << "  " << s.from << " -> " << s.to << ": "

@@ -16,21 +16,9 @@
 
 namespace naograsp::calibration {
 
-const char* toString(Loss loss) {
-  switch (loss) {
-    case Loss::kNone: return "none";
-    case Loss::kHuber: return "huber";
-    case Loss::kCauchy: return "cauchy";
-  }
-  return "?";
-}
+const char* toString(Loss loss) { return enumName(loss); }
 
-Loss lossByName(const std::string& name, const std::string& what) {
-  if (name == "none") return Loss::kNone;
-  if (name == "huber") return Loss::kHuber;
-  if (name == "cauchy") return Loss::kCauchy;
-  throw ConfigError(what + " = '" + name + "' (must be none, huber or cauchy)");
-}
+Loss lossByName(const std::string& name, const std::string& what) { return parseEnum<Loss>(name, what); }
 
 double DepthNoiseModel::cameraSigma(double depth_m) const {
   const double d = std::max(depth_m - z0_m, 0.0);

@@ -96,14 +96,7 @@ double handClearance(const HandSolids& solids, const ObjectShape& shape) {
   return handClearanceBelow(solids, shape, std::numeric_limits<double>::infinity());
 }
 
-const char* toString(GraspCandidate::Kind k) {
-  switch (k) {
-    case GraspCandidate::Kind::kTop: return "top";
-    case GraspCandidate::Kind::kSide: return "side";
-    case GraspCandidate::Kind::kOblique: return "oblique";
-  }
-  return "?";
-}
+const char* toString(GraspCandidate::Kind k) { return enumName(k); }
 
 double ObjectShape::widthAcross(const Vec3& u) const {
   if (model == Model::kCylinder) return size_m.x();

@@ -9,7 +9,7 @@
 
 namespace naograsp::grasp {
 
-const char* toString(PlanningSpace s) { return s == PlanningSpace::kJoint ? "joint" : "cartesian"; }
+const char* toString(PlanningSpace s) { return enumName(s); }
 
 JointVector defaultStartJoints(kinematics::Side side) {
   // grasp/grasp.yaml's start_joints_deg [20, -60, 0, 50] (right arm; the left mirrors roll and yaw).
@@ -23,7 +23,7 @@ JointVector defaultStartJoints(kinematics::Side side) {
   return q;
 }
 
-const char* toString(GraspMode m) { return m == GraspMode::kCandidates ? "candidates" : "centre"; }
+const char* toString(GraspMode m) { return enumName(m); }
 
 GraspConfig defaultGraspConfig(kinematics::Side side) {
   // Every value here is the one grasp/grasp.yaml and grasp/collision.yaml give (grasp_test compares them).
@@ -173,11 +173,7 @@ GraspConfig loadGraspConfig(const std::string& path) {
   if (m.has("grasp")) {
     YamlMap g = m.map("grasp");
     std::string mode;
-    if (g.get("mode", mode)) {
-      if (mode == "candidates") c.grasp.mode = GraspMode::kCandidates;
-      else if (mode == "centre" || mode == "center") c.grasp.mode = GraspMode::kCentre;
-      else g.fail("mode", "= '" + mode + "' (must be candidates or centre)");
-    }
+    if (g.get("mode", mode)) c.grasp.mode = parseEnum<GraspMode>(mode, path + ": grasp.mode");
     g.get("payload_kg", c.grasp.payload_kg);
     double cone_deg = radToDeg(c.grasp.approach_cone_rad);
     if (g.get("approach_cone_deg", cone_deg)) c.grasp.approach_cone_rad = degToRad(cone_deg);
@@ -193,11 +189,7 @@ GraspConfig loadGraspConfig(const std::string& path) {
     std::string name;
     if (p.get("name", name)) c.planner.kind = planning::parsePlannerKind(name, path + ": planner.name");
     std::string space;
-    if (p.get("space", space)) {
-      if (space == "cartesian") c.planner.space = PlanningSpace::kCartesian;
-      else if (space == "joint") c.planner.space = PlanningSpace::kJoint;
-      else p.fail("space", "= '" + space + "' (must be cartesian or joint)");
-    }
+    if (p.get("space", space)) c.planner.space = parseEnum<PlanningSpace>(space, path + ": planner.space");
     p.get("step_m", c.planner.step_m);
     p.get("step_rad", c.planner.step_rad);
     p.get("goal_radius_m", c.planner.goal_radius_m);

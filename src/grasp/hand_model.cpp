@@ -69,14 +69,7 @@ double clampUnit(double h) { return std::isnan(h) ? 0.0 : std::clamp(h, 0.0, 1.0
 
 }  // namespace
 
-const char* toString(Digit d) {
-  switch (d) {
-    case Digit::kFinger1: return "finger1";
-    case Digit::kFinger2: return "finger2";
-    case Digit::kThumb: return "thumb";
-  }
-  return "?";
-}
+const char* toString(Digit d) { return enumName(d); }
 
 int phalanxIndex(Digit d, int i) {
   assert(i >= 0 && i < jointCount(d));

@@ -8,14 +8,14 @@
 
 namespace naograsp::kinematics {
 
-const char* toString(Side side) { return side == Side::kRight ? "right" : "left"; }
+const char* toString(Side side) { return enumName(side); }
 
 Side parseSide(const std::string& text, const std::string& what) {
   std::string t = text;
   std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (t == "right" || t == "r") return Side::kRight;
-  if (t == "left" || t == "l") return Side::kLeft;
-  throw ConfigError(what + ": unknown arm '" + text + "' (must be right or left)");
+  Side side = Side::kRight;
+  if (tryParseEnum(t, side)) return side;
+  throw ConfigError(what + ": unknown arm '" + printableLine(text, 80) + "' (must be " + enumChoices<Side>() + ")");
 }
 
 namespace {

@@ -57,35 +57,11 @@ Sphere readSphere(YamlMap m) {
 
 }  // namespace
 
-const char* toString(ArmPart part) {
-  switch (part) {
-    case ArmPart::kUpperArm: return "upper_arm";
-    case ArmPart::kForearm: return "forearm";
-    case ArmPart::kHand: return "hand";
-  }
-  return "?";
-}
+const char* toString(ArmPart part) { return enumName(part); }
 
-const char* toString(CollisionKind kind) {
-  switch (kind) {
-    case CollisionKind::kNone: return "none";
-    case CollisionKind::kJointLimits: return "joint_limits";
-    case CollisionKind::kSelf: return "self";
-    case CollisionKind::kTable: return "table";
-    case CollisionKind::kStaticBox: return "static_box";
-    case CollisionKind::kMap: return "map";
-    case CollisionKind::kStaticSphere: return "static_sphere";
-    case CollisionKind::kArmOnlyBox: return "arm_only_box";
-  }
-  return "?";
-}
+const char* toString(CollisionKind kind) { return enumName(kind); }
 
-CheckMode parseCheckMode(const std::string& text, const std::string& what) {
-  if (text == "fast") return CheckMode::kFast;
-  if (text == "exact") return CheckMode::kExact;
-  if (text == "fast_then_exact") return CheckMode::kFastThenExact;
-  throw ConfigError(what + " = '" + text + "' (must be fast, exact or fast_then_exact)");
-}
+CheckMode parseCheckMode(const std::string& text, const std::string& what) { return parseEnum<CheckMode>(text, what); }
 
 void ArmCollisionConfig::validate(const std::string& source) const {
   const std::pair<const char*, double> positive[] = {{"upper_arm_radius_m", upper_arm_radius_m},

@@ -69,14 +69,7 @@ bool fitCircle(const std::vector<Eigen::Vector2d>& p, Eigen::Vector2d& c, double
 
 }  // namespace
 
-const char* toString(CenterModel m) {
-  switch (m) {
-    case CenterModel::kVisibleCentroid: return "visible_centroid";
-    case CenterModel::kBox: return "box";
-    case CenterModel::kCylinder: return "cylinder";
-  }
-  return "visible_centroid";
-}
+const char* toString(CenterModel m) { return enumName(m); }
 
 TargetEstimate estimateTarget(const Cloud& cloud, const std::vector<int>& idx, const PlaneFit& plane,
                               const CenterParams& p) {

@@ -28,21 +28,9 @@ void checkHsvRange(const std::string& src, const std::string& key, const HsvRang
   if (r.v_lo > r.v_hi) failAt(src, key + " value V1", r.v_lo, "need V1 <= V2 = " + std::to_string(r.v_hi));
 }
 
-const char* toString(ColorMode m) {
-  switch (m) {
-    case ColorMode::kAuto: return "auto";
-    case ColorMode::kRange: return "range";
-    case ColorMode::kNone: return "none";
-  }
-  return "auto";
-}
+const char* toString(ColorMode m) { return enumName(m); }
 
-ColorMode parseColorMode(const std::string& text, const std::string& what) {
-  if (text == "auto") return ColorMode::kAuto;
-  if (text == "range") return ColorMode::kRange;
-  if (text == "none") return ColorMode::kNone;
-  throw ConfigError(what + " = '" + text + "' (must be auto, range or none)");
-}
+ColorMode parseColorMode(const std::string& text, const std::string& what) { return parseEnum<ColorMode>(text, what); }
 
 bool HsvRange::contains(int h, int s, int v) const {
   const bool hue = h_lo <= h_hi ? (h >= h_lo && h <= h_hi) : (h >= h_lo || h <= h_hi);

@@ -201,20 +201,10 @@ Result<PlaneAndAbove> fitPlaneAndAbove(const Cloud& cloud, const std::vector<int
   return out;
 }
 
-const char* toString(NormalToward n) {
-  switch (n) {
-    case NormalToward::kAuto: return "auto";
-    case NormalToward::kSensor: return "sensor";
-    case NormalToward::kObjects: return "objects";
-  }
-  return "auto";
-}
+const char* toString(NormalToward n) { return enumName(n); }
 
 NormalToward parseNormalToward(const std::string& text, const std::string& what) {
-  if (text == "auto") return NormalToward::kAuto;
-  if (text == "sensor") return NormalToward::kSensor;
-  if (text == "objects") return NormalToward::kObjects;
-  throw ConfigError(what + " = '" + text + "' (must be auto, sensor or objects)");
+  return parseEnum<NormalToward>(text, what);
 }
 
 std::vector<int> abovePlane(const Cloud& cloud, const std::vector<int>& idx, const PlaneFit& plane,

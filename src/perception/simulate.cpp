@@ -12,14 +12,7 @@
 
 namespace naograsp::perception {
 
-const char* toString(Shape s) {
-  switch (s) {
-    case Shape::kBox: return "box";
-    case Shape::kCylinder: return "cylinder";
-    case Shape::kSphere: return "sphere";
-  }
-  return "?";
-}
+const char* toString(Shape s) { return enumName(s); }
 
 int SceneTruth::targetIndex() const {
   for (std::size_t i = 0; i < objects.size(); ++i)
@@ -60,10 +53,7 @@ SceneObject readObject(YamlMap m, const std::string& role) {
   m.require("name", o.name);
   std::string shape = "box";
   if (role != "table") m.get("shape", shape);
-  if (shape == "box") o.shape = Shape::kBox;
-  else if (shape == "cylinder") o.shape = Shape::kCylinder;
-  else if (shape == "sphere") o.shape = Shape::kSphere;
-  else m.fail("shape", "= " + shape + " (must be box, cylinder or sphere)");
+  if (!tryParseEnum(shape, o.shape)) m.fail("shape", "= " + printableLine(shape, 80) + " (must be " + enumChoices<Shape>() + ")");
   std::array<double, 3> c{0, 0, 0}, rpy{0, 0, 0};
   m.require("center_m", c);
   m.get("rpy_rad", rpy);

@@ -2,14 +2,7 @@
 
 namespace naograsp::planning {
 
-const char* toString(PlannerKind kind) {
-  switch (kind) {
-    case PlannerKind::kRrt: return "rrt";
-    case PlannerKind::kRrtStar: return "rrtstar";
-    case PlannerKind::kImprovedRrtStar: return "irrtstar";
-  }
-  return "irrtstar";
-}
+const char* toString(PlannerKind kind) { return enumName(kind); }
 
 const char* label(PlannerKind kind) {
   switch (kind) {
@@ -21,10 +14,7 @@ const char* label(PlannerKind kind) {
 }
 
 PlannerKind parsePlannerKind(const std::string& text, const std::string& what) {
-  if (text == "rrt") return PlannerKind::kRrt;
-  if (text == "rrtstar") return PlannerKind::kRrtStar;
-  if (text == "irrtstar") return PlannerKind::kImprovedRrtStar;
-  throw ConfigError(what + " = '" + text + "' (must be rrt, rrtstar or irrtstar)");
+  return parseEnum<PlannerKind>(text, what);
 }
 
 PlanResult plan(PlannerKind kind, const PlanProblem& problem, const StateChecker& checker,

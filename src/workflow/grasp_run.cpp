@@ -452,7 +452,7 @@ std::string candidateName(const grasp::GraspCandidate& g) {
 /// Why no candidate is left: the measured cause that every one shares, or the best-ranked's.
 std::string noCandidateMessage(const GraspRun& run, const grasp::HandReach& hand, const grasp::CandidateParams& p) {
   const double narrow = grasp::narrowestWidth(run.shape);
-  const std::string model = run.shape.model == grasp::ObjectShape::Model::kCylinder ? "cylinder" : "box";
+  const std::string model = enumName(run.shape.model);
   if (narrow > hand.max_width_m)
     return "no grasp the hand can make: object (" + model + ") " + mmText(narrow) +
            " mm across its narrowest graspable extent, the hand opens " + mmText(hand.max_width_m) + " mm";
@@ -1283,7 +1283,7 @@ Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::S
       run.check.collision_free = false;
       run.check.first_problem = "the open hand enters the target on the final approach (" +
                                 fmtNumber(std::round(-run.final_approach_clearance_m * 1e4) / 10) + " mm inside its " +
-                                std::string(run.shape.model == grasp::ObjectShape::Model::kCylinder ? "cylinder" : "box") + ")";
+                                std::string(enumName(run.shape.model)) + ")";
     }
   }
   const Vec3 p2 = waypoint(run.waypoints, WaypointId::kGrasp).position;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "naograsp/calibration/similarity.hpp"
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/core/error.hpp"
 #include "naograsp/core/types.hpp"
 
@@ -94,6 +95,8 @@ Result<Similarity> solveUmeyama(const PointPairs& pairs);
 
 /// Robust loss of the Ceres refinement.
 enum class Loss { kNone, kHuber, kCauchy };
+inline constexpr EnumName<Loss> kLossNames[] = {{Loss::kNone, "none"}, {Loss::kHuber, "huber"}, {Loss::kCauchy, "cauchy"}};
+constexpr const auto& enumNames(Loss) { return kLossNames; }
 /// "none", "huber", "cauchy".
 const char* toString(Loss loss);
 /// Parses a loss name; throws ConfigError naming `what`.

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/core/types.hpp"
 #include "naograsp/grasp/hand_model.hpp"
 #include "naograsp/kinematics/arm_model.hpp"
@@ -38,6 +39,9 @@ struct ObjectShape {
   /// Signed distance from `p_torso` to the solid (m; negative inside: minus the depth to the surface).
   double signedDistance(const Vec3& p_torso) const;
 };
+inline constexpr EnumName<ObjectShape::Model> kShapeModelNames[] = {{ObjectShape::Model::kBox, "box"},
+                                                                 {ObjectShape::Model::kCylinder, "cylinder"}};
+constexpr const auto& enumNames(ObjectShape::Model) { return kShapeModelNames; }
 /// A cylinder is chosen over the box when its circle fits the visible points clearly better (rms at most
 /// this share of the box's) and the circle is inside the box's footprint.
 inline constexpr double kCylinderRmsShare = 0.6;
@@ -112,6 +116,8 @@ struct GraspCandidate {
   double score = 0.0;                  ///< Higher is better (rankCandidates).
 };
 /// "top", "side" or "oblique".
+inline constexpr EnumName<GraspCandidate::Kind> kGraspKindNames[] = {{GraspCandidate::Kind::kTop, "top"}, {GraspCandidate::Kind::kSide, "side"}, {GraspCandidate::Kind::kOblique, "oblique"}};
+constexpr const auto& enumNames(GraspCandidate::Kind) { return kGraspKindNames; }
 const char* toString(GraspCandidate::Kind k);
 
 struct CandidateParams {

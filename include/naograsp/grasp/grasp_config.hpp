@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string>
 
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/core/types.hpp"
 #include "naograsp/kinematics/arm_model.hpp"
 #include "naograsp/mapping/arm_collision.hpp"
@@ -21,6 +22,8 @@ enum class PlanningSpace {
   kCartesian,  ///< 3-D hand position; every state through position IK and the whole-arm checker (default).
   kJoint,      ///< Joint angles directly (for comparison).
 };
+inline constexpr EnumName<PlanningSpace> kPlanningSpaceNames[] = {{PlanningSpace::kCartesian, "cartesian"}, {PlanningSpace::kJoint, "joint"}};
+constexpr const auto& enumNames(PlanningSpace) { return kPlanningSpaceNames; }
 const char* toString(PlanningSpace s);
 
 /// Planner settings for every planned segment.
@@ -61,6 +64,8 @@ enum class GraspMode {
   kCandidates,  ///< From the object's shape: top and side candidates the hand can make, planned in rank order.
   kCentre,      ///< The paper's: the hand point at the object's centre + grasp_offset_m, from `approach` (comparison).
 };
+inline constexpr EnumName<GraspMode> kGraspModeNames[] = {{GraspMode::kCandidates, "candidates"}, {GraspMode::kCentre, "centre"}, {GraspMode::kCentre, "center"}};
+constexpr const auto& enumNames(GraspMode) { return kGraspModeNames; }
 /// "candidates", "centre".
 const char* toString(GraspMode m);
 

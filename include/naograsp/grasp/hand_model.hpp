@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/core/types.hpp"
 #include "naograsp/kinematics/arm_model.hpp"
 #include "naograsp/mapping/geometry.hpp"
@@ -41,6 +42,8 @@ enum class Digit : int {
   kFinger2 = 1,  ///< RFinger21-23 / LFinger21-23: the finger on the -y side.
   kThumb = 2,    ///< RThumb1-2 / LThumb1-2: the thumb, below the fingers (-z).
 };
+inline constexpr EnumName<Digit> kDigitNames[] = {{Digit::kFinger1, "finger1"}, {Digit::kFinger2, "finger2"}, {Digit::kThumb, "thumb"}};
+constexpr const auto& enumNames(Digit) { return kDigitNames; }
 /// "finger1", "finger2", "thumb".
 const char* toString(Digit d);
 

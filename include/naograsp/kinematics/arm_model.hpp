@@ -7,12 +7,16 @@
 #include <string>
 #include <vector>
 
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/core/types.hpp"
 
 namespace naograsp::kinematics {
 
 /// Which arm.
 enum class Side { kRight, kLeft };
+inline constexpr EnumName<Side> kSideNames[] = {{Side::kRight, "right"}, {Side::kLeft, "left"}, {Side::kRight, "r"},
+                                                {Side::kLeft, "l"}};
+constexpr const auto& enumNames(Side) { return kSideNames; }
 
 /// "right" or "left".
 const char* toString(Side side);

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/core/types.hpp"
 #include "naograsp/kinematics/arm_model.hpp"
 #include "naograsp/mapping/distance_field.hpp"
@@ -31,6 +32,8 @@ class OccupancyMap;
 
 /// The arm's collision parts.
 enum class ArmPart : int { kUpperArm = 0, kForearm = 1, kHand = 2 };
+inline constexpr EnumName<ArmPart> kArmPartNames[] = {{ArmPart::kUpperArm, "upper_arm"}, {ArmPart::kForearm, "forearm"}, {ArmPart::kHand, "hand"}};
+constexpr const auto& enumNames(ArmPart) { return kArmPartNames; }
 /// Number of arm parts.
 inline constexpr int kNumArmParts = 3;
 /// "upper_arm", "forearm", "hand".
@@ -39,6 +42,8 @@ const char* toString(ArmPart part);
 /// What a state collides with (the first one found, cheapest test first). kArmOnlyBox: one of
 /// ArmCollisionConfig::arm_only_boxes (met by the upper arm or the forearm).
 enum class CollisionKind { kNone, kJointLimits, kSelf, kTable, kStaticBox, kMap, kStaticSphere, kArmOnlyBox };
+inline constexpr EnumName<CollisionKind> kCollisionKindNames[] = {{CollisionKind::kNone, "none"}, {CollisionKind::kJointLimits, "joint_limits"}, {CollisionKind::kSelf, "self"}, {CollisionKind::kTable, "table"}, {CollisionKind::kStaticBox, "static_box"}, {CollisionKind::kMap, "map"}, {CollisionKind::kStaticSphere, "static_sphere"}, {CollisionKind::kArmOnlyBox, "arm_only_box"}};
+constexpr const auto& enumNames(CollisionKind) { return kCollisionKindNames; }
 /// "none", "joint_limits", "self", "table", "static_box", "map", "static_sphere", "arm_only_box".
 const char* toString(CollisionKind kind);
 
@@ -254,6 +259,8 @@ enum class CheckMode {
   kExact,          ///< FclArmChecker only.
   kFastThenExact,  ///< Fast first; FCL only where the fast checker reports a collision (= exact answers).
 };
+inline constexpr EnumName<CheckMode> kCheckModeNames[] = {{CheckMode::kFast, "fast"}, {CheckMode::kExact, "exact"}, {CheckMode::kFastThenExact, "fast_then_exact"}};
+constexpr const auto& enumNames(CheckMode) { return kCheckModeNames; }
 /// Parses "fast", "exact", "fast_then_exact". Throws ConfigError naming `what`.
 CheckMode parseCheckMode(const std::string& text, const std::string& what = "check mode");
 

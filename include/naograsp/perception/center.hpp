@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "naograsp/core/types.hpp"
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/perception/cloud.hpp"
 #include "naograsp/perception/plane.hpp"
 
@@ -23,6 +24,8 @@ enum class CenterModel {
   kBox,              ///< A box standing on the plane.
   kCylinder,         ///< An upright cylinder (the visible front is an arc).
 };
+inline constexpr EnumName<CenterModel> kCenterModelNames[] = {{CenterModel::kVisibleCentroid, "visible_centroid"}, {CenterModel::kBox, "box"}, {CenterModel::kCylinder, "cylinder"}};
+constexpr const auto& enumNames(CenterModel) { return kCenterModelNames; }
 /// "visible_centroid", "box", "cylinder" (the names in reports).
 const char* toString(CenterModel m);
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/perception/cloud.hpp"
 
 namespace naograsp::perception {
@@ -32,6 +33,8 @@ enum class ColorMode {
   kRange,  ///< ColorParams::range.
   kNone,   ///< No colour: the above-plane clusters are the candidates.
 };
+inline constexpr EnumName<ColorMode> kColorModeNames[] = {{ColorMode::kAuto, "auto"}, {ColorMode::kRange, "range"}, {ColorMode::kNone, "none"}};
+constexpr const auto& enumNames(ColorMode) { return kColorModeNames; }
 /// "auto", "range", "none".
 const char* toString(ColorMode m);
 /// Parses auto | range | none. Throws ConfigError "<what> = '<text>' (must be auto, range or none)".

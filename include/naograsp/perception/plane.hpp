@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/core/rng.hpp"
 #include "naograsp/core/types.hpp"
 #include "naograsp/perception/cloud.hpp"
@@ -19,6 +20,8 @@ enum class NormalToward {
   kSensor,   ///< Toward the sensor origin.
   kObjects,  ///< Toward the side with more points.
 };
+inline constexpr EnumName<NormalToward> kNormalTowardNames[] = {{NormalToward::kAuto, "auto"}, {NormalToward::kSensor, "sensor"}, {NormalToward::kObjects, "objects"}};
+constexpr const auto& enumNames(NormalToward) { return kNormalTowardNames; }
 /// "auto", "sensor", "objects".
 const char* toString(NormalToward n);
 /// Parses auto | sensor | objects. Throws ConfigError "<what> = '<text>' (must be auto, sensor or objects)".

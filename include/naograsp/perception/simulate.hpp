@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/core/rng.hpp"
 #include "naograsp/core/types.hpp"
 #include "naograsp/perception/cloud.hpp"
@@ -18,6 +19,8 @@ namespace naograsp::perception {
 
 /// Primitive shapes.
 enum class Shape { kBox, kCylinder, kSphere };
+inline constexpr EnumName<Shape> kShapeNames[] = {{Shape::kBox, "box"}, {Shape::kCylinder, "cylinder"}, {Shape::kSphere, "sphere"}};
+constexpr const auto& enumNames(Shape) { return kShapeNames; }
 /// "box", "cylinder", "sphere".
 const char* toString(Shape s);
 

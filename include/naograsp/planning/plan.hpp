@@ -10,12 +10,15 @@
 
 #include <string>
 
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/planning/planner.hpp"
 
 namespace naograsp::planning {
 
 /// The paper's planners.
 enum class PlannerKind { kRrt, kRrtStar, kImprovedRrtStar };
+inline constexpr EnumName<PlannerKind> kPlannerKindNames[] = {{PlannerKind::kRrt, "rrt"}, {PlannerKind::kRrtStar, "rrtstar"}, {PlannerKind::kImprovedRrtStar, "irrtstar"}};
+constexpr const auto& enumNames(PlannerKind) { return kPlannerKindNames; }
 
 /// "rrt", "rrtstar", "irrtstar" (the names configs and options use).
 const char* toString(PlannerKind kind);
