@@ -37,9 +37,10 @@ enum class Status {
 /// Short lower-case name of a status ("ok", "unreachable", ...), used in JSON output.
 const char* toString(Status s);
 
-/// A value, or a status with a human-readable message. `ok()` iff a value is present.
+/// A value, or a status with a human-readable message. `ok()` iff a value is present. [[nodiscard]]: a
+/// returned Result that is dropped is a failure nobody looked at (the compiler warns).
 template <class T>
-class Result {
+class [[nodiscard]] Result {
  public:
   /// Success.
   Result(T value) : value_(std::move(value)), status_(Status::kOk) {}  // NOLINT: implicit by design
