@@ -605,6 +605,47 @@ TEST(Pipeline, ConfigIsStrictAndRoundTrips) {
 }
 
 
+TEST(Pipeline, EveryWrittenNumberIsCheckedAndEveryWrittenNameIsParsed) {
+  // The field tables drive writing, reading and checking: every number toYaml writes is refused, naming its
+  // key, when set far below any valid value (a value of the right type), and every name (an enum) when set to a word that is none.
+  const std::string written = toYaml(PerceptionConfig{});
+  const YAML::Node base = parseYaml(written, "w.yaml");
+  auto loadError = [](const YAML::Node& n) {
+    YAML::Emitter out;
+    out << n;
+    try {
+      perceptionConfigFromYaml(parseYaml(out.c_str(), "p.yaml"), "p.yaml");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  int numbers = 0, names = 0;
+  for (const auto& section : base) {
+    const std::string sec = section.first.as<std::string>();
+    if (!section.second.IsMap()) continue;
+    for (const auto& field : section.second) {
+      const std::string key = field.first.as<std::string>();
+      if (!field.second.IsScalar()) continue;
+      const std::string value = field.second.as<std::string>();
+      if (value == "true" || value == "false") continue;
+      YAML::Node n = YAML::Clone(base);
+      double v = 0;
+      const bool number = YAML::convert<double>::decode(field.second, v);
+      if (!number && sec == "color" && key == "range") continue;  // checked by HsvRangeParsingAndWrapAround
+      n[sec][key] = number ? "-1000000000" : "bogus";  // an integer, so valid for int and double fields alike
+      const std::string msg = loadError(n);
+      EXPECT_NE(msg.find("p.yaml: " + sec + "." + key), std::string::npos) << sec << "." << key << ": " << msg;
+      (number ? numbers : names) += 1;
+    }
+  }
+  EXPECT_GE(numbers, 30);  // every numeric field of the eleven sections
+  EXPECT_EQ(names, 2);     // plane.normal_toward, color.mode
+  // What is written loads back to itself.
+  EXPECT_EQ(toYaml(perceptionConfigFromYaml(base, "w.yaml")), written);
+}
+
+
 // --- Object boundaries, growth, centre models, evaluation ---
 
 // An organized cloud of a depth-image surface z(x, y) seen by a pinhole camera (fx = fy = 525), so that
