@@ -1,6 +1,8 @@
 // The arm collision model, the fast (distance-field) checker and the planning adapter.
 #include "naograsp/mapping/arm_collision.hpp"
 
+#include "naograsp/core/config_table.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -20,16 +22,23 @@ namespace {
 // touching sphere into a "free" answer.
 constexpr double kEps = 1e-6;
 
-std::string num(double v) {
-  std::ostringstream ss;
-  ss << v;
-  return ss.str();
+const config::Fields<ArmCollisionConfig>& collisionFields() {
+  using config::atLeast;
+  using config::greaterThan;
+  using C = ArmCollisionConfig;
+  // A joint step of 1e-3 rad moves the hand at most about 0.3 mm; finer only multiplies the work per edge.
+  static const auto t = config::Fields<C>()
+                            .rule("upper_arm_radius_m", &C::upper_arm_radius_m, greaterThan(0))
+                            .rule("forearm_radius_m", &C::forearm_radius_m, greaterThan(0))
+                            .rule("hand_radius_m", &C::hand_radius_m, greaterThan(0))
+                            .rule("hand_extension_m", &C::hand_extension_m, atLeast(0))
+                            .rule("safety_margin_m", &C::safety_margin_m, atLeast(0))
+                            .range("sphere_spacing_m", &C::sphere_spacing_m, 0.002, 0.1)
+                            .range("motion_resolution_rad", &C::motion_resolution_rad, 0.001, 0.2)
+                            .field("self_collision", &C::self_collision)
+                            .range("field_subdivision", &C::field_subdivision, 1, 4);
+  return t;
 }
-
-void rule(const std::string& source, const std::string& field, double value, bool ok, const char* what) {
-  if (!ok) throw ConfigError(source + ": " + field + " = " + num(value) + " (" + what + ")");
-}
-
 
 Box readBox(YamlMap m) {
   Box b;
@@ -64,37 +73,24 @@ const char* toString(CollisionKind kind) { return enumName(kind); }
 CheckMode parseCheckMode(const std::string& text, const std::string& what) { return parseEnum<CheckMode>(text, what); }
 
 void ArmCollisionConfig::validate(const std::string& source) const {
-  const std::pair<const char*, double> positive[] = {{"upper_arm_radius_m", upper_arm_radius_m},
-                                                     {"forearm_radius_m", forearm_radius_m},
-                                                     {"hand_radius_m", hand_radius_m},
-                                                     {"sphere_spacing_m", sphere_spacing_m},
-                                                     {"motion_resolution_rad", motion_resolution_rad}};
-  for (const auto& [name, v] : positive) rule(source, name, v, std::isfinite(v) && v > 0, "must be > 0");
-  rule(source, "sphere_spacing_m", sphere_spacing_m, sphere_spacing_m >= 0.002 && sphere_spacing_m <= 0.1,
-       "must be in [0.002, 0.1]");
-  // A joint step of 1e-3 rad moves the hand at most about 0.3 mm; finer only multiplies the work per edge.
-  rule(source, "motion_resolution_rad", motion_resolution_rad,
-       motion_resolution_rad >= 1e-3 && motion_resolution_rad <= 0.2, "must be in [0.001, 0.2]");
-  rule(source, "hand_extension_m", hand_extension_m, std::isfinite(hand_extension_m) && hand_extension_m >= 0,
-       "must be >= 0");
-  rule(source, "safety_margin_m", safety_margin_m, std::isfinite(safety_margin_m) && safety_margin_m >= 0,
-       "must be >= 0");
-  rule(source, "field_subdivision", field_subdivision, field_subdivision >= 1 && field_subdivision <= 4,
-       "must be 1..4");
-  rule(source, "torso.half_extents", torso.half_extents.minCoeff(), torso.half_extents.minCoeff() > 0, "must be > 0");
-  rule(source, "head.radius", head.radius, head.radius > 0, "must be > 0");
-  rule(source, "other_shoulder.radius", other_shoulder.radius, other_shoulder.radius > 0, "must be > 0");
+  collisionFields().check(*this, source);
+  auto rule = [&](const std::string& key, double value, bool ok, const char* what) {
+    checkField(source, key, ok, value, what);
+  };
+  rule("torso.half_extents", torso.half_extents.minCoeff(), torso.half_extents.minCoeff() > 0, "must be > 0");
+  rule("head.radius", head.radius, head.radius > 0, "must be > 0");
+  rule("other_shoulder.radius", other_shoulder.radius, other_shoulder.radius > 0, "must be > 0");
   if (has_table)
-    rule(source, "table normal length", table.normal.norm(), std::abs(table.normal.norm() - 1.0) < 1e-9,
+    rule("table normal length", table.normal.norm(), std::abs(table.normal.norm() - 1.0) < 1e-9,
          "must be 1");
   for (std::size_t i = 0; i < static_boxes.size(); ++i)
-    rule(source, "static_boxes[" + std::to_string(i) + "].half_extents", static_boxes[i].half_extents.minCoeff(),
+    rule("static_boxes[" + std::to_string(i) + "].half_extents", static_boxes[i].half_extents.minCoeff(),
          static_boxes[i].half_extents.minCoeff() > 0, "must be > 0");
   for (std::size_t i = 0; i < arm_only_boxes.size(); ++i)
-    rule(source, "arm_only_boxes[" + std::to_string(i) + "].half_extents", arm_only_boxes[i].half_extents.minCoeff(),
+    rule("arm_only_boxes[" + std::to_string(i) + "].half_extents", arm_only_boxes[i].half_extents.minCoeff(),
          arm_only_boxes[i].half_extents.minCoeff() > 0, "must be > 0");
   auto handBox = [&](const std::string& name, const HeldObject& h) {
-    rule(source, name, h.half_extents.minCoeff(),
+    rule(name, h.half_extents.minCoeff(),
          h.half_extents.minCoeff() > 0 && h.half_extents.maxCoeff() <= 0.3 && h.half_extents.allFinite(),
          "must be in (0, 0.3] m");
   };
@@ -115,11 +111,7 @@ std::string toYaml(const ArmCollisionConfig& c) {
   auto box = [&](const Box& b) {
     return "{center: " + v3(b.T_torso_box.translation()) + ", half_extents: " + v3(b.half_extents) + "}";
   };
-  s << "upper_arm_radius_m: " << c.upper_arm_radius_m << "\nforearm_radius_m: " << c.forearm_radius_m
-    << "\nhand_radius_m: " << c.hand_radius_m << "\nhand_extension_m: " << c.hand_extension_m
-    << "\nsafety_margin_m: " << c.safety_margin_m << "\nsphere_spacing_m: " << c.sphere_spacing_m
-    << "\nmotion_resolution_rad: " << c.motion_resolution_rad << "\nself_collision: " << (c.self_collision ? "true" : "false")
-    << "\nfield_subdivision: " << c.field_subdivision << "\ntorso: " << box(c.torso) << "\nhead: {center: "
+  s << collisionFields().block(c) << "torso: " << box(c.torso) << "\nhead: {center: "
     << v3(c.head.center) << ", radius: " << c.head.radius << "}\nother_shoulder: {center: "
     << v3(c.other_shoulder.center) << ", radius: " << c.other_shoulder.radius << "}\n";
   if (c.has_table) s << "table_height_m: " << c.table.offset << "\n";
@@ -158,15 +150,7 @@ ArmCollisionConfig loadArmCollisionConfig(const std::string& path, kinematics::S
   const YAML::Node root = loadYamlFile(path);
   YamlMap m(root, path);
   ArmCollisionConfig c = defaultArmCollisionConfig(side);
-  m.get("upper_arm_radius_m", c.upper_arm_radius_m);
-  m.get("forearm_radius_m", c.forearm_radius_m);
-  m.get("hand_radius_m", c.hand_radius_m);
-  m.get("hand_extension_m", c.hand_extension_m);
-  m.get("safety_margin_m", c.safety_margin_m);
-  m.get("sphere_spacing_m", c.sphere_spacing_m);
-  m.get("motion_resolution_rad", c.motion_resolution_rad);
-  m.get("self_collision", c.self_collision);
-  m.get("field_subdivision", c.field_subdivision);
+  collisionFields().read(m, c);
   if (m.has("torso")) c.torso = readBox(m.map("torso"));
   if (m.has("head")) c.head = readSphere(m.map("head"));
   if (m.has("other_shoulder")) c.other_shoulder = readSphere(m.map("other_shoulder"));
@@ -698,8 +682,8 @@ ArmStateChecker::ArmStateChecker(const ArmStateChecker& base, const ArmCollision
       {"field_subdivision", {config.field_subdivision, base.config_.field_subdivision}}};
   for (const auto& [name, v] : same)
     if (!(v.first == v.second))
-      throw ConfigError(std::string(source) + ": " + name + " = " + num(v.first) + " (must equal the base checker's " +
-                        num(v.second) + ": the map's distance field and the arm's geometry are shared)");
+      throw ConfigError(std::string(source) + ": " + name + " = " + fmtNumber(v.first) + " (must equal the base checker's " +
+                        fmtNumber(v.second) + ": the map's distance field and the arm's geometry are shared)");
   config_.validate(source);
   if (mode_ != CheckMode::kExact)
     fast_ = std::make_unique<FastArmChecker>(arm_, config_, base.fast_ ? base.fast_->sharedField() : nullptr);

@@ -1,6 +1,8 @@
 // The occupancy map over octomap::OcTree, with our fast scan insertion beside OctoMap's stock one.
 #include "naograsp/mapping/occupancy_map.hpp"
 
+#include "naograsp/core/config_table.hpp"
+
 #include <octomap/OcTree.h>
 
 #include <fcntl.h>
@@ -28,16 +30,6 @@
 namespace naograsp::mapping {
 
 namespace {
-
-std::string num(double v) {
-  std::ostringstream ss;
-  ss << v;
-  return ss.str();
-}
-
-void rule(const std::string& source, const char* field, double value, bool ok, const char* what) {
-  if (!ok) throw ConfigError(source + ": " + field + " = " + num(value) + " (" + what + ")");
-}
 
 void applyConfig(octomap::OcTree& tree, const MapConfig& c) {
   tree.setProbHit(c.prob_hit);
@@ -133,48 +125,48 @@ void applySorted(octomap::OcTree& tree, octomap::OcTreeNode* node, bool just_cre
 
 }  // namespace
 
+namespace {
+
+const config::Fields<MapConfig>& mapFields() {
+  using config::rule;
+  static const auto t =
+      config::Fields<MapConfig>()
+          .rule("resolution_m", &MapConfig::resolution_m,
+                rule([](double v) { return v >= 0.002 && v <= 1.0; },
+                     "must be in [0.002, 1] m (finer than the Kinect's depth resolution only multiplies the work)"))
+          .rule("max_range_m", &MapConfig::max_range_m,
+                rule([](double v) { return std::isfinite(v); }, "must be finite; <= 0 means no limit"))
+          .rule("prob_hit", &MapConfig::prob_hit, rule([](double v) { return v > 0.5 && v < 1.0; }, "must be in (0.5, 1)"))
+          .rule("prob_miss", &MapConfig::prob_miss, rule([](double v) { return v > 0.0 && v < 0.5; }, "must be in (0, 0.5)"))
+          .rule("clamp_min", &MapConfig::clamp_min, rule([](double v) { return v > 0.0 && v < 1.0; }, "must be in (0, 1)"))
+          .rule("clamp_max", &MapConfig::clamp_max, rule([](double v) { return v < 1.0; }, "must be in (clamp_min, 1)"))
+          .rule("occupancy_threshold", &MapConfig::occupancy_threshold,
+                rule([](double v) { return v > 0.0 && v < 1.0; }, "must be in (0, 1)"))
+          .rule("exclude_margin_m", &MapConfig::exclude_margin_m,
+                rule([](double v) { return v >= 0.0 && v <= 0.05; },
+                     "must be in [0, 0.05] m: a margin round the target's box and the arm's solids, beyond which "
+                     "other objects would be cut out of the map"));
+  return t;
+}
+
+}  // namespace
+
 void MapConfig::validate(const std::string& source) const {
-  rule(source, "resolution_m", resolution_m, std::isfinite(resolution_m) && resolution_m > 0.0, "must be > 0");
-  rule(source, "resolution_m", resolution_m, resolution_m >= 0.002 && resolution_m <= 1.0,
-       "must be in [0.002, 1] m (finer than the Kinect's depth resolution only multiplies the work)");
-  rule(source, "max_range_m", max_range_m, std::isfinite(max_range_m), "must be finite; <= 0 means no limit");
-  rule(source, "prob_hit", prob_hit, prob_hit > 0.5 && prob_hit < 1.0, "must be in (0.5, 1)");
-  rule(source, "prob_miss", prob_miss, prob_miss > 0.0 && prob_miss < 0.5, "must be in (0, 0.5)");
-  rule(source, "clamp_min", clamp_min, clamp_min > 0.0 && clamp_min < 1.0, "must be in (0, 1)");
-  rule(source, "clamp_max", clamp_max, clamp_max > clamp_min && clamp_max < 1.0, "must be in (clamp_min, 1)");
-  rule(source, "occupancy_threshold", occupancy_threshold, occupancy_threshold > 0.0 && occupancy_threshold < 1.0,
-       "must be in (0, 1)");
-  rule(source, "exclude_margin_m", exclude_margin_m,
-       std::isfinite(exclude_margin_m) && exclude_margin_m >= 0.0 && exclude_margin_m <= 0.05,
-       "must be in [0, 0.05] m: a margin round the target's box and the arm's solids, beyond which other "
-       "objects would be cut out of the map");
+  mapFields().check(*this, source);
+  checkField(source, "clamp_max", clamp_max > clamp_min, clamp_max, "must be in (clamp_min, 1)");
 }
 
 MapConfig loadMapConfig(const std::string& path) {
   const YAML::Node root = loadYamlFile(path);
   YamlMap m(root, path);
   MapConfig c;
-  m.get("resolution_m", c.resolution_m);
-  m.get("max_range_m", c.max_range_m);
-  m.get("prob_hit", c.prob_hit);
-  m.get("prob_miss", c.prob_miss);
-  m.get("clamp_min", c.clamp_min);
-  m.get("clamp_max", c.clamp_max);
-  m.get("occupancy_threshold", c.occupancy_threshold);
-  m.get("exclude_margin_m", c.exclude_margin_m);
+  mapFields().read(m, c);
   m.finish();
   c.validate(path);
   return c;
 }
 
-std::string toYaml(const MapConfig& c) {
-  std::ostringstream s;
-  s.precision(17);
-  s << "resolution_m: " << c.resolution_m << "\nmax_range_m: " << c.max_range_m << "\nprob_hit: " << c.prob_hit
-    << "\nprob_miss: " << c.prob_miss << "\nclamp_min: " << c.clamp_min << "\nclamp_max: " << c.clamp_max
-    << "\noccupancy_threshold: " << c.occupancy_threshold << "\nexclude_margin_m: " << c.exclude_margin_m << "\n";
-  return s.str();
-}
+std::string toYaml(const MapConfig& c) { return mapFields().block(c); }
 
 struct OccupancyMap::Impl {
   std::shared_ptr<octomap::OcTree> tree;

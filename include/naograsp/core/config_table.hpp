@@ -16,6 +16,7 @@
 /// includes yaml-cpp through yaml_util.hpp).
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -43,14 +44,21 @@ inline Rule closedRange(double lo, double hi, bool integer) {
           integer ? "must be " + fmtNumber(lo) + ".." + fmtNumber(hi)
                   : "must be in [" + fmtNumber(lo) + ", " + fmtNumber(hi) + "]"};
 }
-inline Rule greaterThan(double lo) { return {[lo](double v) { return v > lo; }, "must be > " + fmtNumber(lo)}; }
-inline Rule atLeast(double lo) { return {[lo](double v) { return v >= lo; }, "must be >= " + fmtNumber(lo)}; }
+/// Finite and above (at least) `lo`: an infinite radius or margin is as wrong as a negative one.
+inline Rule greaterThan(double lo) {
+  return {[lo](double v) { return std::isfinite(v) && v > lo; }, "must be > " + fmtNumber(lo)};
+}
+inline Rule atLeast(double lo) {
+  return {[lo](double v) { return std::isfinite(v) && v >= lo; }, "must be >= " + fmtNumber(lo)};
+}
 inline Rule openClosed(double lo, double hi) {
   return {[lo, hi](double v) { return v > lo && v <= hi; }, "must be in (" + fmtNumber(lo) + ", " + fmtNumber(hi) + "]"};
 }
 inline Rule closedOpen(double lo, double hi) {
   return {[lo, hi](double v) { return v >= lo && v < hi; }, "must be in [" + fmtNumber(lo) + ", " + fmtNumber(hi) + ")"};
 }
+/// A rule in the caller's words (a range with its reason): "must be in [0.002, 1] m (finer ...)".
+inline Rule rule(std::function<bool(double)> ok, std::string text) { return {std::move(ok), std::move(text)}; }
 inline Rule oddIn(int lo, int hi) {
   return {[lo, hi](double v) { return v >= lo && v <= hi && static_cast<long long>(v) % 2 == 1; },
           "must be odd, " + std::to_string(lo) + ".." + std::to_string(hi)};
@@ -136,6 +144,13 @@ class Fields {
   void check(const S& s, const std::string& source, const std::string& prefix = "") const {
     for (const auto& r : rows_)
       if (r.check) r.check(s, source, prefix + r.key);
+  }
+  /// "key: value\n" per field, in table order (a block mapping at the top of a file).
+  std::string block(const S& s) const {
+    std::string out, text;
+    for (const auto& r : rows_)
+      if (r.write(s, text)) out += r.key + ": " + text + "\n";
+    return out;
   }
   /// "key: value, key: value" in table order.
   std::string flow(const S& s) const {
