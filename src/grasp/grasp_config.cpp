@@ -4,6 +4,7 @@
 
 #include <sstream>
 
+#include "naograsp/core/config_table.hpp"
 #include "naograsp/core/validate.hpp"
 #include "naograsp/core/yaml_util.hpp"
 
@@ -24,6 +25,85 @@ JointVector defaultStartJoints(kinematics::Side side) {
 }
 
 const char* toString(GraspMode m) { return enumName(m); }
+
+namespace {
+
+using config::Fields;
+
+const Fields<GraspChoiceConfig>& graspChoiceFields() {
+  using G = GraspChoiceConfig;
+  static const auto t =
+      Fields<G>()
+          .field("mode", &G::mode)
+          .range("payload_kg", &G::payload_kg, 0, 2)
+          .custom(
+              "approach_cone_deg",  // stored in radians
+              [](YamlMap& m, const std::string& key, G& g) {
+                double deg = 0;
+                if (m.get(key, deg)) g.approach_cone_rad = degToRad(deg);
+              },
+              [](const G& g, std::string& text) {
+                text = config::detail::valueText(radToDeg(g.approach_cone_rad));
+                return true;
+              },
+              [](const G& g, const std::string& source, const std::string& key) {
+                const double deg = radToDeg(g.approach_cone_rad);
+                checkField(source, key, inRange(deg, 1, 90), deg, "must be in [1, 90]");
+              })
+          .range("azimuths", &G::azimuths, 1, 64)
+          .range("heights", &G::heights, 1, 16)
+          .range("max_attempts", &G::max_attempts, 1, 100);
+  return t;
+}
+// Steps and resolutions: sane ranges, which also bound the work per edge (edgePieces never overflows for
+// spans within the arm's reach and joint ranges).
+const Fields<GraspPlannerConfig>& plannerFields() {
+  using P = GraspPlannerConfig;
+  static const auto t =
+      Fields<P>()
+          .field("name", &P::kind)
+          .field("space", &P::space)
+          .range("step_m", &P::step_m, 0.001, 0.5)
+          .range("step_rad", &P::step_rad, 0.001, 3.2)
+          .range("goal_radius_m", &P::goal_radius_m, 0, 0.05)
+          .range("goal_radius_rad", &P::goal_radius_rad, 0, 0.5)
+          .range("resolution_m", &P::resolution_m, 0.0005, 0.05)
+          .range("max_joint_jump_rad", &P::max_joint_jump_rad, 0.001, 3.2)
+          .field("stop_at_first", &P::stop_at_first)
+          .rule("iterations", &P::iterations, config::rule([](double v) { return v >= 1 && v <= 1e8; }, "must be in [1, 1e8]"))
+          .range("time_s", &P::time_s, 0.001, 86400)
+          .field("seed", &P::seed);
+  return t;
+}
+const Fields<TrajectoryConfig>& trajectoryFields() {
+  using T = TrajectoryConfig;
+  static const auto t =
+      Fields<T>()
+          .rule("velocity_fraction", &T::velocity_fraction,
+                config::rule([](double v) { return v > 0 && v <= 2.0 / 3.0; },
+                             "must be in (0, 2/3]: NAOqi's interpolation may peak at 1.5 x the linear speed"))
+          .range("keyframe_spacing_m", &T::keyframe_spacing_m, 0.001, 0.1)
+          .range("min_segment_s", &T::min_segment_s, 0.01, 10)
+          .range("hand_close_s", &T::hand_close_s, 0.1, 10)
+          .range("hand_open_s", &T::hand_open_s, 0.1, 10);
+  return t;
+}
+const Fields<CheckConfig>& checkFields() {
+  static const auto t = Fields<CheckConfig>()
+                            .range("resolution_rad", &CheckConfig::resolution_rad, 0.001, 0.1)
+                            .range("final_tolerance_m", &CheckConfig::final_tolerance_m, 1e-6, 0.05);
+  return t;
+}
+const config::Sections<GraspConfig>& sections() {
+  static const auto t = config::Sections<GraspConfig>()
+                            .section("grasp", &GraspConfig::grasp, graspChoiceFields())
+                            .section("planner", &GraspConfig::planner, plannerFields())
+                            .section("trajectory", &GraspConfig::trajectory, trajectoryFields())
+                            .section("check", &GraspConfig::check, checkFields());
+  return t;
+}
+
+}  // namespace
 
 GraspConfig defaultGraspConfig(kinematics::Side side) {
   // Every value here is the one grasp/grasp.yaml and grasp/collision.yaml give (grasp_test compares them).
@@ -66,21 +146,9 @@ void GraspConfig::validate(const std::string& source_override) const {
   range("approach.distance_m", approach_distance_m, 0, 0.3);
   range("lift_height_m", lift_height_m, 0, 0.3);
   range("place_clearance_m", place_clearance_m, 0, 0.05);
-  range("grasp.payload_kg", grasp.payload_kg, 0, 2);
-  range("grasp.approach_cone_deg", radToDeg(grasp.approach_cone_rad), 1, 90);
-  range("grasp.azimuths", grasp.azimuths, 1, 64);
-  range("grasp.heights", grasp.heights, 1, 16);
-  range("grasp.max_attempts", grasp.max_attempts, 1, 100);
   range("reach_voxel_m", reach_voxel_m, 0.005, 0.05);
-  // Steps and resolutions: sane ranges, which also bound the work per edge (edgePieces never overflows
-  // for spans within the arm's reach and joint ranges).
+  sections().check(*this, source);
   const auto& p = planner;
-  range("planner.step_m", p.step_m, 0.001, 0.5);
-  range("planner.step_rad", p.step_rad, 0.001, 3.2);
-  range("planner.goal_radius_m", p.goal_radius_m, 0, 0.05);
-  range("planner.goal_radius_rad", p.goal_radius_rad, 0, 0.5);
-  range("planner.resolution_m", p.resolution_m, 0.0005, 0.05);
-  range("planner.max_joint_jump_rad", p.max_joint_jump_rad, 0.001, 3.2);
   {
     // A sampled hand edge longer than resolution_m is cut into pieces of at least resolution_m / 2. For a
     // joint change dq the hand point moves at most sum_i lever_i |dq_i| <= lever_sum max|dq| (each lever is
@@ -93,17 +161,6 @@ void GraspConfig::validate(const std::string& source_override) const {
                "must be >= " + fmtNumber(min_jump) + " rad with planner.resolution_m = " + fmtNumber(p.resolution_m) +
                    " m: a hand step of half that moves some joint at least this much, so no hand edge could pass");
   }
-  if (p.iterations == 0 || p.iterations > 100000000) fail("planner.iterations", double(p.iterations), "must be in [1, 1e8]");
-  range("planner.time_s", p.time_s, 0.001, 86400);
-  const auto& t = trajectory;
-  checkField(source, "trajectory.velocity_fraction", t.velocity_fraction > 0 && t.velocity_fraction <= 2.0 / 3.0,
-             t.velocity_fraction, "must be in (0, 2/3]: NAOqi's interpolation may peak at 1.5 x the linear speed");
-  range("trajectory.keyframe_spacing_m", t.keyframe_spacing_m, 0.001, 0.1);
-  range("trajectory.min_segment_s", t.min_segment_s, 0.01, 10);
-  range("trajectory.hand_close_s", t.hand_close_s, 0.1, 10);
-  range("trajectory.hand_open_s", t.hand_open_s, 0.1, 10);
-  range("check.resolution_rad", check.resolution_rad, 0.001, 0.1);
-  range("check.final_tolerance_m", check.final_tolerance_m, 1e-6, 0.05);
   perception.validate(perception_source);
   map.validate(map_source);
   collision.validate(collision_source);
@@ -170,53 +227,9 @@ GraspConfig loadGraspConfig(const std::string& path) {
   c.place_m = readVec3(m, "place_m", c.place_m);
   m.get("place_on_table", c.place_on_table);
   m.get("place_clearance_m", c.place_clearance_m);
-  if (m.has("grasp")) {
-    YamlMap g = m.map("grasp");
-    std::string mode;
-    if (g.get("mode", mode)) c.grasp.mode = parseEnum<GraspMode>(mode, path + ": grasp.mode");
-    g.get("payload_kg", c.grasp.payload_kg);
-    double cone_deg = radToDeg(c.grasp.approach_cone_rad);
-    if (g.get("approach_cone_deg", cone_deg)) c.grasp.approach_cone_rad = degToRad(cone_deg);
-    g.get("azimuths", c.grasp.azimuths);
-    g.get("heights", c.grasp.heights);
-    g.get("max_attempts", c.grasp.max_attempts);
-    g.finish();
-  }
+  sections().read(m, c);
   if (m.get("exclude_margin_m", c.map.exclude_margin_m)) c.map_source = path + " (exclude_margin_m)";
   m.get("reach_voxel_m", c.reach_voxel_m);
-  if (m.has("planner")) {
-    YamlMap p = m.map("planner");
-    std::string name;
-    if (p.get("name", name)) c.planner.kind = planning::parsePlannerKind(name, path + ": planner.name");
-    std::string space;
-    if (p.get("space", space)) c.planner.space = parseEnum<PlanningSpace>(space, path + ": planner.space");
-    p.get("step_m", c.planner.step_m);
-    p.get("step_rad", c.planner.step_rad);
-    p.get("goal_radius_m", c.planner.goal_radius_m);
-    p.get("goal_radius_rad", c.planner.goal_radius_rad);
-    p.get("resolution_m", c.planner.resolution_m);
-    p.get("max_joint_jump_rad", c.planner.max_joint_jump_rad);
-    p.get("stop_at_first", c.planner.stop_at_first);
-    p.get("iterations", c.planner.iterations);
-    p.get("time_s", c.planner.time_s);
-    p.get("seed", c.planner.seed);
-    p.finish();
-  }
-  if (m.has("trajectory")) {
-    YamlMap t = m.map("trajectory");
-    t.get("velocity_fraction", c.trajectory.velocity_fraction);
-    t.get("keyframe_spacing_m", c.trajectory.keyframe_spacing_m);
-    t.get("min_segment_s", c.trajectory.min_segment_s);
-    t.get("hand_close_s", c.trajectory.hand_close_s);
-    t.get("hand_open_s", c.trajectory.hand_open_s);
-    t.finish();
-  }
-  if (m.has("check")) {
-    YamlMap k = m.map("check");
-    k.get("resolution_rad", c.check.resolution_rad);
-    k.get("final_tolerance_m", c.check.final_tolerance_m);
-    k.finish();
-  }
   m.finish();
   c.validate();
   return c;
@@ -241,21 +254,7 @@ GraspConfigFiles toYaml(const GraspConfig& c, const std::string& perception_name
     << "\nlift_height_m: " << c.lift_height_m << "\nplace_m: " << v3(c.place_m)
     << "\nplace_on_table: " << (c.place_on_table ? "true" : "false") << "\nplace_clearance_m: " << c.place_clearance_m
     << "\nreach_voxel_m: " << c.reach_voxel_m << "\n";
-  s << "grasp:\n  mode: " << toString(c.grasp.mode) << "\n  payload_kg: " << c.grasp.payload_kg
-    << "\n  approach_cone_deg: " << radToDeg(c.grasp.approach_cone_rad) << "\n  azimuths: " << c.grasp.azimuths
-    << "\n  heights: " << c.grasp.heights << "\n  max_attempts: " << c.grasp.max_attempts << "\n";
-  const auto& p = c.planner;
-  s << "planner:\n  name: " << planning::toString(p.kind) << "\n  space: " << toString(p.space) << "\n  step_m: " << p.step_m
-    << "\n  step_rad: " << p.step_rad << "\n  goal_radius_m: " << p.goal_radius_m << "\n  goal_radius_rad: "
-    << p.goal_radius_rad << "\n  resolution_m: " << p.resolution_m << "\n  max_joint_jump_rad: " << p.max_joint_jump_rad
-    << "\n  stop_at_first: " << (p.stop_at_first ? "true" : "false") << "\n  iterations: " << p.iterations
-    << "\n  time_s: " << p.time_s << "\n  seed: " << p.seed << "\n";
-  const auto& t = c.trajectory;
-  s << "trajectory:\n  velocity_fraction: " << t.velocity_fraction << "\n  keyframe_spacing_m: " << t.keyframe_spacing_m
-    << "\n  min_segment_s: " << t.min_segment_s << "\n  hand_close_s: " << t.hand_close_s << "\n  hand_open_s: "
-    << t.hand_open_s << "\n";
-  s << "check:\n  resolution_rad: " << c.check.resolution_rad << "\n  final_tolerance_m: " << c.check.final_tolerance_m
-    << "\n";
+  s << sections().blockYaml(c);
   return {s.str(), perception::toYaml(c.perception), mapping::toYaml(c.map), mapping::toYaml(c.collision)};
 }
 

@@ -145,11 +145,11 @@ class Fields {
     for (const auto& r : rows_)
       if (r.check) r.check(s, source, prefix + r.key);
   }
-  /// "key: value\n" per field, in table order (a block mapping at the top of a file).
-  std::string block(const S& s) const {
+  /// "key: value\n" per field, in table order (a block mapping; each line after `indent`).
+  std::string block(const S& s, const std::string& indent = "") const {
     std::string out, text;
     for (const auto& r : rows_)
-      if (r.write(s, text)) out += r.key + ": " + text + "\n";
+      if (r.write(s, text)) out += indent + r.key + ": " + text + "\n";
     return out;
   }
   /// "key: value, key: value" in table order.
@@ -202,7 +202,8 @@ class Sections {
                      [m, f](const C& c, const std::string& source, const std::string& prefix) {
                        f->check(c.*m, source, prefix);
                      },
-                     [m, f](const C& c) { return f->flow(c.*m); }});
+                     [m, f](const C& c) { return f->flow(c.*m); },
+                     [m, f](const C& c) { return f->block(c.*m, "  "); }});
     return *this;
   }
   /// Reads each present section (a mapping whose unknown keys are refused).
@@ -218,6 +219,12 @@ class Sections {
   void check(const C& c, const std::string& source) const {
     for (const auto& r : rows_) r.check(c, source, r.name + ".");
   }
+  /// "name:\n  key: value\n..." per section, in order.
+  std::string blockYaml(const C& c) const {
+    std::string out;
+    for (const auto& r : rows_) out += r.name + ":\n" + r.block(c);
+    return out;
+  }
   /// "name: {key: value, ...}\n" per section, in order.
   std::string flowYaml(const C& c) const {
     std::string out;
@@ -231,6 +238,7 @@ class Sections {
     std::function<void(YamlMap&, C&)> read;
     std::function<void(const C&, const std::string&, const std::string&)> check;
     std::function<std::string(const C&)> flow;
+    std::function<std::string(const C&)> block;
   };
   std::vector<Row> rows_;
 };
