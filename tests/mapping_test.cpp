@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "../src/mapping/distance_transform.hpp"
 #include "naograsp/core/error.hpp"
 #include "naograsp/core/rng.hpp"
 #include "naograsp/core/atomic_file.hpp"

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "../src/perception/lzf.hpp"
 #include "naograsp/core/csv.hpp"
 #include "naograsp/core/error.hpp"
 #include "naograsp/core/rng.hpp"

@@ -11,6 +11,7 @@
 #endif
 
 #include <cstdint>
+#include <new>
 
 namespace naograsp {
 
@@ -45,5 +46,21 @@ void prepareForFirstWrite(void* p, std::size_t bytes) noexcept {
   (void)p;
   (void)bytes;
 }
+
+void* allocateLarge(std::size_t bytes) {
+  constexpr std::size_t kLarge = std::size_t(1) << 20, kHuge = std::size_t(2) << 20;
+  if (bytes < kLarge) {
+    void* p = std::malloc(bytes ? bytes : 1);
+    if (!p) throw std::bad_alloc();
+    return p;
+  }
+  const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+  void* p = nullptr;
+  if (posix_memalign(&p, kHuge, rounded) != 0 || !p) throw std::bad_alloc();
+  prepareForFirstWrite(p, rounded);  // advice only (huge pages, mapped in one call): the memory is the same
+  return p;
+}
+
+void freeLarge(void* p) noexcept { std::free(p); }
 
 }  // namespace naograsp

@@ -43,7 +43,7 @@ const Fields<GraspChoiceConfig>& graspChoiceFields() {
                 if (m.get(key, deg)) g.approach_cone_rad = degToRad(deg);
               },
               [](const G& g, std::string& text) {
-                text = config::detail::valueText(radToDeg(g.approach_cone_rad));
+                text = config::yamlText(radToDeg(g.approach_cone_rad));
                 return true;
               },
               [](const G& g, const std::string& source, const std::string& key) {

@@ -1,5 +1,6 @@
 // The dense distance field: occupancy from the octree, one-cell dilation, separable exact squared EDT.
 #include "naograsp/mapping/distance_field.hpp"
+#include "mapping/distance_transform.hpp"
 
 #include <octomap/OcTree.h>
 
@@ -17,21 +18,6 @@ namespace naograsp::mapping {
 
 namespace detail {
 
-void* allocateLarge(std::size_t bytes) {
-  constexpr std::size_t kLarge = std::size_t(1) << 20, kHuge = std::size_t(2) << 20;
-  if (bytes < kLarge) {
-    void* p = std::malloc(bytes ? bytes : 1);
-    if (!p) throw std::bad_alloc();
-    return p;
-  }
-  const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
-  void* p = nullptr;
-  if (posix_memalign(&p, kHuge, rounded) != 0 || !p) throw std::bad_alloc();
-  prepareForFirstWrite(p, rounded);  // advice only (huge pages, mapped in one call): the memory is the same
-  return p;
-}
-
-void freeLarge(void* p) noexcept { std::free(p); }
 
 namespace {
 
@@ -199,7 +185,7 @@ DistanceField::DistanceField(const OccupancyMap& map, const DistanceFieldParams&
   // The occupied cells' cubes are written directly (the map is sparse: far fewer writes than separable
   // passes over the whole grid, the same set of sites).
   dist_.assign(static_cast<std::size_t>(n), kInf);
-  std::vector<std::uint8_t, detail::LargeAllocator<std::uint8_t>> occ(static_cast<std::size_t>(n), 0);
+  std::vector<std::uint8_t, LargeAllocator<std::uint8_t>> occ(static_cast<std::size_t>(n), 0);
   voxel_ = res;
   vnx_ = nx_ / params.subdivision;
   vny_ = ny_ / params.subdivision;

@@ -1,6 +1,7 @@
 // PCD v0.7 reader/writer. Format reference: PCL's pcd_io.cpp (header keys, the field-by-field layout of
 // binary_compressed data) and liblzf (Marc Lehmann) for the LZF stream format.
 #include "naograsp/perception/pcd_io.hpp"
+#include "perception/lzf.hpp"
 
 #include <algorithm>
 #include <cerrno>

@@ -104,7 +104,7 @@ const Fields<TargetParams>& targetFields() {
                                   if (m.get(key, p.hint_m)) p.use_hint = true;
                                 },
                                 [](const TargetParams& p, std::string& text) {
-                                  text = config::detail::valueText(p.hint_m);
+                                  text = config::yamlText(p.hint_m);
                                   return p.use_hint;
                                 })
                             .rule("ambiguity_ratio", &TargetParams::ambiguity_ratio, openClosed(0, 1))

@@ -104,7 +104,7 @@ std::optional<std::vector<Vec3>> resample(const std::vector<Vec3>& path, double 
 /// Runs the configured planner in the space given by `checker`.
 planning::PlanResult runPlanner(const GraspPlannerConfig& pc, const planning::PlanProblem& problem,
                                 const planning::StateChecker& checker, double step, Rng& rng,
-                                const std::function<bool()>& cancel, bool greedy_shortcut) {
+                                const CancelFn& cancel, bool greedy_shortcut) {
   planning::StopCondition stop;
   stop.max_iterations = pc.iterations;
   stop.max_time_s = pc.time_s;
@@ -233,7 +233,7 @@ SegR plannerFailure(const SegmentResult& seg, const std::string& space) {
 /// are close together.
 SegR jointSegment(const std::string& from, const std::string& to, const JointVector& qa, const JointVector& qb,
                   const kinematics::ArmModel& arm, Phase& ph, const GraspConfig& config, Rng& rng,
-                  const std::function<bool()>& cancel) {
+                  const CancelFn& cancel) {
   SegmentResult seg;
   seg.from = from;
   seg.to = to;
@@ -304,7 +304,7 @@ SegR approachSegment(const std::string& from, const std::string& to, const Vec3&
 /// configured planner; then IK with continuity along the resampled hand path.
 SegR handSegment(const std::string& from, const std::string& to, const Vec3& a, const Vec3& b, const JointVector& qa,
                  const kinematics::ArmModel& arm, Phase& phase, const GraspConfig& config, Rng& rng,
-                 const std::function<bool()>& cancel) {
+                 const CancelFn& cancel) {
   SegmentResult seg;
   seg.from = from;
   seg.to = to;
@@ -901,7 +901,7 @@ std::vector<grasp::GraspCandidate> rankedCandidates(const grasp::ObjectShape& sh
 }
 
 Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
-                          const GraspConfig& config_in, const RobotState& current, const std::function<bool()>& cancel) {
+                          const GraspConfig& config_in, const RobotState& current, const CancelFn& cancel) {
   using R = Result<GraspRun>;
   Stopwatch total;
   GraspRun run;

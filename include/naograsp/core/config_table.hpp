@@ -64,17 +64,17 @@ inline Rule oddIn(int lo, int hi) {
           "must be odd, " + std::to_string(lo) + ".." + std::to_string(hi)};
 }
 
-namespace detail {
-
-inline std::string number(double v) {
+/// A number with 17 significant digits (reads back to the same double).
+inline std::string yamlNumber(double v) {
   std::ostringstream s;
   s.precision(17);
   s << v;
   return s.str();
 }
 
+/// A value as YAML text: true/false, an enum's name, an integer, a number (yamlNumber), [a, b, c].
 template <class T>
-std::string valueText(const T& v) {
+std::string yamlText(const T& v) {
   if constexpr (std::is_same_v<T, bool>) {
     return v ? "true" : "false";
   } else if constexpr (std::is_enum_v<T>) {
@@ -82,16 +82,17 @@ std::string valueText(const T& v) {
   } else if constexpr (std::is_integral_v<T>) {
     return std::to_string(v);
   } else if constexpr (std::is_floating_point_v<T>) {
-    return number(v);
+    return yamlNumber(v);
   } else {  // std::array<double, N>
     std::string out = "[";
-    for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + number(v[i]);
+    for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + yamlNumber(v[i]);
     return out + "]";
   }
 }
 
+/// Reads `key` into `out` when present: enums by name (the message names the key), numbers, flags, arrays.
 template <class T>
-void readValue(YamlMap& m, const std::string& key, T& out) {
+void readField(YamlMap& m, const std::string& key, T& out) {
   if constexpr (std::is_enum_v<T>) {
     std::string text;
     if (m.get(key, text)) out = parseEnum<T>(text, m.source() + ": " + m.prefix() + key);
@@ -102,8 +103,6 @@ void readValue(YamlMap& m, const std::string& key, T& out) {
     m.get(key, out);
   }
 }
-
-}  // namespace detail
 
 /// The field table of struct S.
 template <class S>
@@ -178,9 +177,9 @@ class Fields {
           checkField(source, k, rule.ok(v), v, rule.text);
         };
     }
-    rows_.push_back({key, [m](YamlMap& y, const std::string& k, S& s) { detail::readValue(y, k, s.*m); },
+    rows_.push_back({key, [m](YamlMap& y, const std::string& k, S& s) { readField(y, k, s.*m); },
                      [m](const S& s, std::string& text) {
-                       text = detail::valueText(s.*m);
+                       text = yamlText(s.*m);
                        return true;
                      },
                      std::move(check)});

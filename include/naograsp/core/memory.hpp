@@ -2,6 +2,7 @@
 /// \file Heap behaviour: for programs that time contenders one after another, and for big buffers filled once.
 
 #include <cstddef>
+#include <new>
 
 namespace naograsp {
 
@@ -16,5 +17,27 @@ void keepFreedMemory();
 /// about 6 us, which made the first touch of a 4.9 MB capture's buffers 15 ms. Advice only: the memory and
 /// its contents are the same either way, and kernels without the advice fault the pages in as before.
 void prepareForFirstWrite(void* p, std::size_t bytes) noexcept;
+
+/// Memory for large arrays that are filled once and then only read (the field): blocks of 1 MiB and more
+/// are 2 MiB-aligned and marked for transparent huge pages where Linux offers them, so that a field of a
+/// few megabytes costs a handful of page faults instead of one per 4 KiB page (measured here: about 30 ms
+/// of faults for a 7.6 MB field, most of building it). Elsewhere, or below 1 MiB, plain heap memory.
+void* allocateLarge(std::size_t bytes);
+/// Frees what allocateLarge returned.
+void freeLarge(void* p) noexcept;
+/// std::allocator-compatible wrapper of allocateLarge / freeLarge.
+template <typename T>
+struct LargeAllocator {
+  using value_type = T;
+  LargeAllocator() = default;
+  template <typename U>
+  LargeAllocator(const LargeAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) { return static_cast<T*>(allocateLarge(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t) noexcept { freeLarge(p); }
+  template <typename U>
+  bool operator==(const LargeAllocator<U>&) const noexcept { return true; }
+  template <typename U>
+  bool operator!=(const LargeAllocator<U>&) const noexcept { return false; }
+};
 
 }  // namespace naograsp

@@ -12,35 +12,12 @@
 #include <cstdint>
 #include <vector>
 
+#include "naograsp/core/memory.hpp"
 #include "naograsp/core/types.hpp"
 
 namespace naograsp::mapping {
 
 class OccupancyMap;
-
-namespace detail {
-/// Memory for large arrays that are filled once and then only read (the field): blocks of 1 MiB and more
-/// are 2 MiB-aligned and marked for transparent huge pages where Linux offers them, so that a field of a
-/// few megabytes costs a handful of page faults instead of one per 4 KiB page (measured here: about 30 ms
-/// of faults for a 7.6 MB field, most of building it). Elsewhere, or below 1 MiB, plain heap memory.
-void* allocateLarge(std::size_t bytes);
-/// Frees what allocateLarge returned.
-void freeLarge(void* p) noexcept;
-/// std::allocator-compatible wrapper of allocateLarge / freeLarge.
-template <typename T>
-struct LargeAllocator {
-  using value_type = T;
-  LargeAllocator() = default;
-  template <typename U>
-  LargeAllocator(const LargeAllocator<U>&) noexcept {}
-  T* allocate(std::size_t n) { return static_cast<T*>(allocateLarge(n * sizeof(T))); }
-  void deallocate(T* p, std::size_t) noexcept { freeLarge(p); }
-  template <typename U>
-  bool operator==(const LargeAllocator<U>&) const noexcept { return true; }
-  template <typename U>
-  bool operator!=(const LargeAllocator<U>&) const noexcept { return false; }
-};
-}  // namespace detail
 
 /// Settings of a distance field.
 struct DistanceFieldParams {
@@ -101,25 +78,10 @@ class DistanceField {
   double cell_ = 0, inv_cell_ = 0;
   std::int64_t nx_ = 0, ny_ = 0, nz_ = 0;
   std::size_t occupied_cells_ = 0;
-  std::vector<float, detail::LargeAllocator<float>> dist_;
+  std::vector<float, LargeAllocator<float>> dist_;
   double voxel_ = 0;
   std::int64_t vnx_ = 0, vny_ = 0, vnz_ = 0;
   std::vector<std::uint8_t> vox_;
 };
-
-namespace detail {
-/// In place, the exact 1-D squared distance transform (Felzenszwalb-Huttenlocher lower envelope of
-/// parabolas) of the `n` values f[0], f[stride], ... (large values = no site). Scratch of n (v, d) and
-/// n + 1 (z) entries is passed in.
-void squaredDistance1d(float* f, std::int64_t n, std::int64_t stride, float* d, std::int64_t* v, float* z);
-/// squaredDistance1d of a line whose values are all 0 (site) or infinity (contiguous, n values), by two
-/// scans for the nearest site (the same values: squares of integer distances, exact in float).
-void squaredDistanceToSites1d(float* f, std::int64_t n);
-/// squaredDistance1d of a line of `n` values that are infinite except at the `count` increasing positions
-/// pos[i] (values val[i]): the same results, written to out[q * out_stride] (q < n), in O(count + n).
-/// Scratch of count (v) and count + 1 (z) entries is passed in.
-void squaredDistanceSparse1d(const std::int64_t* pos, const float* val, std::int64_t count, std::int64_t n, float* out,
-                             std::int64_t out_stride, std::int64_t* v, float* z);
-}  // namespace detail
 
 }  // namespace naograsp::mapping

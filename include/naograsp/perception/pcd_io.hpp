@@ -25,11 +25,4 @@ void savePcd(const std::string& path, const Cloud& cloud, PcdEncoding encoding =
 /// The bytes savePcd would write.
 std::string encodePcd(const Cloud& cloud, PcdEncoding encoding);
 
-namespace detail {
-/// LZF (liblzf format, as PCL uses). Decompresses into exactly `out_size` bytes or returns false.
-bool lzfDecompress(const unsigned char* in, std::size_t in_size, unsigned char* out, std::size_t out_size);
-/// Compresses `in`; output is liblzf-compatible.
-std::string lzfCompress(const unsigned char* in, std::size_t in_size);
-}  // namespace detail
-
 }  // namespace naograsp::perception

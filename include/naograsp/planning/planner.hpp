@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/progress.hpp"
 #include "naograsp/core/rng.hpp"
 #include "naograsp/core/types.hpp"
 #include "naograsp/planning/state_checker.hpp"
@@ -48,7 +49,7 @@ struct PlanProblem {
 struct StopCondition {
   std::uint64_t max_iterations = std::numeric_limits<std::uint64_t>::max();  ///< Iteration budget.
   double max_time_s = std::numeric_limits<double>::infinity();                ///< Time budget (s).
-  std::function<bool()> cancel;  ///< Optional: returns true to stop (e.g. on SIGINT). Polled every 64 iterations.
+  CancelFn cancel;  ///< Optional: returns true to stop (e.g. on SIGINT). Polled every 64 iterations.
 
   /// Only an iteration budget.
   static StopCondition iterations(std::uint64_t n);

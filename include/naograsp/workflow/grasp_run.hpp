@@ -204,6 +204,6 @@ Result<std::vector<Waypoint>> checkWaypoints(const Vec3& target_center_torso, co
 /// may be sent), kCancelled (`cancel` returned true).
 Result<GraspRun> runGrasp(const perception::Cloud& capture, const calibration::Similarity& T_torso_camera,
                           const GraspConfig& config, const RobotState& current = {},
-                          const std::function<bool()>& cancel = {});
+                          const CancelFn& cancel = {});
 
 }  // namespace naograsp::workflow
