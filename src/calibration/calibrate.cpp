@@ -71,8 +71,8 @@ std::size_t pairsBudget() {
 
 PointPairs readPairsCsv(const std::string& path) {
   const std::string text = readFile(path);
-  // The work is linear but not small (LTLS + Ceres + covariance: about 15 us per pair here, 10^5 pairs in
-  // 2 s, 10^6 in 40 s): a calibration needs tens of pairs, so a file of many more is refused at once.
+  // The work is linear but not small (LTLS + Ceres + covariance per pair; calibration_bench measures it): a
+  // calibration needs tens of pairs, so a file of many more is refused at once.
   const std::size_t budget = pairsBudget();
   const std::size_t lines = std::size_t(std::count(text.begin(), text.end(), '\n'));
   if (lines > budget + 1000)

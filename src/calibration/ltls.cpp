@@ -152,7 +152,7 @@ Result<LtlsResult> solveLtls(const PointPairs& pairs, const LtlsSettings& settin
   // orthonormal, so M and R have the same singular values and right singular vectors (the TLS step) and
   // ||A x + l|| = ||R_A x + r_l|| (the LS step). R is accumulated over chunks of rows (TSQR), so an
   // iteration costs O(n) with about 100 KiB of scratch instead of SVDs of fresh 3n x 8 copies (10^6
-  // points: 190 MB per copy; page faults and the big SVDs took 90 us per point).
+  // points: 190 MB per copy, whose page faults and SVDs dominated the run; calibration_bench measures it).
   constexpr Eigen::Index kChunkPoints = 512;
   Eigen::Matrix<double, Eigen::Dynamic, 8> W(8 + 3 * kChunkPoints, 8);
   Eigen::Matrix<double, 8, 8> R;

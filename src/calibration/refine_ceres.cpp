@@ -135,7 +135,7 @@ Result<RefineResult> refineCeres(const PointPairs& pairs, const Similarity& init
     buildProblem(problem);
     ceres::Solver::Options options;
     // Seven parameters: the normal equations are 7 x 7 (O(n) to form), where DENSE_QR factored a fresh
-    // 3n x 7 copy of the Jacobian every iteration (10^5 points: 3.4 s of the 3.5 s run).
+    // 3n x 7 copy of the Jacobian every iteration (with 10^5 points, nearly all of the run).
     options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
     options.max_num_iterations = settings.max_iterations;
     options.function_tolerance = 1e-15;

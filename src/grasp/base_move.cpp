@@ -343,8 +343,8 @@ BaseMove suggestBaseMove(const ObjectShape& shape, const HandReach& hand, const 
   };
   const double inf = std::numeric_limits<double>::infinity();
   // The coarse grid's cheapest feasible point, then the fine grid only under its cost (searching all of it
-  // when the coarse grid has no feasible point took 1-5 s: most points pass the cheap tests and fail in the
-  // IK). With params.verify the fine point is planned first and the coarse one only when no cheaper fine
+  // when the coarse grid has no feasible point took seconds: most points pass the cheap tests and fail in
+  // the IK). With params.verify the fine point is planned first and the coarse one only when no cheaper fine
   // point plans (one run saved in the common case); a coarse point that does not plan gives way to the next.
   const auto coarse = gridMoves(params, params.coarse_step_m, params.coarse_turn_rad, inf);
   std::size_t ci = 0, fi = 0;

@@ -227,7 +227,7 @@ namespace {
 /// cells preferred over free ones), the same updates. False when cancelled.
 bool insertChunked(octomap::OcTree& tree, const octomap::Pointcloud& cloud, const octomap::point3d& origin,
                    double max_range, bool lazy, bool discretize, const CancelFn& cancel) {
-  constexpr std::size_t kChunk = 1024;  // about 0.1 s of rays at the finest resolution
+  constexpr std::size_t kChunk = 1024;  // rays between cancel polls: a small share of a scan at any resolution
   octomap::KeySet free_cells, occupied_cells;
   for (std::size_t b = 0; b < cloud.size(); b += kChunk) {
     if (cancelled(cancel)) return false;

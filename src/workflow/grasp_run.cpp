@@ -114,11 +114,11 @@ planning::PlanResult runPlanner(const GraspPlannerConfig& pc, const planning::Pl
   s.stop_at_first = pc.stop_at_first;
   // No direct bridges here: they win the arm scenario's anytime race (first path and early cost), but the
   // grasp run keeps its first hand-space path and shortcuts it, and the bridged first paths cost it more
-  // shortcutting (grasp_bench, obstacle scene, same session: 137-143 ms with bridges, 119-123 ms without).
+  // shortcutting (grasp_bench, obstacle scene: the run is slower with bridges).
   s.bridge = false;
   // In hand space every edge check solves IK at each 4 mm sample: the greedy shortcut's few checks instead
-  // of 100 random ones (grasp_bench, obstacle scene, alternated runs: planning 58-62 -> 33-36 ms; its
-  // paths about 10 % longer than the random shortcut's, 0.248 and 0.146 m against 0.227 and 0.133 m).
+  // of 100 random ones (grasp_bench, obstacle scene: planning takes about half the time, for paths about
+  // 10 % longer than the random shortcut's).
   s.shortcut_greedy = greedy_shortcut;
   return planning::plan(pc.kind, problem, checker, s, rng, stop);
 }

@@ -7,21 +7,21 @@
 namespace naograsp {
 
 /// Tells glibc's malloc to keep freed memory instead of returning it to the system, so that whichever
-/// contender runs after a big run does not pay page faults for fresh pages (it moved a 3-D first path from
-/// 0.04 to 0.14 ms). A no-op elsewhere.
+/// contender runs after a big run does not pay page faults for fresh pages (enough to triple a short
+/// planner's time in planning_bench). A no-op elsewhere.
 void keepFreedMemory();
 
 /// Prepares a big buffer before its first write (Linux): the kernel is advised to back its 2 MiB-aligned part
 /// with huge pages (transparent huge pages in "madvise" mode), and its pages are mapped in one call
-/// (MADV_POPULATE_WRITE, Linux 5.14+) instead of one fault per 4 KiB page. On this project's VM a fault costs
-/// about 6 us, which made the first touch of a 4.9 MB capture's buffers 15 ms. Advice only: the memory and
+/// (MADV_POPULATE_WRITE, Linux 5.14+) instead of one fault per 4 KiB page (on a VM, faults can be a large
+/// share of loading a capture: perception_bench's load figures). Advice only: the memory and
 /// its contents are the same either way, and kernels without the advice fault the pages in as before.
 void prepareForFirstWrite(void* p, std::size_t bytes) noexcept;
 
 /// Memory for large arrays that are filled once and then only read (the field): blocks of 1 MiB and more
 /// are 2 MiB-aligned and marked for transparent huge pages where Linux offers them, so that a field of a
-/// few megabytes costs a handful of page faults instead of one per 4 KiB page (measured here: about 30 ms
-/// of faults for a 7.6 MB field, most of building it). Elsewhere, or below 1 MiB, plain heap memory.
+/// few megabytes costs a handful of page faults instead of one per 4 KiB page (without, the faults were most
+/// of building a field: mapping_bench). Elsewhere, or below 1 MiB, plain heap memory.
 void* allocateLarge(std::size_t bytes);
 /// Frees what allocateLarge returned.
 void freeLarge(void* p) noexcept;

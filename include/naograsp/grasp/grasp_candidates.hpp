@@ -153,9 +153,9 @@ struct CandidateParams {
   int deeper_steps = 1;
   /// A rejected side or oblique candidate whose forearm came within the cone plus this of its approach is
   /// tried again from the azimuth its forearm came from (the same height; a cylinder's width unchanged).
-  /// Negative: not tried. Off by default: with 24 azimuths (15 deg apart) it found no grasp the run did not
-  /// and took 19 ms of the bundled run's 45 ms of candidate checks; the base-move search, whose candidates
-  /// are 8 azimuths apart, uses 10 deg (`grasp_scenes_bench --scenes 200`: 42 suggested moves instead of 36).
+  /// Negative: not tried. Off by default: with 24 azimuths (15 deg apart) it found no grasp the run did not,
+  /// for about 40 % more candidate checks on the bundled run; the base-move search, whose candidates are 8
+  /// azimuths apart, uses 10 deg (`grasp_scenes_bench --scenes 200`: 42 suggested moves instead of 36).
   double azimuth_snap_window_rad = -1.0;
   /// Known solids (torso frame: the table as a box) the arm's capsules must clear on the final approach, at
   /// the grasp and at the lift; `arm_geometry` gives the capsules (radii grown by its safety margin). The

@@ -243,7 +243,7 @@ class FclArmChecker {
   bool sphereFree(const Vec3& center, double radius) const;
   bool capsuleFree(const Capsule& c) const;
   /// Smallest distance (m) between the arm's capsules and the map's occupied voxels by fcl::distance
-  /// (about 1,000 calls per second; for diagnostics). Infinity without a map; <= 0 in collision.
+  /// (far slower than a collision test: for diagnostics). Infinity without a map; <= 0 in collision.
   double mapDistance(const JointVector& q) const;
   /// States checked so far by check() (all threads; for statistics: the benchmarks' exact-check counts).
   std::uint64_t checkCount() const;

@@ -62,8 +62,8 @@ struct InsertStats {
 };
 
 /// Largest number of voxel steps (rays x cells per ray) one insertion may plan: NAOGRASP_MAX_RAY_STEPS if
-/// set to a positive integer, else 2e9 (the bundled captures at 1 cm need about 1e8; the fast insertion
-/// casts roughly 1e8 steps per second).
+/// set to a positive integer, else 2e9 (the bundled captures at 1 cm need about 1e8; mapping_bench measures
+/// the insertion's steps per second).
 double rayStepBudget();
 
 /// Occupied / free leaf counts and bounds of the known space.

@@ -1,7 +1,7 @@
 #pragma once
 /// \file PNG encoding of 8-bit images, on zlib alone. The command's pictures used OpenCV's imgcodecs, whose
-/// Debian build loads about 140 shared libraries (GDAL, HDF5, Poppler, ...) at every start of the program:
-/// 0.25 s before `naograsp` could answer anything. Decoding is left to the users' tools.
+/// Debian build loads about 140 shared libraries (GDAL, HDF5, Poppler, ...) at every start of the program,
+/// before `naograsp` could answer anything. Decoding is left to the users' tools.
 
 #include <cstddef>
 #include <cstdint>
