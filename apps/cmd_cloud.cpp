@@ -12,13 +12,10 @@
 #include <algorithm>
 #include <charconv>
 #include <chrono>
-#include <condition_variable>
 #include <cstdio>
-#include <deque>
 #include <exception>
 #include <filesystem>
 #include <iostream>
-#include <mutex>
 #include <optional>
 #include <set>
 #include <system_error>
@@ -441,99 +438,19 @@ CloudRun processFiles(const CloudArgs& o, const std::vector<std::string>& files,
   setImageThreads(1);
   if (workers > 1) setInnerThreads(1);  // likewise for the library's own parallel loops
   std::vector<Outcome> outcomes(n);
-  std::vector<char> finished(n, 0);
-  std::size_t started = 0, done = 0;
   Progress progress("cloud", n);
-  if (workers <= 1) {
-    for (std::size_t k = 0; k < n && !g_stop_requested; ++k) {
-      progress.update(k, fs::path(files[k]).filename().string());
-      outcomes[k] = prepareOne(o, files[k], stems[k], cfg, T_torso_camera, calib);
-      commitOne(outcomes[k]);
-      finished[k] = 1, started = done = k + 1;
-    }
-  } else {
-    // `workers` threads load, run and encode captures; one more writes the encoded sets (its waits for the
-    // disk no longer hold up a worker); at most `workers` sets wait to be written. A capture is done
-    // once written. Everything below is guarded by `mu`; outcomes[k] belongs to one thread at a time.
-    std::mutex mu;
-    std::condition_variable changed;
-    std::deque<std::size_t> to_write;
-    bool workers_done = false;
-    auto work = [&] {
-      for (;;) {
-        std::size_t k;
-        {
-          std::lock_guard<std::mutex> lock(mu);
-          if (g_stop_requested || started == n) return;
-          k = started++;
-        }
-        Outcome r = prepareOne(o, files[k], stems[k], cfg, T_torso_camera, calib);
-        std::unique_lock<std::mutex> lock(mu);
-        const bool to_be_written = !r.error;
-        outcomes[k] = std::move(r);
-        if (to_be_written) {
-          to_write.push_back(k);
-        } else {
-          finished[k] = 1;
-          ++done;
-        }
-        changed.notify_all();
-        changed.wait(lock, [&] { return to_write.size() <= workers; });
-      }
-    };
-    auto write = [&] {
-      std::unique_lock<std::mutex> lock(mu);
-      for (;;) {
-        changed.wait(lock, [&] { return !to_write.empty() || workers_done; });
-        if (to_write.empty()) return;
-        const std::size_t k = to_write.front();
-        to_write.pop_front();
-        changed.notify_all();
-        lock.unlock();
-        commitOne(outcomes[k]);
-        lock.lock();
-        finished[k] = 1;
-        ++done;
-        changed.notify_all();
-      }
-    };
-    std::thread writer(write);
-    std::vector<std::thread> pool;
-    try {
-      for (std::size_t w = 0; w < workers; ++w) pool.emplace_back(work);
-    } catch (const std::system_error&) {  // no more threads to be had: the ones started do the work
-      if (pool.empty()) {
-        {
-          std::lock_guard<std::mutex> lock(mu);
-          workers_done = true;
-        }
-        changed.notify_all();
-        writer.join();
-        throw;
-      }
-    }
-    // Progress: how many are done, naming the latest capture of the finished prefix.
-    std::unique_lock<std::mutex> lock(mu);
-    std::size_t shown = std::size_t(-1), prefix = 0;
-    for (;;) {
-      while (prefix < n && finished[prefix]) ++prefix;
-      if (done != shown) {
-        progress.update(done, prefix ? fs::path(files[prefix - 1]).filename().string() : std::string());
-        shown = done;
-      }
-      if (done == started && (started == n || g_stop_requested)) break;
-      // Woken by a finished capture; the timeout notices a signal while the workers are busy.
-      changed.wait_for(lock, std::chrono::milliseconds(100));
-    }
-    lock.unlock();
-    for (auto& t : pool) t.join();
-    {
-      std::lock_guard<std::mutex> guard(mu);
-      workers_done = true;
-    }
-    changed.notify_all();
-    writer.join();
-  }
+  // Workers load, run and encode captures; one writer thread writes the encoded sets (its waits for the disk
+  // do not hold up a worker). A capture that failed before writing is done at once.
+  const std::size_t started = runBatch(
+      n, workers,
+      [&](std::size_t k) {
+        outcomes[k] = prepareOne(o, files[k], stems[k], cfg, T_torso_camera, calib);
+        return !outcomes[k].error;
+      },
+      [&](std::size_t k) { commitOne(outcomes[k]); }, [] { return bool(g_stop_requested); },
+      [&](std::size_t done, std::size_t item) {
+        progress.update(done, item < n ? fs::path(files[item]).filename().string() : std::string());
+      });
   CloudRun run;
   for (std::size_t k = 0; k < started; ++k) {
     if (outcomes[k].error && !folder_mode) std::rethrow_exception(outcomes[k].error);

@@ -239,5 +239,57 @@ TEST(ParallelFor, VisitsEveryIndexExactlyOnce) {
   setInnerThreads(before);
 }
 
+// A batch: every item prepared once; the committed ones exactly those whose prepare said so, each after
+// its own prepare and once; the started ones a prefix; a stop honoured; progress counts never going back.
+TEST(RunBatch, PreparesEachItemOnceCommitsThePreparedOnesAndStartsAPrefix) {
+  for (std::size_t workers : {std::size_t{1}, std::size_t{2}, std::size_t{4}}) {
+    for (std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{5}, std::size_t{200}}) {
+      std::vector<std::atomic<int>> prepared(n), committed(n);
+      std::atomic<std::size_t> last_done{0};
+      std::atomic<bool> backwards{false};
+      const std::size_t started = runBatch(
+          n, workers,
+          [&](std::size_t k) {
+            prepared[k].fetch_add(1);
+            return k % 3 != 0;  // every third item fails before its write
+          },
+          [&](std::size_t k) {
+            if (prepared[k].load() != 1) backwards = true;  // committed before (or without) its prepare
+            committed[k].fetch_add(1);
+          },
+          [] { return false; },
+          [&](std::size_t done, std::size_t) {
+            if (done < last_done.load()) backwards = true;
+            last_done = done;
+          });
+      EXPECT_EQ(started, n);
+      EXPECT_FALSE(backwards.load()) << workers << " workers, " << n << " items";
+      for (std::size_t k = 0; k < n; ++k) {
+        ASSERT_EQ(prepared[k].load(), 1) << k;
+        ASSERT_EQ(committed[k].load(), k % 3 != 0 ? 1 : 0) << k;
+      }
+    }
+    // A stop after the 10th start: no item starts after it, the started ones are a prefix and all finish.
+    const std::size_t n = 100;
+    std::vector<std::atomic<int>> prepared(n), committed(n);
+    std::atomic<int> starts{0};
+    const std::size_t started = runBatch(
+        n, workers,
+        [&](std::size_t k) {
+          starts.fetch_add(1);
+          prepared[k].fetch_add(1);
+          return true;
+        },
+        [&](std::size_t k) { committed[k].fetch_add(1); }, [&] { return starts.load() >= 10; },
+        [](std::size_t, std::size_t) {});
+    EXPECT_GE(started, 10u) << workers;
+    EXPECT_LE(started, 10u + workers) << workers;
+    for (std::size_t k = 0; k < n; ++k) {
+      ASSERT_EQ(prepared[k].load(), k < started ? 1 : 0) << k;
+      ASSERT_EQ(committed[k].load(), k < started ? 1 : 0) << k;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace naograsp
