@@ -18,7 +18,9 @@
 #include "naograsp/grasp/hand_model.hpp"
 #include "naograsp/grasp/ros_trajectory.hpp"
 #include "naograsp/kinematics/dynamics.hpp"
+#include "naograsp/core/ply.hpp"
 #include "naograsp/workflow/grasp_run.hpp"
+#include "naograsp/workflow/scene_export.hpp"
 #include "naograsp/kinematics/forward.hpp"
 #include "naograsp/perception/pcd_io.hpp"
 
@@ -284,27 +286,9 @@ class LabelPlacer {
   std::vector<cv::Rect> taken_;
 };
 
-/// The 8 corners of `box` (torso frame); corner k has +x when bit 0 is set, +y bit 1, +z bit 2.
-std::array<Vec3, 8> boxCorners(const mapping::Box& box) {
-  std::array<Vec3, 8> c;
-  for (int k = 0; k < 8; ++k) {
-    const Vec3 sgn((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
-    c[std::size_t(k)] = box.T_torso_box * Vec3(sgn.cwiseProduct(box.half_extents));
-  }
-  return c;
-}
-
-/// The height (torso z, m) at and below which map voxels are the table: the target's base plus one voxel
-/// (objects stand on the table); voxels entirely above it are obstacles.
-double tableTop(const workflow::GraspRun& r) {
-  double base_z = 1e9;
-  for (const Vec3& c : boxCorners(r.target_box_torso)) base_z = std::min(base_z, c.z());
-  return base_z + r.map->config().resolution_m;
-}
-
 void drawBoxOutline(cv::Mat& img, const View& v, const mapping::Box& box, const cv::Scalar& colour, bool fill) {
   std::vector<cv::Point> corners, hull;
-  for (const Vec3& c : boxCorners(box)) corners.push_back(v.px(c));
+  for (const Vec3& c : mapping::boxCorners(box)) corners.push_back(v.px(c));
   cv::convexHull(corners, hull);
   if (fill) cv::fillConvexPoly(img, hull, colour, cv::LINE_AA);
   else cv::polylines(img, hull, true, colour, 2, cv::LINE_AA);
@@ -335,7 +319,7 @@ std::string drawScene(const grasp::GraspConfig& c, const workflow::GraspRun& r) 
   View side_view{0, 2, -0.12, 0.38, -0.20, 0.30, cv::Rect(left + W + gap, top, W, H)};
   const auto arm = kinematics::ArmModel::nao(c.side, 4);
   const double cell = r.map->config().resolution_m;
-  const double table_top = tableTop(r);
+  const double table_top = workflow::tableTopZ(r);
   for (const View* v : {&top_view, &side_view}) {
     const bool is_top = v == &top_view;
     // The table solid (the fitted plane's extent), under the voxels.
@@ -474,72 +458,6 @@ std::string rosTrajectoryText(const workflow::GraspRun& run) {
             start.str() + " (rad); before their first keys the wrist yaw and the hand are taken at their first values."});
 }
 
-/// scene.ply: coloured points and polylines (MeshLab, Open3D, CloudCompare): map voxels (table grey,
-/// obstacles brown), the target box's corners and edges (red) and centre, the torso box (blue), the arm at
-/// a dozen poses (green: shoulder-elbow-wrist-hand), and the hand path per segment (the picture's colours).
-std::string sceneToPly(const grasp::GraspConfig& c, const workflow::GraspRun& r) {
-  struct V {
-    Vec3 p;
-    int rgb[3];
-  };
-  std::vector<V> verts;
-  std::vector<std::pair<std::size_t, std::size_t>> edges;
-  auto vertex = [&](const Vec3& p, int red, int green, int blue) {
-    verts.push_back({p, {red, green, blue}});
-    return verts.size() - 1;
-  };
-  const double table_top = tableTop(r);
-  for (const auto& l : r.map->occupiedLeaves()) {
-    const bool obstacle = l.center.z() - 0.5 * l.size_m > table_top - 1e-9;
-    if (obstacle) vertex(l.center, 150, 90, 50);
-    else vertex(l.center, 160, 160, 160);
-  }
-  auto box = [&](const mapping::Box& b, int red, int green, int blue) {
-    const std::size_t first = verts.size();
-    for (const Vec3& c : boxCorners(b)) vertex(c, red, green, blue);
-    for (int a = 0; a < 8; ++a)
-      for (int bit : {1, 2, 4})
-        if (!(a & bit)) edges.emplace_back(first + a, first + (a | bit));
-  };
-  box(r.target_box_torso, 220, 30, 30);
-  vertex(r.target_center_torso, 220, 30, 30);
-  box(c.collision.torso, 40, 90, 150);
-  const auto arm = kinematics::ArmModel::nao(c.side, 4);
-  kinematics::ArmData data(arm);
-  const std::size_t stride = std::max<std::size_t>(1, r.trajectory.size() / 12);
-  for (std::size_t k = 0; k < r.trajectory.size(); k += stride) {
-    kinematics::forwardKinematics(arm, r.trajectory.joints[k], data);
-    std::size_t prev = vertex(arm.shoulderPosition(), 90, 170, 90);
-    for (int link : {1, 2, 3}) {
-      const std::size_t v = vertex(data.T_torso_link[link].translation(), 90, 170, 90);
-      edges.emplace_back(prev, v);
-      prev = v;
-    }
-  }
-  const int seg_rgb[4][3] = {{0, 60, 200}, {160, 0, 160}, {200, 120, 0}, {0, 160, 0}};  // kSegColour as RGB
-  for (std::size_t sgi = 0; sgi < r.segments.size(); ++sgi) {
-    const auto& hp = r.segments[sgi].hand_path;
-    const int* col = seg_rgb[sgi % 4];
-    for (std::size_t i = 0; i < hp.size(); ++i) {
-      const std::size_t v = vertex(hp[i], col[0], col[1], col[2]);
-      if (i > 0) edges.emplace_back(v - 1, v);
-    }
-  }
-  std::ostringstream s;
-  s.precision(7);
-  s << "ply\nformat ascii 1.0\ncomment naograsp grasp scene, torso frame (m): map voxels (table grey, obstacles "
-       "brown), target box and centre (red), torso (blue), arm poses (green), hand path per segment (blue, purple, "
-       "orange, green)\n";
-  s << "element vertex " << verts.size() << "\nproperty float x\nproperty float y\nproperty float z\n"
-    << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-  s << "element edge " << edges.size() << "\nproperty int vertex1\nproperty int vertex2\n"
-    << "end_header\n";
-  for (const V& v : verts)
-    s << v.p.x() << " " << v.p.y() << " " << v.p.z() << " " << v.rgb[0] << " " << v.rgb[1] << " " << v.rgb[2] << "\n";
-  for (const auto& [a, b] : edges) s << a << " " << b << "\n";
-  return s.str();
-}
-
 /// Writes the output set into the staging folder: every file computed first, then written atomically,
 /// report.json last. The caller commits it once stdout took the results.
 json writeOutputs(OutputFolder& folder, const GraspOptions& o, const grasp::GraspConfig& config,
@@ -552,7 +470,7 @@ json writeOutputs(OutputFolder& folder, const GraspOptions& o, const grasp::Gras
   const json report = reportJson(o, config, run, calib, current);
   const std::string report_text = jsonText(report);
   const auto png = drawScene(config, run);
-  const std::string ply = sceneToPly(config, run);
+  const std::string ply = encodePly(workflow::graspScenePly(config, run), PlyFormat::kAscii);
   const auto cfg = grasp::toYaml(config);
   // Into the staging folder; published whole by commit() (a full disk or a kill leaves the previous set).
   const auto path = [&](const char* name) { return folder.path(name); };

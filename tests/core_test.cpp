@@ -6,10 +6,14 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
 #include <filesystem>
 #include <fstream>
 
 #include "naograsp/core/parallel.hpp"
+#include "naograsp/core/ply.hpp"
 #include "naograsp/core/atomic_file.hpp"
 #include "naograsp/core/csv.hpp"
 #include "naograsp/core/error.hpp"
@@ -289,6 +293,57 @@ TEST(RunBatch, PreparesEachItemOnceCommitsThePreparedOnesAndStartsAPrefix) {
       ASSERT_EQ(committed[k].load(), k < started ? 1 : 0) << k;
     }
   }
+}
+
+// The PLY writer: the ASCII and binary forms hold the same points, colours and edges (each decoded here
+// from its own format), and a colour list of the wrong length or an edge to a missing point is refused.
+TEST(Ply, AsciiAndBinaryHoldTheSamePointsColoursAndEdges) {
+  PlyCloud c;
+  c.comment = "test";
+  Rng rng(3);
+  for (int i = 0; i < 50; ++i)
+    c.add(Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)), std::uint8_t(i), std::uint8_t(2 * i),
+          std::uint8_t(255 - i));
+  for (std::size_t i = 1; i < 50; i += 2) c.edges.emplace_back(i - 1, i);
+  const std::string ascii = encodePly(c, PlyFormat::kAscii), binary = encodePly(c, PlyFormat::kBinary);
+  auto body = [](const std::string& f) { return f.substr(f.find("end_header\n") + 11); };
+  for (const std::string& f : {ascii, binary}) {
+    EXPECT_NE(f.find("element vertex 50\n"), std::string::npos);
+    EXPECT_NE(f.find("element edge 25\n"), std::string::npos);
+    EXPECT_NE(f.find("property uchar red\n"), std::string::npos);
+  }
+  std::istringstream in(body(ascii));
+  const std::string bin = body(binary);
+  ASSERT_EQ(bin.size(), 50u * 15u + 25u * 8u);
+  for (std::size_t i = 0; i < 50; ++i) {
+    double x, y, z;
+    int r, g, b;
+    in >> x >> y >> z >> r >> g >> b;
+    float f[3];
+    std::memcpy(f, bin.data() + 15 * i, 12);
+    const auto* rgb = reinterpret_cast<const unsigned char*>(bin.data() + 15 * i + 12);
+    EXPECT_NEAR(x, c.points[i].x(), 1e-6);
+    EXPECT_NEAR(z, c.points[i].z(), 1e-6);
+    EXPECT_EQ(double(f[1]), double(float(c.points[i].y())));
+    EXPECT_EQ(r, int(c.colours[i][0]));
+    EXPECT_EQ(int(rgb[1]), int(c.colours[i][1]));
+    EXPECT_EQ(b, int(rgb[2]));
+  }
+  for (std::size_t e = 0; e < 25; ++e) {
+    std::size_t a = 0, b = 0;
+    in >> a >> b;
+    std::int32_t v[2];
+    std::memcpy(v, bin.data() + 50 * 15 + 8 * e, 8);
+    EXPECT_EQ(a, c.edges[e].first);
+    EXPECT_EQ(std::size_t(v[1]), c.edges[e].second);
+    EXPECT_EQ(b, std::size_t(v[1]));
+  }
+  PlyCloud bad = c;
+  bad.colours.pop_back();
+  EXPECT_THROW(encodePly(bad, PlyFormat::kAscii), std::invalid_argument);
+  bad = c;
+  bad.edges.emplace_back(0, 50);
+  EXPECT_THROW(encodePly(bad, PlyFormat::kBinary), std::invalid_argument);
 }
 
 }  // namespace

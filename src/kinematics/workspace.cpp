@@ -1,5 +1,7 @@
 #include "naograsp/kinematics/workspace.hpp"
 
+#include "naograsp/core/ply.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -160,19 +162,10 @@ void writeWorkspacePcd(const std::string& path, const std::vector<Vec3>& points)
 }
 
 void writeWorkspacePly(const std::string& path, const std::vector<Vec3>& points) {
-  std::ostringstream os;
-  os << "ply\nformat binary_little_endian 1.0\ncomment naograsp hand workspace (torso frame, m)\nelement vertex "
-     << points.size() << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
-  std::string out = os.str();
-  const std::size_t header = out.size();
-  out.resize(header + points.size() * 12);
-  char* dst = &out[header];
-  for (const Vec3& p : points) {
-    const float v[3] = {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())};
-    std::memcpy(dst, v, 12);  // x86-64 is little-endian
-    dst += 12;
-  }
-  writeFileAtomic(path, out);
+  PlyCloud c;
+  c.comment = "naograsp hand workspace (torso frame, m)";
+  c.points = points;
+  writeFileAtomic(path, encodePly(c, PlyFormat::kBinary));
 }
 
 void writeWorkspaceCloud(const std::string& path, const std::vector<Vec3>& points) {

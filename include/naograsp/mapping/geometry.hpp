@@ -4,6 +4,7 @@
 /// they sit in the innermost loops of the state checks.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -30,6 +31,15 @@ struct Box {
   Pose T_torso_box = Pose::Identity();
   Vec3 half_extents = Vec3::Zero();
 };
+/// The 8 corners of `box` (torso frame); corner k has +x when bit 0 is set, +y bit 1, +z bit 2.
+inline std::array<Vec3, 8> boxCorners(const Box& box) {
+  std::array<Vec3, 8> c;
+  for (int k = 0; k < 8; ++k) {
+    const Vec3 sgn((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
+    c[std::size_t(k)] = box.T_torso_box * Vec3(sgn.cwiseProduct(box.half_extents));
+  }
+  return c;
+}
 
 /// A half-space {p : normal . p <= offset} (normal of unit length, pointing out of the solid), e.g. a table
 /// top at height h with everything below it solid: normal (0, 0, 1), offset h.
