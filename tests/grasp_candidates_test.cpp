@@ -246,7 +246,7 @@ TEST(GraspCandidates, AStraddlingPreGraspIsTakenOnlyWithTheOpenHandClearOfTheObj
       ASSERT_EQ(with.size(), without.size());
       for (std::size_t i = 0; i < with.size(); ++i) {
         const auto& g = with[i];
-        if (without[i].feasible) EXPECT_TRUE(g.feasible) << g.index << ": " << g.reason;
+        if (without[i].feasible) { EXPECT_TRUE(g.feasible) << g.index << ": " << g.reason; }
         if (!g.feasible) continue;
         ++feasible;
         if (without[i].feasible) continue;
@@ -505,7 +505,7 @@ TEST(GraspCandidatesRun, TheChosenGraspFitsTheHandAndTheArmStaysOutOfTheTrueCan)
   centre.grasp.mode = grasp::GraspMode::kCentre;
   centre.place_on_table = false;
   const auto rc = workflow::runGrasp(cloud, T, centre);
-  if (rc.ok()) EXPECT_LT(axisClearance(*rc, arm, can, 0.0, labelTime(*rc, "p2"), 2, 3), 0.0);
+  if (rc.ok()) { EXPECT_LT(axisClearance(*rc, arm, can, 0.0, labelTime(*rc, "p2"), 2, 3), 0.0); }
   fs::remove_all(dir);
 }
 

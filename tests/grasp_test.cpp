@@ -374,7 +374,7 @@ TEST_F(GraspRunTest, HandSpaceEdgesAndIkEqualTheirDefinitionsOnTheObstacleMap) {
       for (const Vec3& x : {a, b}) {
         const auto qf = ik.solve(x), qr = ref_ik.solve(x);
         ASSERT_EQ(qf.has_value(), qr.has_value()) << x.transpose();
-        if (qf) ASSERT_EQ((*qf - *qr).norm(), 0.0) << x.transpose();
+        if (qf) { ASSERT_EQ((*qf - *qr).norm(), 0.0) << x.transpose(); }
         blocked += ik.handBlocked(x);
       }
       JointVector sa(3), sb(3);
@@ -415,7 +415,7 @@ TEST_F(GraspRunTest, KnownValidJointMotionsAreTheCheckedEdgesOwnAndValid) {
     const auto n = edgePieces((b - a).norm(), c.planner.resolution_m);
     ASSERT_TRUE(n.has_value());
     const auto q0 = ik.solve(a), q1 = ik.solve(a + (b - a) * (1.0 / *n));
-    if (q0 && q1) EXPECT_FALSE(hand.knownValidMotion(*q0, *q1)) << "not checked yet";
+    if (q0 && q1) { EXPECT_FALSE(hand.knownValidMotion(*q0, *q1)) << "not checked yet"; }
     if (!hand.isMotionValid(sa, sb)) continue;
     ++edges;
     for (std::int64_t i = 1; i <= *n; ++i) {
@@ -424,7 +424,7 @@ TEST_F(GraspRunTest, KnownValidJointMotionsAreTheCheckedEdgesOwnAndValid) {
       ASSERT_TRUE(x && y);
       ASSERT_TRUE(hand.knownValidMotion(*x, *y)) << "edge " << k << " step " << i;
       ASSERT_TRUE(exact.isMotionValid(*x, *y)) << "edge " << k << " step " << i;
-      if ((*x - *y).norm() > 0) EXPECT_FALSE(hand.knownValidMotion(*y, *x)) << "reversed motions are not known";
+      if ((*x - *y).norm() > 0) { EXPECT_FALSE(hand.knownValidMotion(*y, *x)) << "reversed motions are not known"; }
       ++known;
     }
   }

@@ -708,23 +708,23 @@ TEST(Workspace, DistanceToReachableBoundsDenseFkSamplesAndVoxelMap) {
       const ReachDistance d = distanceToReachable(m, p, o);
       // The 4-DOF search closes the gap within the box budget; the 5-DOF one (a fifth dimension) usually runs
       // out of boxes first (known limitation), and its bounds must still hold.
-      if (dof == 4) ASSERT_TRUE(d.converged) << p.transpose();
+      if (dof == 4) { ASSERT_TRUE(d.converged) << p.transpose(); }
       unconverged += d.converged ? 0 : 1;
       ASSERT_LE(d.lower_bound_m, d.upper_bound_m);
-      if (d.converged) ASSERT_LE(d.upper_bound_m - d.lower_bound_m, o.tolerance_m + 1e-12);
+      if (d.converged) { ASSERT_LE(d.upper_bound_m - d.lower_bound_m, o.tolerance_m + 1e-12); }
       ASSERT_TRUE(m.withinLimits(d.nearest_q));
       ASSERT_NEAR((handPosition(m, d.nearest_q) - p).norm(), d.upper_bound_m, 1e-9);
       double sampled = 1e9;
       for (const Vec3& x : fk) sampled = std::min(sampled, (x - p).norm());
       ASSERT_LE(d.lower_bound_m, sampled + 1e-12) << "lower bound above a reachable sample: " << p.transpose();
       // The samples are dense enough to come within a few millimetres of the nearest reachable point.
-      if (d.converged) ASSERT_LE(sampled - d.lower_bound_m, 0.006) << p.transpose();
+      if (d.converged) { ASSERT_LE(sampled - d.lower_bound_m, 0.006) << p.transpose(); }
       worst_gap = std::max(worst_gap, sampled - d.lower_bound_m);
       // Inside its grid the map's distance is between reachable voxel centres: within a voxel diagonal of the
       // true distance (outside the grid it adds the distance to the grid box, an overestimate).
       const bool in_grid = map && (p - map->origin()).minCoeff() > 0.0 &&
                            (map->origin() + voxel * map->dims().cast<double>() - p).minCoeff() > 0.0;
-      if (in_grid) ASSERT_NEAR(map->distanceToReachable(p), d.lower_bound_m, std::sqrt(3.0) * voxel + o.tolerance_m) << p.transpose();
+      if (in_grid) { ASSERT_NEAR(map->distanceToReachable(p), d.lower_bound_m, std::sqrt(3.0) * voxel + o.tolerance_m) << p.transpose(); }
       outside += d.lower_bound_m > 0.0 ? 1 : 0;
     }
     std::printf("distanceToReachable (%d-DOF): %d points outside, %d not converged, worst sampled - lower bound "
@@ -736,7 +736,7 @@ TEST(Workspace, DistanceToReachableBoundsDenseFkSamplesAndVoxelMap) {
       const Vec3 p = handPosition(m, randomInLimits(m, rng));
       const ReachDistance d = distanceToReachable(m, p);
       ASSERT_EQ(d.lower_bound_m, 0.0);
-      if (dof == 4) ASSERT_EQ(d.upper_bound_m, 0.0);
+      if (dof == 4) { ASSERT_EQ(d.upper_bound_m, 0.0); }
       ASSERT_LE(d.upper_bound_m, o.tolerance_m);
     }
     const ReachDistance bad = distanceToReachable(m, Vec3(std::nan(""), 0, 0));

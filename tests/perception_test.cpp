@@ -47,7 +47,7 @@ void expectSameClouds(const Cloud& a, const Cloud& b, bool labels) {
         << "point " << i;
     // PCL forces alpha to 255 for packed-float rgb, so compare the colour channels only.
     ASSERT_EQ(a.rgba[i] & 0xffffffu, b.rgba[i] & 0xffffffu) << "point " << i;
-    if (labels) ASSERT_EQ(a.label[i], b.label[i]) << "point " << i;
+    if (labels) { ASSERT_EQ(a.label[i], b.label[i]) << "point " << i; }
   }
 }
 
@@ -77,7 +77,7 @@ TEST(Lzf, RoundTripsRandomAndRepetitiveBuffers) {
                                       reinterpret_cast<unsigned char*>(back.data()), n))
         << "trial " << t;
     ASSERT_EQ(back, buf) << "trial " << t;
-    if (alphabet == 1 && n > 1000) EXPECT_LT(comp.size(), n / 20);
+    if (alphabet == 1 && n > 1000) { EXPECT_LT(comp.size(), n / 20); }
   }
 }
 
@@ -163,8 +163,8 @@ TEST(Pcd, RoundTripsAllEncodingsOrganizedAndNot) {
         ASSERT_EQ(d.hasLabel(), labels);
         for (std::size_t i = 0; i < c.size(); ++i) {
           ASSERT_TRUE(sameFloat(c.xyz[i].x, d.xyz[i].x) && sameFloat(c.xyz[i].z, d.xyz[i].z)) << i;
-          if (color) ASSERT_EQ(c.rgba[i], d.rgba[i]);
-          if (labels) ASSERT_EQ(c.label[i], d.label[i]);
+          if (color) { ASSERT_EQ(c.rgba[i], d.rgba[i]); }
+          if (labels) { ASSERT_EQ(c.label[i], d.label[i]); }
         }
       }
     }

@@ -117,15 +117,16 @@ TEST(BenchPlannersCli, SmallRunWritesTableJsonAndPlot) {
     EXPECT_GE(p["success_rate"].get<double>(), 0.0);
   }
   for (const char* n : {"RRT", "RRT*", "improved RRT*"}) EXPECT_TRUE(names.count(n)) << n;
-  if (NAOGRASP_HAVE_OMPL)
+  if (NAOGRASP_HAVE_OMPL) {
     for (const char* n : {"OMPL RRT", "OMPL RRTstar", "OMPL RRTstar(radius)", "OMPL RRTConnect",
                           "OMPL InformedRRTstar", "OMPL BITstar"})
       EXPECT_TRUE(names.count(n)) << n;
+  }
   EXPECT_TRUE(fs::exists(out + "/bench.json"));
   EXPECT_GT(fs::file_size(out + "/cost_vs_time.png"), 5000u);
   // Every solved planner's mean cost respects the straight-line lower bound of the scenario file.
   for (const auto& p : j["planners"])
-    if (!p["mean_cost"].is_null()) EXPECT_GE(p["mean_cost"].get<double>(), 137.564 - 1e-3) << p["name"];
+    if (!p["mean_cost"].is_null()) { EXPECT_GE(p["mean_cost"].get<double>(), 137.564 - 1e-3) << p["name"]; }
   fs::remove_all(out);
 }
 
@@ -209,7 +210,7 @@ TEST(BenchPlannersCli, AblationsRunEveryVariantAndTheFilterKeepsOnlyNamedPlanner
                         "improved RRT* -lazy", "improved RRT* -shortcut", "improved RRT* -prune",
                         "improved RRT* -tighten", "improved RRT* +seed", "improved RRT* plain"}) {
     EXPECT_TRUE(names.count(n)) << n;
-    if (std::string(n).rfind("improved", 0) == 0) EXPECT_TRUE(j["ratios"]["ablation"].contains(n)) << n;
+    if (std::string(n).rfind("improved", 0) == 0) { EXPECT_TRUE(j["ratios"]["ablation"].contains(n)) << n; }
   }
   fs::remove_all(out);
 

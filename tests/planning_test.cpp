@@ -485,7 +485,7 @@ TEST(Planners, PathsAreValidOnBothScenariosForEveryPlannerAndSeed) {
         SCOPED_TRACE(std::string(f) + " planner " + std::to_string(planner) + " seed " + std::to_string(seed));
         const PlanResult r = run(s, planner, seed, planner == 0 ? 50000 : 6000, seed % 2 == 0);
         expectValidPath(s, r);
-        if (!std::isnan(s.optimum_cost)) EXPECT_GE(r.cost, s.optimum_cost - 1e-3);
+        if (!std::isnan(s.optimum_cost)) { EXPECT_GE(r.cost, s.optimum_cost - 1e-3); }
         EXPECT_GT(r.motion_checks, 0u);
         EXPECT_GT(r.nodes, 1u);
         EXPECT_LE(r.iterations, planner == 0 ? 50000u : 6000u);
@@ -763,7 +763,7 @@ TEST(Planners, EveryAblationSettingProducesValidPathsAndNeverRisingCosts) {
         Rng rng(seed);
         const PlanResult r = planImprovedRrtStar(s.problem, chk, st, rng, StopCondition::iterations(4000));
         expectValidPath(s, r);
-        if (!std::isnan(s.optimum_cost)) EXPECT_GE(r.cost, s.optimum_cost - 1e-3);
+        if (!std::isnan(s.optimum_cost)) { EXPECT_GE(r.cost, s.optimum_cost - 1e-3); }
         EXPECT_LE(r.cost, r.first_solution_cost);
       }
   }

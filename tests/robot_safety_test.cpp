@@ -48,7 +48,7 @@ TEST(EdgeSampling, PiecesNeverExceedTheResolutionAndNeverOverflow) {
     ASSERT_GE(*n, 1);
     EXPECT_LE(span / static_cast<double>(*n), res * (1 + 1e-12)) << span << " / " << res;
     // Not oversampled either: one piece fewer would be too long.
-    if (*n > 1) EXPECT_GT(span / static_cast<double>(*n - 1), res * (1 - 1e-12));
+    if (*n > 1) { EXPECT_GT(span / static_cast<double>(*n - 1), res * (1 - 1e-12)); }
   }
   // What used to overflow `static_cast<int>(ceil(span / res))` is now "no count", never a small one.
   EXPECT_FALSE(edgePieces(1.0, 1e-300).has_value());
@@ -288,7 +288,7 @@ TEST(HeldObject, TheObjectCollidesWhereTheArmAloneDoesNotAndFastNeverSaysFreeWhe
       s[j] = std::uniform_real_distribution<double>(arm.lowerLimits()[j], arm.upperLimits()[j])(rng);
     const bool exact_free = exact.isFree(s);
     exact_hits += !exact_free;
-    if (!exact_free) ASSERT_NE(fast.classify(s), mapping::FastVerdict::kFree) << s.transpose();
+    if (!exact_free) { ASSERT_NE(fast.classify(s), mapping::FastVerdict::kFree) << s.transpose(); }
   }
   EXPECT_GT(exact_hits, 100);
 }

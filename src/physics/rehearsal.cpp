@@ -352,7 +352,7 @@ Result<ModelPoints> modelPoints(kinematics::Side side, const JointVector& q, dou
     out.T_torso_hand.translation()[r] = d->site_xpos[3 * site + r];
   }
   const std::string p = side == kinematics::Side::kRight ? "R" : "L";
-  for (const std::string distal : {p + "Finger13", p + "Finger23", p + "Thumb2"}) {
+  for (const std::string& distal : {p + "Finger13", p + "Finger23", p + "Thumb2"}) {
     const int g = mj_name2id(m, mjOBJ_GEOM, ("hand_" + distal).c_str());
     const int b = m->geom_bodyid[g];
     out.tips.push_back(bodyPose(m, d, b) * Vec3(0.01436, 0.0, 0.0));
