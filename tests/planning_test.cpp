@@ -780,30 +780,21 @@ TEST(Planners, OneErrorRuleBadSettingsAndProblemsComeBackAsInvalidInputNamingThe
     EXPECT_EQ(r.iterations, 0u) << what;
   };
   const auto stop = StopCondition::iterations(10);
-  {
+  auto refused = [&](auto planner, const auto& settings, const std::string& part, const std::string& what) {
     Rng rng(1);
-    RrtSettings st;
-    st.step = -1;
     PlanResult r;
-    EXPECT_NO_THROW(r = planRrt(s.problem, chk, st, rng, stop));
-    expectRefused(r, "step = -1", "RRT step");
-  }
-  {
-    Rng rng(1);
-    RrtStarSettings st;
-    st.step = -1;
-    PlanResult r;
-    EXPECT_NO_THROW(r = planRrtStar(s.problem, chk, st, rng, stop));
-    expectRefused(r, "step = -1", "RRT* step");
-  }
-  {
-    Rng rng(1);
-    ImprovedRrtStarSettings st;
-    st.tighten_sweeps = 0;
-    PlanResult r;
-    EXPECT_NO_THROW(r = planImprovedRrtStar(s.problem, chk, st, rng, stop));
-    expectRefused(r, "tighten_sweeps", "improved RRT* tighten_sweeps");
-  }
+    EXPECT_NO_THROW(r = planner(s.problem, chk, settings, rng, stop)) << what;
+    expectRefused(r, part, what);
+  };
+  RrtSettings rrt;
+  rrt.step = -1;
+  refused(planRrt, rrt, "step = -1", "RRT step");
+  RrtStarSettings star;
+  star.step = -1;
+  refused(planRrtStar, star, "step = -1", "RRT* step");
+  ImprovedRrtStarSettings improved;
+  improved.tighten_sweeps = 0;
+  refused(planImprovedRrtStar, improved, "tighten_sweeps", "improved RRT* tighten_sweeps");
   PlanProblem bad = s.problem;
   bad.goal = JointVector::Zero(3);  // one value too many
   PlanProblem nan = s.problem;
