@@ -96,8 +96,8 @@ int runMap(const MapArgs& a) {
     in.map.resolution_m = a.resolution_m;
   }
   in.map.validate(a.config.empty() ? "option --resolution" : a.config);
-  if (a.method == "stock") in.method = mapping::InsertMethod::kStock;
-  else if (a.method != "fast") badOption("--method", "'" + a.method + "' (must be fast or stock)");
+  if (!tryParseEnum(a.method, in.method))
+    badOption("--method", "'" + a.method + "' (must be " + enumChoices<mapping::InsertMethod>() + ")");
   if (!a.out.empty()) {
     const std::filesystem::path p(a.out);
     if (p.extension() != ".bt") badOption("--out", "'" + a.out + "' must end in .bt");

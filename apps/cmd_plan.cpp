@@ -93,7 +93,7 @@ void register_plan(CLI::App& root) {
     if (r.status == Status::kInvalidInput) throw CommandError(kExitBadInput, a->scenario + ": " + r.message);
 
     nlohmann::json cfg = {{"scenario", a->scenario}, {"planner", a->planner}, {"seed", a->seed},
-                          {"step", s.step}, {"radius", a->fixed_radius ? "fixed" : "karaman_frazzoli"},
+                          {"step", s.step}, {"radius", enumName(a->fixed_radius ? planning::RadiusMode::kFixed : planning::RadiusMode::kKaramanFrazzoli)},
                           {"neighbor_radius", s.neighbor_radius}, {"informed", o.informed}, {"lazy", o.lazy},
                           {"shortcut", o.shortcut}, {"grid", o.grid},
                           {"connect_first", o.connect_first}, {"bridge", o.bridge}, {"prune", o.prune}, {"seed_trees", o.seed_trees},

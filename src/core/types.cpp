@@ -30,18 +30,6 @@ Vec3 rpyFromRotation(const Mat3& R) {
   return {roll, pitch, yaw};
 }
 
-const char* toString(Status s) {
-  switch (s) {
-    case Status::kOk: return "ok";
-    case Status::kUnreachable: return "unreachable";
-    case Status::kSingular: return "singular";
-    case Status::kNotFound: return "not_found";
-    case Status::kTimeout: return "timeout";
-    case Status::kInvalidInput: return "invalid_input";
-    case Status::kCancelled: return "cancelled";
-    case Status::kFailed: return "failed";
-  }
-  return "failed";
-}
+const char* toString(Status s) { return enumName(s); }
 
 }  // namespace naograsp

@@ -1,5 +1,8 @@
 #include "naograsp/core/validate.hpp"
 
+#include "naograsp/core/enum_names.hpp"
+#include "naograsp/core/error.hpp"
+
 #include <cctype>
 
 #include <algorithm>
@@ -115,6 +118,10 @@ std::string safeFileName(const std::string& name) {
 void checkField(const std::string& source, const std::string& key, bool ok, double value, const std::string& rule) {
   if (ok) return;
   throw ConfigError(source + ": " + key + " = " + fmtNumber(value) + " (" + rule + ")");
+}
+
+void throwBadName(const std::string& what, const std::string& text, const std::string& choices) {
+  throw ConfigError(what + " = '" + printableLine(text, 80) + "' (must be " + choices + ")");
 }
 
 }  // namespace naograsp

@@ -94,6 +94,18 @@ const Fields<CheckConfig>& checkFields() {
                             .range("final_tolerance_m", &CheckConfig::final_tolerance_m, 1e-6, 0.05);
   return t;
 }
+// The top-level keys that are plain values (toYaml writes them in this order, after `approach`).
+const Fields<GraspConfig>& topFields() {
+  using C = GraspConfig;
+  static const auto t = Fields<C>()
+                            .field("grasp_offset_m", &C::grasp_offset_m)
+                            .range("lift_height_m", &C::lift_height_m, 0, 0.3)
+                            .field("place_m", &C::place_m)
+                            .field("place_on_table", &C::place_on_table)
+                            .range("place_clearance_m", &C::place_clearance_m, 0, 0.05)
+                            .range("reach_voxel_m", &C::reach_voxel_m, 0.005, 0.05);
+  return t;
+}
 const config::Sections<GraspConfig>& sections() {
   static const auto t = config::Sections<GraspConfig>()
                             .section("grasp", &GraspConfig::grasp, graspChoiceFields())
@@ -144,9 +156,7 @@ void GraspConfig::validate(const std::string& source_override) const {
   if (!grasp_offset_m.allFinite()) fail("grasp_offset_m", grasp_offset_m.norm(), "must be finite");
   if (!place_m.allFinite()) fail("place_m", place_m.norm(), "must be finite");
   range("approach.distance_m", approach_distance_m, 0, 0.3);
-  range("lift_height_m", lift_height_m, 0, 0.3);
-  range("place_clearance_m", place_clearance_m, 0, 0.05);
-  range("reach_voxel_m", reach_voxel_m, 0.005, 0.05);
+  topFields().check(*this, source);
   sections().check(*this, source);
   const auto& p = planner;
   {
@@ -222,14 +232,9 @@ GraspConfig loadGraspConfig(const std::string& path) {
     a.get("distance_m", c.approach_distance_m);
     a.finish();
   }
-  c.grasp_offset_m = readVec3(m, "grasp_offset_m", c.grasp_offset_m);
-  m.get("lift_height_m", c.lift_height_m);
-  c.place_m = readVec3(m, "place_m", c.place_m);
-  m.get("place_on_table", c.place_on_table);
-  m.get("place_clearance_m", c.place_clearance_m);
+  topFields().read(m, c);
   sections().read(m, c);
   if (m.get("exclude_margin_m", c.map.exclude_margin_m)) c.map_source = path + " (exclude_margin_m)";
-  m.get("reach_voxel_m", c.reach_voxel_m);
   m.finish();
   c.validate();
   return c;
@@ -250,10 +255,7 @@ GraspConfigFiles toYaml(const GraspConfig& c, const std::string& perception_name
   for (Eigen::Index i = 0; i < c.start_joints.size(); ++i) s << (i ? ", " : "") << radToDeg(c.start_joints[i]);
   s << "]\nperception_config: " << perception_name << "\nmap_config: " << map_name
     << "\ncollision_config: " << collision_name << "\napproach: {direction: " << v3(c.approach_direction)
-    << ", distance_m: " << c.approach_distance_m << "}\ngrasp_offset_m: " << v3(c.grasp_offset_m)
-    << "\nlift_height_m: " << c.lift_height_m << "\nplace_m: " << v3(c.place_m)
-    << "\nplace_on_table: " << (c.place_on_table ? "true" : "false") << "\nplace_clearance_m: " << c.place_clearance_m
-    << "\nreach_voxel_m: " << c.reach_voxel_m << "\n";
+    << ", distance_m: " << c.approach_distance_m << "}\n" << topFields().block(c);
   s << sections().blockYaml(c);
   return {s.str(), perception::toYaml(c.perception), mapping::toYaml(c.map), mapping::toYaml(c.collision)};
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/validate.hpp"
 
 namespace naograsp::kinematics {
 

@@ -346,7 +346,7 @@ class OrganizedGrowth {
     for (int y = y0; y <= y1; ++y)
       for (int j = y * W_ + x0, e = y * W_ + x1; j <= e; ++j) {
         o[m] = j;
-        m += (stp[j] == PixelState::kInTarget) & (m < cap) ? 1 : 0;  // never past the buffer, even if the count were wrong
+        m += ((stp[j] == PixelState::kInTarget) & (m < cap)) ? 1 : 0;  // never past the buffer, even if the count were wrong
       }
     out.resize(m);
     return out;

@@ -308,8 +308,9 @@ Cloud parsePcd(const std::string& bytes, const std::string& src) {
       }
     } else if (key == "DATA") {
       if (w.size() != 2) fail(src, where + ": expects one encoding");
-      if (w[1] != "ascii" && w[1] != "binary" && w[1] != "binary_compressed")
-        fail(src, where + ": unknown encoding '" + w[1] + "' (ascii, binary or binary_compressed)");
+      PcdEncoding named{};
+      if (!tryParseEnum(w[1], named))
+        fail(src, where + ": unknown encoding '" + w[1] + "' (" + enumChoices<PcdEncoding>() + ")");
       data_kind = w[1];
     } else {
       fail(src, where + ": unknown header key (not a PCD file?)");
@@ -487,7 +488,7 @@ std::string encodePcd(const Cloud& c, PcdEncoding enc) {
   h.precision(9);
   for (double v : c.viewpoint) h << ' ' << v;
   h << "\nPOINTS " << n << "\nDATA "
-    << (enc == PcdEncoding::kAscii ? "ascii" : enc == PcdEncoding::kBinary ? "binary" : "binary_compressed") << "\n";
+    << enumName(enc) << "\n";
   std::string out = h.str();
   if (enc == PcdEncoding::kAscii) {
     std::ostringstream s;

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "naograsp/core/error.hpp"
+#include "naograsp/core/validate.hpp"
 #include "naograsp/core/yaml_util.hpp"
 
 namespace naograsp::perception {

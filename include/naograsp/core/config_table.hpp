@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "naograsp/core/enum_names.hpp"
+#include "naograsp/core/types.hpp"
 #include "naograsp/core/validate.hpp"
 #include "naograsp/core/yaml_util.hpp"
 
@@ -83,6 +84,8 @@ std::string yamlText(const T& v) {
     return std::to_string(v);
   } else if constexpr (std::is_floating_point_v<T>) {
     return yamlNumber(v);
+  } else if constexpr (std::is_same_v<T, Vec3>) {
+    return "[" + yamlNumber(v.x()) + ", " + yamlNumber(v.y()) + ", " + yamlNumber(v.z()) + "]";
   } else {  // std::array<double, N>
     std::string out = "[";
     for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + yamlNumber(v[i]);
@@ -96,6 +99,9 @@ void readField(YamlMap& m, const std::string& key, T& out) {
   if constexpr (std::is_enum_v<T>) {
     std::string text;
     if (m.get(key, text)) out = parseEnum<T>(text, m.source() + ": " + m.prefix() + key);
+  } else if constexpr (std::is_same_v<T, Vec3>) {
+    std::array<double, 3> a{out.x(), out.y(), out.z()};
+    if (m.get(key, a)) out = Vec3(a[0], a[1], a[2]);
   } else if constexpr (std::is_same_v<T, std::uint64_t> && !std::is_same_v<std::uint64_t, unsigned long>) {
     unsigned long v = out;
     if (m.get(key, v)) out = v;
@@ -112,7 +118,8 @@ class Fields {
   using WriteFn = std::function<bool(const S&, std::string& text)>;  ///< false: the field is not written
   using CheckFn = std::function<void(const S&, const std::string& source, const std::string& key)>;
 
-  /// A field with no rule beyond its type (bool, int, unsigned, double, enum with a name table, double array).
+  /// A field with no rule beyond its type (bool, int, unsigned, double, enum with a name table, double array,
+  /// Vec3; a Vec3 read from YAML is finite, as every number YamlMap reads).
   template <class T>
   Fields& field(const char* key, T S::*m) {
     return addRow(key, m, std::nullopt);

@@ -12,8 +12,6 @@
 #include <cstddef>
 #include <string>
 
-#include "naograsp/core/error.hpp"
-#include "naograsp/core/validate.hpp"
 
 namespace naograsp {
 
@@ -71,12 +69,15 @@ std::string enumChoices() {
   return out;
 }
 
+/// Throws ConfigError "<what> = '<text>' (must be <choices>)" with the text shown printable (in validate.cpp,
+/// so that this header needs no other: error.hpp names its Status with it).
+[[noreturn]] void throwBadName(const std::string& what, const std::string& text, const std::string& choices);
+
 /// The value named `text`. Throws ConfigError "<what> = '<text>' (must be a, b or c)" (text shown printable).
 template <class E>
 E parseEnum(const std::string& text, const std::string& what) {
   E out{};
-  if (!tryParseEnum(text, out))
-    throw ConfigError(what + " = '" + printableLine(text, 80) + "' (must be " + enumChoices<E>() + ")");
+  if (!tryParseEnum(text, out)) throwBadName(what, text, enumChoices<E>());
   return out;
 }
 

@@ -3,6 +3,7 @@
 /// Rule (STYLE.md): bad files, options or values throw ConfigError/IoError at load time with a message that
 /// names the file, field, value and rule; expected failures (unreachable, not found, timeout) return Result.
 
+#include "naograsp/core/enum_names.hpp"
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -33,6 +34,8 @@ enum class Status {
   kCancelled,     ///< Stopped on request (signal).
   kFailed,        ///< Any other failure; see the message.
 };
+inline constexpr EnumName<Status> kStatusNames[] = {{Status::kOk, "ok"}, {Status::kUnreachable, "unreachable"}, {Status::kSingular, "singular"}, {Status::kNotFound, "not_found"}, {Status::kTimeout, "timeout"}, {Status::kInvalidInput, "invalid_input"}, {Status::kCancelled, "cancelled"}, {Status::kFailed, "failed"}};
+constexpr const auto& enumNames(Status) { return kStatusNames; }
 
 /// Short lower-case name of a status ("ok", "unreachable", ...), used in JSON output.
 const char* toString(Status s);

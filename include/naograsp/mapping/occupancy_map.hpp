@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/core/progress.hpp"
 #include "naograsp/core/types.hpp"
 #include "naograsp/mapping/geometry.hpp"
@@ -49,6 +50,8 @@ enum class InsertMethod {
   /// OctoMap's stock `insertPointCloud(cloud, origin, max_range, lazy = false, discretize = false)`.
   kStock,
 };
+inline constexpr EnumName<InsertMethod> kInsertMethodNames[] = {{InsertMethod::kFast, "fast"}, {InsertMethod::kStock, "stock"}};
+constexpr const auto& enumNames(InsertMethod) { return kInsertMethodNames; }
 
 /// Statistics of one insertScan call.
 struct InsertStats {

@@ -5,12 +5,15 @@
 
 #include <string>
 
+#include "naograsp/core/enum_names.hpp"
 #include "naograsp/perception/cloud.hpp"
 
 namespace naograsp::perception {
 
 /// PCD data encodings.
 enum class PcdEncoding { kAscii, kBinary, kBinaryCompressed };
+inline constexpr EnumName<PcdEncoding> kPcdEncodingNames[] = {{PcdEncoding::kAscii, "ascii"}, {PcdEncoding::kBinary, "binary"}, {PcdEncoding::kBinaryCompressed, "binary_compressed"}};
+constexpr const auto& enumNames(PcdEncoding) { return kPcdEncodingNames; }
 
 /// Reads a PCD file with DATA ascii, binary or binary_compressed (LZF) and fields x y z (F4) plus optionally
 /// rgb (packed float or U4), rgba (U4) and label (U4/I4); any other field is read over and dropped.

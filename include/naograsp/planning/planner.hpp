@@ -62,6 +62,8 @@ enum class RadiusMode {
   kFixed,             ///< The paper's fixed r (`fixed_radius`).
   kKaramanFrazzoli,   ///< r = min(step, 1.1 * gamma* (log n / n)^(1/d)), gamma* over the bounds' volume (as OMPL).
 };
+inline constexpr EnumName<RadiusMode> kRadiusModeNames[] = {{RadiusMode::kFixed, "fixed"}, {RadiusMode::kKaramanFrazzoli, "karaman_frazzoli"}};
+constexpr const auto& enumNames(RadiusMode) { return kRadiusModeNames; }
 
 /// RRT settings.
 struct RrtSettings {
